@@ -1,0 +1,38 @@
+#pragma once
+/// User-facing errors (SceneError) and internal invariant checks (NT_CHECK).
+#include <stdexcept>
+#include <string>
+
+namespace ntraycer {
+
+/// Bad input: a scene, mesh or image the user gave us. The message is complete and printable,
+/// one problem per line, each "file:line:col: /json/pointer: what was expected, what was found".
+class SceneError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// A file could not be read or written (output image, mesh, ...); the message names the file.
+class IoError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// Thrown by NT_CHECK: a bug in ntraycer, never the user's fault.
+class InternalError : public std::logic_error {
+public:
+    using std::logic_error::logic_error;
+};
+
+[[noreturn]] void check_failed(const char* expr, const char* file, int line);
+
+}  // namespace ntraycer
+
+/// Internal invariant, checked in every build type.
+#define NT_CHECK(x) ((x) ? (void)0 : ::ntraycer::check_failed(#x, __FILE__, __LINE__))
+#ifndef NDEBUG
+/// Internal invariant, checked in debug builds only.
+#define NT_DCHECK(x) NT_CHECK(x)
+#else
+#define NT_DCHECK(x) ((void)0)
+#endif

@@ -1,0 +1,62 @@
+#pragma once
+/// Triangle: intersection, surface point and uniform area sampling, all in one place.
+#include <optional>
+
+#include "ntraycer/core/ray.h"
+#include "ntraycer/core/sampling.h"
+#include "ntraycer/geometry/hit.h"
+
+namespace ntraycer {
+
+/// World-space triangle; its front side follows counter-clockwise winding (p1-p0) x (p2-p0).
+struct Triangle {
+    Vec3 p0, p1, p2;        ///< vertices
+    uint32_t material = 0;  ///< material index
+    int32_t light = -1;     ///< light index, -1 if not emissive
+
+    /// Bounding box.
+    Aabb bounds() const {
+        Aabb b;
+        b.extend(p0);
+        b.extend(p1);
+        b.extend(p2);
+        return b;
+    }
+    /// Unnormalised (p1-p0) x (p2-p0), length = 2 * area.
+    Vec3 cross_normal() const { return glm::cross(p1 - p0, p2 - p0); }
+    /// Surface area.
+    float area() const { return 0.5f * glm::length(cross_normal()); }
+    /// Unit geometric normal.
+    Vec3 normal() const { return glm::normalize(cross_normal()); }
+
+    /// Ray parameter and barycentrics (u = b1, v = b2) of a hit in (ray.tmin, ray.tmax]
+    /// (Moeller-Trumbore; edge-robust watertight test is a later hardening step).
+    bool intersect(const Ray& ray, Hit& hit) const {
+        Vec3 e1 = p1 - p0, e2 = p2 - p0;
+        Vec3 pv = glm::cross(ray.d, e2);
+        float det = glm::dot(e1, pv);
+        if (det == 0.f || !std::isfinite(det)) return false;
+        float inv = 1.f / det;
+        Vec3 tv = ray.o - p0;
+        float u = glm::dot(tv, pv) * inv;
+        if (u < 0.f || u > 1.f) return false;
+        Vec3 qv = glm::cross(tv, e1);
+        float v = glm::dot(ray.d, qv) * inv;
+        if (v < 0.f || u + v > 1.f) return false;
+        float t = glm::dot(e2, qv) * inv;
+        if (!(t > ray.tmin && t <= ray.tmax)) return false;
+        hit.t = t;
+        hit.u = u;
+        hit.v = v;
+        return true;
+    }
+    /// Position at barycentrics (b1, b2).
+    Vec3 point(float b1, float b2) const { return (1.f - b1 - b2) * p0 + b1 * p1 + b2 * p2; }
+    /// Uniformly distributed point on the triangle; pdf per area = 1/area.
+    Vec3 sample_area(Vec2 u) const {
+        Vec2 b = sample_uniform_triangle(u);
+        return point(b.x, b.y);
+    }
+};
+
+}  // namespace ntraycer

@@ -1,0 +1,32 @@
+#pragma once
+/// Image output through OpenImageIO, chosen by extension: .png/.jpg/.tif are 8-bit sRGB
+/// (exposure in stops, clamped), .exr/.hdr/.pfm are linear float. The file is written to a
+/// temporary name in the same folder and renamed, so a failure never leaves a broken image.
+#include <string>
+#include <vector>
+
+namespace ntraycer {
+
+/// Facts recorded in the image's metadata.
+struct ImageMetadata {
+    int spp = 0;                ///< samples per pixel
+    unsigned long long seed = 0;  ///< random seed
+    std::string integrator;     ///< strategy name
+    double render_seconds = 0;  ///< render time
+    std::string scene_hash;     ///< hash of the scene file's bytes (hex)
+    std::string scene_file;     ///< scene path
+};
+
+/// "" if `path` can be written (known extension, existing writable folder), else the reason.
+std::string output_problem(const std::string& path);
+/// True if the extension is one of the 8-bit display formats.
+bool is_display_format(const std::string& path);
+/// Writes interleaved linear RGB floats (row-major from the top). Throws IoError.
+void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
+                 const ImageMetadata& meta, float exposure_stops = 0.f);
+/// Reads an image as interleaved linear RGB floats (sRGB 8-bit files are decoded). Throws IoError.
+std::vector<float> read_image(const std::string& path, int& width, int& height);
+/// sRGB transfer function of a linear value in [0,1].
+float srgb_encode(float linear);
+
+}  // namespace ntraycer

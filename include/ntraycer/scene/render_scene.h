@@ -1,0 +1,97 @@
+#pragma once
+/// RenderScene: the flat, world-space, render-ready scene: typed primitive arrays, material table,
+/// light list with its power distribution, and the BVH. Immutable once built.
+#include <vector>
+
+#include "ntraycer/accel/bvh.h"
+#include "ntraycer/geometry/quad.h"
+#include "ntraycer/geometry/sphere.h"
+#include "ntraycer/geometry/triangle.h"
+#include "ntraycer/scene/scene_desc.h"
+
+namespace ntraycer {
+
+/// One emissive primitive.
+struct Light {
+    PrimRef prim;          ///< the primitive
+    Color emission;        ///< emitted radiance
+    bool two_sided;        ///< emits from both sides
+    float area;            ///< surface area
+};
+
+/// Flattened scene.
+class RenderScene {
+public:
+    std::vector<Triangle> triangles;   ///< all triangles (inline triangles and mesh faces)
+    std::vector<Quad> quads;           ///< all quads
+    std::vector<Sphere> spheres;       ///< all spheres
+    std::vector<Material> materials;   ///< material table
+    std::vector<Light> lights;         ///< emitters with non-zero power
+    std::vector<float> light_cdf;      ///< cumulative selection probability, lights.size()+1 entries
+    std::vector<PrimRef> prims;        ///< primitives in BVH leaf order
+    Bvh bvh;                           ///< hierarchy over prims
+    Aabb bounds;                       ///< world bounds
+    BackgroundDesc background;         ///< background
+
+    /// Builds from a description: bakes transforms, collects lights, builds the BVH.
+    static RenderScene build(const SceneDesc& desc);
+
+    /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
+    bool intersect(Ray& ray, Hit& hit) const {
+        return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+            bool any = false;
+            for (uint32_t i = b; i < e; ++i) {
+                if (intersect_prim(prims[i], r, hit)) {
+                    hit.prim = prims[i];
+                    r.tmax = hit.t;
+                    any = true;
+                }
+            }
+            return any;
+        });
+    }
+    /// True if anything blocks ray in (tmin, tmax].
+    bool occluded(const Ray& ray) const {
+        Ray r = ray;
+        Hit h;
+        return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) {
+            for (uint32_t i = b; i < e; ++i)
+                if (intersect_prim(prims[i], rr, h)) return true;
+            return false;
+        });
+    }
+    /// Primitive test by reference.
+    bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
+        switch (p.kind()) {
+            case PrimKind::Triangle: return triangles[p.index()].intersect(r, h);
+            case PrimKind::Quad: return quads[p.index()].intersect(r, h);
+            default: return spheres[p.index()].intersect(r, h);
+        }
+    }
+    /// Full surface point of a hit of ray.
+    SurfacePoint surface(const Hit& hit, const Ray& ray) const;
+
+    /// Background radiance in direction d.
+    Color background_radiance(const Vec3& d) const {
+        if (!background.gradient) return background.color;
+        float t = std::clamp(glm::normalize(d).y, 0.f, 1.f);
+        return (1.f - t) * background.horizon + t * background.zenith;
+    }
+
+    /// Picks a light (proportional to power) and samples a point on it as seen from ref.
+    /// Returns the emitted radiance toward ref (0 if the sample sees its back side);
+    /// ls.pdf includes the selection probability. False if the scene has no lights.
+    bool sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls, Color& le) const;
+    /// Density (selection probability x solid angle pdf) of sample_light producing point p with
+    /// normal n on light `light` from ref.
+    float light_pdf(int32_t light, const Vec3& ref, const Vec3& p, const Vec3& n) const;
+    /// Selection probability of one light.
+    float light_pick_probability(int32_t light) const { return light_cdf[size_t(light) + 1] - light_cdf[size_t(light)]; }
+
+    /// Total number of primitives.
+    size_t primitive_count() const { return triangles.size() + quads.size() + spheres.size(); }
+    /// Bytes used by geometry and BVH.
+    size_t memory_bytes() const;
+};
+
+}  // namespace ntraycer

@@ -1,0 +1,164 @@
+#include "ntraycer/accel/bvh.h"
+
+#include <tbb/task_group.h>
+
+#include <algorithm>
+#include <atomic>
+#include <functional>
+
+#include "ntraycer/core/error.h"
+
+namespace ntraycer {
+namespace {
+
+constexpr int kBins = 32;
+
+struct Bin {
+    Aabb box;
+    uint32_t count = 0;
+};
+
+class Builder {
+public:
+    Builder(std::span<const Aabb> boxes, const BvhBuildOptions& opt, Bvh& out)
+        : boxes_(boxes), opt_(opt), out_(out) {
+        centroids_.resize(boxes.size());
+        for (size_t i = 0; i < boxes.size(); ++i) centroids_[i] = boxes[i].center();
+    }
+
+    void run() {
+        size_t n = boxes_.size();
+        out_.order.resize(n);
+        for (size_t i = 0; i < n; ++i) out_.order[i] = uint32_t(i);
+        out_.nodes.resize(std::max<size_t>(1, 2 * n - 1));
+        next_node_.store(1);
+        if (n == 0) {
+            out_.nodes[0] = BvhNode{Vec3(0.f), 0, Vec3(0.f), 0};
+            out_.nodes.resize(1);
+            return;
+        }
+        tbb::task_group tg;
+        build(0, 0, uint32_t(n), 1, tg);
+        tg.wait();
+        out_.nodes.resize(next_node_.load());
+    }
+
+private:
+    void make_leaf(BvhNode& node, uint32_t begin, uint32_t end) {
+        node.first = begin;
+        node.count = end - begin;
+    }
+
+    void build(uint32_t idx, uint32_t begin, uint32_t end, int depth, tbb::task_group& tg) {
+        uint32_t* ord = out_.order.data();
+        Aabb box, cbox;
+        for (uint32_t i = begin; i < end; ++i) {
+            box.extend(boxes_[ord[i]]);
+            cbox.extend(centroids_[ord[i]]);
+        }
+        BvhNode& node = out_.nodes[idx];
+        node.lo = box.lo;
+        node.hi = box.hi;
+        uint32_t n = end - begin;
+        if (n == 1) return make_leaf(node, begin, end);
+
+        uint32_t mid = begin;
+        bool split_found = false;
+        Vec3 ext = cbox.diagonal();
+        if (depth < Bvh::kMaxSahDepth && max_component(ext) > 0.f) {
+            // Binned SAH over the three axes.
+            float best_cost = kInfinity;
+            int best_axis = -1, best_bin = -1;
+            for (int axis = 0; axis < 3; ++axis) {
+                if (!(ext[axis] > 0.f)) continue;
+                Bin bins[kBins];
+                float scale = float(kBins) / ext[axis];
+                for (uint32_t i = begin; i < end; ++i) {
+                    int b = std::min(kBins - 1, int((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale));
+                    bins[b].count++;
+                    bins[b].box.extend(boxes_[ord[i]]);
+                }
+                float right_area[kBins];
+                uint32_t right_count[kBins];
+                Aabb acc;
+                uint32_t cnt = 0;
+                for (int b = kBins - 1; b > 0; --b) {
+                    acc.extend(bins[b].box);
+                    cnt += bins[b].count;
+                    right_area[b] = acc.half_area();
+                    right_count[b] = cnt;
+                }
+                acc = Aabb();
+                cnt = 0;
+                for (int b = 0; b < kBins - 1; ++b) {
+                    acc.extend(bins[b].box);
+                    cnt += bins[b].count;
+                    if (cnt == 0 || right_count[b + 1] == 0) continue;
+                    float cost = acc.half_area() * float(cnt) + right_area[b + 1] * float(right_count[b + 1]);
+                    if (cost < best_cost) {
+                        best_cost = cost;
+                        best_axis = axis;
+                        best_bin = b;
+                    }
+                }
+            }
+            if (best_axis >= 0) {
+                float parent_area = box.half_area();
+                float split_cost = opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : float(n));
+                if (n <= opt_.max_leaf_size && float(n) <= split_cost) return make_leaf(node, begin, end);
+                float scale = float(kBins) / ext[best_axis];
+                float lo = cbox.lo[best_axis];
+                uint32_t* p = std::partition(ord + begin, ord + end, [&](uint32_t i) {
+                    return std::min(kBins - 1, int((centroids_[i][best_axis] - lo) * scale)) <= best_bin;
+                });
+                mid = uint32_t(p - ord);
+                split_found = mid > begin && mid < end;
+            }
+        }
+        if (!split_found) {
+            if (n <= opt_.max_leaf_size) return make_leaf(node, begin, end);
+            // Median split along the largest centroid axis (or by index if all coincide).
+            int axis = cbox.largest_axis();
+            mid = begin + n / 2;
+            std::nth_element(ord + begin, ord + mid, ord + end,
+                             [&](uint32_t a, uint32_t b) { return centroids_[a][axis] < centroids_[b][axis]; });
+        }
+        uint32_t left = next_node_.fetch_add(2);
+        NT_CHECK(left + 1 < out_.nodes.size());
+        node.first = left;
+        node.count = 0;
+        if (n > opt_.parallel_threshold) {
+            tg.run([=, this, &tg] { build(left, begin, mid, depth + 1, tg); });
+            build(left + 1, mid, end, depth + 1, tg);
+        } else {
+            build(left, begin, mid, depth + 1, tg);
+            build(left + 1, mid, end, depth + 1, tg);
+        }
+    }
+
+    std::span<const Aabb> boxes_;
+    const BvhBuildOptions& opt_;
+    Bvh& out_;
+    std::vector<Vec3> centroids_;
+    std::atomic<uint32_t> next_node_{1};
+};
+
+}  // namespace
+
+Bvh Bvh::build(std::span<const Aabb> boxes, const BvhBuildOptions& opt) {
+    NT_CHECK(boxes.size() < (1ull << 31));
+    Bvh bvh;
+    Builder(boxes, opt, bvh).run();
+    return bvh;
+}
+
+int Bvh::depth() const {
+    std::function<int(uint32_t)> rec = [&](uint32_t i) -> int {
+        const BvhNode& n = nodes[i];
+        if (n.count > 0 || nodes.size() == 1) return 1;
+        return 1 + std::max(rec(n.first), rec(n.first + 1));
+    };
+    return nodes.empty() ? 0 : rec(0);
+}
+
+}  // namespace ntraycer

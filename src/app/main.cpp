@@ -1,0 +1,148 @@
+// ntraycer command line: parse arguments -> call the library -> print errors -> exit code.
+// Exit codes: 0 success, 1 bad scene / unreadable input / unwritable output, 2 usage error.
+#include <CLI/CLI.hpp>
+#include <sys/resource.h>
+#include <tbb/info.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <optional>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/image_output.h"
+#include "ntraycer/io/scene_json.h"
+#include "ntraycer/render/progress.h"
+#include "ntraycer/render/renderer.h"
+#include "ntraycer/version.h"
+
+using namespace ntraycer;
+
+namespace {
+
+struct RenderArgs {
+    std::string scene, output;
+    std::optional<int> spp, width, height, threads, max_depth;
+    std::optional<uint64_t> seed;
+    std::optional<std::string> integrator;
+    float exposure = 0.f;
+    bool quiet = false;
+};
+
+double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+std::string hex64(uint64_t h) {
+    char b[17];
+    std::snprintf(b, sizeof b, "%016llx", (unsigned long long)h);
+    return b;
+}
+
+int run_render(const RenderArgs& a) {
+    using clock = std::chrono::steady_clock;
+    std::string problem = output_problem(a.output);
+    if (!problem.empty()) {
+        std::cerr << "ntraycer: error: " << a.output << ": " << problem << "\n";
+        return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
+    }
+    auto t_parse = clock::now();
+    SceneDesc desc = load_scene_file(a.scene);
+    double parse_s = seconds_since(t_parse);
+    for (const auto& w : desc.warnings) std::cerr << w << "\n";
+
+    RenderOptions opt;
+    const RenderSettings& rs = desc.render;
+    opt.width = a.width.value_or(rs.width);
+    opt.height = a.height.value_or(rs.height);
+    opt.spp = a.spp.value_or(rs.spp);
+    opt.max_depth = a.max_depth.value_or(rs.max_depth);
+    opt.seed = a.seed.value_or(rs.seed);
+    opt.integrator = rs.integrator;
+    if (a.integrator) opt.integrator = *a.integrator == "bsdf" ? Integrator::Bsdf : *a.integrator == "nee" ? Integrator::Nee : Integrator::Mis;
+    opt.threads = a.threads.value_or(0);
+    int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
+
+    auto t_build = clock::now();
+    RenderScene scene;
+    tbb::task_arena(threads).execute([&] { scene = RenderScene::build(desc); });
+    double build_s = seconds_since(t_build);
+    Camera camera(desc.camera, opt.width, opt.height);
+
+    RenderProgress progress;
+    RenderStats stats;
+    Film film(1, 1);
+    {
+        ProgressDisplay display(progress, a.quiet);
+        film = render(scene, camera, opt, stats, &progress);
+    }
+
+    auto t_write = clock::now();
+    ImageMetadata meta{opt.spp, opt.seed, integrator_name(opt.integrator), stats.seconds, hex64(desc.content_hash), a.scene};
+    write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure);
+    double write_s = seconds_since(t_write);
+
+    if (!a.quiet) {
+        rusage ru{};
+        getrusage(RUSAGE_SELF, &ru);
+        std::fprintf(stderr,
+                     "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
+                     "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu materials\n"
+                     "time: parse %.3fs, load 0.000s, bvh build %.3fs (%zu nodes, depth %d), render %.3fs, write %.3fs\n"
+                     "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
+                     "memory: scene %.1f MiB, peak resident %.1f MiB\n",
+                     a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator), opt.max_depth,
+                     (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(), scene.quads.size(),
+                     scene.spheres.size(), scene.lights.size(), scene.materials.size(), parse_s, build_s,
+                     scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds, write_s,
+                     double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds, stats.threads,
+                     double(scene.memory_bytes()) / (1 << 20), double(ru.ru_maxrss) / 1024.0);
+        if (stats.bad_samples)
+            std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n", (unsigned long long)stats.bad_samples);
+    }
+    return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"ntraycer: a physically based Monte Carlo path tracer", "ntraycer"};
+    app.set_version_flag("--version", std::string("ntraycer ") + NTRAYCER_VERSION);
+    app.require_subcommand(1);
+    RenderArgs ra;
+    CLI::App* render_cmd = app.add_subcommand("render", "Render a scene file to an image");
+    render_cmd->add_option("scene", ra.scene, "Scene file (.json)")->required();
+    render_cmd->add_option("-o,--output", ra.output, "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
+        ->required();
+    render_cmd->add_option("--spp", ra.spp, "Samples per pixel (overrides the scene)")->check(CLI::Range(1, 1 << 24));
+    render_cmd->add_option("--width", ra.width, "Image width in pixels")->check(CLI::Range(1, 65536));
+    render_cmd->add_option("--height", ra.height, "Image height in pixels")->check(CLI::Range(1, 65536));
+    render_cmd->add_option("--threads", ra.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
+    render_cmd->add_option("--seed", ra.seed, "Random seed");
+    render_cmd->add_option("--max-depth", ra.max_depth, "Maximum path segments")->check(CLI::Range(1, 100000));
+    render_cmd->add_option("--integrator", ra.integrator, "Light transport strategy")
+        ->check(CLI::IsMember({"bsdf", "nee", "mis"}));
+    render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")->check(CLI::Range(-64.0, 64.0));
+    render_cmd->add_flag("-q,--quiet", ra.quiet, "No progress or summary on stderr");
+
+    try {
+        app.parse(argc, argv);
+    } catch (const CLI::ParseError& e) {
+        int code = app.exit(e);
+        return code == 0 ? 0 : 2;
+    }
+    try {
+        if (*render_cmd) return run_render(ra);
+    } catch (const SceneError& e) {
+        std::cerr << e.what() << "\n";
+        return 1;
+    } catch (const IoError& e) {
+        std::cerr << "ntraycer: error: " << e.what() << "\n";
+        return 1;
+    } catch (const std::exception& e) {
+        std::cerr << "ntraycer: internal error: " << e.what() << "\n";
+        return 3;
+    }
+    return 2;
+}

@@ -1,0 +1,118 @@
+#include "ntraycer/io/image_output.h"
+
+#include <OpenImageIO/imageio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+
+#include "ntraycer/core/error.h"
+
+namespace ntraycer {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_ext(const std::string& path) {
+    std::string e = fs::path(path).extension().string();
+    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return e;
+}
+
+}  // namespace
+
+bool is_display_format(const std::string& path) {
+    std::string e = lower_ext(path);
+    return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
+}
+
+std::string output_problem(const std::string& path) {
+    std::string e = lower_ext(path);
+    if (!is_display_format(path) && e != ".exr" && e != ".hdr" && e != ".pfm")
+        return "unsupported output format \"" + (e.empty() ? std::string("(no extension)") : e) +
+               "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)";
+    fs::path dir = fs::path(path).parent_path();
+    if (dir.empty()) dir = ".";
+    std::error_code ec;
+    if (!fs::is_directory(dir, ec)) return "output folder \"" + dir.string() + "\" does not exist";
+    if (access(dir.c_str(), W_OK) != 0) return "output folder \"" + dir.string() + "\" is not writable";
+    if (fs::is_directory(path, ec)) return "\"" + path + "\" is a folder";
+    return "";
+}
+
+float srgb_encode(float x) {
+    x = std::clamp(x, 0.f, 1.f);
+    return x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.f / 2.4f) - 0.055f;
+}
+
+void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
+                 const ImageMetadata& meta, float exposure_stops) {
+    std::string problem = output_problem(path);
+    if (!problem.empty()) throw IoError(path + ": " + problem);
+    const bool display = is_display_format(path);
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) throw IoError(path + ": no image writer for this format: " + OIIO::geterror());
+    OIIO::ImageSpec spec(width, height, 3, display ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
+    spec.attribute("Software", "ntraycer");
+    spec.attribute("ntraycer:spp", meta.spp);
+    spec.attribute("ntraycer:seed", std::to_string(meta.seed));
+    spec.attribute("ntraycer:integrator", meta.integrator);
+    spec.attribute("ntraycer:render_seconds", float(meta.render_seconds));
+    spec.attribute("ntraycer:scene_hash", meta.scene_hash);
+    spec.attribute("ntraycer:scene_file", meta.scene_file);
+    if (display) spec.attribute("oiio:ColorSpace", "sRGB");
+    else spec.attribute("oiio:ColorSpace", "Linear");
+
+    fs::path final_path(path);
+    fs::path tmp = final_path.parent_path() /
+                   (".ntraycer-tmp-" + std::to_string(getpid()) + "-" + final_path.filename().string());
+    bool ok = out->open(tmp.string(), spec);
+    if (ok) {
+        if (display) {
+            float scale = std::exp2(exposure_stops);
+            std::vector<unsigned char> px(rgb.size());
+            for (size_t i = 0; i < rgb.size(); ++i)
+                px[i] = (unsigned char)std::lround(255.f * srgb_encode(rgb[i] * scale));
+            ok = out->write_image(OIIO::TypeDesc::UINT8, px.data());
+        } else {
+            ok = out->write_image(OIIO::TypeDesc::FLOAT, rgb.data());
+        }
+        ok = out->close() && ok;
+    }
+    if (!ok) {
+        std::string err = out->geterror();
+        std::error_code ec;
+        fs::remove(tmp, ec);
+        throw IoError(path + ": cannot write image: " + err);
+    }
+    std::error_code ec;
+    fs::rename(tmp, final_path, ec);
+    if (ec) {
+        fs::remove(tmp, ec);
+        throw IoError(path + ": cannot move the finished image into place: " + ec.message());
+    }
+}
+
+std::vector<float> read_image(const std::string& path, int& width, int& height) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw IoError(path + ": cannot read image: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    width = spec.width;
+    height = spec.height;
+    int nc = spec.nchannels;
+    std::vector<float> all(size_t(width) * height * nc);
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw IoError(path + ": " + in->geterror());
+    bool srgb = spec.format == OIIO::TypeDesc::UINT8;
+    std::vector<float> rgb(size_t(width) * height * 3);
+    for (size_t i = 0; i < size_t(width) * height; ++i)
+        for (int c = 0; c < 3; ++c) {
+            float v = all[i * nc + std::min(c, nc - 1)];
+            if (srgb) v = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+            rgb[i * 3 + c] = v;
+        }
+    return rgb;
+}
+
+}  // namespace ntraycer

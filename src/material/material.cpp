@@ -1,0 +1,166 @@
+#include "ntraycer/material/material.h"
+
+#include "ntraycer/core/sampling.h"
+
+namespace ntraycer {
+
+namespace ggx {
+
+float d(const Vec3& m, float alpha) {
+    if (m.z <= 0.f) return 0.f;
+    float a2 = alpha * alpha;
+    float t = m.z * m.z * (a2 - 1.f) + 1.f;
+    return a2 / (kPi * t * t);
+}
+
+float lambda(const Vec3& w, float alpha) {
+    float cos2 = w.z * w.z;
+    float sin2 = std::max(0.f, 1.f - cos2);
+    if (sin2 == 0.f) return 0.f;
+    float tan2 = sin2 / cos2;
+    return 0.5f * (std::sqrt(1.f + alpha * alpha * tan2) - 1.f);
+}
+
+Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u) {
+    Vec3 vh = glm::normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
+    float lensq = vh.x * vh.x + vh.y * vh.y;
+    Vec3 t1 = lensq > 0.f ? Vec3(-vh.y, vh.x, 0.f) / std::sqrt(lensq) : Vec3(1.f, 0.f, 0.f);
+    Vec3 t2 = glm::cross(vh, t1);
+    float r = std::sqrt(u.x);
+    float phi = 2.f * kPi * u.y;
+    float p1 = r * std::cos(phi);
+    float p2 = r * std::sin(phi);
+    float s = 0.5f * (1.f + vh.z);
+    p2 = (1.f - s) * safe_sqrt(1.f - p1 * p1) + s * p2;
+    Vec3 nh = p1 * t1 + p2 * t2 + safe_sqrt(1.f - p1 * p1 - p2 * p2) * vh;
+    return glm::normalize(Vec3(alpha * nh.x, alpha * nh.y, std::max(1e-7f, nh.z)));
+}
+
+}  // namespace ggx
+
+float fresnel_dielectric(float cos_i, float eta) {
+    cos_i = std::clamp(cos_i, 0.f, 1.f);
+    float sin2_t = (1.f - cos_i * cos_i) / (eta * eta);
+    if (sin2_t >= 1.f) return 1.f;
+    float cos_t = safe_sqrt(1.f - sin2_t);
+    float r_parl = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    float r_perp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return std::clamp(0.5f * (r_parl * r_parl + r_perp * r_perp), 0.f, 1.f);
+}
+
+namespace {
+
+Color schlick(const Color& f0, float cos_theta) {
+    float m = std::clamp(1.f - cos_theta, 0.f, 1.f);
+    float m5 = (m * m) * (m * m) * m;
+    return f0 + (Color(1.f) - f0) * m5;
+}
+
+bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSample& out) {
+    if (is_black(albedo) || wo.z <= 0.f) return false;
+    out.wi = sample_cosine_hemisphere(u);
+    if (out.wi.z <= 0.f) return false;
+    out.pdf = out.wi.z * kInvPi;
+    out.weight = albedo;
+    out.delta = false;
+    return true;
+}
+
+struct SampleVisitor {
+    const Vec3& wo;
+    bool front;
+    Vec2 u;
+    float uc;
+    BsdfSample& out;
+
+    bool operator()(const Lambertian& m) const { return sample_diffuse(m.albedo, wo, u, out); }
+    bool operator()(const Emissive& m) const { return sample_diffuse(m.albedo, wo, u, out); }
+    bool operator()(const Metal& m) const {
+        if (wo.z <= 0.f) return false;
+        if (m.fuzz < kDeltaFuzz) {
+            out.wi = Vec3(-wo.x, -wo.y, wo.z);
+            out.weight = schlick(m.albedo, wo.z);
+            out.pdf = 1.f;
+            out.delta = true;
+            return true;
+        }
+        Vec3 wm = ggx::sample_visible_normal(wo, m.fuzz, u);
+        float wo_m = glm::dot(wo, wm);
+        if (wo_m <= 0.f) return false;
+        Vec3 wi = 2.f * wo_m * wm - wo;
+        if (wi.z <= 0.f) return false;  // below the surface: absorbed
+        float lo = ggx::lambda(wo, m.fuzz), li = ggx::lambda(wi, m.fuzz);
+        out.wi = wi;
+        out.pdf = ggx::d(wm, m.fuzz) / ((1.f + lo) * 4.f * wo.z);
+        out.weight = schlick(m.albedo, wo_m) * ((1.f + lo) / (1.f + lo + li));
+        out.delta = false;
+        return out.pdf > 0.f && std::isfinite(out.pdf);
+    }
+    bool operator()(const Dielectric& m) const {
+        float cos_o = wo.z;
+        if (cos_o <= 0.f) return false;
+        float eta = front ? m.ior : 1.f / m.ior;
+        float f = fresnel_dielectric(cos_o, eta);
+        out.delta = true;
+        if (uc < f) {
+            out.wi = Vec3(-wo.x, -wo.y, wo.z);
+            out.weight = Color(1.f);
+            out.pdf = f;
+            return true;
+        }
+        float sin2_t = (1.f - cos_o * cos_o) / (eta * eta);
+        float cos_t = safe_sqrt(1.f - sin2_t);
+        out.wi = glm::normalize(Vec3(-wo.x / eta, -wo.y / eta, -cos_t));
+        out.weight = Color(1.f / (eta * eta));  // radiance scales with 1/eta^2 across the interface
+        out.pdf = 1.f - f;
+        return out.pdf > 0.f;
+    }
+};
+
+Color eval_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
+    if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
+    Vec3 wm = glm::normalize(wo + wi);
+    float g = 1.f / (1.f + ggx::lambda(wo, m.fuzz) + ggx::lambda(wi, m.fuzz));
+    float dm = ggx::d(wm, m.fuzz);
+    return schlick(m.albedo, glm::dot(wo, wm)) * (dm * g / (4.f * wo.z));
+}
+
+float pdf_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
+    if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return 0.f;
+    Vec3 wm = glm::normalize(wo + wi);
+    return ggx::d(wm, m.fuzz) / ((1.f + ggx::lambda(wo, m.fuzz)) * 4.f * wo.z);
+}
+
+}  // namespace
+
+bool is_delta(const Material& m) {
+    if (auto* mt = std::get_if<Metal>(&m)) return mt->fuzz < kDeltaFuzz;
+    return std::holds_alternative<Dielectric>(m);
+}
+
+bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) {
+    return std::visit(SampleVisitor{wo, front, u, uc, out}, m);
+}
+
+Color eval(const Material& m, const Vec3& wo, const Vec3& wi) {
+    if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
+    if (auto* l = std::get_if<Lambertian>(&m)) return l->albedo * (kInvPi * wi.z);
+    if (auto* e = std::get_if<Emissive>(&m)) return e->albedo * (kInvPi * wi.z);
+    if (auto* mt = std::get_if<Metal>(&m)) return eval_metal(*mt, wo, wi);
+    return Color(0.f);
+}
+
+float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
+    if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
+    if (auto* l = std::get_if<Lambertian>(&m)) return is_black(l->albedo) ? 0.f : wi.z * kInvPi;
+    if (auto* e = std::get_if<Emissive>(&m)) return is_black(e->albedo) ? 0.f : wi.z * kInvPi;
+    if (auto* mt = std::get_if<Metal>(&m)) return pdf_metal(*mt, wo, wi);
+    return 0.f;
+}
+
+Color emitted(const Material& m, bool front) {
+    if (auto* e = std::get_if<Emissive>(&m)) return (front || e->two_sided) ? e->emission : Color(0.f);
+    return Color(0.f);
+}
+
+}  // namespace ntraycer

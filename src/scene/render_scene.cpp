@@ -1,0 +1,182 @@
+#include "ntraycer/scene/render_scene.h"
+
+#include <tbb/parallel_for.h>
+
+#include "ntraycer/core/error.h"
+
+namespace ntraycer {
+
+namespace {
+
+Vec3 xform_point(const Mat4& m, const Vec3& p) { return Vec3(m * glm::vec4(p, 1.f)); }
+Vec3 xform_vector(const Mat4& m, const Vec3& v) { return Vec3(m * glm::vec4(v, 0.f)); }
+
+bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
+    if (auto* e = std::get_if<Emissive>(&m)) {
+        emission = e->emission;
+        two_sided = e->two_sided;
+        return max_component(e->emission) > 0.f;
+    }
+    return false;
+}
+
+}  // namespace
+
+RenderScene RenderScene::build(const SceneDesc& desc) {
+    RenderScene s;
+    s.background = desc.background;
+    for (const auto& m : desc.materials) s.materials.push_back(m.material);
+    if (s.materials.empty()) s.materials.push_back(Lambertian{});
+
+    // Bake transforms into world-space primitives.
+    for (const auto& o : desc.objects) {
+        const Mat4& x = o.transform;
+        if (auto* sp = std::get_if<SphereShape>(&o.shape)) {
+            float scale = glm::length(Vec3(x[0]));
+            s.spheres.push_back({xform_point(x, sp->center), sp->radius * scale, o.material, -1});
+        } else if (auto* q = std::get_if<QuadShape>(&o.shape)) {
+            s.quads.push_back({xform_point(x, q->origin), xform_vector(x, q->u), xform_vector(x, q->v), o.material, -1});
+        } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
+            s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1), xform_point(x, t->p2), o.material, -1});
+        } else if (auto* m = std::get_if<MeshShape>(&o.shape)) {
+            for (size_t i = 0; i + 2 < m->indices.size(); i += 3) {
+                Triangle tri{xform_point(x, m->positions[m->indices[i]]), xform_point(x, m->positions[m->indices[i + 1]]),
+                             xform_point(x, m->positions[m->indices[i + 2]]), o.material, -1};
+                if (glm::length(tri.cross_normal()) > 0.f) s.triangles.push_back(tri);  // skip degenerate faces
+            }
+        }
+    }
+    NT_CHECK(s.triangles.size() <= PrimRef::kIndexMask && s.quads.size() <= PrimRef::kIndexMask &&
+             s.spheres.size() <= PrimRef::kIndexMask);
+
+    // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
+    std::vector<float> power;
+    auto add_light = [&](PrimRef ref, uint32_t mat, float area, int32_t& light_slot) {
+        Color e;
+        bool two;
+        if (!emissive_material(s.materials[mat], e, two) || !(area > 0.f)) return;
+        light_slot = int32_t(s.lights.size());
+        s.lights.push_back({ref, e, two, area});
+        power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi * (two ? 2.f : 1.f));
+    };
+    for (uint32_t i = 0; i < s.triangles.size(); ++i)
+        add_light(PrimRef::make(PrimKind::Triangle, i), s.triangles[i].material, s.triangles[i].area(), s.triangles[i].light);
+    for (uint32_t i = 0; i < s.quads.size(); ++i)
+        add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(), s.quads[i].light);
+    for (uint32_t i = 0; i < s.spheres.size(); ++i)
+        add_light(PrimRef::make(PrimKind::Sphere, i), s.spheres[i].material, s.spheres[i].area(), s.spheres[i].light);
+    double total = 0;
+    for (float p : power) total += p;
+    s.light_cdf.assign(1, 0.f);
+    double acc = 0;
+    for (size_t i = 0; i < power.size(); ++i) {
+        acc += power[i];
+        s.light_cdf.push_back(i + 1 == power.size() ? 1.f : float(acc / total));
+    }
+
+    // BVH over all primitives.
+    std::vector<PrimRef> refs;
+    refs.reserve(s.primitive_count());
+    for (uint32_t i = 0; i < s.triangles.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Triangle, i));
+    for (uint32_t i = 0; i < s.quads.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Quad, i));
+    for (uint32_t i = 0; i < s.spheres.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Sphere, i));
+    std::vector<Aabb> boxes(refs.size());
+    tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
+        PrimRef r = refs[i];
+        boxes[i] = r.kind() == PrimKind::Triangle ? s.triangles[r.index()].bounds()
+                   : r.kind() == PrimKind::Quad   ? s.quads[r.index()].bounds()
+                                                  : s.spheres[r.index()].bounds();
+    });
+    for (const auto& b : boxes) s.bounds.extend(b);
+    s.bvh = Bvh::build(boxes);
+    s.prims.resize(refs.size());
+    for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
+    return s;
+}
+
+SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
+    SurfacePoint sp;
+    uint32_t i = hit.prim.index();
+    switch (hit.prim.kind()) {
+        case PrimKind::Triangle: {
+            const Triangle& t = triangles[i];
+            sp.p = t.point(hit.u, hit.v);
+            sp.ng = t.normal();
+            sp.material = t.material;
+            sp.light = t.light;
+            break;
+        }
+        case PrimKind::Quad: {
+            const Quad& q = quads[i];
+            sp.p = q.point(hit.u, hit.v);
+            sp.ng = q.normal();
+            sp.material = q.material;
+            sp.light = q.light;
+            break;
+        }
+        case PrimKind::Sphere: {
+            const Sphere& s = spheres[i];
+            sp.p = s.surface_point(ray.at(hit.t));
+            sp.ng = (sp.p - s.center) / s.radius;
+            sp.material = s.material;
+            sp.light = s.light;
+            break;
+        }
+    }
+    sp.ns = sp.ng;
+    return sp;
+}
+
+bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls, Color& le) const {
+    if (lights.empty()) return false;
+    size_t idx = size_t(std::upper_bound(light_cdf.begin() + 1, light_cdf.end(), u_pick) - (light_cdf.begin() + 1));
+    idx = std::min(idx, lights.size() - 1);
+    while (idx > 0 && light_cdf[idx + 1] == light_cdf[idx]) --idx;  // never pick a zero-probability slot
+    const Light& l = lights[idx];
+    float pick = light_cdf[idx + 1] - light_cdf[idx];
+    PrimRef r = l.prim;
+    if (r.kind() == PrimKind::Sphere) {
+        ls = spheres[r.index()].sample(ref, u);
+    } else {
+        if (r.kind() == PrimKind::Triangle) {
+            const Triangle& t = triangles[r.index()];
+            ls.p = t.sample_area(u);
+            ls.n = t.normal();
+        } else {
+            const Quad& q = quads[r.index()];
+            ls.p = q.sample_area(u);
+            ls.n = q.normal();
+        }
+        Vec3 d = ls.p - ref;
+        float dist2 = glm::dot(d, d);
+        ls.dist = std::sqrt(dist2);
+        ls.pdf = 0.f;
+        if (ls.dist > 0.f) {
+            ls.wi = d / ls.dist;
+            float cosl = std::abs(glm::dot(ls.n, ls.wi));
+            ls.pdf = cosl > 0.f ? dist2 / (cosl * l.area) : 0.f;
+        }
+    }
+    if (!(ls.pdf > 0.f) || !std::isfinite(ls.pdf)) return false;
+    ls.pdf *= pick;
+    bool front = glm::dot(ls.n, ls.wi) < 0.f;
+    le = (front || l.two_sided) ? l.emission : Color(0.f);
+    return true;
+}
+
+float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, const Vec3& n) const {
+    const Light& l = lights[size_t(light)];
+    float pick = light_pick_probability(light);
+    if (l.prim.kind() == PrimKind::Sphere) return pick * spheres[l.prim.index()].pdf(ref, p, n);
+    Vec3 d = p - ref;
+    float dist2 = glm::dot(d, d);
+    float cosl = std::abs(glm::dot(n, d)) / std::sqrt(dist2);
+    return cosl > 0.f ? pick * dist2 / (cosl * l.area) : 0.f;
+}
+
+size_t RenderScene::memory_bytes() const {
+    return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) + spheres.size() * sizeof(Sphere) +
+           prims.size() * sizeof(PrimRef) + bvh.memory_bytes() + lights.size() * sizeof(Light);
+}
+
+}  // namespace ntraycer
