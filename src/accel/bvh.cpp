@@ -30,7 +30,7 @@ public:
         size_t n = boxes_.size();
         out_.order.resize(n);
         for (size_t i = 0; i < n; ++i) out_.order[i] = uint32_t(i);
-        out_.nodes.resize(std::max<size_t>(1, 2 * n - 1));
+        out_.nodes.resize(n > 0 ? 2 * n - 1 : 1);
         next_node_.store(1);
         if (n == 0) {
             out_.nodes[0] = BvhNode{Vec3(0.f), 0, Vec3(0.f), 0};

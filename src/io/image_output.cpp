@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
 #include <cmath>
 #include <filesystem>
 
@@ -19,6 +22,32 @@ std::string lower_ext(const std::string& path) {
     std::string e = fs::path(path).extension().string();
     std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     return e;
+}
+
+/// Moves a finished temporary file over the destination (atomic on one file system).
+void commit_file(const fs::path& tmp, const fs::path& dest) {
+    std::error_code ec;
+    fs::rename(tmp, dest, ec);
+    if (ec) {
+        std::error_code ignore;
+        fs::remove(tmp, ignore);
+        throw IoError(dest.string() + ": cannot move the finished image into place: " + ec.message());
+    }
+}
+
+/// Little-endian PFM: "PF", size, scale -1 (little-endian), rows from the bottom.
+void write_pfm(const fs::path& file, const std::vector<float>& rgb, int width, int height) {
+    std::FILE* f = std::fopen(file.c_str(), "wb");
+    if (!f) throw IoError(file.string() + ": cannot create file: " + std::strerror(errno));
+    bool ok = std::fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
+    for (int y = height - 1; y >= 0 && ok; --y)
+        ok = std::fwrite(rgb.data() + size_t(y) * width * 3, sizeof(float), size_t(width) * 3, f) == size_t(width) * 3;
+    ok = std::fclose(f) == 0 && ok;
+    if (!ok) {
+        std::error_code ec;
+        fs::remove(file, ec);
+        throw IoError(file.string() + ": cannot write image");
+    }
 }
 
 }  // namespace
@@ -52,6 +81,14 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     std::string problem = output_problem(path);
     if (!problem.empty()) throw IoError(path + ": " + problem);
     const bool display = is_display_format(path);
+    fs::path final_path(path);
+    fs::path tmp = final_path.parent_path() /
+                   (".ntraycer-tmp-" + std::to_string(getpid()) + "-" + final_path.filename().string());
+    if (lower_ext(path) == ".pfm") {
+        // Debian 12's OpenImageIO (2.4) reads PFM but has no PFM writer, so write it here.
+        write_pfm(tmp, rgb, width, height);
+        return commit_file(tmp, final_path);
+    }
     auto out = OIIO::ImageOutput::create(path);
     if (!out) throw IoError(path + ": no image writer for this format: " + OIIO::geterror());
     OIIO::ImageSpec spec(width, height, 3, display ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
@@ -65,9 +102,6 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     if (display) spec.attribute("oiio:ColorSpace", "sRGB");
     else spec.attribute("oiio:ColorSpace", "Linear");
 
-    fs::path final_path(path);
-    fs::path tmp = final_path.parent_path() /
-                   (".ntraycer-tmp-" + std::to_string(getpid()) + "-" + final_path.filename().string());
     bool ok = out->open(tmp.string(), spec);
     if (ok) {
         if (display) {
@@ -87,12 +121,7 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
         fs::remove(tmp, ec);
         throw IoError(path + ": cannot write image: " + err);
     }
-    std::error_code ec;
-    fs::rename(tmp, final_path, ec);
-    if (ec) {
-        fs::remove(tmp, ec);
-        throw IoError(path + ": cannot move the finished image into place: " + ec.message());
-    }
+    commit_file(tmp, final_path);
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {

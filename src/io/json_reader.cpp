@@ -50,7 +50,9 @@ std::string escape_pointer_token(const std::string& s) {
 /// accepted, so it only needs to find token boundaries.
 class OffsetScanner {
 public:
-    OffsetScanner(const std::string& s, std::unordered_map<std::string, size_t>& out) : s_(s), out_(out) {}
+    OffsetScanner(const std::string& s, std::unordered_map<std::string, size_t>& out,
+                  std::unordered_map<std::string, size_t>& keys)
+        : s_(s), out_(out), keys_(keys) {}
     void run() { value("", 0); }
 
 private:
@@ -84,6 +86,7 @@ private:
                 }
                 ws();
                 ++i_;  // ':'
+                if (depth < 200) keys_.emplace(ptr + "/" + escape_pointer_token(key), ks);
                 value(ptr + "/" + escape_pointer_token(key), depth + 1);
                 ws();
                 if (peek() == ',') { ++i_; continue; }
@@ -109,6 +112,7 @@ private:
     }
     const std::string& s_;
     std::unordered_map<std::string, size_t>& out_;
+    std::unordered_map<std::string, size_t>& keys_;
     size_t i_ = 0;
 };
 
@@ -127,15 +131,26 @@ void line_col(const std::string& text, size_t offset, size_t& line, size_t& col,
 }  // namespace
 
 JsonContext::JsonContext(const std::string& text, std::string file) : text_(text), file_(std::move(file)) {
+    size_t offset = 0;
+    std::string what;
     try {
         root_ = Json::parse(text_);
     } catch (const Json::parse_error& e) {
-        size_t offset = e.byte > 0 ? e.byte - 1 : 0;
-        size_t line, col, ls;
-        line_col(text_, offset, line, col, ls);
-        std::string what = e.what();
+        offset = e.byte > 0 ? e.byte - 1 : 0;
+        what = e.what();
         auto p = what.find(": ", what.find("column"));
         if (p != std::string::npos) what = what.substr(p + 2);
+    } catch (const Json::out_of_range& e) {
+        // Numbers too large for a double: nlohmann names the token but not its place.
+        what = e.what();
+        auto q1 = what.find('\''), q2 = what.rfind('\'');
+        std::string token = q1 != std::string::npos && q2 > q1 ? what.substr(q1 + 1, q2 - q1 - 1) : "";
+        offset = token.empty() ? 0 : std::min(text_.find(token), text_.size());
+        what = "number " + token + " is out of range (larger than any finite double)";
+    }
+    if (!what.empty()) {
+        size_t line, col, ls;
+        line_col(text_, offset, line, col, ls);
         size_t le = text_.find('\n', ls);
         std::string src = text_.substr(ls, (le == std::string::npos ? text_.size() : le) - ls);
         std::ostringstream os;
@@ -144,16 +159,24 @@ JsonContext::JsonContext(const std::string& text, std::string file) : text_(text
            << "  " << std::string(std::to_string(line).size(), ' ') << " | " << std::string(col - 1, ' ') << "^";
         throw SceneError(os.str());
     }
-    OffsetScanner(text_, offsets_).run();
+    OffsetScanner(text_, offsets_, key_offsets_).run();
 }
 
-std::string JsonContext::where(const std::string& pointer) const {
+std::string JsonContext::where(const std::string& pointer, bool at_key) const {
     std::string p = pointer;
     for (;;) {
-        auto it = offsets_.find(p);
-        if (it != offsets_.end()) {
+        const size_t* off = nullptr;
+        if (at_key && p == pointer) {
+            auto k = key_offsets_.find(p);
+            if (k != key_offsets_.end()) off = &k->second;
+        }
+        if (!off) {
+            auto it = offsets_.find(p);
+            if (it != offsets_.end()) off = &it->second;
+        }
+        if (off) {
             size_t line, col, ls;
-            line_col(text_, it->second, line, col, ls);
+            line_col(text_, *off, line, col, ls);
             return file_ + ":" + std::to_string(line) + ":" + std::to_string(col) + ": " +
                    (pointer.empty() ? "/" : pointer);
         }
@@ -163,8 +186,8 @@ std::string JsonContext::where(const std::string& pointer) const {
     return file_ + ": " + (pointer.empty() ? "/" : pointer);
 }
 
-void JsonContext::error(const std::string& pointer, const std::string& what) {
-    errors_.push_back(where(pointer) + ": " + what);
+void JsonContext::error(const std::string& pointer, const std::string& what, bool at_key) {
+    errors_.push_back(where(pointer, at_key) + ": " + what);
 }
 
 void JsonContext::warning(const std::string& pointer, const std::string& what) {
@@ -184,6 +207,7 @@ std::string Range::describe() const {
     os << (integer ? "an integer" : "a number");
     auto num = [](double x) {
         std::ostringstream s;
+        s.precision(12);
         s << x;
         return s.str();
     };
@@ -228,7 +252,9 @@ double read_number(JsonContext& ctx, const Json& v, const std::string& p, double
 
 Vec3 read_vec3(JsonContext& ctx, const Json& v, const std::string& p, Vec3 def, const Range& r) {
     if (!v.is_array() || v.size() != 3) {
-        ctx.error(p, "expected an array of 3 numbers (each " + r.describe() + "), found " + json_kind(v));
+        std::string each = r.describe();
+        ctx.error(p, "expected an array of 3 numbers" + (each == "a number" ? std::string() : " (each " + each + ")") +
+                         ", found " + json_kind(v));
         return def;
     }
     Vec3 out;
@@ -332,7 +358,8 @@ void ObjectReader::finish() {
         std::string hint = closest_match(it.key(), valid);
         ctx.error(ptr(it.key()), "unknown key \"" + it.key() + "\"" +
                                      (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)") +
-                                     "; valid keys here: " + join_quoted(valid));
+                                     "; valid keys here: " + join_quoted(valid),
+                  true);
     }
 }
 

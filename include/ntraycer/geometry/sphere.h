@@ -24,20 +24,24 @@ struct Sphere {
     /// centre to the ray line and the roots with the stable q formula (Haines et al., "Precision
     /// Improvements for Ray/Sphere Intersection", Ray Tracing Gems ch. 7).
     bool intersect(const Ray& ray, Hit& hit) const {
-        Vec3 f = ray.o - center;
-        float a = glm::dot(ray.d, ray.d);
-        float b = glm::dot(f, ray.d);  // half of the usual b
-        Vec3 l = f - (b / a) * ray.d;
-        float disc = radius * radius - glm::dot(l, l);
-        if (disc < 0.f) return false;
-        float c = glm::dot(f, f) - radius * radius;
-        float q = -b - std::copysign(std::sqrt(a * disc), b);
-        float t0 = q != 0.f ? c / q : 0.f;
-        float t1 = q / a;
+        // Double precision: o - c and |f|^2 - r^2 cancel badly in float for large spheres seen
+        // from close by (a planet used as ground).
+        glm::dvec3 f = glm::dvec3(ray.o) - glm::dvec3(center);
+        glm::dvec3 d(ray.d);
+        double a = glm::dot(d, d);
+        double b = glm::dot(f, d);  // half of the usual b
+        glm::dvec3 l = f - (b / a) * d;
+        double r = radius;
+        double disc = r * r - glm::dot(l, l);
+        if (disc < 0.0) return false;
+        double c = glm::dot(f, f) - r * r;
+        double q = -b - std::copysign(std::sqrt(a * disc), b);
+        double t0 = q != 0.0 ? c / q : 0.0;
+        double t1 = q / a;
         if (t0 > t1) std::swap(t0, t1);
-        float t = t0;
+        float t = float(t0);
         if (!(t > ray.tmin && t <= ray.tmax)) {
-            t = t1;
+            t = float(t1);
             if (!(t > ray.tmin && t <= ray.tmax)) return false;
         }
         hit.t = t;
@@ -51,11 +55,12 @@ struct Sphere {
     }
 
     /// 1 - cos(theta_max) of the cone subtended from ref, computed without cancellation;
-    /// negative when ref is inside (or on) the sphere.
+    /// negative when ref is inside or on the sphere (within rounding), where the cone would be a
+    /// hemisphere whose apex lies on the surface; those points use area sampling instead.
     float one_minus_cos_max(const Vec3& ref) const {
         float dc2 = glm::dot(ref - center, ref - center);
         float r2 = radius * radius;
-        if (dc2 <= r2) return -1.f;
+        if (dc2 <= r2 * 1.0001f) return -1.f;
         float sin2 = r2 / dc2;
         if (sin2 < 0.00068523f) return 0.5f * sin2 + 0.125f * sin2 * sin2;
         return 1.f - std::sqrt(1.f - sin2);
@@ -96,6 +101,7 @@ struct Sphere {
         ls.n = n;
         Vec3 d = ls.p - ref;
         ls.dist = glm::length(d);
+        if (!(ls.dist > 0.f)) return ls;
         ls.wi = d / ls.dist;
         ls.pdf = 1.f / (2.f * kPi * omc_max);
         return ls;

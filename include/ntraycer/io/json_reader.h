@@ -28,8 +28,8 @@ public:
     JsonContext(const std::string& text, std::string file);
     /// The parsed document.
     const Json& root() const { return root_; }
-    /// Records a problem at a JSON pointer.
-    void error(const std::string& pointer, const std::string& what);
+    /// Records a problem at a JSON pointer (at its key instead of its value if at_key).
+    void error(const std::string& pointer, const std::string& what, bool at_key = false);
     /// Records a warning at a JSON pointer.
     void warning(const std::string& pointer, const std::string& what);
     /// Throws SceneError listing every recorded error, if any.
@@ -39,13 +39,14 @@ public:
     /// Number of errors so far.
     size_t error_count() const { return errors_.size(); }
     /// "file:line:col: pointer" for a JSON pointer (nearest recorded ancestor if unknown).
-    std::string where(const std::string& pointer) const;
+    std::string where(const std::string& pointer, bool at_key = false) const;
 
 private:
     std::string text_;
     std::string file_;
     Json root_;
     std::unordered_map<std::string, size_t> offsets_;
+    std::unordered_map<std::string, size_t> key_offsets_;
     std::vector<std::string> errors_;
     std::vector<std::string> warnings_;
 };

@@ -1,0 +1,80 @@
+// BVH: closest and any hit agree with brute force on random rays over random scenes.
+#include <doctest/doctest.h>
+
+#include "ntraycer/core/rng.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+
+namespace {
+
+RenderScene random_scene(Rng& rng, int n, bool clustered) {
+    SceneDesc d;
+    d.materials.push_back({"m", "", Lambertian{}});
+    auto rnd = [&] { return rng.next_float(); };
+    for (int i = 0; i < n; ++i) {
+        Vec3 c = clustered ? Vec3(0.5f) + 0.01f * Vec3(rnd(), rnd(), rnd()) : Vec3(rnd(), rnd(), rnd()) * 10.f;
+        float s = 0.05f + rnd() * (clustered ? 0.5f : 1.5f);
+        ObjectDesc o;
+        int kind = int(rng.next_u32() % 3);
+        if (kind == 0) o.shape = SphereShape{c, s * 0.5f};
+        else if (kind == 1) o.shape = QuadShape{c, s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f), s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f)};
+        else o.shape = TriangleShape{c, c + s * Vec3(rnd(), rnd(), rnd() - .5f), c + s * Vec3(rnd() - .5f, rnd(), rnd())};
+        d.objects.push_back(o);
+    }
+    return RenderScene::build(d);
+}
+
+}  // namespace
+
+TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes") {
+    Rng rng(1234);
+    for (int scene_i = 0; scene_i < 6; ++scene_i) {
+        int n = scene_i < 2 ? 1 + scene_i * 5 : 2000 * scene_i;
+        bool clustered = scene_i == 5;
+        RenderScene s = random_scene(rng, n, clustered);
+        CHECK(s.bvh.depth() < Bvh::kStackSize);
+        int mismatches = 0, hits = 0;
+        for (int i = 0; i < 3000; ++i) {
+            Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+            Vec3 target = clustered ? Vec3(0.5f) + 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float())
+                                    : Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
+            Ray ray{o, target - o, 0.f, i % 4 == 0 ? 0.5f : kInfinity};
+            // Brute force over every primitive.
+            Hit best;
+            Ray br = ray;
+            for (uint32_t k = 0; k < s.prims.size(); ++k) {
+                Hit h;
+                if (s.intersect_prim(s.prims[k], br, h)) {
+                    best = h;
+                    best.prim = s.prims[k];
+                    br.tmax = h.t;
+                }
+            }
+            Ray r = ray;
+            Hit h;
+            bool hit = s.intersect(r, h);
+            hits += hit;
+            if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
+            if (s.occluded(ray) != best.prim.valid()) ++mismatches;
+        }
+        INFO("scene " << scene_i << " with " << n << " primitives, " << hits << " hits");
+        CHECK(mismatches == 0);
+        if (n > 100) CHECK(hits > 300);
+    }
+}
+
+TEST_CASE("accel: empty input and all-identical boxes build valid trees") {
+    Bvh empty = Bvh::build({});
+    Ray r{Vec3(0.f), Vec3(1.f, 0.f, 0.f)};
+    CHECK_FALSE(empty.traverse<false>(r, [](uint32_t, uint32_t, Ray&) { return true; }));
+    std::vector<Aabb> same(1000, Aabb{Vec3(0.f), Vec3(1.f)});
+    Bvh b = Bvh::build(same);
+    // Every primitive must be reachable exactly once.
+    std::vector<int> seen(same.size(), 0);
+    for (const auto& n : b.nodes)
+        if (n.count > 0)
+            for (uint32_t i = n.first; i < n.first + n.count; ++i) seen[b.order[i]]++;
+    for (int c : seen) CHECK(c == 1);
+    CHECK(b.depth() < Bvh::kStackSize);
+}

@@ -1,0 +1,129 @@
+// Geometry: hits at known points, no self-intersection after spawning, far and huge spheres,
+// and light sampling densities that integrate to the solid angle.
+#include <doctest/doctest.h>
+
+#include <functional>
+
+#include "ntraycer/core/rng.h"
+#include "ntraycer/core/spawn.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+
+TEST_CASE("geometry: triangle and quad hits at known points and respect the t interval") {
+    Triangle t{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+    Hit h;
+    REQUIRE(t.intersect(Ray{Vec3(0.25f, 0.25f, 1), Vec3(0, 0, -1)}, h));
+    CHECK(h.t == doctest::Approx(1.f));
+    CHECK(t.point(h.u, h.v).x == doctest::Approx(0.25f));
+    CHECK(t.normal() == Vec3(0, 0, 1));
+    CHECK_FALSE(t.intersect(Ray{Vec3(0.75f, 0.75f, 1), Vec3(0, 0, -1)}, h));
+    CHECK_FALSE(t.intersect(Ray{Vec3(0.25f, 0.25f, 1), Vec3(0, 0, -1), 0.f, 0.5f}, h));
+    Quad q{Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 3, 0)};
+    REQUIRE(q.intersect(Ray{Vec3(1.9f, 2.9f, -2), Vec3(0, 0, 1)}, h));
+    CHECK(h.t == doctest::Approx(2.f));
+    CHECK(h.u == doctest::Approx(0.95f));
+    CHECK(h.v == doctest::Approx(2.9f / 3.f));
+    CHECK_FALSE(q.intersect(Ray{Vec3(2.1f, 1, -2), Vec3(0, 0, 1)}, h));
+    CHECK(q.area() == doctest::Approx(6.f));
+}
+
+TEST_CASE("geometry: a 1 mm sphere seen from 10 km and a planet-sized ground sphere") {
+    Sphere tiny{Vec3(1e4f, 0, 0), 1e-3f};
+    Hit h;
+    REQUIRE(tiny.intersect(Ray{Vec3(0.f), Vec3(1, 0, 0)}, h));
+    CHECK(h.t == doctest::Approx(1e4 - 1e-3).epsilon(1e-6));
+    Sphere planet{Vec3(0, -6.371e6f, 0), 6.371e6f};
+    REQUIRE(planet.intersect(Ray{Vec3(0, 2, 0), Vec3(0.3f, -1, 0)}, h));
+    Vec3 p = planet.surface_point(Ray{Vec3(0, 2, 0), Vec3(0.3f, -1, 0)}.at(h.t));
+    CHECK(p.y == doctest::Approx(0.f).epsilon(1e-2));
+    CHECK(h.t == doctest::Approx(2.0).epsilon(1e-3));
+}
+
+TEST_CASE("geometry: rays spawned from a hit point do not hit their own surface") {
+    Rng rng(7);
+    int self_hits = 0;
+    for (float scale : {1e-3f, 1.f, 1e3f, 1e5f}) {
+        Vec3 off(scale * 3.f, -scale * 2.f, scale * 5.f);
+        Triangle t{off + scale * Vec3(0, 0, 0), off + scale * Vec3(1, 0.2f, 0), off + scale * Vec3(0.1f, 1, 0.3f)};
+        Quad q{off, scale * Vec3(1, 0, 0.1f), scale * Vec3(0, 1, -0.2f)};
+        Sphere s{off, scale};
+        for (int i = 0; i < 2000; ++i) {
+            Vec3 o = off + scale * (Vec3(rng.next_float(), rng.next_float(), 2.f + rng.next_float()));
+            Vec2 u(rng.next_float(), rng.next_float());
+            Vec3 dir = sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+            // Triangle
+            Vec3 pt = t.sample_area(u);
+            Hit h;
+            if (t.intersect(spawn_ray(pt, t.normal(), dir), h)) ++self_hits;
+            // Quad
+            Vec3 pq = q.sample_area(u);
+            if (q.intersect(spawn_ray(pq, q.normal(), dir), h)) ++self_hits;
+            // Sphere, leaving outward: no hit at all.
+            Vec3 n = sample_uniform_sphere(u);
+            Vec3 ps = s.surface_point(s.center + s.radius * n);
+            Vec3 out = glm::dot(dir, n) > 0 ? dir : -dir;
+            if (s.intersect(spawn_ray(ps, n, out), h)) ++self_hits;
+            // Sphere, entering: the hit is the far side, a chord away, never the start point.
+            if (s.intersect(spawn_ray(ps, n, -out), h)) {
+                float chord = 2.f * s.radius * std::abs(glm::dot(out, n));
+                if (h.t < 0.5f * chord) ++self_hits;
+            }
+            (void)o;
+        }
+    }
+    CHECK(self_hits == 0);
+}
+
+static void check_solid_angle(const char* what, double expected, const std::function<float(Rng&)>& inv_pdf_sample) {
+    Rng rng(99);
+    const int n = 200000;
+    double sum = 0, sum2 = 0;
+    for (int i = 0; i < n; ++i) {
+        double v = inv_pdf_sample(rng);
+        sum += v;
+        sum2 += v * v;
+    }
+    double mean = sum / n, se = std::sqrt(std::max(0.0, sum2 / n - mean * mean) / n);
+    INFO(what << ": E[1/pdf] = " << mean << " +- " << se << ", expected " << expected);
+    CHECK(std::abs(mean - expected) < 4.5 * se + 1e-6 * expected);  // 4.5 sigma: p < 1e-5
+}
+
+TEST_CASE("geometry: light sampling densities integrate to the subtended solid angle") {
+    // Quad of side a seen on-axis from distance d: solid angle 4 asin(a^2 / (a^2 + 4 d^2)).
+    const float a = 2.f, dist = 1.5f;
+    Quad q{Vec3(-1, -1, 0), Vec3(2, 0, 0), Vec3(0, 2, 0)};
+    Vec3 ref(0, 0, dist);
+    check_solid_angle("quad", 4.0 * std::asin(a * a / (a * a + 4.0 * dist * dist)), [&](Rng& rng) {
+        Vec3 p = q.sample_area(Vec2(rng.next_float(), rng.next_float()));
+        Vec3 d = p - ref;
+        float cosl = std::abs(glm::dot(glm::normalize(d), q.normal()));
+        return cosl / (glm::dot(d, d) * (1.f / q.area()));
+    });
+    // Sphere from outside: cone sampling; every sample lies on the sphere and pdf() agrees.
+    Sphere s{Vec3(0, 0, 0), 1.f};
+    Vec3 out(0, 0, 3);
+    double cos_max = std::sqrt(1.0 - 1.0 / 9.0);
+    int off_surface = 0, pdf_mismatch = 0;
+    check_solid_angle("sphere outside", 2 * M_PI * (1 - cos_max), [&](Rng& rng) {
+        LightSample ls = s.sample(out, Vec2(rng.next_float(), rng.next_float()));
+        if (std::abs(glm::length(ls.p) - 1.f) > 1e-4f) ++off_surface;
+        if (std::abs(s.pdf(out, ls.p, ls.n) - ls.pdf) > 1e-4f * ls.pdf) ++pdf_mismatch;
+        return 1.f / ls.pdf;
+    });
+    CHECK(off_surface == 0);
+    CHECK(pdf_mismatch == 0);
+    // Sphere from inside: area sampling converted to solid angle covers all 4 pi.
+    Vec3 in(0.3f, -0.2f, 0.1f);
+    check_solid_angle("sphere inside", 4 * M_PI, [&](Rng& rng) {
+        LightSample ls = s.sample(in, Vec2(rng.next_float(), rng.next_float()));
+        return ls.pdf > 0 ? 1.f / ls.pdf : 0.f;
+    });
+    // A tiny, far sphere: the small-cone branch stays accurate.
+    Sphere far{Vec3(0, 0, 0), 1e-3f};
+    Vec3 ref_far(0, 0, 100);
+    double sin2 = 1e-6 / 1e4;
+    check_solid_angle("tiny far sphere", 2 * M_PI * (1 - std::sqrt(1 - sin2)), [&](Rng& rng) {
+        return 1.f / far.sample(ref_far, Vec2(rng.next_float(), rng.next_float())).pdf;
+    });
+}

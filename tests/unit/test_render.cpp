@@ -1,0 +1,93 @@
+// Integrator: the furnace test, thread-count determinism, and agreement of the three
+// strategies on the contract scene, each with stated confidence.
+#include <doctest/doctest.h>
+
+#include "ntraycer/render/renderer.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+
+namespace {
+
+Film render_desc(const SceneDesc& d, RenderOptions opt) {
+    RenderScene s = RenderScene::build(d);
+    Camera cam(d.camera, opt.width, opt.height);
+    RenderStats st;
+    return render(s, cam, opt, st);
+}
+
+}  // namespace
+
+TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel sees E/(1-a)") {
+    // Closed sphere, diffuse albedo a = 0.5, emission E = 1 on both sides: L = E / (1 - a) = 2.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90 },
+      "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
+        "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
+    for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
+        RenderOptions opt{.width = 8, .height = 8, .spp = 512, .max_depth = 200, .seed = 3, .integrator = mode, .threads = 0};
+        Film f = render_desc(d, opt);
+        int outside = 0;
+        double worst = 0;
+        for (int y = 0; y < 8; ++y)
+            for (int x = 0; x < 8; ++x) {
+                double m = f.mean(x, y).x, se = std::sqrt(f.variance_of_mean(x, y, 0));
+                // 5 sigma per pixel: with 64 pixels x 3 strategies, family-wise p < 1e-4.
+                if (std::abs(m - 2.0) > 5 * se + 1e-6) ++outside;
+                worst = std::max(worst, std::abs(m - 2.0));
+            }
+        INFO(std::string(integrator_name(mode)) << ": largest deviation " << worst);
+        CHECK(outside == 0);
+        CHECK(worst < 0.2);
+    }
+}
+
+TEST_CASE("render: the image is bit-identical for 1 and 2 threads and changes with the seed") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
+    RenderOptions opt{.width = 40, .height = 32, .spp = 8, .max_depth = 8, .seed = 5, .integrator = Integrator::Mis, .threads = 1};
+    std::vector<float> one = render_desc(d, opt).pixels();
+    opt.threads = 2;
+    std::vector<float> two = render_desc(d, opt).pixels();
+    CHECK(one == two);
+    opt.seed = 6;
+    CHECK(render_desc(d, opt).pixels() != two);
+}
+
+TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract scene") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
+    const int w = 24, h = 24;
+    struct Est {
+        double mean[3], var[3];
+    };
+    std::vector<Est> est;
+    for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
+        RenderOptions opt{.width = w, .height = h, .spp = 1024, .max_depth = 16, .seed = 11, .integrator = mode, .threads = 0};
+        Film f = render_desc(d, opt);
+        Est e{};
+        for (int c = 0; c < 3; ++c) {
+            double s = 0, v = 0;
+            for (int y = 0; y < h; ++y)
+                for (int x = 0; x < w; ++x) {
+                    s += f.mean(x, y)[c];
+                    v += f.variance_of_mean(x, y, c);
+                }
+            e.mean[c] = s / (w * h);
+            e.var[c] = v / (double(w * h) * (w * h));
+        }
+        est.push_back(e);
+    }
+    // 9 comparisons at 4.5 sigma: family-wise false-failure probability < 1e-4.
+    const char* names[] = {"bsdf", "nee", "mis"};
+    for (int a = 0; a < 3; ++a)
+        for (int b = a + 1; b < 3; ++b)
+            for (int c = 0; c < 3; ++c) {
+                double diff = est[a].mean[c] - est[b].mean[c];
+                double se = std::sqrt(est[a].var[c] + est[b].var[c]);
+                INFO(names[a] << " vs " << names[b] << " channel " << c << ": " << est[a].mean[c] << " vs "
+                              << est[b].mean[c] << " (se " << se << ")");
+                CHECK(std::abs(diff) < 4.5 * se);
+                CHECK(se < 0.02 * est[a].mean[c]);  // the test has the power to see a 10% error
+            }
+    // MIS should never be noisier than both of the single strategies.
+    CHECK(est[2].var[1] <= std::max(est[0].var[1], est[1].var[1]));
+}

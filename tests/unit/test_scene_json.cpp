@@ -1,0 +1,120 @@
+// Scene parsing: the contract scene, every tests/data/bad file, transforms and references.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/json_reader.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+namespace fs = std::filesystem;
+
+TEST_CASE("scene_json: the contract scene parses with the values written in it") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
+    CHECK(d.render.width == 512);
+    CHECK(d.render.height == 512);
+    CHECK(d.render.spp == 64);
+    CHECK(d.render.max_depth == 16);
+    CHECK(d.render.seed == 7);
+    CHECK(d.render.integrator == Integrator::Mis);
+    CHECK(d.camera.fov == doctest::Approx(40));
+    CHECK(d.objects.size() == 9);
+    CHECK(d.materials.size() == 6);
+    auto find = [&](const std::string& name) -> const Material& {
+        for (const auto& m : d.materials)
+            if (m.name == name) return m.material;
+        FAIL("no material " << name);
+        return d.materials[0].material;
+    };
+    CHECK(std::get<Emissive>(find("light")).emission == Color(15.f));
+    CHECK(std::get<Metal>(find("steel")).fuzz == doctest::Approx(0.05));
+    CHECK(std::get<Dielectric>(find("glass")).ior == doctest::Approx(1.5));
+    RenderScene s = RenderScene::build(d);
+    CHECK(s.quads.size() == 6);
+    CHECK(s.spheres.size() == 2);
+    CHECK(s.triangles.size() == 1);
+    REQUIRE(s.lights.size() == 1);
+    CHECK(s.lights[0].area == doctest::Approx(130.0 * 105.0));
+}
+
+TEST_CASE("scene_json: every tests/data/bad file fails with its expected message") {
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(nt_test::src_path("tests/data/bad"))) {
+        if (e.path().extension() != ".json") continue;
+        ++files;
+        fs::path expect = e.path();
+        expect.replace_extension(".expect");
+        REQUIRE_MESSAGE(fs::exists(expect), "missing " << expect);
+        std::string msg;
+        try {
+            load_scene_file(e.path().string());
+        } catch (const SceneError& err) {
+            msg = err.what();
+        }
+        INFO("file: " << e.path().filename().string() << "\nmessage:\n" << msg);
+        REQUIRE_FALSE(msg.empty());
+        CHECK(msg.find(e.path().filename().string()) != std::string::npos);
+        std::ifstream in(expect);
+        std::string line;
+        while (std::getline(in, line)) {
+            if (line.empty()) continue;
+            CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
+        }
+    }
+    CHECK(files >= 20);
+}
+
+TEST_CASE("scene_json: a missing file is a SceneError naming it") {
+    CHECK_THROWS_WITH_AS(load_scene_file("no/such/scene.json"), doctest::Contains("no/such/scene.json: cannot open"),
+                         SceneError);
+}
+
+static const char* kHead = R"({ "version": 1, "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0] },
+  "materials": { "w": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } }, "objects": [ )";
+
+TEST_CASE("scene_json: transforms compose scale, then rotate X/Y/Z, then translate") {
+    SceneDesc d = nt_test::scene_from(std::string(kHead) +
+                                      R"({ "type": "triangle", "vertices": [[1,0,0],[0,1,0],[0,0,1]], "material": "w",
+        "transform": { "scale": 2, "rotate": [0, 0, 90], "translate": [10, 0, 0] } } ] })");
+    RenderScene s = RenderScene::build(d);
+    REQUIRE(s.triangles.size() == 1);
+    // (1,0,0) -> scale 2 -> (2,0,0) -> rotZ 90 -> (0,2,0) -> +10x -> (10,2,0)
+    CHECK(s.triangles[0].p0.x == doctest::Approx(10.f));
+    CHECK(s.triangles[0].p0.y == doctest::Approx(2.f));
+    CHECK(s.triangles[0].p0.z == doctest::Approx(0.f).epsilon(1e-5));
+}
+
+TEST_CASE("scene_json: a row-major matrix transform moves spheres and scales their radius") {
+    SceneDesc d = nt_test::scene_from(std::string(kHead) +
+                                      R"({ "type": "sphere", "center": [0,0,0], "radius": 1, "material": "w",
+        "transform": { "matrix": [3,0,0,1, 0,3,0,2, 0,0,3,3, 0,0,0,1] } } ] })");
+    RenderScene s = RenderScene::build(d);
+    REQUIRE(s.spheres.size() == 1);
+    CHECK(s.spheres[0].center == Vec3(1, 2, 3));
+    CHECK(s.spheres[0].radius == doctest::Approx(3.f));
+}
+
+TEST_CASE("scene_json: inline materials, meshes, gradient background and thin lens") {
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "thin_lens", "position": [0, 0, 5], "look_at": [0, 0, 0], "aperture": 0.1, "focus_distance": 5 },
+      "background": { "type": "gradient", "horizon": [1, 1, 1], "zenith": [0.2, 0.4, 1] },
+      "objects": [ { "type": "mesh", "positions": [[0,0,0],[1,0,0],[1,1,0],[0,1,0]], "indices": [0,1,2, 0,2,3],
+                     "material": { "type": "emissive", "emission": [2, 2, 2], "two_sided": true } } ] })");
+    CHECK(d.camera.thin_lens);
+    CHECK(d.camera.aperture == doctest::Approx(0.1));
+    CHECK(d.background.gradient);
+    REQUIRE(d.materials.size() == 1);
+    RenderScene s = RenderScene::build(d);
+    CHECK(s.triangles.size() == 2);
+    CHECK(s.lights.size() == 2);
+    CHECK(s.background_radiance(Vec3(0, 1, 0)) == Vec3(0.2f, 0.4f, 1.f));
+    CHECK(s.background_radiance(Vec3(1, -1, 0)) == Vec3(1.f));
+}
+
+TEST_CASE("scene_json: did-you-mean suggests only plausible keys") {
+    CHECK(closest_match("radus", {"radius", "center"}) == "radius");
+    CHECK(closest_match("xyzzy", {"radius", "center"}).empty());
+    CHECK(edit_distance("kitten", "sitting") == 3);
+}

@@ -1,0 +1,53 @@
+#pragma once
+// Shared helpers for the unit tests: statistics and small scene builders.
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "ntraycer/io/scene_json.h"
+#include "ntraycer/scene/render_scene.h"
+
+namespace nt_test {
+
+/// Path of a file in the source tree.
+inline std::string src_path(const std::string& rel) { return std::string(NT_SOURCE_DIR) + "/" + rel; }
+
+/// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes: series / continued fraction).
+inline double gamma_q(double a, double x) {
+    if (x <= 0) return 1.0;
+    double gln = std::lgamma(a);
+    if (x < a + 1) {
+        double ap = a, sum = 1.0 / a, del = sum;
+        for (int n = 0; n < 1000; ++n) {
+            ap += 1;
+            del *= x / ap;
+            sum += del;
+            if (std::abs(del) < std::abs(sum) * 1e-15) break;
+        }
+        return 1.0 - sum * std::exp(-x + a * std::log(x) - gln);
+    }
+    double b = x + 1 - a, c = 1e300, d = 1 / b, h = d;
+    for (int i = 1; i < 1000; ++i) {
+        double an = -i * (i - a);
+        b += 2;
+        d = an * d + b;
+        if (std::abs(d) < 1e-300) d = 1e-300;
+        c = b + an / c;
+        if (std::abs(c) < 1e-300) c = 1e-300;
+        d = 1 / d;
+        double del = d * c;
+        h *= del;
+        if (std::abs(del - 1) < 1e-15) break;
+    }
+    return std::exp(-x + a * std::log(x) - gln) * h;
+}
+
+/// p-value of a chi-square statistic with `dof` degrees of freedom.
+inline double chi2_pvalue(double chi2, int dof) { return gamma_q(0.5 * dof, 0.5 * chi2); }
+
+/// Scene description from JSON text.
+inline ntraycer::SceneDesc scene_from(const std::string& json) { return ntraycer::parse_scene(json, "<test>"); }
+
+}  // namespace nt_test
