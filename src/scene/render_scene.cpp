@@ -101,6 +101,7 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
         case PrimKind::Triangle: {
             const Triangle& t = triangles[i];
             sp.p = t.point(hit.u, hit.v);
+            sp.err = t.point_error(hit.u, hit.v);
             sp.ng = t.normal();
             sp.material = t.material;
             sp.light = t.light;
@@ -109,6 +110,7 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
         case PrimKind::Quad: {
             const Quad& q = quads[i];
             sp.p = q.point(hit.u, hit.v);
+            sp.err = q.point_error(hit.u, hit.v);
             sp.ng = q.normal();
             sp.material = q.material;
             sp.light = q.light;
@@ -117,6 +119,7 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
         case PrimKind::Sphere: {
             const Sphere& s = spheres[i];
             sp.p = s.surface_point(ray.at(hit.t));
+            sp.err = s.point_error(sp.p);
             sp.ng = (sp.p - s.center) / s.radius;
             sp.material = s.material;
             sp.light = s.light;
@@ -140,11 +143,11 @@ bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSampl
     } else {
         if (r.kind() == PrimKind::Triangle) {
             const Triangle& t = triangles[r.index()];
-            ls.p = t.sample_area(u);
+            ls.p = t.sample_area(u, &ls.err);
             ls.n = t.normal();
         } else {
             const Quad& q = quads[r.index()];
-            ls.p = q.sample_area(u);
+            ls.p = q.sample_area(u, &ls.err);
             ls.n = q.normal();
         }
         Vec3 d = ls.p - ref;

@@ -4,6 +4,7 @@
 
 #include <functional>
 
+#include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/spawn.h"
 #include "test_util.h"
@@ -53,23 +54,48 @@ TEST_CASE("geometry: rays spawned from a hit point do not hit their own surface"
             Vec2 u(rng.next_float(), rng.next_float());
             Vec3 dir = sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
             // Triangle
-            Vec3 pt = t.sample_area(u);
+            Vec3 et, eq;
+            Vec3 pt = t.sample_area(u, &et);
             Hit h;
-            if (t.intersect(spawn_ray(pt, t.normal(), dir), h)) ++self_hits;
+            if (t.intersect(spawn_ray(pt, et, t.normal(), dir), h)) ++self_hits;
             // Quad
-            Vec3 pq = q.sample_area(u);
-            if (q.intersect(spawn_ray(pq, q.normal(), dir), h)) ++self_hits;
+            Vec3 pq = q.sample_area(u, &eq);
+            if (q.intersect(spawn_ray(pq, eq, q.normal(), dir), h)) ++self_hits;
             // Sphere, leaving outward: no hit at all.
             Vec3 n = sample_uniform_sphere(u);
             Vec3 ps = s.surface_point(s.center + s.radius * n);
             Vec3 out = glm::dot(dir, n) > 0 ? dir : -dir;
-            if (s.intersect(spawn_ray(ps, n, out), h)) ++self_hits;
+            Vec3 es = s.point_error(ps);
+            if (s.intersect(spawn_ray(ps, es, n, out), h)) ++self_hits;
             // Sphere, entering: the hit is the far side, a chord away, never the start point.
-            if (s.intersect(spawn_ray(ps, n, -out), h)) {
+            if (s.intersect(spawn_ray(ps, es, n, -out), h)) {
                 float chord = 2.f * s.radius * std::abs(glm::dot(out, n));
                 if (h.t < 0.5f * chord) ++self_hits;
             }
             (void)o;
+        }
+    }
+    CHECK(self_hits == 0);
+}
+
+TEST_CASE("geometry: no acne on ground spheres whose centre is far from the shading point") {
+    // The "Ray Tracing in One Weekend" ground (r = 1000 at y = -1000) and a planet: points near
+    // the top have small coordinates but carry the rounding error of the centre's magnitude.
+    Rng rng(3);
+    int self_hits = 0;
+    for (float r : {1000.f, 6.371e6f}) {
+        Sphere s{Vec3(0.f, -r, 0.f), r};
+        for (int i = 0; i < 20000; ++i) {
+            Vec3 o(20.f * rng.next_float() - 10.f, 1.f + rng.next_float(), 20.f * rng.next_float() - 10.f);
+            Vec3 target(20.f * rng.next_float() - 10.f, 0.f, 20.f * rng.next_float() - 10.f);
+            Ray ray{o, target - o};
+            Hit h;
+            if (!s.intersect(ray, h)) continue;
+            Vec3 p = s.surface_point(ray.at(h.t));
+            Vec3 n = glm::normalize(p - s.center);
+            Vec3 dir = sample_cosine_hemisphere(Vec2(rng.next_float(), rng.next_float()));
+            Vec3 w = Frame::from_z(n).to_world(dir);
+            if (s.intersect(spawn_ray(p, s.point_error(p), n, w), h)) ++self_hits;
         }
     }
     CHECK(self_hits == 0);

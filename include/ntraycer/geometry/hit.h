@@ -33,6 +33,7 @@ struct Hit {
 /// Full description of a hit surface point, computed once after the closest hit.
 struct SurfacePoint {
     Vec3 p;         ///< position
+    Vec3 err{0.f};  ///< per-axis absolute error bound of p
     Vec3 ng;        ///< unit geometric normal (the primitive's front side)
     Vec3 ns;        ///< unit shading normal, same hemisphere as ng
     uint32_t material = 0;  ///< index into the material table
@@ -42,6 +43,7 @@ struct SurfacePoint {
 /// A point sampled on a light, seen from a reference point.
 struct LightSample {
     Vec3 p;             ///< point on the light
+    Vec3 err{0.f};      ///< per-axis absolute error bound of p
     Vec3 n;             ///< unit geometric normal there
     Vec3 wi;            ///< unit direction from the reference point to p
     float dist = 0.f;   ///< distance from the reference point to p

@@ -1,6 +1,7 @@
 #pragma once
 /// Quad (parallelogram origin + s*u + t*v, s,t in [0,1]): intersection, surface point, sampling.
 #include "ntraycer/core/ray.h"
+#include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/hit.h"
 
 namespace ntraycer {
@@ -47,8 +48,15 @@ struct Quad {
     }
     /// Position at (s, t).
     Vec3 point(float s, float t) const { return origin + s * u + t * v; }
-    /// Uniformly distributed point; pdf per area = 1/area.
-    Vec3 sample_area(Vec2 s) const { return point(s.x, s.y); }
+    /// Error bound of point(s, t).
+    Vec3 point_error(float s, float t) const {
+        return gamma_bound(5) * (glm::abs(origin) + glm::abs(s * u) + glm::abs(t * v));
+    }
+    /// Uniformly distributed point (and its error bound); pdf per area = 1/area.
+    Vec3 sample_area(Vec2 s, Vec3* err = nullptr) const {
+        if (err) *err = point_error(s.x, s.y);
+        return point(s.x, s.y);
+    }
 };
 
 }  // namespace ntraycer

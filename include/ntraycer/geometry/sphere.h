@@ -4,6 +4,7 @@
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/sampling.h"
+#include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/hit.h"
 
 namespace ntraycer {
@@ -47,6 +48,11 @@ struct Sphere {
         hit.t = t;
         return true;
     }
+    /// Error bound of a point produced by surface_point() or sample(): the re-projection is
+    /// accurate to a few ULPs of the radius, plus the rounding of adding the centre.
+    Vec3 point_error(const Vec3& p) const {
+        return gamma_bound(6) * (glm::abs(center) + glm::abs(p - center)) + gamma_bound(2) * glm::abs(p);
+    }
     /// Hit position re-projected onto the surface (removes most of the error in o + t*d).
     Vec3 surface_point(const Vec3& p_approx) const {
         Vec3 d = p_approx - center;
@@ -74,6 +80,7 @@ struct Sphere {
             // Inside: uniform on the whole surface, converted to solid angle.
             Vec3 n = sample_uniform_sphere(u);
             ls.p = center + radius * n;
+            ls.err = point_error(ls.p);
             ls.n = n;
             Vec3 d = ls.p - ref;
             ls.dist = glm::length(d);
@@ -98,6 +105,7 @@ struct Sphere {
         Frame fr = Frame::from_z(wc);
         Vec3 n = -fr.to_world(Vec3(sin_alpha * std::cos(phi), sin_alpha * std::sin(phi), cos_alpha));
         ls.p = center + radius * n;
+        ls.err = point_error(ls.p);
         ls.n = n;
         Vec3 d = ls.p - ref;
         ls.dist = glm::length(d);

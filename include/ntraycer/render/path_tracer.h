@@ -71,7 +71,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
                 Color f = eval(mat, wo, wi);
                 if (!is_black(f)) {
                     ++st.rays;
-                    if (!scene.occluded(spawn_segment(sp.p, sp.ng, ls.p, ls.n))) {
+                    if (!scene.occluded(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                         float w = 1.f;
                         if constexpr (Mode == Integrator::Mis) w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
                         L += beta * f * le * (w / ls.pdf);
@@ -90,7 +90,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
         specular = bs.delta;
         prev_pdf = bs.pdf;
         prev_p = sp.p;
-        ray = spawn_ray(sp.p, sp.ng, frame.to_world(bs.wi));
+        ray = spawn_ray(sp.p, sp.err, sp.ng, frame.to_world(bs.wi));
 
         // Russian roulette (unbiased: survivors are reweighted by 1/q).
         if (depth >= kRouletteDepth) {
