@@ -1,1 +1,177 @@
-int main(){return 0;}
+// ntraycer_bench: traces rays against a triangle mesh with the project's BVH and prints build
+// time and Mrays/s (closest hit and any hit, 1 thread and all threads). Inputs in the NTMESH1 /
+// NTRAYS1 formats, or a procedural mesh and ray set; per-ray results in NTHITS1 for comparison
+// with other tracers, ray by ray.
+#include <CLI/CLI.hpp>
+#include <tbb/info.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+
+#include "ntformats.h"
+#include "ntraycer/accel/bvh.h"
+#include "ntraycer/core/rng.h"
+#include "ntraycer/geometry/triangle.h"
+
+using namespace ntraycer;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// A bumpy sphere: a UV grid of about n triangles with a smooth radial displacement.
+ntbench::Mesh procedural_mesh(uint64_t n) {
+    int nu = std::max(4, int(std::sqrt(double(n) / 2.0) * 1.4142)), nv = std::max(3, int(double(n) / (2.0 * nu)));
+    ntbench::Mesh m;
+    for (int j = 0; j <= nv; ++j)
+        for (int i = 0; i <= nu; ++i) {
+            double th = M_PI * j / nv, ph = 2 * M_PI * i / nu;
+            double r = 1.0 + 0.08 * std::sin(7 * th) * std::cos(9 * ph) + 0.03 * std::sin(31 * ph + 5 * th);
+            m.positions.push_back({float(r * std::sin(th) * std::cos(ph)), float(r * std::cos(th)), float(r * std::sin(th) * std::sin(ph))});
+        }
+    auto id = [&](int i, int j) { return uint32_t(j * (nu + 1) + i); };
+    for (int j = 0; j < nv; ++j)
+        for (int i = 0; i < nu; ++i) {
+            m.triangles.push_back({id(i, j), id(i, j + 1), id(i + 1, j + 1)});
+            m.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i + 1, j)});
+        }
+    return m;
+}
+
+// Rays from a shell around the mesh: 3/4 aimed inside the unit ball, 1/4 random directions;
+// every 8th ray has a short tfar so interval handling is exercised.
+std::vector<ntbench::RayRec> procedural_rays(uint64_t n, uint64_t seed) {
+    Rng rng(seed);
+    std::vector<ntbench::RayRec> rays(n);
+    auto unit = [&] {
+        float z = 1 - 2 * rng.next_float(), r = std::sqrt(std::max(0.f, 1 - z * z)), p = 2 * kPi * rng.next_float();
+        return Vec3(r * std::cos(p), r * std::sin(p), z);
+    };
+    for (uint64_t i = 0; i < n; ++i) {
+        Vec3 o = 3.f * unit();
+        Vec3 d = (i % 4 != 3) ? (0.8f * rng.next_float() * unit() - o) : unit();
+        float tfar = (i % 8 == 5) ? 0.5f : kInfinity;
+        rays[i] = {{o.x, o.y, o.z}, {d.x, d.y, d.z}, 0.f, tfar};
+    }
+    return rays;
+}
+
+struct Tracer {
+    std::vector<Triangle> tris;  // in BVH leaf order
+    std::vector<uint32_t> ids;   // leaf slot -> original primID
+    Bvh bvh;
+
+    static Ray to_ray(const ntbench::RayRec& r) {
+        // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax].
+        return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]), std::nextafter(r.tnear, -kInfinity), r.tfar};
+    }
+    void closest(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
+        Ray ray = to_ray(rec);
+        Hit h;
+        uint32_t slot = 0xFFFFFFFFu;
+        bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+            bool any = false;
+            for (uint32_t i = b; i < e; ++i)
+                if (tris[i].intersect(r, h)) {
+                    r.tmax = h.t;
+                    slot = i;
+                    any = true;
+                }
+            return any;
+        });
+        out.flags = (out.flags & ~1u) | (hit ? 1u : 0u);
+        out.t = hit ? h.t : kInfinity;
+        out.prim = hit ? ids[slot] : 0xFFFFFFFFu;
+    }
+    void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
+        Ray ray = to_ray(rec);
+        Hit h;
+        bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+            for (uint32_t i = b; i < e; ++i)
+                if (tris[i].intersect(r, h)) return true;
+            return false;
+        });
+        out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
+    }
+};
+
+template <typename F>
+double timed(int threads, size_t n, F&& f) {
+    auto t0 = Clock::now();
+    tbb::task_arena(threads).execute([&] {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i != r.end(); ++i) f(i);
+        });
+    });
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    CLI::App app{"ntraycer_bench: BVH build and traversal speed on a triangle mesh"};
+    std::string mesh_path, rays_path, out_path, save_mesh, save_rays;
+    uint64_t ntri = 1000000, nrays = 1000000, seed = 1;
+    int threads = tbb::info::default_concurrency();
+    app.add_option("--mesh", mesh_path, "NTMESH1 input (default: procedural bumpy sphere)");
+    app.add_option("--rays", rays_path, "NTRAYS1 input (default: procedural rays)");
+    app.add_option("--out", out_path, "Write per-ray results as NTHITS1");
+    app.add_option("--triangles", ntri, "Procedural mesh size")->check(CLI::Range(uint64_t(2), uint64_t(1) << 28));
+    app.add_option("--ray-count", nrays, "Procedural ray count")->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
+    app.add_option("--seed", seed, "Procedural ray seed");
+    app.add_option("--threads", threads, "Threads for the parallel runs")->check(CLI::Range(1, 4096));
+    app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
+    app.add_option("--save-rays", save_rays, "Also write the rays used as NTRAYS1");
+    CLI11_PARSE(app, argc, argv);
+    try {
+        ntbench::Mesh mesh = mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
+        std::vector<ntbench::RayRec> rays = rays_path.empty() ? procedural_rays(nrays, seed) : ntbench::read_rays(rays_path);
+        if (!save_mesh.empty()) ntbench::write_mesh(save_mesh, mesh);
+        if (!save_rays.empty()) ntbench::write_rays(save_rays, rays);
+        std::printf("mesh: %zu vertices, %zu triangles; rays: %zu\n", mesh.positions.size(), mesh.triangles.size(), rays.size());
+
+        // Build (timed on all threads): boxes -> BVH -> triangles permuted into leaf order.
+        Tracer tr;
+        std::vector<Triangle> tris(mesh.triangles.size());
+        auto P = [&](uint32_t k) { auto& p = mesh.positions[k]; return Vec3(p[0], p[1], p[2]); };
+        auto t0 = Clock::now();
+        tbb::task_arena(threads).execute([&] {
+            std::vector<Aabb> boxes(tris.size());
+            tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) {
+                auto& t = mesh.triangles[i];
+                tris[i] = Triangle{P(t[0]), P(t[1]), P(t[2])};
+                boxes[i] = tris[i].bounds();
+            });
+            tr.bvh = Bvh::build(boxes);
+        });
+        tr.tris.resize(tris.size());
+        tr.ids = tr.bvh.order;
+        for (size_t i = 0; i < tris.size(); ++i) tr.tris[i] = tris[tr.bvh.order[i]];
+        double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+        std::printf("bvh build: %.1f ms on %d threads (%zu nodes, depth %d, %.1f MiB)\n", build_ms, threads,
+                    tr.bvh.nodes.size(), tr.bvh.depth(), double(tr.bvh.memory_bytes()) / (1 << 20));
+
+        std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
+        const double mr = double(rays.size()) / 1e6;
+        for (int th : {1, threads}) {
+            double tc = timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); });
+            double ta = timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); });
+            std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s\n", th, mr / tc, mr / ta);
+            if (th == threads) break;
+        }
+        size_t nhit = 0, inconsistent = 0;
+        for (const auto& h : hits) {
+            nhit += h.flags & 1u;
+            inconsistent += ((h.flags & 1u) != 0) != ((h.flags & 2u) != 0);
+        }
+        std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit, rays.size(),
+                    100.0 * double(nhit) / double(rays.size()), inconsistent);
+        if (!out_path.empty()) ntbench::write_hits(out_path, hits);
+        return inconsistent == 0 ? 0 : 1;
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "ntraycer_bench: error: %s\n", e.what());
+        return 1;
+    }
+}

@@ -29,27 +29,21 @@ struct BvhBuildOptions {
 
 /// Precomputed per-ray data for box tests.
 struct RayBoxData {
-    Vec3 o, inv_d;
-    int neg[3];
-    explicit RayBoxData(const Ray& r) : o(r.o), inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z) {
-        for (int i = 0; i < 3; ++i) neg[i] = inv_d[i] < 0.f;
-    }
+    Vec3 inv_d;   ///< 1 / direction (inf for zero components)
+    Vec3 o_inv;   ///< origin * inv_d, so each slab distance is one multiply-subtract
+    explicit RayBoxData(const Ray& r) : inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), o_inv(r.o * inv_d) {}
 };
 
 /// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss. The far
 /// distance is widened by 2 gamma(3) so rounding never drops a hit (Ize 2013).
-inline float intersect_node(const BvhNode& n, const RayBoxData& r, float tmin, float tmax) {
-    const float lo[3] = {n.lo.x, n.lo.y, n.lo.z};
-    const float hi[3] = {n.hi.x, n.hi.y, n.hi.z};
-    float t0 = tmin, t1 = tmax;
-    for (int a = 0; a < 3; ++a) {
-        float tn = ((r.neg[a] ? hi[a] : lo[a]) - r.o[a]) * r.inv_d[a];
-        float tf = ((r.neg[a] ? lo[a] : hi[a]) - r.o[a]) * r.inv_d[a];
-        tf *= 1.00000024f;
-        t0 = tn > t0 ? tn : t0;  // NaN (0 * inf) leaves the bound unchanged
-        t1 = tf < t1 ? tf : t1;
-    }
-    return t0 <= t1 ? t0 : kInfinity;
+[[gnu::always_inline]] inline float intersect_node(const BvhNode& n, const RayBoxData& r, float tmin, float tmax) {
+    Vec3 t0 = n.lo * r.inv_d - r.o_inv;
+    Vec3 t1 = n.hi * r.inv_d - r.o_inv;
+    Vec3 tn = glm::min(t0, t1), tf = glm::max(t0, t1);
+    // max/min written so a NaN (0 * inf on a slab plane) leaves the bound unchanged.
+    float enter = std::max(std::max(std::max(tmin, tn.x), tn.y), tn.z);
+    float exit = std::min(std::min(std::min(tmax, tf.x), tf.y), tf.z) * 1.00000024f;
+    return enter <= exit ? enter : kInfinity;
 }
 
 /// The hierarchy: nodes (root at 0) and the primitive order the leaves index into.

@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Command-line contract: exit codes (0 ok, 1 bad input, 2 usage), messages on stderr, and no
+output file created or overwritten on failure. Usage: cli_test.py path/to/ntraycer source_dir"""
+import pathlib
+import subprocess
+import sys
+import tempfile
+
+exe, src = sys.argv[1], pathlib.Path(sys.argv[2])
+passed = failed = 0
+
+
+def check(name, cond, detail=""):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print(f"FAIL {name} {detail}")
+
+
+def run(*args):
+    p = subprocess.run([exe, *map(str, args)], capture_output=True, text=True, timeout=300)
+    return p.returncode, p.stdout, p.stderr
+
+
+cornell = src / "scenes/cornell.json"
+small = ["--width", 16, "--height", 12, "--spp", 2, "--max-depth", 4]
+with tempfile.TemporaryDirectory() as tmp:
+    tmp = pathlib.Path(tmp)
+    rc, out, err = run("--help")
+    check("--help", rc == 0 and "render" in out, out + err)
+    rc, out, err = run("render", "--help")
+    check("render --help", rc == 0 and "--spp" in out and "--integrator" in out, out + err)
+    rc, out, err = run("--version")
+    check("--version", rc == 0 and out.startswith("ntraycer "), out + err)
+    for args in ([], ["render"], ["render", cornell], ["frobnicate"], ["render", cornell, "-o", tmp / "a.png", "--spp", 0],
+                 ["render", cornell, "-o", tmp / "a.png", "--integrator", "path"],
+                 ["render", cornell, "-o", tmp / "a.png", "--bogus"], ["render", cornell, "-o", tmp / "a.xyz"]):
+        rc, out, err = run(*args)
+        check(f"usage error {args}", rc == 2 and err.strip(), f"rc={rc} err={err}")
+    check("no output after usage errors", not any(tmp.iterdir()), str(list(tmp.iterdir())))
+
+    # Bad scenes: exit 1, message names the file, existing output left untouched.
+    keep = tmp / "keep.png"
+    keep.write_bytes(b"keep")
+    bad = sorted((src / "tests/data/bad").glob("*.json"))
+    for f in bad:
+        rc, out, err = run("render", f, "-o", keep, *small)
+        check(f"bad scene {f.name}", rc == 1 and f.name in err, f"rc={rc} err={err}")
+    check("existing output untouched by failures", keep.read_bytes() == b"keep")
+    rc, out, err = run("render", tmp / "missing.json", "-o", tmp / "m.png")
+    check("missing scene", rc == 1 and "missing.json" in err and not (tmp / "m.png").exists(), err)
+    rc, out, err = run("render", cornell, "-o", tmp / "nodir" / "x.png", *small)
+    check("missing output folder", rc == 1 and "does not exist" in err, err)
+
+    # Successful renders in every output format; nothing temporary is left behind.
+    for ext in ("png", "jpg", "tif", "exr", "hdr", "pfm"):
+        path = tmp / f"out.{ext}"
+        rc, out, err = run("render", cornell, "-o", path, *small, "--threads", 2, "--seed", 3)
+        check(f"render .{ext}", rc == 0 and path.exists() and path.stat().st_size > 0, err)
+    check("summary printed", "samples/s" in err and "bvh build" in err, err)
+    rc, out, err = run("render", cornell, "-o", tmp / "q.png", *small, "--quiet")
+    check("--quiet prints nothing", rc == 0 and err == "" and out == "", err)
+    leftovers = [p.name for p in tmp.iterdir() if p.name.startswith(".ntraycer-tmp")]
+    check("no temporary files left", not leftovers, str(leftovers))
+    pfm = (tmp / "out.pfm").read_bytes()
+    check("pfm header", pfm.startswith(b"PF\n16 12\n-1.0\n") and len(pfm) == len(b"PF\n16 12\n-1.0\n") + 16 * 12 * 12)
+
+print(f"{passed} passed, {failed} failed")
+sys.exit(1 if failed else 0)
