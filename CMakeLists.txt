@@ -50,7 +50,9 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
   endif()
 endif()
 if(NT_SANITIZE)
-  target_compile_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE} -fno-omit-frame-pointer)
+  # GCC 12 reports false maybe-uninitialized warnings on std::variant moves under -fsanitize.
+  target_compile_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE} -fno-omit-frame-pointer
+                         -Wno-maybe-uninitialized)
   target_link_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE})
 endif()
 string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")

@@ -89,15 +89,16 @@ int run_render(const RenderArgs& a) {
         std::fprintf(stderr,
                      "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
                      "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu materials\n"
-                     "time: parse %.3fs, load 0.000s, bvh build %.3fs (%zu nodes, depth %d), render %.3fs, write %.3fs\n"
+                     "time: parse %.3fs, load+flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render %.3fs, write %.3fs\n"
                      "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
-                     "memory: scene %.1f MiB, peak resident %.1f MiB\n",
+                     "memory: scene %.1f KiB, peak resident %.1f MiB\n",
                      a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator), opt.max_depth,
                      (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(), scene.quads.size(),
-                     scene.spheres.size(), scene.lights.size(), scene.materials.size(), parse_s, build_s,
+                     scene.spheres.size(), scene.lights.size(), scene.materials.size(), parse_s,
+                     build_s - scene.bvh_build_seconds, scene.bvh_build_seconds,
                      scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds, write_s,
                      double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds, stats.threads,
-                     double(scene.memory_bytes()) / (1 << 20), double(ru.ru_maxrss) / 1024.0);
+                     double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (stats.bad_samples)
             std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n", (unsigned long long)stats.bad_samples);
     }

@@ -2,6 +2,8 @@
 
 #include <tbb/parallel_for.h>
 
+#include <chrono>
+
 #include "ntraycer/core/error.h"
 
 namespace ntraycer {
@@ -88,7 +90,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
                                                   : s.spheres[r.index()].bounds();
     });
     for (const auto& b : boxes) s.bounds.extend(b);
+    auto t0 = std::chrono::steady_clock::now();
     s.bvh = Bvh::build(boxes);
+    s.bvh_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s.prims.resize(refs.size());
     for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
     return s;

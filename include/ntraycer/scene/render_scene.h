@@ -32,6 +32,7 @@ public:
     Bvh bvh;                           ///< hierarchy over prims
     Aabb bounds;                       ///< world bounds
     BackgroundDesc background;         ///< background
+    double bvh_build_seconds = 0;      ///< wall time of the BVH build inside build()
 
     /// Builds from a description: bakes transforms, collects lights, builds the BVH.
     static RenderScene build(const SceneDesc& desc);

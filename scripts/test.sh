@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# Command 2 of the README: build and run the whole test suite — the Release build, then the
+# unit tests again under AddressSanitizer + UndefinedBehaviorSanitizer (skip with NT_NO_SANITIZE=1).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+jobs="$(nproc)"
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNT_WERROR=ON >/dev/null
+cmake --build build -j"$jobs"
+ctest --test-dir build --output-on-failure -j"$jobs"
+if [ "${NT_NO_SANITIZE:-0}" != "1" ]; then
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNT_WERROR=ON -DNT_SANITIZE=address,undefined >/dev/null
+  cmake --build build-asan -j"$jobs" --target ntraycer_tests ntraycer
+  UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
+    ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^bench\.'
+fi
