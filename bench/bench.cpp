@@ -2,11 +2,11 @@
 // time and Mrays/s (closest hit and any hit, 1 thread and all threads). Inputs in the NTMESH1 /
 // NTRAYS1 formats, or a procedural mesh and ray set; per-ray results in NTHITS1 for comparison
 // with other tracers, ray by ray.
-#include <CLI/CLI.hpp>
 #include <tbb/info.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -23,13 +23,16 @@ namespace {
 
 // A bumpy sphere: a UV grid of about n triangles with a smooth radial displacement.
 ntbench::Mesh procedural_mesh(uint64_t n) {
-    int nu = std::max(4, int(std::sqrt(double(n) / 2.0) * 1.4142)), nv = std::max(3, int(double(n) / (2.0 * nu)));
+    int nu = std::max(4, int(std::sqrt(double(n) / 2.0) * 1.4142)),
+        nv = std::max(3, int(double(n) / (2.0 * nu)));
     ntbench::Mesh m;
     for (int j = 0; j <= nv; ++j)
         for (int i = 0; i <= nu; ++i) {
             double th = M_PI * j / nv, ph = 2 * M_PI * i / nu;
-            double r = 1.0 + 0.08 * std::sin(7 * th) * std::cos(9 * ph) + 0.03 * std::sin(31 * ph + 5 * th);
-            m.positions.push_back({float(r * std::sin(th) * std::cos(ph)), float(r * std::cos(th)), float(r * std::sin(th) * std::sin(ph))});
+            double r = 1.0 + 0.08 * std::sin(7 * th) * std::cos(9 * ph) +
+                       0.03 * std::sin(31 * ph + 5 * th);
+            m.positions.push_back({float(r * std::sin(th) * std::cos(ph)), float(r * std::cos(th)),
+                                   float(r * std::sin(th) * std::sin(ph))});
         }
     auto id = [&](int i, int j) { return uint32_t(j * (nu + 1) + i); };
     for (int j = 0; j < nv; ++j)
@@ -46,7 +49,8 @@ std::vector<ntbench::RayRec> procedural_rays(uint64_t n, uint64_t seed) {
     Rng rng(seed);
     std::vector<ntbench::RayRec> rays(n);
     auto unit = [&] {
-        float z = 1 - 2 * rng.next_float(), r = std::sqrt(std::max(0.f, 1 - z * z)), p = 2 * kPi * rng.next_float();
+        float z = 1 - 2 * rng.next_float(), r = std::sqrt(std::max(0.f, 1 - z * z)),
+              p = 2 * kPi * rng.next_float();
         return Vec3(r * std::cos(p), r * std::sin(p), z);
     };
     for (uint64_t i = 0; i < n; ++i) {
@@ -65,7 +69,8 @@ struct Tracer {
 
     static Ray to_ray(const ntbench::RayRec& r) {
         // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax].
-        return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]), std::nextafter(r.tnear, -kInfinity), r.tfar};
+        return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]),
+                   std::nextafter(r.tnear, -kInfinity), r.tfar};
     }
     void closest(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
@@ -101,9 +106,10 @@ template <typename F>
 double timed(int threads, size_t n, F&& f) {
     auto t0 = Clock::now();
     tbb::task_arena(threads).execute([&] {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i != r.end(); ++i) f(i);
-        });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024),
+                          [&](const tbb::blocked_range<size_t>& r) {
+                              for (size_t i = r.begin(); i != r.end(); ++i) f(i);
+                          });
     });
     return std::chrono::duration<double>(Clock::now() - t0).count();
 }
@@ -118,24 +124,33 @@ int main(int argc, char** argv) {
     app.add_option("--mesh", mesh_path, "NTMESH1 input (default: procedural bumpy sphere)");
     app.add_option("--rays", rays_path, "NTRAYS1 input (default: procedural rays)");
     app.add_option("--out", out_path, "Write per-ray results as NTHITS1");
-    app.add_option("--triangles", ntri, "Procedural mesh size")->check(CLI::Range(uint64_t(2), uint64_t(1) << 28));
-    app.add_option("--ray-count", nrays, "Procedural ray count")->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
+    app.add_option("--triangles", ntri, "Procedural mesh size")
+        ->check(CLI::Range(uint64_t(2), uint64_t(1) << 28));
+    app.add_option("--ray-count", nrays, "Procedural ray count")
+        ->check(CLI::Range(uint64_t(1), uint64_t(1) << 30));
     app.add_option("--seed", seed, "Procedural ray seed");
-    app.add_option("--threads", threads, "Threads for the parallel runs")->check(CLI::Range(1, 4096));
+    app.add_option("--threads", threads, "Threads for the parallel runs")
+        ->check(CLI::Range(1, 4096));
     app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
     app.add_option("--save-rays", save_rays, "Also write the rays used as NTRAYS1");
     CLI11_PARSE(app, argc, argv);
     try {
-        ntbench::Mesh mesh = mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
-        std::vector<ntbench::RayRec> rays = rays_path.empty() ? procedural_rays(nrays, seed) : ntbench::read_rays(rays_path);
+        ntbench::Mesh mesh =
+            mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
+        std::vector<ntbench::RayRec> rays =
+            rays_path.empty() ? procedural_rays(nrays, seed) : ntbench::read_rays(rays_path);
         if (!save_mesh.empty()) ntbench::write_mesh(save_mesh, mesh);
         if (!save_rays.empty()) ntbench::write_rays(save_rays, rays);
-        std::printf("mesh: %zu vertices, %zu triangles; rays: %zu\n", mesh.positions.size(), mesh.triangles.size(), rays.size());
+        std::printf("mesh: %zu vertices, %zu triangles; rays: %zu\n", mesh.positions.size(),
+                    mesh.triangles.size(), rays.size());
 
         // Build (timed on all threads): boxes -> BVH -> triangles permuted into leaf order.
         Tracer tr;
         std::vector<Triangle> tris(mesh.triangles.size());
-        auto P = [&](uint32_t k) { auto& p = mesh.positions[k]; return Vec3(p[0], p[1], p[2]); };
+        auto P = [&](uint32_t k) {
+            auto& p = mesh.positions[k];
+            return Vec3(p[0], p[1], p[2]);
+        };
         auto t0 = Clock::now();
         tbb::task_arena(threads).execute([&] {
             std::vector<Aabb> boxes(tris.size());
@@ -150,15 +165,17 @@ int main(int argc, char** argv) {
         tr.ids = tr.bvh.order;
         for (size_t i = 0; i < tris.size(); ++i) tr.tris[i] = tris[tr.bvh.order[i]];
         double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
-        std::printf("bvh build: %.1f ms on %d threads (%zu nodes, depth %d, %.1f MiB)\n", build_ms, threads,
-                    tr.bvh.nodes.size(), tr.bvh.depth(), double(tr.bvh.memory_bytes()) / (1 << 20));
+        std::printf("bvh build: %.1f ms on %d threads (%zu nodes, depth %d, %.1f MiB)\n", build_ms,
+                    threads, tr.bvh.nodes.size(), tr.bvh.depth(),
+                    double(tr.bvh.memory_bytes()) / (1 << 20));
 
         std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
         const double mr = double(rays.size()) / 1e6;
         for (int th : {1, threads}) {
             double tc = timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); });
             double ta = timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); });
-            std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s\n", th, mr / tc, mr / ta);
+            std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s\n", th, mr / tc,
+                        mr / ta);
             if (th == threads) break;
         }
         size_t nhit = 0, inconsistent = 0;
@@ -166,8 +183,8 @@ int main(int argc, char** argv) {
             nhit += h.flags & 1u;
             inconsistent += ((h.flags & 1u) != 0) != ((h.flags & 2u) != 0);
         }
-        std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit, rays.size(),
-                    100.0 * double(nhit) / double(rays.size()), inconsistent);
+        std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit,
+                    rays.size(), 100.0 * double(nhit) / double(rays.size()), inconsistent);
         if (!out_path.empty()) ntbench::write_hits(out_path, hits);
         return inconsistent == 0 ? 0 : 1;
     } catch (const std::exception& e) {

@@ -44,7 +44,8 @@ inline void read_magic(std::ifstream& in, const char* magic, const std::string& 
 
 inline uint64_t read_u64(std::ifstream& in, const std::string& path) {
     uint64_t v;
-    if (!in.read(reinterpret_cast<char*>(&v), 8)) throw std::runtime_error(path + ": truncated header");
+    if (!in.read(reinterpret_cast<char*>(&v), 8))
+        throw std::runtime_error(path + ": truncated header");
     return v;
 }
 
@@ -55,8 +56,9 @@ inline Mesh read_mesh(const std::string& path) {
     read_magic(in, "NTMESH1", path);
     uint64_t nv = read_u64(in, path), nt = read_u64(in, path);
     if (nv > (1ull << 32) || nt > (1ull << 31) || 24 + nv * 12 + nt * 12 != size)
-        throw std::runtime_error(path + ": header says " + std::to_string(nv) + " vertices and " + std::to_string(nt) +
-                                 " triangles, which does not match the file size " + std::to_string(size));
+        throw std::runtime_error(
+            path + ": header says " + std::to_string(nv) + " vertices and " + std::to_string(nt) +
+            " triangles, which does not match the file size " + std::to_string(size));
     Mesh m;
     m.positions.resize(nv);
     m.triangles.resize(nt);
@@ -65,7 +67,10 @@ inline Mesh read_mesh(const std::string& path) {
     if (!in) throw std::runtime_error(path + ": truncated data");
     for (uint64_t i = 0; i < nt; ++i)
         for (uint32_t k : m.triangles[i])
-            if (k >= nv) throw std::runtime_error(path + ": triangle " + std::to_string(i) + " uses vertex " + std::to_string(k) + " of " + std::to_string(nv));
+            if (k >= nv)
+                throw std::runtime_error(path + ": triangle " + std::to_string(i) +
+                                         " uses vertex " + std::to_string(k) + " of " +
+                                         std::to_string(nv));
     return m;
 }
 
@@ -76,14 +81,17 @@ inline std::vector<RayRec> read_rays(const std::string& path) {
     read_magic(in, "NTRAYS1", path);
     uint64_t n = read_u64(in, path);
     if (n > (size - 16) / 32 || 16 + n * 32 != size)
-        throw std::runtime_error(path + ": header says " + std::to_string(n) + " rays, which does not match the file size");
+        throw std::runtime_error(path + ": header says " + std::to_string(n) +
+                                 " rays, which does not match the file size");
     std::vector<RayRec> r(n);
-    if (!in.read(reinterpret_cast<char*>(r.data()), std::streamsize(n * 32))) throw std::runtime_error(path + ": truncated data");
+    if (!in.read(reinterpret_cast<char*>(r.data()), std::streamsize(n * 32)))
+        throw std::runtime_error(path + ": truncated data");
     return r;
 }
 
 template <typename T>
-inline void write_records(const std::string& path, const char* magic, const T* data, uint64_t n, size_t bytes) {
+inline void write_records(const std::string& path, const char* magic, const T* data, uint64_t n,
+                          size_t bytes) {
     std::ofstream out(path, std::ios::binary);
     out.write(magic, 8);
     out.write(reinterpret_cast<const char*>(&n), 8);

@@ -74,7 +74,8 @@ private:
                 Bin bins[kBins];
                 float scale = float(kBins) / ext[axis];
                 for (uint32_t i = begin; i < end; ++i) {
-                    int b = std::min(kBins - 1, int((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale));
+                    int b = std::min(kBins - 1,
+                                     int((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale));
                     bins[b].count++;
                     bins[b].box.extend(boxes_[ord[i]]);
                 }
@@ -94,7 +95,8 @@ private:
                     acc.extend(bins[b].box);
                     cnt += bins[b].count;
                     if (cnt == 0 || right_count[b + 1] == 0) continue;
-                    float cost = acc.half_area() * float(cnt) + right_area[b + 1] * float(right_count[b + 1]);
+                    float cost = acc.half_area() * float(cnt) +
+                                 right_area[b + 1] * float(right_count[b + 1]);
                     if (cost < best_cost) {
                         best_cost = cost;
                         best_axis = axis;
@@ -104,12 +106,15 @@ private:
             }
             if (best_axis >= 0) {
                 float parent_area = box.half_area();
-                float split_cost = opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : float(n));
-                if (n <= opt_.max_leaf_size && float(n) <= split_cost) return make_leaf(node, begin, end);
+                float split_cost =
+                    opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : float(n));
+                if (n <= opt_.max_leaf_size && float(n) <= split_cost)
+                    return make_leaf(node, begin, end);
                 float scale = float(kBins) / ext[best_axis];
                 float lo = cbox.lo[best_axis];
                 uint32_t* p = std::partition(ord + begin, ord + end, [&](uint32_t i) {
-                    return std::min(kBins - 1, int((centroids_[i][best_axis] - lo) * scale)) <= best_bin;
+                    return std::min(kBins - 1, int((centroids_[i][best_axis] - lo) * scale)) <=
+                           best_bin;
                 });
                 mid = uint32_t(p - ord);
                 split_found = mid > begin && mid < end;
@@ -120,8 +125,9 @@ private:
             // Median split along the largest centroid axis (or by index if all coincide).
             int axis = cbox.largest_axis();
             mid = begin + n / 2;
-            std::nth_element(ord + begin, ord + mid, ord + end,
-                             [&](uint32_t a, uint32_t b) { return centroids_[a][axis] < centroids_[b][axis]; });
+            std::nth_element(ord + begin, ord + mid, ord + end, [&](uint32_t a, uint32_t b) {
+                return centroids_[a][axis] < centroids_[b][axis];
+            });
         }
         uint32_t left = next_node_.fetch_add(2);
         NT_CHECK(left + 1 < out_.nodes.size());

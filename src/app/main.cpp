@@ -1,10 +1,10 @@
 // ntraycer command line: parse arguments -> call the library -> print errors -> exit code.
 // Exit codes: 0 success, 1 bad scene / unreadable input / unwritable output, 2 usage error.
-#include <CLI/CLI.hpp>
 #include <sys/resource.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
 #include <iostream>
@@ -60,7 +60,10 @@ int run_render(const RenderArgs& a) {
     opt.max_depth = a.max_depth.value_or(rs.max_depth);
     opt.seed = a.seed.value_or(rs.seed);
     opt.integrator = rs.integrator;
-    if (a.integrator) opt.integrator = *a.integrator == "bsdf" ? Integrator::Bsdf : *a.integrator == "nee" ? Integrator::Nee : Integrator::Mis;
+    if (a.integrator)
+        opt.integrator = *a.integrator == "bsdf"  ? Integrator::Bsdf
+                         : *a.integrator == "nee" ? Integrator::Nee
+                                                  : Integrator::Mis;
     opt.threads = a.threads.value_or(0);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
 
@@ -79,28 +82,34 @@ int run_render(const RenderArgs& a) {
     }
 
     auto t_write = clock::now();
-    ImageMetadata meta{opt.spp, opt.seed, integrator_name(opt.integrator), stats.seconds, hex64(desc.content_hash), a.scene};
+    ImageMetadata meta{
+        opt.spp, opt.seed, integrator_name(opt.integrator), stats.seconds, hex64(desc.content_hash),
+        a.scene};
     write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure);
     double write_s = seconds_since(t_write);
 
     if (!a.quiet) {
         rusage ru{};
         getrusage(RUSAGE_SELF, &ru);
-        std::fprintf(stderr,
-                     "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
-                     "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu materials\n"
-                     "time: parse %.3fs, load+flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render %.3fs, write %.3fs\n"
-                     "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
-                     "memory: scene %.1f KiB, peak resident %.1f MiB\n",
-                     a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator), opt.max_depth,
-                     (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(), scene.quads.size(),
-                     scene.spheres.size(), scene.lights.size(), scene.materials.size(), parse_s,
-                     build_s - scene.bvh_build_seconds, scene.bvh_build_seconds,
-                     scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds, write_s,
-                     double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds, stats.threads,
-                     double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
+        std::fprintf(
+            stderr,
+            "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
+            "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
+            "materials\n"
+            "time: parse %.3fs, load+flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
+            "%.3fs, write %.3fs\n"
+            "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
+            "memory: scene %.1f KiB, peak resident %.1f MiB\n",
+            a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
+            opt.max_depth, (unsigned long long)opt.seed, scene.primitive_count(),
+            scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
+            scene.materials.size(), parse_s, build_s - scene.bvh_build_seconds,
+            scene.bvh_build_seconds, scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds,
+            write_s, double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
+            stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (stats.bad_samples)
-            std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n", (unsigned long long)stats.bad_samples);
+            std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n",
+                         (unsigned long long)stats.bad_samples);
     }
     return 0;
 }
@@ -114,17 +123,25 @@ int main(int argc, char** argv) {
     RenderArgs ra;
     CLI::App* render_cmd = app.add_subcommand("render", "Render a scene file to an image");
     render_cmd->add_option("scene", ra.scene, "Scene file (.json)")->required();
-    render_cmd->add_option("-o,--output", ra.output, "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
+    render_cmd
+        ->add_option("-o,--output", ra.output,
+                     "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
         ->required();
-    render_cmd->add_option("--spp", ra.spp, "Samples per pixel (overrides the scene)")->check(CLI::Range(1, 1 << 24));
-    render_cmd->add_option("--width", ra.width, "Image width in pixels")->check(CLI::Range(1, 65536));
-    render_cmd->add_option("--height", ra.height, "Image height in pixels")->check(CLI::Range(1, 65536));
-    render_cmd->add_option("--threads", ra.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
+    render_cmd->add_option("--spp", ra.spp, "Samples per pixel (overrides the scene)")
+        ->check(CLI::Range(1, 1 << 24));
+    render_cmd->add_option("--width", ra.width, "Image width in pixels")
+        ->check(CLI::Range(1, 65536));
+    render_cmd->add_option("--height", ra.height, "Image height in pixels")
+        ->check(CLI::Range(1, 65536));
+    render_cmd->add_option("--threads", ra.threads, "Worker threads (default: all cores)")
+        ->check(CLI::Range(1, 4096));
     render_cmd->add_option("--seed", ra.seed, "Random seed");
-    render_cmd->add_option("--max-depth", ra.max_depth, "Maximum path segments")->check(CLI::Range(1, 100000));
+    render_cmd->add_option("--max-depth", ra.max_depth, "Maximum path segments")
+        ->check(CLI::Range(1, 100000));
     render_cmd->add_option("--integrator", ra.integrator, "Light transport strategy")
         ->check(CLI::IsMember({"bsdf", "nee", "mis"}));
-    render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")->check(CLI::Range(-64.0, 64.0));
+    render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")
+        ->check(CLI::Range(-64.0, 64.0));
     render_cmd->add_flag("-q,--quiet", ra.quiet, "No progress or summary on stderr");
 
     try {

@@ -5,9 +5,9 @@
 
 #include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <cmath>
 #include <filesystem>
 
 #include "ntraycer/core/error.h"
@@ -20,7 +20,8 @@ namespace {
 
 std::string lower_ext(const std::string& path) {
     std::string e = fs::path(path).extension().string();
-    std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(e.begin(), e.end(), e.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return e;
 }
 
@@ -31,7 +32,8 @@ void commit_file(const fs::path& tmp, const fs::path& dest) {
     if (ec) {
         std::error_code ignore;
         fs::remove(tmp, ignore);
-        throw IoError(dest.string() + ": cannot move the finished image into place: " + ec.message());
+        throw IoError(dest.string() +
+                      ": cannot move the finished image into place: " + ec.message());
     }
 }
 
@@ -41,7 +43,8 @@ void write_pfm(const fs::path& file, const std::vector<float>& rgb, int width, i
     if (!f) throw IoError(file.string() + ": cannot create file: " + std::strerror(errno));
     bool ok = std::fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
     for (int y = height - 1; y >= 0 && ok; --y)
-        ok = std::fwrite(rgb.data() + size_t(y) * width * 3, sizeof(float), size_t(width) * 3, f) == size_t(width) * 3;
+        ok = std::fwrite(rgb.data() + size_t(y) * width * 3, sizeof(float), size_t(width) * 3, f) ==
+             size_t(width) * 3;
     ok = std::fclose(f) == 0 && ok;
     if (!ok) {
         std::error_code ec;
@@ -66,7 +69,8 @@ std::string output_problem(const std::string& path) {
     if (dir.empty()) dir = ".";
     std::error_code ec;
     if (!fs::is_directory(dir, ec)) return "output folder \"" + dir.string() + "\" does not exist";
-    if (access(dir.c_str(), W_OK) != 0) return "output folder \"" + dir.string() + "\" is not writable";
+    if (access(dir.c_str(), W_OK) != 0)
+        return "output folder \"" + dir.string() + "\" is not writable";
     if (fs::is_directory(path, ec)) return "\"" + path + "\" is a folder";
     return "";
 }
@@ -82,8 +86,8 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     if (!problem.empty()) throw IoError(path + ": " + problem);
     const bool display = is_display_format(path);
     fs::path final_path(path);
-    fs::path tmp = final_path.parent_path() /
-                   (".ntraycer-tmp-" + std::to_string(getpid()) + "-" + final_path.filename().string());
+    fs::path tmp = final_path.parent_path() / (".ntraycer-tmp-" + std::to_string(getpid()) + "-" +
+                                               final_path.filename().string());
     if (lower_ext(path) == ".pfm") {
         // Debian 12's OpenImageIO (2.4) reads PFM but has no PFM writer, so write it here.
         write_pfm(tmp, rgb, width, height);
@@ -99,8 +103,10 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     spec.attribute("ntraycer:render_seconds", float(meta.render_seconds));
     spec.attribute("ntraycer:scene_hash", meta.scene_hash);
     spec.attribute("ntraycer:scene_file", meta.scene_file);
-    if (display) spec.attribute("oiio:ColorSpace", "sRGB");
-    else spec.attribute("oiio:ColorSpace", "Linear");
+    if (display)
+        spec.attribute("oiio:ColorSpace", "sRGB");
+    else
+        spec.attribute("oiio:ColorSpace", "Linear");
 
     bool ok = out->open(tmp.string(), spec);
     if (ok) {
@@ -132,7 +138,8 @@ std::vector<float> read_image(const std::string& path, int& width, int& height) 
     height = spec.height;
     int nc = spec.nchannels;
     std::vector<float> all(size_t(width) * height * nc);
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) throw IoError(path + ": " + in->geterror());
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data()))
+        throw IoError(path + ": " + in->geterror());
     bool srgb = spec.format == OIIO::TypeDesc::UINT8;
     std::vector<float> rgb(size_t(width) * height * 3);
     for (size_t i = 0; i < size_t(width) * height; ++i)

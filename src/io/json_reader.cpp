@@ -39,9 +39,12 @@ namespace {
 std::string escape_pointer_token(const std::string& s) {
     std::string r;
     for (char c : s) {
-        if (c == '~') r += "~0";
-        else if (c == '/') r += "~1";
-        else r += c;
+        if (c == '~')
+            r += "~0";
+        else if (c == '/')
+            r += "~1";
+        else
+            r += c;
     }
     return r;
 }
@@ -73,7 +76,10 @@ private:
         if (c == '{') {
             ++i_;
             ws();
-            if (peek() == '}') { ++i_; return; }
+            if (peek() == '}') {
+                ++i_;
+                return;
+            }
             for (;;) {
                 ws();
                 size_t ks = i_;
@@ -89,18 +95,27 @@ private:
                 if (depth < 200) keys_.emplace(ptr + "/" + escape_pointer_token(key), ks);
                 value(ptr + "/" + escape_pointer_token(key), depth + 1);
                 ws();
-                if (peek() == ',') { ++i_; continue; }
+                if (peek() == ',') {
+                    ++i_;
+                    continue;
+                }
                 ++i_;  // '}'
                 return;
             }
         } else if (c == '[') {
             ++i_;
             ws();
-            if (peek() == ']') { ++i_; return; }
+            if (peek() == ']') {
+                ++i_;
+                return;
+            }
             for (size_t k = 0;; ++k) {
                 value(ptr + "/" + std::to_string(k), depth + 1);
                 ws();
-                if (peek() == ',') { ++i_; continue; }
+                if (peek() == ',') {
+                    ++i_;
+                    continue;
+                }
                 ++i_;  // ']'
                 return;
             }
@@ -116,7 +131,8 @@ private:
     size_t i_ = 0;
 };
 
-void line_col(const std::string& text, size_t offset, size_t& line, size_t& col, size_t& line_start) {
+void line_col(const std::string& text, size_t offset, size_t& line, size_t& col,
+              size_t& line_start) {
     line = 1;
     line_start = 0;
     offset = std::min(offset, text.size());
@@ -130,7 +146,8 @@ void line_col(const std::string& text, size_t offset, size_t& line, size_t& col,
 
 }  // namespace
 
-JsonContext::JsonContext(const std::string& text, std::string file) : text_(text), file_(std::move(file)) {
+JsonContext::JsonContext(const std::string& text, std::string file)
+    : text_(text), file_(std::move(file)) {
     size_t offset = 0;
     std::string what;
     try {
@@ -144,7 +161,8 @@ JsonContext::JsonContext(const std::string& text, std::string file) : text_(text
         // Numbers too large for a double: nlohmann names the token but not its place.
         what = e.what();
         auto q1 = what.find('\''), q2 = what.rfind('\'');
-        std::string token = q1 != std::string::npos && q2 > q1 ? what.substr(q1 + 1, q2 - q1 - 1) : "";
+        std::string token =
+            q1 != std::string::npos && q2 > q1 ? what.substr(q1 + 1, q2 - q1 - 1) : "";
         offset = token.empty() ? 0 : std::min(text_.find(token), text_.size());
         what = "number " + token + " is out of range (larger than any finite double)";
     }
@@ -156,7 +174,8 @@ JsonContext::JsonContext(const std::string& text, std::string file) : text_(text
         std::ostringstream os;
         os << file_ << ":" << line << ":" << col << ": JSON syntax error: " << what << "\n"
            << "  " << line << " | " << src << "\n"
-           << "  " << std::string(std::to_string(line).size(), ' ') << " | " << std::string(col - 1, ' ') << "^";
+           << "  " << std::string(std::to_string(line).size(), ' ') << " | "
+           << std::string(col - 1, ' ') << "^";
         throw SceneError(os.str());
     }
     OffsetScanner(text_, offsets_, key_offsets_).run();
@@ -212,7 +231,8 @@ std::string Range::describe() const {
         return s.str();
     };
     bool has_min = min > -1e29, has_max = max < 1e29;
-    if (has_min && has_max && !min_open && !max_open) os << " in [" << num(min) << ", " << num(max) << "]";
+    if (has_min && has_max && !min_open && !max_open)
+        os << " in [" << num(min) << ", " << num(max) << "]";
     else {
         if (has_min) os << (min_open ? " > " : " >= ") << num(min);
         if (has_min && has_max) os << " and";
@@ -223,28 +243,37 @@ std::string Range::describe() const {
 
 std::string json_kind(const Json& v) {
     switch (v.type()) {
-        case Json::value_t::null: return "null";
-        case Json::value_t::object: return "an object";
-        case Json::value_t::array: return "an array of " + std::to_string(v.size());
-        case Json::value_t::string: return "the string " + v.dump();
-        case Json::value_t::boolean: return v.dump();
+        case Json::value_t::null:
+            return "null";
+        case Json::value_t::object:
+            return "an object";
+        case Json::value_t::array:
+            return "an array of " + std::to_string(v.size());
+        case Json::value_t::string:
+            return "the string " + v.dump();
+        case Json::value_t::boolean:
+            return v.dump();
         case Json::value_t::number_integer:
         case Json::value_t::number_unsigned:
-        case Json::value_t::number_float: return v.dump();
-        default: return "a " + std::string(v.type_name());
+        case Json::value_t::number_float:
+            return v.dump();
+        default:
+            return "a " + std::string(v.type_name());
     }
 }
 
-double read_number(JsonContext& ctx, const Json& v, const std::string& p, double def, const Range& r) {
+double read_number(JsonContext& ctx, const Json& v, const std::string& p, double def,
+                   const Range& r) {
     if (!v.is_number()) {
         ctx.error(p, "expected " + r.describe() + ", found " + json_kind(v));
         return def;
     }
     double x = v.get<double>();
-    bool bad = !std::isfinite(x) || (r.min_open ? x <= r.min : x < r.min) || (r.max_open ? x >= r.max : x > r.max) ||
-               (r.integer && x != std::floor(x));
+    bool bad = !std::isfinite(x) || (r.min_open ? x <= r.min : x < r.min) ||
+               (r.max_open ? x >= r.max : x > r.max) || (r.integer && x != std::floor(x));
     if (bad) {
-        ctx.error(p, "expected " + r.describe() + ", found " + (std::isfinite(x) ? v.dump() : std::string("a non-finite number")));
+        ctx.error(p, "expected " + r.describe() + ", found " +
+                         (std::isfinite(x) ? v.dump() : std::string("a non-finite number")));
         return def;
     }
     return x;
@@ -253,23 +282,29 @@ double read_number(JsonContext& ctx, const Json& v, const std::string& p, double
 Vec3 read_vec3(JsonContext& ctx, const Json& v, const std::string& p, Vec3 def, const Range& r) {
     if (!v.is_array() || v.size() != 3) {
         std::string each = r.describe();
-        ctx.error(p, "expected an array of 3 numbers" + (each == "a number" ? std::string() : " (each " + each + ")") +
+        ctx.error(p, "expected an array of 3 numbers" +
+                         (each == "a number" ? std::string() : " (each " + each + ")") +
                          ", found " + json_kind(v));
         return def;
     }
     Vec3 out;
     size_t before = ctx.error_count();
-    for (int i = 0; i < 3; ++i) out[i] = float(read_number(ctx, v[size_t(i)], p + "/" + std::to_string(i), def[i], r));
+    for (int i = 0; i < 3; ++i)
+        out[i] = float(read_number(ctx, v[size_t(i)], p + "/" + std::to_string(i), def[i], r));
     return ctx.error_count() == before ? out : def;
 }
 
 ObjectReader::ObjectReader(JsonContext& c, const Json& value, std::string pointer)
     : ctx(c), pointer_(std::move(pointer)) {
-    if (value.is_object()) obj_ = &value;
-    else ctx.error(pointer_, "expected an object, found " + json_kind(value));
+    if (value.is_object())
+        obj_ = &value;
+    else
+        ctx.error(pointer_, "expected an object, found " + json_kind(value));
 }
 
-std::string ObjectReader::ptr(const std::string& key) const { return pointer_ + "/" + escape_pointer_token(key); }
+std::string ObjectReader::ptr(const std::string& key) const {
+    return pointer_ + "/" + escape_pointer_token(key);
+}
 
 bool ObjectReader::has(const std::string& key) {
     known_.insert(key);
@@ -286,7 +321,8 @@ const Json* ObjectReader::get(const std::string& key) {
 double ObjectReader::number(const std::string& key, double def, const Range& r, bool required) {
     const Json* v = get(key);
     if (!v) {
-        if (required && obj_) ctx.error(pointer_, "missing required key \"" + key + "\" (" + r.describe() + ")");
+        if (required && obj_)
+            ctx.error(pointer_, "missing required key \"" + key + "\" (" + r.describe() + ")");
         return def;
     }
     return read_number(ctx, *v, ptr(key), def, r);
@@ -325,7 +361,9 @@ std::string ObjectReader::choice(const std::string& key, const std::vector<std::
                                  const std::optional<std::string>& def) {
     const Json* v = get(key);
     if (!v) {
-        if (!def && obj_) ctx.error(pointer_, "missing required key \"" + key + "\" (one of " + join_quoted(choices) + ")");
+        if (!def && obj_)
+            ctx.error(pointer_,
+                      "missing required key \"" + key + "\" (one of " + join_quoted(choices) + ")");
         return def.value_or("");
     }
     if (v->is_string()) {
@@ -344,7 +382,8 @@ std::string ObjectReader::choice(const std::string& key, const std::vector<std::
 Vec3 ObjectReader::vec3(const std::string& key, Vec3 def, const Range& r, bool required) {
     const Json* v = get(key);
     if (!v) {
-        if (required && obj_) ctx.error(pointer_, "missing required key \"" + key + "\" (an array of 3 numbers)");
+        if (required && obj_)
+            ctx.error(pointer_, "missing required key \"" + key + "\" (an array of 3 numbers)");
         return def;
     }
     return read_vec3(ctx, *v, ptr(key), def, r);
@@ -356,9 +395,10 @@ void ObjectReader::finish() {
     for (auto it = obj_->begin(); it != obj_->end(); ++it) {
         if (known_.count(it.key())) continue;
         std::string hint = closest_match(it.key(), valid);
-        ctx.error(ptr(it.key()), "unknown key \"" + it.key() + "\"" +
-                                     (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)") +
-                                     "; valid keys here: " + join_quoted(valid),
+        ctx.error(ptr(it.key()),
+                  "unknown key \"" + it.key() + "\"" +
+                      (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)") +
+                      "; valid keys here: " + join_quoted(valid),
                   true);
     }
 }

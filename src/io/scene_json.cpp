@@ -1,10 +1,9 @@
 #include "ntraycer/io/scene_json.h"
 
-#include <glm/gtc/matrix_transform.hpp>
-
 #include <cerrno>
 #include <cstring>
 #include <fstream>
+#include <glm/gtc/matrix_transform.hpp>
 #include <map>
 #include <sstream>
 
@@ -15,9 +14,12 @@ namespace ntraycer {
 
 const char* integrator_name(Integrator i) {
     switch (i) {
-        case Integrator::Bsdf: return "bsdf";
-        case Integrator::Nee: return "nee";
-        case Integrator::Mis: return "mis";
+        case Integrator::Bsdf:
+            return "bsdf";
+        case Integrator::Nee:
+            return "nee";
+        case Integrator::Mis:
+            return "mis";
     }
     return "?";
 }
@@ -48,12 +50,18 @@ public:
         top.allow("$schema");
         top.number("version", 1, Range{.min = 1, .max = 1, .integer = true}, true);
         if (const Json* r = top.get("render")) parse_render(*r, top.ptr("render"));
-        if (const Json* c = top.get("camera")) parse_camera(*c, top.ptr("camera"));
-        else ctx_.error("", "missing required key \"camera\" (an object with \"type\", \"position\", \"look_at\", ...)");
+        if (const Json* c = top.get("camera"))
+            parse_camera(*c, top.ptr("camera"));
+        else
+            ctx_.error("",
+                       "missing required key \"camera\" (an object with \"type\", \"position\", "
+                       "\"look_at\", ...)");
         if (const Json* b = top.get("background")) parse_background(*b, top.ptr("background"));
         if (const Json* m = top.get("materials")) parse_materials(*m, top.ptr("materials"));
-        if (const Json* o = top.get("objects")) parse_objects(*o, top.ptr("objects"));
-        else ctx_.error("", "missing required key \"objects\" (a non-empty array)");
+        if (const Json* o = top.get("objects"))
+            parse_objects(*o, top.ptr("objects"));
+        else
+            ctx_.error("", "missing required key \"objects\" (a non-empty array)");
         top.finish();
     }
 
@@ -62,12 +70,17 @@ private:
         ObjectReader r(ctx_, j, p);
         RenderSettings& s = out_.render;
         s.width = int(r.number("width", s.width, Range{.min = 1, .max = 65536, .integer = true}));
-        s.height = int(r.number("height", s.height, Range{.min = 1, .max = 65536, .integer = true}));
+        s.height =
+            int(r.number("height", s.height, Range{.min = 1, .max = 65536, .integer = true}));
         s.spp = int(r.number("spp", s.spp, Range{.min = 1, .max = 1 << 24, .integer = true}));
-        s.max_depth = int(r.number("max_depth", s.max_depth, Range{.min = 1, .max = 100000, .integer = true}));
-        s.seed = uint64_t(r.number("seed", 0, Range{.min = 0, .max = 9007199254740992.0, .integer = true}));
+        s.max_depth = int(
+            r.number("max_depth", s.max_depth, Range{.min = 1, .max = 100000, .integer = true}));
+        s.seed = uint64_t(
+            r.number("seed", 0, Range{.min = 0, .max = 9007199254740992.0, .integer = true}));
         std::string integ = r.choice("integrator", {"bsdf", "nee", "mis"}, "mis");
-        s.integrator = integ == "bsdf" ? Integrator::Bsdf : integ == "nee" ? Integrator::Nee : Integrator::Mis;
+        s.integrator = integ == "bsdf"  ? Integrator::Bsdf
+                       : integ == "nee" ? Integrator::Nee
+                                        : Integrator::Mis;
         r.finish();
     }
 
@@ -82,14 +95,16 @@ private:
         c.position = r.vec3("position", c.position, kAny, true);
         c.look_at = r.vec3("look_at", c.look_at, kAny, true);
         c.up = r.vec3("up", c.up);
-        c.fov = float(r.number("fov", c.fov, Range{.min = 0, .max = 180, .min_open = true, .max_open = true}));
+        c.fov = float(r.number("fov", c.fov,
+                               Range{.min = 0, .max = 180, .min_open = true, .max_open = true}));
         if (c.thin_lens) {
             c.aperture = float(r.number("aperture", 0.0, kNonNeg, true));
             c.focus_distance = float(r.number("focus_distance", 0.0, kPositive));
         }
         if (ctx_.error_count() == before) {
             Vec3 dir = c.look_at - c.position;
-            if (glm::length(dir) == 0.f) ctx_.error(r.ptr("look_at"), "look_at must differ from position");
+            if (glm::length(dir) == 0.f)
+                ctx_.error(r.ptr("look_at"), "look_at must differ from position");
             else if (glm::length(glm::cross(glm::normalize(dir), c.up)) < 1e-6f)
                 ctx_.error(r.ptr("up"), "up must not be zero or parallel to the viewing direction");
         }
@@ -142,7 +157,8 @@ private:
 
     void parse_materials(const Json& j, const std::string& p) {
         if (!j.is_object()) {
-            ctx_.error(p, "expected an object mapping material names to materials, found " + json_kind(j));
+            ctx_.error(
+                p, "expected an object mapping material names to materials, found " + json_kind(j));
             return;
         }
         for (auto it = j.begin(); it != j.end(); ++it) {
@@ -157,7 +173,10 @@ private:
         const Json* v = r.get("material");
         std::string p = r.ptr("material");
         if (!v) {
-            if (r.ok()) ctx_.error(p.substr(0, p.rfind('/')), "missing required key \"material\" (a material name or an inline material object)");
+            if (r.ok())
+                ctx_.error(p.substr(0, p.rfind('/')),
+                           "missing required key \"material\" (a material name or an inline "
+                           "material object)");
             return 0;
         }
         if (v->is_string()) {
@@ -169,8 +188,10 @@ private:
             std::string hint = closest_match(name, known);
             std::string list;
             for (size_t i = 0; i < known.size(); ++i) list += (i ? ", \"" : "\"") + known[i] + "\"";
-            ctx_.error(p, "unknown material \"" + name + "\"" + (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)") +
-                              "; defined materials: " + (known.empty() ? std::string("none") : list));
+            ctx_.error(p,
+                       "unknown material \"" + name + "\"" +
+                           (hint.empty() ? "" : " (did you mean \"" + hint + "\"?)") +
+                           "; defined materials: " + (known.empty() ? std::string("none") : list));
             return 0;
         }
         if (v->is_object()) {
@@ -178,7 +199,8 @@ private:
             out_.materials.push_back({"<inline " + p + ">", p, m.value_or(Lambertian{})});
             return uint32_t(out_.materials.size() - 1);
         }
-        ctx_.error(p, "expected a material name or an inline material object, found " + json_kind(*v));
+        ctx_.error(p,
+                   "expected a material name or an inline material object, found " + json_kind(*v));
         return 0;
     }
 
@@ -187,20 +209,26 @@ private:
         if (!r.ok()) return Mat4(1.f);
         if (const Json* m = r.get("matrix")) {
             for (const char* k : {"translate", "rotate", "scale"})
-                if (r.has(k)) ctx_.error(r.ptr(k), std::string("\"") + k + "\" cannot be combined with \"matrix\"");
+                if (r.has(k))
+                    ctx_.error(r.ptr(k),
+                               std::string("\"") + k + "\" cannot be combined with \"matrix\"");
             std::string mp = r.ptr("matrix");
             if (!m->is_array() || m->size() != 16) {
-                ctx_.error(mp, "expected an array of 16 numbers (row-major 4x4), found " + json_kind(*m));
+                ctx_.error(
+                    mp, "expected an array of 16 numbers (row-major 4x4), found " + json_kind(*m));
                 return Mat4(1.f);
             }
             Mat4 out(1.f);
             size_t before = ctx_.error_count();
             for (int row = 0; row < 4; ++row)
                 for (int col = 0; col < 4; ++col)
-                    out[col][row] = float(read_number(ctx_, (*m)[size_t(row * 4 + col)], mp + "/" + std::to_string(row * 4 + col), 0, kAny));
+                    out[col][row] =
+                        float(read_number(ctx_, (*m)[size_t(row * 4 + col)],
+                                          mp + "/" + std::to_string(row * 4 + col), 0, kAny));
             if (ctx_.error_count() != before) return Mat4(1.f);
             if (out[0][3] != 0.f || out[1][3] != 0.f || out[2][3] != 0.f || out[3][3] != 1.f)
-                ctx_.error(mp, "the last row of the matrix must be [0, 0, 0, 1] (affine transforms only)");
+                ctx_.error(
+                    mp, "the last row of the matrix must be [0, 0, 0, 1] (affine transforms only)");
             else if (std::abs(glm::determinant(Mat4(out))) < 1e-20f)
                 ctx_.error(mp, "the matrix is singular (determinant 0)");
             r.finish();
@@ -211,9 +239,12 @@ private:
         Vec3 s(1.f);
         if (const Json* sv = r.get("scale")) {
             Range nz{};
-            if (sv->is_number()) s = Vec3(float(read_number(ctx_, *sv, r.ptr("scale"), 1, nz)));
-            else s = read_vec3(ctx_, *sv, r.ptr("scale"), Vec3(1.f), nz);
-            if (s.x == 0.f || s.y == 0.f || s.z == 0.f) ctx_.error(r.ptr("scale"), "scale must not be zero");
+            if (sv->is_number())
+                s = Vec3(float(read_number(ctx_, *sv, r.ptr("scale"), 1, nz)));
+            else
+                s = read_vec3(ctx_, *sv, r.ptr("scale"), Vec3(1.f), nz);
+            if (s.x == 0.f || s.y == 0.f || s.z == 0.f)
+                ctx_.error(r.ptr("scale"), "scale must not be zero");
         }
         r.finish();
         // world = T * Rz * Ry * Rx * S: scale first, then rotate about X, Y, Z, then translate.
@@ -259,24 +290,28 @@ private:
             TriangleShape t{};
             const Json* v = r.get("vertices");
             std::string vp = r.ptr("vertices");
-            if (!v) ctx_.error(p, "missing required key \"vertices\" (an array of 3 points)");
+            if (!v)
+                ctx_.error(p, "missing required key \"vertices\" (an array of 3 points)");
             else if (!v->is_array() || v->size() != 3)
                 ctx_.error(vp, "expected an array of 3 points, found " + json_kind(*v));
             else {
                 t.p0 = read_vec3(ctx_, (*v)[0], vp + "/0", Vec3(0.f), kAny);
                 t.p1 = read_vec3(ctx_, (*v)[1], vp + "/1", Vec3(0.f), kAny);
                 t.p2 = read_vec3(ctx_, (*v)[2], vp + "/2", Vec3(0.f), kAny);
-                if (ctx_.error_count() == before && glm::length(glm::cross(t.p1 - t.p0, t.p2 - t.p0)) == 0.f)
+                if (ctx_.error_count() == before &&
+                    glm::length(glm::cross(t.p1 - t.p0, t.p2 - t.p0)) == 0.f)
                     ctx_.error(vp, "degenerate triangle: the vertices are collinear");
             }
             o.shape = t;
         } else {
             o.shape = parse_mesh(r, p);
         }
-        if (const Json* t = r.get("transform")) o.transform = parse_transform(*t, r.ptr("transform"));
+        if (const Json* t = r.get("transform"))
+            o.transform = parse_transform(*t, r.ptr("transform"));
         o.material = material_ref(r);
         r.finish();
-        if (auto* s = std::get_if<SphereShape>(&o.shape); s && r.has("transform")) check_similarity(o.transform, r.ptr("transform"));
+        if (auto* s = std::get_if<SphereShape>(&o.shape); s && r.has("transform"))
+            check_similarity(o.transform, r.ptr("transform"));
         if (ctx_.error_count() == before) out_.objects.push_back(std::move(o));
     }
 
@@ -284,9 +319,12 @@ private:
         Vec3 a(m[0]), b(m[1]), c(m[2]);
         float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
         float tol = 1e-4f * std::max(la, std::max(lb, lc));
-        if (std::abs(la - lb) > tol || std::abs(la - lc) > tol || std::abs(glm::dot(a, b)) > tol * la ||
-            std::abs(glm::dot(a, c)) > tol * la || std::abs(glm::dot(b, c)) > tol * lb)
-            ctx_.error(p, "a sphere's transform must keep it a sphere (uniform scale, rotation and translation only)");
+        if (std::abs(la - lb) > tol || std::abs(la - lc) > tol ||
+            std::abs(glm::dot(a, b)) > tol * la || std::abs(glm::dot(a, c)) > tol * la ||
+            std::abs(glm::dot(b, c)) > tol * lb)
+            ctx_.error(p,
+                       "a sphere's transform must keep it a sphere (uniform scale, rotation and "
+                       "translation only)");
     }
 
     MeshShape parse_mesh(ObjectReader& r, const std::string& p) {
@@ -294,19 +332,31 @@ private:
         const Json* pos = r.get("positions");
         const Json* idx = r.get("indices");
         std::string pp = r.ptr("positions"), ip = r.ptr("indices");
-        if (!pos) ctx_.error(p, "missing required key \"positions\" (an array of [x, y, z] points)");
+        if (!pos)
+            ctx_.error(p, "missing required key \"positions\" (an array of [x, y, z] points)");
         else if (!pos->is_array() || pos->empty())
-            ctx_.error(pp, "expected a non-empty array of [x, y, z] points, found " + json_kind(*pos));
+            ctx_.error(pp,
+                       "expected a non-empty array of [x, y, z] points, found " + json_kind(*pos));
         else
             for (size_t i = 0; i < pos->size(); ++i)
-                m.positions.push_back(read_vec3(ctx_, (*pos)[i], pp + "/" + std::to_string(i), Vec3(0.f), kAny));
-        if (!idx) ctx_.error(p, "missing required key \"indices\" (a flat array of vertex indices, 3 per triangle)");
+                m.positions.push_back(
+                    read_vec3(ctx_, (*pos)[i], pp + "/" + std::to_string(i), Vec3(0.f), kAny));
+        if (!idx)
+            ctx_.error(p,
+                       "missing required key \"indices\" (a flat array of vertex indices, 3 per "
+                       "triangle)");
         else if (!idx->is_array() || idx->empty() || idx->size() % 3 != 0)
-            ctx_.error(ip, "expected a non-empty array of vertex indices whose length is a multiple of 3, found " + json_kind(*idx));
+            ctx_.error(ip,
+                       "expected a non-empty array of vertex indices whose length is a multiple of "
+                       "3, found " +
+                           json_kind(*idx));
         else {
-            Range ir{.min = 0, .max = double(std::max<size_t>(m.positions.size(), 1) - 1), .integer = true};
+            Range ir{.min = 0,
+                     .max = double(std::max<size_t>(m.positions.size(), 1) - 1),
+                     .integer = true};
             for (size_t i = 0; i < idx->size(); ++i)
-                m.indices.push_back(uint32_t(read_number(ctx_, (*idx)[i], ip + "/" + std::to_string(i), 0, ir)));
+                m.indices.push_back(
+                    uint32_t(read_number(ctx_, (*idx)[i], ip + "/" + std::to_string(i), 0, ir)));
         }
         return m;
     }

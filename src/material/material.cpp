@@ -159,7 +159,8 @@ float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
 }
 
 Color emitted(const Material& m, bool front) {
-    if (auto* e = std::get_if<Emissive>(&m)) return (front || e->two_sided) ? e->emission : Color(0.f);
+    if (auto* e = std::get_if<Emissive>(&m))
+        return (front || e->two_sided) ? e->emission : Color(0.f);
     return Color(0.f);
 }
 

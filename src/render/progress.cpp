@@ -38,8 +38,10 @@ void ProgressDisplay::run() {
 
 static std::string fmt_seconds(double s) {
     char b[32];
-    if (s < 60) std::snprintf(b, sizeof b, "%.1fs", s);
-    else std::snprintf(b, sizeof b, "%dm%02ds", int(s) / 60, int(s) % 60);
+    if (s < 60)
+        std::snprintf(b, sizeof b, "%.1fs", s);
+    else
+        std::snprintf(b, sizeof b, "%dm%02ds", int(s) / 60, int(s) % 60);
     return b;
 }
 
@@ -52,12 +54,14 @@ void ProgressDisplay::print(bool final) {
     if (tty_) {
         const int w = 40;
         int fill = int(frac * w);
-        std::fprintf(stderr, "\r[%s%s] %5.1f%%  elapsed %s  eta %s   ", std::string(size_t(fill), '#').c_str(),
-                     std::string(size_t(w - fill), '.').c_str(), 100 * frac, fmt_seconds(el).c_str(),
-                     final ? "0.0s" : eta.c_str());
+        std::fprintf(stderr, "\r[%s%s] %5.1f%%  elapsed %s  eta %s   ",
+                     std::string(size_t(fill), '#').c_str(),
+                     std::string(size_t(w - fill), '.').c_str(), 100 * frac,
+                     fmt_seconds(el).c_str(), final ? "0.0s" : eta.c_str());
         if (final) std::fputc('\n', stderr);
     } else if (!final) {
-        std::fprintf(stderr, "render: %5.1f%% elapsed %s eta %s\n", 100 * frac, fmt_seconds(el).c_str(), eta.c_str());
+        std::fprintf(stderr, "render: %5.1f%% elapsed %s eta %s\n", 100 * frac,
+                     fmt_seconds(el).c_str(), eta.c_str());
     }
     std::fflush(stderr);
 }

@@ -13,50 +13,54 @@ namespace ntraycer {
 namespace {
 
 template <Integrator Mode>
-void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, Film& film,
-                  RenderStats& stats, RenderProgress* progress) {
+void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                  Film& film, RenderStats& stats, RenderProgress* progress) {
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
     const int tiles_y = (opt.height + kTileSize - 1) / kTileSize;
     std::atomic<uint64_t> rays{0}, bad{0};
-    tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
-        PathStats st;
-        uint64_t local_bad = 0;
-        for (int tile = r.begin(); tile != r.end(); ++tile) {
-            int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
-            int x1 = std::min(x0 + kTileSize, opt.width), y1 = std::min(y0 + kTileSize, opt.height);
-            for (int y = y0; y < y1; ++y)
-                for (int x = x0; x < x1; ++x) {
-                    double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
-                    uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
-                    for (int s = 0; s < opt.spp; ++s) {
-                        Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
-                        float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
-                        Vec2 ul(rng.next_float(), rng.next_float());
-                        Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st);
-                        if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
-                            ++local_bad;
-                            continue;
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
+            PathStats st;
+            uint64_t local_bad = 0;
+            for (int tile = r.begin(); tile != r.end(); ++tile) {
+                int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
+                int x1 = std::min(x0 + kTileSize, opt.width),
+                    y1 = std::min(y0 + kTileSize, opt.height);
+                for (int y = y0; y < y1; ++y)
+                    for (int x = x0; x < x1; ++x) {
+                        double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+                        uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
+                        for (int s = 0; s < opt.spp; ++s) {
+                            Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
+                            float fx = float(x) + rng.next_float(),
+                                  fy = float(y) + rng.next_float();
+                            Vec2 ul(rng.next_float(), rng.next_float());
+                            Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng,
+                                                       opt.max_depth, st);
+                            if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
+                                ++local_bad;
+                                continue;
+                            }
+                            for (int c = 0; c < 3; ++c) {
+                                sum[c] += L[c];
+                                sq[c] += double(L[c]) * L[c];
+                            }
                         }
-                        for (int c = 0; c < 3; ++c) {
-                            sum[c] += L[c];
-                            sq[c] += double(L[c]) * L[c];
-                        }
+                        film.set(x, y, sum, sq, opt.spp);
                     }
-                    film.set(x, y, sum, sq, opt.spp);
-                }
-            if (progress) progress->tiles_done.fetch_add(1, std::memory_order_relaxed);
-        }
-        rays.fetch_add(st.rays, std::memory_order_relaxed);
-        bad.fetch_add(local_bad, std::memory_order_relaxed);
-    });
+                if (progress) progress->tiles_done.fetch_add(1, std::memory_order_relaxed);
+            }
+            rays.fetch_add(st.rays, std::memory_order_relaxed);
+            bad.fetch_add(local_bad, std::memory_order_relaxed);
+        });
     stats.rays = rays.load();
     stats.bad_samples = bad.load();
 }
 
 }  // namespace
 
-Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, RenderStats& stats,
-            RenderProgress* progress) {
+Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+            RenderStats& stats, RenderProgress* progress) {
     Film film(opt.width, opt.height);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     if (progress) {
@@ -68,9 +72,15 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
     tbb::task_arena arena(threads);
     arena.execute([&] {
         switch (opt.integrator) {
-            case Integrator::Bsdf: render_tiles<Integrator::Bsdf>(scene, camera, opt, film, stats, progress); break;
-            case Integrator::Nee: render_tiles<Integrator::Nee>(scene, camera, opt, film, stats, progress); break;
-            case Integrator::Mis: render_tiles<Integrator::Mis>(scene, camera, opt, film, stats, progress); break;
+            case Integrator::Bsdf:
+                render_tiles<Integrator::Bsdf>(scene, camera, opt, film, stats, progress);
+                break;
+            case Integrator::Nee:
+                render_tiles<Integrator::Nee>(scene, camera, opt, film, stats, progress);
+                break;
+            case Integrator::Mis:
+                render_tiles<Integrator::Mis>(scene, camera, opt, film, stats, progress);
+                break;
         }
     });
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -37,14 +37,18 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             float scale = glm::length(Vec3(x[0]));
             s.spheres.push_back({xform_point(x, sp->center), sp->radius * scale, o.material, -1});
         } else if (auto* q = std::get_if<QuadShape>(&o.shape)) {
-            s.quads.push_back({xform_point(x, q->origin), xform_vector(x, q->u), xform_vector(x, q->v), o.material, -1});
+            s.quads.push_back({xform_point(x, q->origin), xform_vector(x, q->u),
+                               xform_vector(x, q->v), o.material, -1});
         } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
-            s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1), xform_point(x, t->p2), o.material, -1});
+            s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1),
+                                   xform_point(x, t->p2), o.material, -1});
         } else if (auto* m = std::get_if<MeshShape>(&o.shape)) {
             for (size_t i = 0; i + 2 < m->indices.size(); i += 3) {
-                Triangle tri{xform_point(x, m->positions[m->indices[i]]), xform_point(x, m->positions[m->indices[i + 1]]),
+                Triangle tri{xform_point(x, m->positions[m->indices[i]]),
+                             xform_point(x, m->positions[m->indices[i + 1]]),
                              xform_point(x, m->positions[m->indices[i + 2]]), o.material, -1};
-                if (glm::length(tri.cross_normal()) > 0.f) s.triangles.push_back(tri);  // skip degenerate faces
+                if (glm::length(tri.cross_normal()) > 0.f)
+                    s.triangles.push_back(tri);  // skip degenerate faces
             }
         }
     }
@@ -59,14 +63,18 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         if (!emissive_material(s.materials[mat], e, two) || !(area > 0.f)) return;
         light_slot = int32_t(s.lights.size());
         s.lights.push_back({ref, e, two, area});
-        power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi * (two ? 2.f : 1.f));
+        power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi *
+                        (two ? 2.f : 1.f));
     };
     for (uint32_t i = 0; i < s.triangles.size(); ++i)
-        add_light(PrimRef::make(PrimKind::Triangle, i), s.triangles[i].material, s.triangles[i].area(), s.triangles[i].light);
+        add_light(PrimRef::make(PrimKind::Triangle, i), s.triangles[i].material,
+                  s.triangles[i].area(), s.triangles[i].light);
     for (uint32_t i = 0; i < s.quads.size(); ++i)
-        add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(), s.quads[i].light);
+        add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(),
+                  s.quads[i].light);
     for (uint32_t i = 0; i < s.spheres.size(); ++i)
-        add_light(PrimRef::make(PrimKind::Sphere, i), s.spheres[i].material, s.spheres[i].area(), s.spheres[i].light);
+        add_light(PrimRef::make(PrimKind::Sphere, i), s.spheres[i].material, s.spheres[i].area(),
+                  s.spheres[i].light);
     double total = 0;
     for (float p : power) total += p;
     s.light_cdf.assign(1, 0.f);
@@ -79,9 +87,11 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // BVH over all primitives.
     std::vector<PrimRef> refs;
     refs.reserve(s.primitive_count());
-    for (uint32_t i = 0; i < s.triangles.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Triangle, i));
+    for (uint32_t i = 0; i < s.triangles.size(); ++i)
+        refs.push_back(PrimRef::make(PrimKind::Triangle, i));
     for (uint32_t i = 0; i < s.quads.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Quad, i));
-    for (uint32_t i = 0; i < s.spheres.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Sphere, i));
+    for (uint32_t i = 0; i < s.spheres.size(); ++i)
+        refs.push_back(PrimRef::make(PrimKind::Sphere, i));
     std::vector<Aabb> boxes(refs.size());
     tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
         PrimRef r = refs[i];
@@ -92,7 +102,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     for (const auto& b : boxes) s.bounds.extend(b);
     auto t0 = std::chrono::steady_clock::now();
     s.bvh = Bvh::build(boxes);
-    s.bvh_build_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s.bvh_build_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s.prims.resize(refs.size());
     for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
     return s;
@@ -134,11 +145,14 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
     return sp;
 }
 
-bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls, Color& le) const {
+bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls,
+                               Color& le) const {
     if (lights.empty()) return false;
-    size_t idx = size_t(std::upper_bound(light_cdf.begin() + 1, light_cdf.end(), u_pick) - (light_cdf.begin() + 1));
+    size_t idx = size_t(std::upper_bound(light_cdf.begin() + 1, light_cdf.end(), u_pick) -
+                        (light_cdf.begin() + 1));
     idx = std::min(idx, lights.size() - 1);
-    while (idx > 0 && light_cdf[idx + 1] == light_cdf[idx]) --idx;  // never pick a zero-probability slot
+    while (idx > 0 && light_cdf[idx + 1] == light_cdf[idx])
+        --idx;  // never pick a zero-probability slot
     const Light& l = lights[idx];
     float pick = light_cdf[idx + 1] - light_cdf[idx];
     PrimRef r = l.prim;
@@ -182,8 +196,9 @@ float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, cons
 }
 
 size_t RenderScene::memory_bytes() const {
-    return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) + spheres.size() * sizeof(Sphere) +
-           prims.size() * sizeof(PrimRef) + bvh.memory_bytes() + lights.size() * sizeof(Light);
+    return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) +
+           spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) + bvh.memory_bytes() +
+           lights.size() * sizeof(Light);
 }
 
 }  // namespace ntraycer

@@ -13,13 +13,19 @@ RenderScene random_scene(Rng& rng, int n, bool clustered) {
     d.materials.push_back({"m", "", Lambertian{}});
     auto rnd = [&] { return rng.next_float(); };
     for (int i = 0; i < n; ++i) {
-        Vec3 c = clustered ? Vec3(0.5f) + 0.01f * Vec3(rnd(), rnd(), rnd()) : Vec3(rnd(), rnd(), rnd()) * 10.f;
+        Vec3 c = clustered ? Vec3(0.5f) + 0.01f * Vec3(rnd(), rnd(), rnd())
+                           : Vec3(rnd(), rnd(), rnd()) * 10.f;
         float s = 0.05f + rnd() * (clustered ? 0.5f : 1.5f);
         ObjectDesc o;
         int kind = int(rng.next_u32() % 3);
-        if (kind == 0) o.shape = SphereShape{c, s * 0.5f};
-        else if (kind == 1) o.shape = QuadShape{c, s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f), s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f)};
-        else o.shape = TriangleShape{c, c + s * Vec3(rnd(), rnd(), rnd() - .5f), c + s * Vec3(rnd() - .5f, rnd(), rnd())};
+        if (kind == 0)
+            o.shape = SphereShape{c, s * 0.5f};
+        else if (kind == 1)
+            o.shape = QuadShape{c, s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f),
+                                s * Vec3(rnd() - .5f, rnd() - .5f, rnd() - .5f)};
+        else
+            o.shape = TriangleShape{c, c + s * Vec3(rnd(), rnd(), rnd() - .5f),
+                                    c + s * Vec3(rnd() - .5f, rnd(), rnd())};
         d.objects.push_back(o);
     }
     return RenderScene::build(d);
@@ -37,8 +43,10 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
         int mismatches = 0, hits = 0;
         for (int i = 0; i < 3000; ++i) {
             Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
-            Vec3 target = clustered ? Vec3(0.5f) + 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float())
-                                    : Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
+            Vec3 target =
+                clustered
+                    ? Vec3(0.5f) + 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float())
+                    : Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
             Ray ray{o, target - o, 0.f, i % 4 == 0 ? 0.5f : kInfinity};
             // Brute force over every primitive.
             Hit best;
@@ -55,7 +63,9 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
             Hit h;
             bool hit = s.intersect(r, h);
             hits += hit;
-            if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
+            if (hit != best.prim.valid() ||
+                (hit && (h.t != best.t || h.prim.bits != best.prim.bits)))
+                ++mismatches;
             if (s.occluded(ray) != best.prim.valid()) ++mismatches;
         }
         INFO("scene " << scene_i << " with " << n << " primitives, " << hits << " hits");

@@ -1,6 +1,5 @@
 // Benchmark exchange formats: round trips, and sizes or indices from a file are never trusted.
 #include <doctest/doctest.h>
-
 #include <unistd.h>
 
 #include <filesystem>
@@ -24,7 +23,8 @@ TEST_CASE("bench formats: NTMESH1 and NTRAYS1 round-trip; bad headers and indice
     // A triangle that names a vertex past the end.
     m.triangles = {{0, 1, 3}};
     ntbench::write_mesh((dir / "bad_index.bin").string(), m);
-    CHECK_THROWS_WITH(ntbench::read_mesh((dir / "bad_index.bin").string()), doctest::Contains("uses vertex 3 of 3"));
+    CHECK_THROWS_WITH(ntbench::read_mesh((dir / "bad_index.bin").string()),
+                      doctest::Contains("uses vertex 3 of 3"));
     // A header that claims more rays than the file holds.
     {
         std::fstream f((dir / "r.bin").string(), std::ios::in | std::ios::out | std::ios::binary);
@@ -32,7 +32,8 @@ TEST_CASE("bench formats: NTMESH1 and NTRAYS1 round-trip; bad headers and indice
         uint64_t huge = 1ull << 40;
         f.write(reinterpret_cast<const char*>(&huge), 8);
     }
-    CHECK_THROWS_WITH(ntbench::read_rays((dir / "r.bin").string()), doctest::Contains("does not match the file size"));
+    CHECK_THROWS_WITH(ntbench::read_rays((dir / "r.bin").string()),
+                      doctest::Contains("does not match the file size"));
     CHECK_THROWS_WITH(ntbench::read_mesh((dir / "r.bin").string()), doctest::Contains("bad magic"));
     fs::remove_all(dir);
 }

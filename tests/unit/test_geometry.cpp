@@ -46,11 +46,13 @@ TEST_CASE("geometry: rays spawned from a hit point do not hit their own surface"
     int self_hits = 0;
     for (float scale : {1e-3f, 1.f, 1e3f, 1e5f}) {
         Vec3 off(scale * 3.f, -scale * 2.f, scale * 5.f);
-        Triangle t{off + scale * Vec3(0, 0, 0), off + scale * Vec3(1, 0.2f, 0), off + scale * Vec3(0.1f, 1, 0.3f)};
+        Triangle t{off + scale * Vec3(0, 0, 0), off + scale * Vec3(1, 0.2f, 0),
+                   off + scale * Vec3(0.1f, 1, 0.3f)};
         Quad q{off, scale * Vec3(1, 0, 0.1f), scale * Vec3(0, 1, -0.2f)};
         Sphere s{off, scale};
         for (int i = 0; i < 2000; ++i) {
-            Vec3 o = off + scale * (Vec3(rng.next_float(), rng.next_float(), 2.f + rng.next_float()));
+            Vec3 o =
+                off + scale * (Vec3(rng.next_float(), rng.next_float(), 2.f + rng.next_float()));
             Vec2 u(rng.next_float(), rng.next_float());
             Vec3 dir = sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
             // Triangle
@@ -86,7 +88,8 @@ TEST_CASE("geometry: no acne on ground spheres whose centre is far from the shad
     for (float r : {1000.f, 6.371e6f}) {
         Sphere s{Vec3(0.f, -r, 0.f), r};
         for (int i = 0; i < 20000; ++i) {
-            Vec3 o(20.f * rng.next_float() - 10.f, 1.f + rng.next_float(), 20.f * rng.next_float() - 10.f);
+            Vec3 o(20.f * rng.next_float() - 10.f, 1.f + rng.next_float(),
+                   20.f * rng.next_float() - 10.f);
             Vec3 target(20.f * rng.next_float() - 10.f, 0.f, 20.f * rng.next_float() - 10.f);
             Ray ray{o, target - o};
             Hit h;
@@ -101,7 +104,8 @@ TEST_CASE("geometry: no acne on ground spheres whose centre is far from the shad
     CHECK(self_hits == 0);
 }
 
-static void check_solid_angle(const char* what, double expected, const std::function<float(Rng&)>& inv_pdf_sample) {
+static void check_solid_angle(const char* what, double expected,
+                              const std::function<float(Rng&)>& inv_pdf_sample) {
     Rng rng(99);
     const int n = 200000;
     double sum = 0, sum2 = 0;

@@ -43,7 +43,8 @@ double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, 
             for (int a = 0; a < sub; ++a)
                 for (int b = 0; b < sub; ++b) {
                     double theta = (ti * sub + a + 0.5) * dt, phi = (pi * sub + b + 0.5) * dp;
-                    Vec3 wi(float(std::sin(theta) * std::cos(phi)), float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)));
+                    Vec3 wi(float(std::sin(theta) * std::cos(phi)),
+                            float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)));
                     acc += pdf(m, wo, wi) * std::sin(theta) * dt * dp;
                 }
             expected[ti * kPhiBins + pi] = acc * samples;
@@ -132,8 +133,11 @@ TEST_CASE("material: rough metal BRDF is reciprocal and below-surface samples ar
     int rejected = 0;
     for (int i = 0; i < 10000; ++i) {
         BsdfSample bs;
-        if (!sample(Metal{Color(1.f), 1.f}, wo_at(89.5f), true, Vec2(rng.next_float(), rng.next_float()), 0.f, bs)) ++rejected;
-        else CHECK(bs.weight.x <= 1.0001f);
+        if (!sample(Metal{Color(1.f), 1.f}, wo_at(89.5f), true,
+                    Vec2(rng.next_float(), rng.next_float()), 0.f, bs))
+            ++rejected;
+        else
+            CHECK(bs.weight.x <= 1.0001f);
     }
     CHECK(rejected > 0);
 }

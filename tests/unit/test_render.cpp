@@ -25,7 +25,13 @@ TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel s
       "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
         "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
-        RenderOptions opt{.width = 8, .height = 8, .spp = 512, .max_depth = 200, .seed = 3, .integrator = mode, .threads = 0};
+        RenderOptions opt{.width = 8,
+                          .height = 8,
+                          .spp = 512,
+                          .max_depth = 200,
+                          .seed = 3,
+                          .integrator = mode,
+                          .threads = 0};
         Film f = render_desc(d, opt);
         int outside = 0;
         double worst = 0;
@@ -44,7 +50,13 @@ TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel s
 
 TEST_CASE("render: the image is bit-identical for 1 and 2 threads and changes with the seed") {
     SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
-    RenderOptions opt{.width = 40, .height = 32, .spp = 8, .max_depth = 8, .seed = 5, .integrator = Integrator::Mis, .threads = 1};
+    RenderOptions opt{.width = 40,
+                      .height = 32,
+                      .spp = 8,
+                      .max_depth = 8,
+                      .seed = 5,
+                      .integrator = Integrator::Mis,
+                      .threads = 1};
     std::vector<float> one = render_desc(d, opt).pixels();
     opt.threads = 2;
     std::vector<float> two = render_desc(d, opt).pixels();
@@ -61,7 +73,13 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
     };
     std::vector<Est> est;
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
-        RenderOptions opt{.width = w, .height = h, .spp = 1024, .max_depth = 16, .seed = 11, .integrator = mode, .threads = 0};
+        RenderOptions opt{.width = w,
+                          .height = h,
+                          .spp = 1024,
+                          .max_depth = 16,
+                          .seed = 11,
+                          .integrator = mode,
+                          .threads = 0};
         Film f = render_desc(d, opt);
         Est e{};
         for (int c = 0; c < 3; ++c) {
@@ -83,8 +101,8 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
             for (int c = 0; c < 3; ++c) {
                 double diff = est[a].mean[c] - est[b].mean[c];
                 double se = std::sqrt(est[a].var[c] + est[b].var[c]);
-                INFO(names[a] << " vs " << names[b] << " channel " << c << ": " << est[a].mean[c] << " vs "
-                              << est[b].mean[c] << " (se " << se << ")");
+                INFO(names[a] << " vs " << names[b] << " channel " << c << ": " << est[a].mean[c]
+                              << " vs " << est[b].mean[c] << " (se " << se << ")");
                 CHECK(std::abs(diff) < 4.5 * se);
                 CHECK(se < 0.02 * est[a].mean[c]);  // the test has the power to see a 10% error
             }

@@ -67,16 +67,18 @@ TEST_CASE("scene_json: every tests/data/bad file fails with its expected message
 }
 
 TEST_CASE("scene_json: a missing file is a SceneError naming it") {
-    CHECK_THROWS_WITH_AS(load_scene_file("no/such/scene.json"), doctest::Contains("no/such/scene.json: cannot open"),
-                         SceneError);
+    CHECK_THROWS_WITH_AS(load_scene_file("no/such/scene.json"),
+                         doctest::Contains("no/such/scene.json: cannot open"), SceneError);
 }
 
-static const char* kHead = R"({ "version": 1, "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0] },
+static const char* kHead =
+    R"({ "version": 1, "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0] },
   "materials": { "w": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } }, "objects": [ )";
 
 TEST_CASE("scene_json: transforms compose scale, then rotate X/Y/Z, then translate") {
-    SceneDesc d = nt_test::scene_from(std::string(kHead) +
-                                      R"({ "type": "triangle", "vertices": [[1,0,0],[0,1,0],[0,0,1]], "material": "w",
+    SceneDesc d = nt_test::scene_from(
+        std::string(kHead) +
+        R"({ "type": "triangle", "vertices": [[1,0,0],[0,1,0],[0,0,1]], "material": "w",
         "transform": { "scale": 2, "rotate": [0, 0, 90], "translate": [10, 0, 0] } } ] })");
     RenderScene s = RenderScene::build(d);
     REQUIRE(s.triangles.size() == 1);
@@ -87,8 +89,9 @@ TEST_CASE("scene_json: transforms compose scale, then rotate X/Y/Z, then transla
 }
 
 TEST_CASE("scene_json: a row-major matrix transform moves spheres and scales their radius") {
-    SceneDesc d = nt_test::scene_from(std::string(kHead) +
-                                      R"({ "type": "sphere", "center": [0,0,0], "radius": 1, "material": "w",
+    SceneDesc d =
+        nt_test::scene_from(std::string(kHead) +
+                            R"({ "type": "sphere", "center": [0,0,0], "radius": 1, "material": "w",
         "transform": { "matrix": [3,0,0,1, 0,3,0,2, 0,0,3,3, 0,0,0,1] } } ] })");
     RenderScene s = RenderScene::build(d);
     REQUIRE(s.spheres.size() == 1);

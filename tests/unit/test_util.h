@@ -12,7 +12,9 @@
 namespace nt_test {
 
 /// Path of a file in the source tree.
-inline std::string src_path(const std::string& rel) { return std::string(NT_SOURCE_DIR) + "/" + rel; }
+inline std::string src_path(const std::string& rel) {
+    return std::string(NT_SOURCE_DIR) + "/" + rel;
+}
 
 /// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes: series / continued fraction).
 inline double gamma_q(double a, double x) {
@@ -48,6 +50,8 @@ inline double gamma_q(double a, double x) {
 inline double chi2_pvalue(double chi2, int dof) { return gamma_q(0.5 * dof, 0.5 * chi2); }
 
 /// Scene description from JSON text.
-inline ntraycer::SceneDesc scene_from(const std::string& json) { return ntraycer::parse_scene(json, "<test>"); }
+inline ntraycer::SceneDesc scene_from(const std::string& json) {
+    return ntraycer::parse_scene(json, "<test>");
+}
 
 }  // namespace nt_test

@@ -22,21 +22,23 @@ static_assert(sizeof(BvhNode) == 32, "BvhNode must stay compact");
 
 /// Build settings.
 struct BvhBuildOptions {
-    uint32_t max_leaf_size = 8;       ///< a leaf never holds more
-    float traversal_cost = 1.0f;      ///< SAH cost of an inner node relative to one primitive test
+    uint32_t max_leaf_size = 8;   ///< a leaf never holds more
+    float traversal_cost = 1.0f;  ///< SAH cost of an inner node relative to one primitive test
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
 };
 
 /// Precomputed per-ray data for box tests.
 struct RayBoxData {
-    Vec3 inv_d;   ///< 1 / direction (inf for zero components)
-    Vec3 o_inv;   ///< origin * inv_d, so each slab distance is one multiply-subtract
-    explicit RayBoxData(const Ray& r) : inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), o_inv(r.o * inv_d) {}
+    Vec3 inv_d;  ///< 1 / direction (inf for zero components)
+    Vec3 o_inv;  ///< origin * inv_d, so each slab distance is one multiply-subtract
+    explicit RayBoxData(const Ray& r)
+        : inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), o_inv(r.o * inv_d) {}
 };
 
 /// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss. The far
 /// distance is widened by 2 gamma(3) so rounding never drops a hit (Ize 2013).
-[[gnu::always_inline]] inline float intersect_node(const BvhNode& n, const RayBoxData& r, float tmin, float tmax) {
+[[gnu::always_inline]] inline float intersect_node(const BvhNode& n, const RayBoxData& r,
+                                                   float tmin, float tmax) {
     Vec3 t0 = n.lo * r.inv_d - r.o_inv;
     Vec3 t1 = n.hi * r.inv_d - r.o_inv;
     Vec3 tn = glm::min(t0, t1), tf = glm::max(t0, t1);
@@ -89,19 +91,26 @@ public:
                     cur = l;
                     continue;
                 }
-                if (tl != kInfinity) { cur = l; continue; }
-                if (tr != kInfinity) { cur = r; continue; }
+                if (tl != kInfinity) {
+                    cur = l;
+                    continue;
+                }
+                if (tr != kInfinity) {
+                    cur = r;
+                    continue;
+                }
             }
             // Pop, skipping nodes now farther than the closest hit.
             for (;;) {
                 if (sp == 0) return found;
                 cur = stack[--sp];
-                if (!found || intersect_node(nodes[cur], rb, ray.tmin, ray.tmax) != kInfinity) break;
+                if (!found || intersect_node(nodes[cur], rb, ray.tmin, ray.tmax) != kInfinity)
+                    break;
             }
         }
     }
 
-    static constexpr int kStackSize = 128;  ///< traversal stack; build keeps depth below it
+    static constexpr int kStackSize = 128;   ///< traversal stack; build keeps depth below it
     static constexpr int kMaxSahDepth = 64;  ///< below this depth splits are median splits
 };
 

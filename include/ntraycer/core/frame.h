@@ -1,5 +1,6 @@
 #pragma once
-/// Orthonormal frame around a unit normal (Duff et al. 2017, "Building an Orthonormal Basis, Revisited").
+/// Orthonormal frame around a unit normal (Duff et al. 2017, "Building an Orthonormal Basis,
+/// Revisited").
 #include "ntraycer/core/math.h"
 
 namespace ntraycer {
@@ -12,8 +13,8 @@ struct Frame {
         float sign = std::copysign(1.f, n.z);
         float a = -1.f / (sign + n.z);
         float b = n.x * n.y * a;
-        return {Vec3(1.f + sign * n.x * n.x * a, sign * b, -sign * n.x), Vec3(b, sign + n.y * n.y * a, -n.y),
-                n};
+        return {Vec3(1.f + sign * n.x * n.x * a, sign * b, -sign * n.x),
+                Vec3(b, sign + n.y * n.y * a, -n.y), n};
     }
     /// World -> local.
     Vec3 to_local(const Vec3& v) const { return {glm::dot(v, s), glm::dot(v, t), glm::dot(v, n)}; }

@@ -1,10 +1,9 @@
 #pragma once
 /// Vector math on GLM: the float types the renderer computes with and small helpers.
-#include <glm/glm.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <glm/glm.hpp>
 #include <limits>
 #include <ostream>
 
@@ -15,8 +14,8 @@ using Vec3 = glm::vec3;   ///< 3D float vector (points, directions)
 using Color = glm::vec3;  ///< linear RGB radiance or reflectance
 using Mat4 = glm::mat4;   ///< 4x4 float matrix (column-major, GLM convention)
 
-inline constexpr float kPi = 3.14159265358979323846f;       ///< pi
-inline constexpr float kInvPi = 0.31830988618379067154f;    ///< 1/pi
+inline constexpr float kPi = 3.14159265358979323846f;                       ///< pi
+inline constexpr float kInvPi = 0.31830988618379067154f;                    ///< 1/pi
 inline constexpr float kInfinity = std::numeric_limits<float>::infinity();  ///< +inf
 
 /// Largest component of v.

@@ -6,9 +6,9 @@ namespace ntraycer {
 
 /// A ray o + t*d for t in [tmin, tmax]; d need not be unit length.
 struct Ray {
-    Vec3 o;             ///< origin
-    Vec3 d;             ///< direction
-    float tmin = 0.f;   ///< start of the valid interval
+    Vec3 o;                  ///< origin
+    Vec3 d;                  ///< direction
+    float tmin = 0.f;        ///< start of the valid interval
     float tmax = kInfinity;  ///< end of the valid interval
     /// Point at parameter t.
     Vec3 at(float t) const { return o + t * d; }

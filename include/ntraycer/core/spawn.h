@@ -24,8 +24,10 @@ inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, con
     if (glm::dot(w, n) < 0.f) off = -off;
     Vec3 po = p + off;
     for (int i = 0; i < 3; ++i) {
-        if (off[i] > 0.f) po[i] = std::nextafter(po[i], kInfinity);
-        else if (off[i] < 0.f) po[i] = std::nextafter(po[i], -kInfinity);
+        if (off[i] > 0.f)
+            po[i] = std::nextafter(po[i], kInfinity);
+        else if (off[i] < 0.f)
+            po[i] = std::nextafter(po[i], -kInfinity);
     }
     return po;
 }
@@ -37,8 +39,8 @@ inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng, const Vec3&
 
 /// Shadow segment from surface point p to point q on a light; both ends are moved off their
 /// surfaces toward each other by their error bounds, and the segment is t in (0, 1).
-inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q, const Vec3& qerr,
-                         const Vec3& nq) {
+inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q,
+                         const Vec3& qerr, const Vec3& nq) {
     Vec3 o = offset_ray_origin(p, perr, ng, q - p);
     Vec3 e = offset_ray_origin(q, qerr, nq, o - q);
     return Ray{o, e - o, 0.f, 1.f};

@@ -11,7 +11,7 @@ enum class PrimKind : uint32_t { Triangle = 0, Quad = 1, Sphere = 2 };
 
 /// Packed reference to one primitive of a RenderScene.
 struct PrimRef {
-    uint32_t bits = 0xFFFFFFFFu;  ///< kind << 30 | index
+    uint32_t bits = 0xFFFFFFFFu;                             ///< kind << 30 | index
     static constexpr uint32_t kIndexMask = (1u << 30) - 1u;  ///< largest index per kind
     /// Reference to primitive `index` of kind `k`.
     static PrimRef make(PrimKind k, uint32_t index) { return {uint32_t(k) << 30 | index}; }
@@ -25,29 +25,29 @@ struct PrimRef {
 
 /// Closest-hit record: parameter, primitive-specific coordinates, and the primitive.
 struct Hit {
-    float t = kInfinity;  ///< ray parameter
+    float t = kInfinity;     ///< ray parameter
     float u = 0.f, v = 0.f;  ///< barycentrics (triangle), (s,t) (quad), unused (sphere)
-    PrimRef prim;  ///< what was hit
+    PrimRef prim;            ///< what was hit
 };
 
 /// Full description of a hit surface point, computed once after the closest hit.
 struct SurfacePoint {
-    Vec3 p;         ///< position
-    Vec3 err{0.f};  ///< per-axis absolute error bound of p
-    Vec3 ng;        ///< unit geometric normal (the primitive's front side)
-    Vec3 ns;        ///< unit shading normal, same hemisphere as ng
+    Vec3 p;                 ///< position
+    Vec3 err{0.f};          ///< per-axis absolute error bound of p
+    Vec3 ng;                ///< unit geometric normal (the primitive's front side)
+    Vec3 ns;                ///< unit shading normal, same hemisphere as ng
     uint32_t material = 0;  ///< index into the material table
     int32_t light = -1;     ///< index into the light list, -1 if not emissive
 };
 
 /// A point sampled on a light, seen from a reference point.
 struct LightSample {
-    Vec3 p;             ///< point on the light
-    Vec3 err{0.f};      ///< per-axis absolute error bound of p
-    Vec3 n;             ///< unit geometric normal there
-    Vec3 wi;            ///< unit direction from the reference point to p
-    float dist = 0.f;   ///< distance from the reference point to p
-    float pdf = 0.f;    ///< solid-angle density at the reference point (0 = failed sample)
+    Vec3 p;            ///< point on the light
+    Vec3 err{0.f};     ///< per-axis absolute error bound of p
+    Vec3 n;            ///< unit geometric normal there
+    Vec3 wi;           ///< unit direction from the reference point to p
+    float dist = 0.f;  ///< distance from the reference point to p
+    float pdf = 0.f;   ///< solid-angle density at the reference point (0 = failed sample)
 };
 
 }  // namespace ntraycer

@@ -51,7 +51,8 @@ struct Sphere {
     /// Error bound of a point produced by surface_point() or sample(): the re-projection is
     /// accurate to a few ULPs of the radius, plus the rounding of adding the centre.
     Vec3 point_error(const Vec3& p) const {
-        return gamma_bound(6) * (glm::abs(center) + glm::abs(p - center)) + gamma_bound(2) * glm::abs(p);
+        return gamma_bound(6) * (glm::abs(center) + glm::abs(p - center)) +
+               gamma_bound(2) * glm::abs(p);
     }
     /// Hit position re-projected onto the surface (removes most of the error in o + t*d).
     Vec3 surface_point(const Vec3& p_approx) const {
@@ -103,7 +104,8 @@ struct Sphere {
         float sin_alpha = safe_sqrt(1.f - cos_alpha * cos_alpha);
         float phi = 2.f * kPi * u.y;
         Frame fr = Frame::from_z(wc);
-        Vec3 n = -fr.to_world(Vec3(sin_alpha * std::cos(phi), sin_alpha * std::sin(phi), cos_alpha));
+        Vec3 n =
+            -fr.to_world(Vec3(sin_alpha * std::cos(phi), sin_alpha * std::sin(phi), cos_alpha));
         ls.p = center + radius * n;
         ls.err = point_error(ls.p);
         ls.n = n;

@@ -9,12 +9,12 @@ namespace ntraycer {
 
 /// Facts recorded in the image's metadata.
 struct ImageMetadata {
-    int spp = 0;                ///< samples per pixel
+    int spp = 0;                  ///< samples per pixel
     unsigned long long seed = 0;  ///< random seed
-    std::string integrator;     ///< strategy name
-    double render_seconds = 0;  ///< render time
-    std::string scene_hash;     ///< hash of the scene file's bytes (hex)
-    std::string scene_file;     ///< scene path
+    std::string integrator;       ///< strategy name
+    double render_seconds = 0;    ///< render time
+    std::string scene_hash;       ///< hash of the scene file's bytes (hex)
+    std::string scene_file;       ///< scene path
 };
 
 /// "" if `path` can be written (known extension, existing writable folder), else the reason.

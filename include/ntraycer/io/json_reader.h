@@ -3,7 +3,6 @@
 /// map, collected diagnostics, and an object reader that reports unknown keys with the closest
 /// valid key (like pbrt's ReportUnused and Tungsten's fetchers).
 #include <nlohmann/json.hpp>
-
 #include <optional>
 #include <set>
 #include <string>
@@ -53,9 +52,9 @@ private:
 
 /// Numeric constraints for a value.
 struct Range {
-    double min = -1e30, max = 1e30;  ///< bounds
+    double min = -1e30, max = 1e30;           ///< bounds
     bool min_open = false, max_open = false;  ///< exclusive bounds
-    bool integer = false;  ///< must be an integer
+    bool integer = false;                     ///< must be an integer
     /// Describes the constraint, e.g. "a number > 0".
     std::string describe() const;
 };
@@ -81,7 +80,8 @@ public:
     /// A boolean.
     bool boolean(const std::string& key, bool def);
     /// A string, required unless def is given.
-    std::string string(const std::string& key, const std::optional<std::string>& def = std::nullopt);
+    std::string string(const std::string& key,
+                       const std::optional<std::string>& def = std::nullopt);
     /// One of the choices (error lists them); required unless def is given.
     std::string choice(const std::string& key, const std::vector<std::string>& choices,
                        const std::optional<std::string>& def = std::nullopt);
@@ -101,7 +101,8 @@ private:
 /// Reads a value as three numbers in range at pointer p (reports problems to ctx).
 Vec3 read_vec3(JsonContext& ctx, const Json& v, const std::string& p, Vec3 def, const Range& r);
 /// Reads a value as a number in range at pointer p.
-double read_number(JsonContext& ctx, const Json& v, const std::string& p, double def, const Range& r);
+double read_number(JsonContext& ctx, const Json& v, const std::string& p, double def,
+                   const Range& r);
 /// JSON type name of a value for messages ("a string", "an array", ...).
 std::string json_kind(const Json& v);
 

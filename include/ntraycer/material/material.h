@@ -30,9 +30,9 @@ struct Dielectric {
 /// Diffuse area light: emits `emission` from its front side (both with two_sided), and
 /// reflects diffusely with `albedo` (default black).
 struct Emissive {
-    Color emission{1.f};    ///< emitted radiance, linear RGB, >= 0
-    bool two_sided = false; ///< emit from the back side too
-    Color albedo{0.f};      ///< diffuse reflectance in [0,1]
+    Color emission{1.f};     ///< emitted radiance, linear RGB, >= 0
+    bool two_sided = false;  ///< emit from the back side too
+    Color albedo{0.f};       ///< diffuse reflectance in [0,1]
 };
 
 /// Any material.
@@ -66,8 +66,8 @@ float fresnel_dielectric(float cos_i, float eta);
 
 /// GGX distribution and masking (exposed for tests).
 namespace ggx {
-float d(const Vec3& m, float alpha);          ///< normal distribution D(m)
-float lambda(const Vec3& w, float alpha);     ///< Smith Lambda
+float d(const Vec3& m, float alpha);                              ///< normal distribution D(m)
+float lambda(const Vec3& w, float alpha);                         ///< Smith Lambda
 Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u);  ///< VNDF sample
 }  // namespace ggx
 

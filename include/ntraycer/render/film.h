@@ -11,8 +11,11 @@ namespace ntraycer {
 class Film {
 public:
     /// Black film of the given size.
-    Film(int width, int height) : width_(width), height_(height), sum_(size_t(width) * height * 3, 0.0),
-                                  sum_sq_(size_t(width) * height * 3, 0.0) {}
+    Film(int width, int height)
+        : width_(width),
+          height_(height),
+          sum_(size_t(width) * height * 3, 0.0),
+          sum_sq_(size_t(width) * height * 3, 0.0) {}
     int width() const { return width_; }    ///< width in pixels
     int height() const { return height_; }  ///< height in pixels
     /// Stores a pixel's totals (each pixel is written by exactly one task).

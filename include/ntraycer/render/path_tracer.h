@@ -48,7 +48,8 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
                 if (!specular) {
                     if constexpr (Mode == Integrator::Nee) w = 0.f;
                     if constexpr (Mode == Integrator::Mis)
-                        w = power_heuristic(prev_pdf, scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
+                        w = power_heuristic(prev_pdf,
+                                            scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
                 }
                 L += beta * le * w;
             }
@@ -66,14 +67,16 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
             Vec2 u_light(rng.next_float(), rng.next_float());
             LightSample ls;
             Color le;
-            if (has_lights && !delta && scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le)) {
+            if (has_lights && !delta && scene.sample_light(sp.p, u_pick, u_light, ls, le) &&
+                !is_black(le)) {
                 Vec3 wi = frame.to_local(ls.wi);
                 Color f = eval(mat, wo, wi);
                 if (!is_black(f)) {
                     ++st.rays;
                     if (!scene.occluded(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                         float w = 1.f;
-                        if constexpr (Mode == Integrator::Mis) w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
+                        if constexpr (Mode == Integrator::Mis)
+                            w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
                         L += beta * f * le * (w / ls.pdf);
                     }
                 }

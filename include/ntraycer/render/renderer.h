@@ -12,13 +12,13 @@ namespace ntraycer {
 
 /// What to render.
 struct RenderOptions {
-    int width = 512;        ///< pixels
-    int height = 512;       ///< pixels
-    int spp = 64;           ///< samples per pixel
-    int max_depth = 16;     ///< path segments
-    uint64_t seed = 0;      ///< random seed
+    int width = 512;                          ///< pixels
+    int height = 512;                         ///< pixels
+    int spp = 64;                             ///< samples per pixel
+    int max_depth = 16;                       ///< path segments
+    uint64_t seed = 0;                        ///< random seed
     Integrator integrator = Integrator::Mis;  ///< strategy
-    int threads = 0;        ///< 0 = all cores
+    int threads = 0;                          ///< 0 = all cores
 };
 
 /// Live counters a progress display may read while rendering.
@@ -29,16 +29,16 @@ struct RenderProgress {
 
 /// Totals of a finished render.
 struct RenderStats {
-    uint64_t rays = 0;          ///< rays traced
-    uint64_t samples = 0;       ///< camera samples
-    uint64_t bad_samples = 0;   ///< non-finite or negative samples dropped (counted as black)
-    double seconds = 0;         ///< wall time of the render loop
-    int threads = 0;            ///< threads used
+    uint64_t rays = 0;         ///< rays traced
+    uint64_t samples = 0;      ///< camera samples
+    uint64_t bad_samples = 0;  ///< non-finite or negative samples dropped (counted as black)
+    double seconds = 0;        ///< wall time of the render loop
+    int threads = 0;           ///< threads used
 };
 
 /// Renders the scene into a film.
-Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, RenderStats& stats,
-            RenderProgress* progress = nullptr);
+Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+            RenderStats& stats, RenderProgress* progress = nullptr);
 
 /// Side length of a square render tile.
 inline constexpr int kTileSize = 16;

@@ -13,26 +13,26 @@ namespace ntraycer {
 
 /// One emissive primitive.
 struct Light {
-    PrimRef prim;          ///< the primitive
-    Color emission;        ///< emitted radiance
-    bool two_sided;        ///< emits from both sides
-    float area;            ///< surface area
+    PrimRef prim;    ///< the primitive
+    Color emission;  ///< emitted radiance
+    bool two_sided;  ///< emits from both sides
+    float area;      ///< surface area
 };
 
 /// Flattened scene.
 class RenderScene {
 public:
-    std::vector<Triangle> triangles;   ///< all triangles (inline triangles and mesh faces)
-    std::vector<Quad> quads;           ///< all quads
-    std::vector<Sphere> spheres;       ///< all spheres
-    std::vector<Material> materials;   ///< material table
-    std::vector<Light> lights;         ///< emitters with non-zero power
-    std::vector<float> light_cdf;      ///< cumulative selection probability, lights.size()+1 entries
-    std::vector<PrimRef> prims;        ///< primitives in BVH leaf order
-    Bvh bvh;                           ///< hierarchy over prims
-    Aabb bounds;                       ///< world bounds
-    BackgroundDesc background;         ///< background
-    double bvh_build_seconds = 0;      ///< wall time of the BVH build inside build()
+    std::vector<Triangle> triangles;  ///< all triangles (inline triangles and mesh faces)
+    std::vector<Quad> quads;          ///< all quads
+    std::vector<Sphere> spheres;      ///< all spheres
+    std::vector<Material> materials;  ///< material table
+    std::vector<Light> lights;        ///< emitters with non-zero power
+    std::vector<float> light_cdf;     ///< cumulative selection probability, lights.size()+1 entries
+    std::vector<PrimRef> prims;       ///< primitives in BVH leaf order
+    Bvh bvh;                          ///< hierarchy over prims
+    Aabb bounds;                      ///< world bounds
+    BackgroundDesc background;        ///< background
+    double bvh_build_seconds = 0;     ///< wall time of the BVH build inside build()
 
     /// Builds from a description: bakes transforms, collects lights, builds the BVH.
     static RenderScene build(const SceneDesc& desc);
@@ -64,9 +64,12 @@ public:
     /// Primitive test by reference.
     bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
         switch (p.kind()) {
-            case PrimKind::Triangle: return triangles[p.index()].intersect(r, h);
-            case PrimKind::Quad: return quads[p.index()].intersect(r, h);
-            default: return spheres[p.index()].intersect(r, h);
+            case PrimKind::Triangle:
+                return triangles[p.index()].intersect(r, h);
+            case PrimKind::Quad:
+                return quads[p.index()].intersect(r, h);
+            default:
+                return spheres[p.index()].intersect(r, h);
         }
     }
     /// Full surface point of a hit of ray.
@@ -87,7 +90,9 @@ public:
     /// normal n on light `light` from ref.
     float light_pdf(int32_t light, const Vec3& ref, const Vec3& p, const Vec3& n) const;
     /// Selection probability of one light.
-    float light_pick_probability(int32_t light) const { return light_cdf[size_t(light) + 1] - light_cdf[size_t(light)]; }
+    float light_pick_probability(int32_t light) const {
+        return light_cdf[size_t(light) + 1] - light_cdf[size_t(light)];
+    }
 
     /// Total number of primitives.
     size_t primitive_count() const { return triangles.size() + quads.size() + spheres.size(); }

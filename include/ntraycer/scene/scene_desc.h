@@ -18,30 +18,30 @@ const char* integrator_name(Integrator i);
 
 /// The "render" block.
 struct RenderSettings {
-    int width = 512;       ///< image width in pixels
-    int height = 512;      ///< image height in pixels
-    int spp = 64;          ///< samples per pixel
-    int max_depth = 16;    ///< maximum path segments (1 = emitters seen directly only)
-    uint64_t seed = 0;     ///< random seed
+    int width = 512;     ///< image width in pixels
+    int height = 512;    ///< image height in pixels
+    int spp = 64;        ///< samples per pixel
+    int max_depth = 16;  ///< maximum path segments (1 = emitters seen directly only)
+    uint64_t seed = 0;   ///< random seed
     Integrator integrator = Integrator::Mis;  ///< strategy
 };
 
 /// The "camera" block.
 struct CameraDesc {
-    bool thin_lens = false;      ///< "thin_lens" instead of "pinhole"
+    bool thin_lens = false;        ///< "thin_lens" instead of "pinhole"
     Vec3 position{0.f, 0.f, 1.f};  ///< eye position
-    Vec3 look_at{0.f};           ///< point looked at
-    Vec3 up{0.f, 1.f, 0.f};      ///< up hint
-    float fov = 40.f;            ///< vertical field of view, degrees
-    float aperture = 0.f;        ///< lens radius (thin_lens)
-    float focus_distance = 0.f;  ///< distance to the plane in focus; 0 = |look_at - position|
+    Vec3 look_at{0.f};             ///< point looked at
+    Vec3 up{0.f, 1.f, 0.f};        ///< up hint
+    float fov = 40.f;              ///< vertical field of view, degrees
+    float aperture = 0.f;          ///< lens radius (thin_lens)
+    float focus_distance = 0.f;    ///< distance to the plane in focus; 0 = |look_at - position|
 };
 
 /// The "background" block: radiance of rays that leave the scene.
 struct BackgroundDesc {
-    bool gradient = false;   ///< "gradient" instead of "constant"
-    Color color{0.f};        ///< constant colour
-    Color horizon{1.f};      ///< gradient colour at and below the horizon
+    bool gradient = false;          ///< "gradient" instead of "constant"
+    Color color{0.f};               ///< constant colour
+    Color horizon{1.f};             ///< gradient colour at and below the horizon
     Color zenith{0.5f, 0.7f, 1.f};  ///< gradient colour straight up
 };
 
@@ -53,31 +53,41 @@ struct MaterialDesc {
 };
 
 /// Geometry of an object, in object space.
-struct SphereShape { Vec3 center; float radius; };                       ///< sphere
-struct QuadShape { Vec3 origin, u, v; };                                 ///< parallelogram
-struct TriangleShape { Vec3 p0, p1, p2; };                               ///< single triangle
-struct MeshShape { std::vector<Vec3> positions; std::vector<uint32_t> indices; };  ///< triangle list
+struct SphereShape {
+    Vec3 center;
+    float radius;
+};  ///< sphere
+struct QuadShape {
+    Vec3 origin, u, v;
+};  ///< parallelogram
+struct TriangleShape {
+    Vec3 p0, p1, p2;
+};  ///< single triangle
+struct MeshShape {
+    std::vector<Vec3> positions;
+    std::vector<uint32_t> indices;
+};  ///< triangle list
 /// Any object shape.
 using Shape = std::variant<SphereShape, QuadShape, TriangleShape, MeshShape>;
 
 /// One entry of "objects".
 struct ObjectDesc {
-    std::string pointer;     ///< JSON pointer, for messages
-    Shape shape;             ///< geometry
-    Mat4 transform{1.f};     ///< object -> world
-    uint32_t material = 0;   ///< index into SceneDesc::materials
+    std::string pointer;    ///< JSON pointer, for messages
+    Shape shape;            ///< geometry
+    Mat4 transform{1.f};    ///< object -> world
+    uint32_t material = 0;  ///< index into SceneDesc::materials
 };
 
 /// Everything a scene file describes.
 struct SceneDesc {
-    std::string file;                      ///< path it was read from ("" if from a string)
-    uint64_t content_hash = 0;             ///< FNV-1a of the file bytes
-    RenderSettings render;                 ///< render settings
-    CameraDesc camera;                     ///< camera
-    BackgroundDesc background;             ///< background
-    std::vector<MaterialDesc> materials;   ///< material table
-    std::vector<ObjectDesc> objects;       ///< objects in file order
-    std::vector<std::string> warnings;     ///< non-fatal remarks, printable
+    std::string file;                     ///< path it was read from ("" if from a string)
+    uint64_t content_hash = 0;            ///< FNV-1a of the file bytes
+    RenderSettings render;                ///< render settings
+    CameraDesc camera;                    ///< camera
+    BackgroundDesc background;            ///< background
+    std::vector<MaterialDesc> materials;  ///< material table
+    std::vector<ObjectDesc> objects;      ///< objects in file order
+    std::vector<std::string> warnings;    ///< non-fatal remarks, printable
 };
 
 }  // namespace ntraycer
