@@ -62,7 +62,7 @@ public:
         });
     }
     /// Primitive test by reference.
-    bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
+    [[gnu::always_inline]] bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
         switch (p.kind()) {
             case PrimKind::Triangle:
                 return triangles[p.index()].intersect(r, h);
