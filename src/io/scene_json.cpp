@@ -328,7 +328,7 @@ private:
     }
 
     MeshShape parse_mesh(ObjectReader& r, const std::string& p) {
-        MeshShape m;
+        auto m = std::make_shared<MeshData>();
         const Json* pos = r.get("positions");
         const Json* idx = r.get("indices");
         std::string pp = r.ptr("positions"), ip = r.ptr("indices");
@@ -339,7 +339,7 @@ private:
                        "expected a non-empty array of [x, y, z] points, found " + json_kind(*pos));
         else
             for (size_t i = 0; i < pos->size(); ++i)
-                m.positions.push_back(
+                m->positions.push_back(
                     read_vec3(ctx_, (*pos)[i], pp + "/" + std::to_string(i), Vec3(0.f), kAny));
         if (!idx)
             ctx_.error(p,
@@ -352,13 +352,13 @@ private:
                            json_kind(*idx));
         else {
             Range ir{.min = 0,
-                     .max = double(std::max<size_t>(m.positions.size(), 1) - 1),
+                     .max = double(std::max<size_t>(m->positions.size(), 1) - 1),
                      .integer = true};
             for (size_t i = 0; i < idx->size(); ++i)
-                m.indices.push_back(
+                m->indices.push_back(
                     uint32_t(read_number(ctx_, (*idx)[i], ip + "/" + std::to_string(i), 0, ir)));
         }
-        return m;
+        return MeshShape{std::move(m)};
     }
 
     JsonContext& ctx_;

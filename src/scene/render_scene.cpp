@@ -22,11 +22,41 @@ bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
     return false;
 }
 
+/// Bakes one mesh instance into world-space triangles (and shading data when present).
+void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material) {
+    const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
+    const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
+    const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
+    for (size_t i = 0; i + 2 < m.indices.size(); i += 3) {
+        uint32_t v[3] = {m.indices[i], m.indices[i + 1], m.indices[i + 2]};
+        Triangle tri{xform_point(x, m.positions[v[0]]), xform_point(x, m.positions[v[1]]),
+                     xform_point(x, m.positions[v[2]]), material, -1};
+        if (!(glm::length(tri.cross_normal()) > 0.f)) continue;  // skip degenerate faces
+        if (has_n || has_uv) {
+            TriangleShading sh;
+            for (int k = 0; k < 3; ++k) {
+                if (has_n) {
+                    Vec3 n = nx * m.normals[v[k]];
+                    float len = glm::length(n);
+                    sh.n[k] = (len > 0.f && std::isfinite(len)) ? n / len : tri.normal();
+                }
+                if (has_uv) sh.uv[k] = m.uvs[v[k]];
+            }
+            sh.has_normals = has_n;
+            sh.has_uvs = has_uv;
+            tri.shading = int32_t(s.tri_shading.size());
+            s.tri_shading.push_back(sh);
+        }
+        s.triangles.push_back(tri);
+    }
+}
+
 }  // namespace
 
 RenderScene RenderScene::build(const SceneDesc& desc) {
     RenderScene s;
     s.background = desc.background;
+    s.textures = desc.textures;
     for (const auto& m : desc.materials) s.materials.push_back(m.material);
     if (s.materials.empty()) s.materials.push_back(Lambertian{});
 
@@ -42,14 +72,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
             s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1),
                                    xform_point(x, t->p2), o.material, -1});
-        } else if (auto* m = std::get_if<MeshShape>(&o.shape)) {
-            for (size_t i = 0; i + 2 < m->indices.size(); i += 3) {
-                Triangle tri{xform_point(x, m->positions[m->indices[i]]),
-                             xform_point(x, m->positions[m->indices[i + 1]]),
-                             xform_point(x, m->positions[m->indices[i + 2]]), o.material, -1};
-                if (glm::length(tri.cross_normal()) > 0.f)
-                    s.triangles.push_back(tri);  // skip degenerate faces
-            }
+        } else if (auto* ms = std::get_if<MeshShape>(&o.shape)) {
+            add_mesh(s, *ms->data, x, o.material);
         }
     }
     NT_CHECK(s.triangles.size() <= PrimRef::kIndexMask && s.quads.size() <= PrimRef::kIndexMask &&
@@ -118,8 +142,22 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             sp.p = t.point(hit.u, hit.v);
             sp.err = t.point_error(hit.u, hit.v);
             sp.ng = t.normal();
+            sp.ns = sp.ng;
+            sp.uv = Vec2(hit.u, hit.v);
             sp.material = t.material;
             sp.light = t.light;
+            if (t.shading >= 0) {
+                const TriangleShading& sh = tri_shading[size_t(t.shading)];
+                float b0 = 1.f - hit.u - hit.v;
+                if (sh.has_normals) {
+                    Vec3 n = b0 * sh.n[0] + hit.u * sh.n[1] + hit.v * sh.n[2];
+                    float len = glm::length(n);
+                    // The shading normal is put on the geometric normal's side: the geometric
+                    // normal alone decides front and back.
+                    if (len > 0.f && std::isfinite(len)) sp.ns = (glm::dot(n, sp.ng) < 0.f ? -n : n) / len;
+                }
+                if (sh.has_uvs) sp.uv = b0 * sh.uv[0] + hit.u * sh.uv[1] + hit.v * sh.uv[2];
+            }
             break;
         }
         case PrimKind::Quad: {
@@ -127,6 +165,8 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             sp.p = q.point(hit.u, hit.v);
             sp.err = q.point_error(hit.u, hit.v);
             sp.ng = q.normal();
+            sp.ns = sp.ng;
+            sp.uv = Vec2(hit.u, hit.v);
             sp.material = q.material;
             sp.light = q.light;
             break;
@@ -136,13 +176,27 @@ SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             sp.p = s.surface_point(ray.at(hit.t));
             sp.err = s.point_error(sp.p);
             sp.ng = (sp.p - s.center) / s.radius;
+            sp.ns = sp.ng;
+            sp.uv = Vec2(0.5f + std::atan2(sp.ng.z, sp.ng.x) * (0.5f * kInvPi),
+                         std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
             sp.material = s.material;
             sp.light = s.light;
             break;
         }
     }
-    sp.ns = sp.ng;
     return sp;
+}
+
+Material RenderScene::shading_material(const SurfacePoint& sp) const {
+    Material m = materials[sp.material];
+    std::visit(
+        [&](auto& mat) {
+            if constexpr (requires { mat.texture; }) {
+                if (mat.texture >= 0) mat.albedo *= textures[size_t(mat.texture)]->lookup(sp.uv);
+            }
+        },
+        m);
+    return m;
 }
 
 bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls,
@@ -197,7 +251,8 @@ float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, cons
 
 size_t RenderScene::memory_bytes() const {
     return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) +
-           spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) + bvh.memory_bytes() +
+           spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) +
+           tri_shading.size() * sizeof(TriangleShading) + bvh.memory_bytes() +
            lights.size() * sizeof(Light);
 }
 

@@ -36,6 +36,7 @@ struct SurfacePoint {
     Vec3 err{0.f};          ///< per-axis absolute error bound of p
     Vec3 ng;                ///< unit geometric normal (the primitive's front side)
     Vec3 ns;                ///< unit shading normal, same hemisphere as ng
+    Vec2 uv{0.f};   ///< texture coordinates
     uint32_t material = 0;  ///< index into the material table
     int32_t light = -1;     ///< index into the light list, -1 if not emissive
 };

@@ -14,6 +14,7 @@ struct Triangle {
     Vec3 p0, p1, p2;        ///< vertices
     uint32_t material = 0;  ///< material index
     int32_t light = -1;     ///< light index, -1 if not emissive
+    int32_t shading = -1;   ///< index of per-vertex shading data, -1 for flat
 
     /// Bounding box.
     Aabb bounds() const {

@@ -2,6 +2,7 @@
 /// The four materials as a closed set (std::variant) with free functions eval / sample / pdf.
 /// All directions are in the local shading frame (normal = +z) with wo.z > 0: the caller flips
 /// the frame to the side the ray arrives from and says whether that side is the front.
+#include <cstdint>
 #include <variant>
 
 #include "ntraycer/core/math.h"
@@ -10,7 +11,8 @@ namespace ntraycer {
 
 /// Ideal diffuse reflector; reflects on both sides.
 struct Lambertian {
-    Color albedo{0.8f};  ///< reflectance in [0,1]
+    Color albedo{0.8f};    ///< reflectance in [0,1]
+    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
 };
 
 /// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
@@ -20,6 +22,7 @@ struct Lambertian {
 struct Metal {
     Color albedo{0.9f};  ///< F0 reflectance in [0,1]
     float fuzz = 0.f;    ///< GGX alpha in [0,1]
+    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
 };
 
 /// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
@@ -33,6 +36,7 @@ struct Emissive {
     Color emission{1.f};     ///< emitted radiance, linear RGB, >= 0
     bool two_sided = false;  ///< emit from the back side too
     Color albedo{0.f};       ///< diffuse reflectance in [0,1]
+    int32_t texture = -1;    ///< texture multiplying albedo, -1 for none
 };
 
 /// Any material.

@@ -36,7 +36,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
-        const Material& mat = scene.materials[sp.material];
+        const Material mat = scene.shading_material(sp);  // textures applied
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
 
@@ -56,8 +56,12 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
         }
         if (depth >= max_depth) break;
 
-        // Shading frame on the side the ray arrives from.
-        Frame frame = Frame::from_z(front ? sp.ns : -sp.ns);
+        // Shading frame: the shading normal turned to the side the ray arrives from (decided by
+        // the geometric normal); where the viewer is below it (interpolated and geometric normals
+        // disagree), the geometric normal is used, so such facets are never black.
+        const Vec3 ng_side = front ? sp.ng : -sp.ng;
+        const Vec3 ns_side = front ? sp.ns : -sp.ns;
+        Frame frame = Frame::from_z(glm::dot(ns_side, wo_world) > 0.f ? ns_side : ng_side);
         Vec3 wo = frame.to_local(wo_world);
         const bool delta = is_delta(mat);
 
@@ -67,8 +71,10 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
             Vec2 u_light(rng.next_float(), rng.next_float());
             LightSample ls;
             Color le;
+            // Non-delta lobes only reflect: a light below the geometric surface (seen from wo's
+            // side) is skipped even where the shading normal would let it through (no leaks).
             if (has_lights && !delta && scene.sample_light(sp.p, u_pick, u_light, ls, le) &&
-                !is_black(le)) {
+                !is_black(le) && glm::dot(ls.wi, ng_side) > 0.f) {
                 Vec3 wi = frame.to_local(ls.wi);
                 Color f = eval(mat, wo, wi);
                 if (!is_black(f)) {
@@ -88,12 +94,16 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
         float uc = rng.next_float();
         BsdfSample bs;
         if (!sample(mat, wo, front, u, uc, bs)) break;
+        const Vec3 wi_world = frame.to_world(bs.wi);
+        // A reflection must stay on wo's side of the geometric surface and a refraction must
+        // cross it; a direction that disagrees (possible with shading normals) is absorbed.
+        if ((bs.wi.z > 0.f) != (glm::dot(wi_world, ng_side) > 0.f)) break;
         beta *= bs.weight;
         if (is_black(beta)) break;
         specular = bs.delta;
         prev_pdf = bs.pdf;
         prev_p = sp.p;
-        ray = spawn_ray(sp.p, sp.err, sp.ng, frame.to_world(bs.wi));
+        ray = spawn_ray(sp.p, sp.err, sp.ng, wi_world);
 
         // Russian roulette (unbiased: survivors are reweighted by 1/q).
         if (depth >= kRouletteDepth) {

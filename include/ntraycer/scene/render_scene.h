@@ -19,10 +19,20 @@ struct Light {
     float area;      ///< surface area
 };
 
+/// Per-vertex shading data of a mesh triangle (world space).
+struct TriangleShading {
+    Vec3 n[3];                 ///< unit shading normals
+    Vec2 uv[3];                ///< texture coordinates
+    bool has_normals = false;  ///< n is valid
+    bool has_uvs = false;      ///< uv is valid
+};
+
 /// Flattened scene.
 class RenderScene {
 public:
     std::vector<Triangle> triangles;  ///< all triangles (inline triangles and mesh faces)
+    std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
+    std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
     std::vector<Quad> quads;          ///< all quads
     std::vector<Sphere> spheres;      ///< all spheres
     std::vector<Material> materials;  ///< material table
@@ -74,6 +84,8 @@ public:
     }
     /// Full surface point of a hit of ray.
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;
+    /// The material at a surface point with its textures applied.
+    Material shading_material(const SurfacePoint& sp) const;
 
     /// Background radiance in direction d.
     Color background_radiance(const Vec3& d) const {

@@ -1,12 +1,14 @@
 #pragma once
 /// SceneDesc: what a scene file says, as plain structs, before flattening.
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include "ntraycer/core/math.h"
 #include "ntraycer/material/material.h"
+#include "ntraycer/material/texture.h"
 
 namespace ntraycer {
 
@@ -63,10 +65,17 @@ struct QuadShape {
 struct TriangleShape {
     Vec3 p0, p1, p2;
 };  ///< single triangle
+/// Triangle mesh data shared by every object that instances it.
+struct MeshData {
+    std::vector<Vec3> positions;    ///< vertex positions
+    std::vector<Vec3> normals;      ///< per-vertex shading normals (empty or one per position)
+    std::vector<Vec2> uvs;          ///< per-vertex texture coordinates (empty or one per position)
+    std::vector<uint32_t> indices;  ///< 3 per triangle, each < positions.size()
+};
+/// Triangle mesh (shared data).
 struct MeshShape {
-    std::vector<Vec3> positions;
-    std::vector<uint32_t> indices;
-};  ///< triangle list
+    std::shared_ptr<const MeshData> data;  ///< never null
+};
 /// Any object shape.
 using Shape = std::variant<SphereShape, QuadShape, TriangleShape, MeshShape>;
 
@@ -86,6 +95,7 @@ struct SceneDesc {
     CameraDesc camera;                    ///< camera
     BackgroundDesc background;            ///< background
     std::vector<MaterialDesc> materials;  ///< material table
+    std::vector<std::shared_ptr<const Texture>> textures;  ///< textures the materials refer to
     std::vector<ObjectDesc> objects;      ///< objects in file order
     std::vector<std::string> warnings;    ///< non-fatal remarks, printable
 };
