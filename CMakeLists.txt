@@ -36,6 +36,8 @@ endforeach()
 find_package(TBB CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(doctest CONFIG REQUIRED)
+find_package(TinyGLTF CONFIG REQUIRED)
+find_package(tinyobjloader CONFIG REQUIRED)
 
 add_library(nt_options INTERFACE)
 target_compile_options(nt_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
@@ -69,7 +71,8 @@ add_library(ntraycer_lib STATIC ${NT_LIB_SOURCES})
 target_include_directories(ntraycer_lib PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_compile_definitions(ntraycer_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
 target_link_libraries(ntraycer_lib PUBLIC glm::glm nlohmann_json::nlohmann_json TBB::tbb
-                      OpenImageIO::OpenImageIO nt_options)
+                      OpenImageIO::OpenImageIO nt_options
+                      PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader)
 
 add_executable(ntraycer src/app/main.cpp)
 target_link_libraries(ntraycer PRIVATE ntraycer_lib CLI11::CLI11)

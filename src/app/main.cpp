@@ -13,6 +13,7 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/scene_json.h"
+#include "ntraycer/io/scene_load.h"
 #include "ntraycer/render/progress.h"
 #include "ntraycer/render/renderer.h"
 #include "ntraycer/version.h"
@@ -48,9 +49,14 @@ int run_render(const RenderArgs& a) {
         return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
     }
     auto t_parse = clock::now();
-    SceneDesc desc = load_scene_file(a.scene);
+    SceneDesc desc = is_model_file(a.scene) ? scene_for_model_file(a.scene) : parse_scene_file(a.scene);
     double parse_s = seconds_since(t_parse);
+    auto t_load = clock::now();
+    load_external_files(desc);
+    double load_s = seconds_since(t_load);
     for (const auto& w : desc.warnings) std::cerr << w << "\n";
+    if (!a.quiet)
+        for (const auto& s : desc.import_summaries) std::cerr << "import: " << s << "\n";
 
     RenderOptions opt;
     const RenderSettings& rs = desc.render;
@@ -66,6 +72,12 @@ int run_render(const RenderArgs& a) {
                                                   : Integrator::Mis;
     opt.threads = a.threads.value_or(0);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
+    if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
+        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
+                  << float(opt.width) / float(opt.height) << "; keeping its vertical field of view\n";
+    if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
+        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
+                  << float(opt.width) / float(opt.height) << "; keeping its vertical field of view\n";
 
     auto t_build = clock::now();
     RenderScene scene;
@@ -96,14 +108,14 @@ int run_render(const RenderArgs& a) {
             "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
             "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
             "materials\n"
-            "time: parse %.3fs, load+flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
+            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
             "%.3fs, write %.3fs\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
             a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
             opt.max_depth, (unsigned long long)opt.seed, scene.primitive_count(),
             scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
-            scene.materials.size(), parse_s, build_s - scene.bvh_build_seconds,
+            scene.materials.size(), parse_s, load_s, build_s - scene.bvh_build_seconds,
             scene.bvh_build_seconds, scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds,
             write_s, double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
@@ -116,13 +128,29 @@ int run_render(const RenderArgs& a) {
 
 }  // namespace
 
+int run_inspect(const std::string& path) {
+    SceneDesc desc = is_model_file(path) ? scene_for_model_file(path) : parse_scene_file(path);
+    load_external_files(desc);
+    for (const auto& r : desc.import_reports) std::cout << r;
+    for (const auto& w : desc.warnings) std::cout << w << "\n";
+    size_t tris = 0;
+    for (const auto& o : desc.objects)
+        if (auto* m = std::get_if<MeshShape>(&o.shape)) tris += m->data->indices.size() / 3;
+    std::cout << "scene " << path << ": " << desc.objects.size() << " objects (" << tris << " mesh triangles), "
+              << desc.materials.size() << " materials, " << desc.textures.size() << " textures; camera at ("
+              << desc.camera.position.x << ", " << desc.camera.position.y << ", " << desc.camera.position.z
+              << ") looking at (" << desc.camera.look_at.x << ", " << desc.camera.look_at.y << ", "
+              << desc.camera.look_at.z << "), fov " << desc.camera.fov << "\n";
+    return 0;
+}
+
 int main(int argc, char** argv) {
     CLI::App app{"ntraycer: a physically based Monte Carlo path tracer", "ntraycer"};
     app.set_version_flag("--version", std::string("ntraycer ") + NTRAYCER_VERSION);
     app.require_subcommand(1);
     RenderArgs ra;
     CLI::App* render_cmd = app.add_subcommand("render", "Render a scene file to an image");
-    render_cmd->add_option("scene", ra.scene, "Scene file (.json)")->required();
+    render_cmd->add_option("scene", ra.scene, "Scene (.json) or model file (.gltf, .glb, .obj)")->required();
     render_cmd
         ->add_option("-o,--output", ra.output,
                      "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
@@ -143,6 +171,9 @@ int main(int argc, char** argv) {
     render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")
         ->check(CLI::Range(-64.0, 64.0));
     render_cmd->add_flag("-q,--quiet", ra.quiet, "No progress or summary on stderr");
+    std::string inspect_path;
+    CLI::App* inspect_cmd = app.add_subcommand("inspect", "Print the import report of a scene or model file");
+    inspect_cmd->add_option("file", inspect_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
 
     try {
         app.parse(argc, argv);
@@ -152,6 +183,7 @@ int main(int argc, char** argv) {
     }
     try {
         if (*render_cmd) return run_render(ra);
+        if (*inspect_cmd) return run_inspect(inspect_path);
     } catch (const SceneError& e) {
         std::cerr << e.what() << "\n";
         return 1;

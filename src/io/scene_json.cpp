@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <glm/gtc/matrix_transform.hpp>
 #include <map>
@@ -50,18 +51,24 @@ public:
         top.allow("$schema");
         top.number("version", 1, Range{.min = 1, .max = 1, .integer = true}, true);
         if (const Json* r = top.get("render")) parse_render(*r, top.ptr("render"));
-        if (const Json* c = top.get("camera"))
+        if (const Json* c = top.get("camera")) {
             parse_camera(*c, top.ptr("camera"));
-        else
-            ctx_.error("",
-                       "missing required key \"camera\" (an object with \"type\", \"position\", "
-                       "\"look_at\", ...)");
+            out_.has_camera = true;
+        }
         if (const Json* b = top.get("background")) parse_background(*b, top.ptr("background"));
         if (const Json* m = top.get("materials")) parse_materials(*m, top.ptr("materials"));
         if (const Json* o = top.get("objects"))
             parse_objects(*o, top.ptr("objects"));
         else
             ctx_.error("", "missing required key \"objects\" (a non-empty array)");
+        bool file_camera = false;
+        for (const auto& e : out_.externals) file_camera = file_camera || e.use_camera;
+        if (file_camera && out_.has_camera)
+            ctx_.error(top.ptr("camera"), "the scene has a \"camera\" block and a gltf object with \"use_camera\": true; keep one");
+        if (!out_.has_camera && !file_camera)
+            ctx_.error("",
+                       "missing required key \"camera\" (an object with \"type\", \"position\", "
+                       "\"look_at\", ...), or a gltf object with \"use_camera\": true");
         top.finish();
     }
 
@@ -267,10 +274,11 @@ private:
     void parse_object(const Json& j, const std::string& p) {
         ObjectReader r(ctx_, j, p);
         if (!r.ok()) return;
-        std::string type = r.choice("type", {"sphere", "quad", "triangle", "mesh"});
+        std::string type = r.choice("type", {"sphere", "quad", "triangle", "mesh", "gltf"});
         if (type.empty()) return;
         r.string("name", "");
         size_t before = ctx_.error_count();
+        if (type == "gltf" || (type == "mesh" && r.has("file"))) return parse_external(r, p, type == "gltf");
         ObjectDesc o;
         o.pointer = p;
         if (type == "sphere") {
@@ -313,6 +321,35 @@ private:
         if (auto* s = std::get_if<SphereShape>(&o.shape); s && r.has("transform"))
             check_similarity(o.transform, r.ptr("transform"));
         if (ctx_.error_count() == before) out_.objects.push_back(std::move(o));
+    }
+
+    /// A mesh or glTF file placed in the scene; loaded later by load_external_files.
+    void parse_external(ObjectReader& r, const std::string& p, bool gltf) {
+        size_t before = ctx_.error_count();
+        ExternalRef e;
+        e.where = ctx_.where(p);
+        std::string file = r.string("file");
+        std::string fp = r.ptr("file");
+        namespace fs = std::filesystem;
+        std::string ext = fs::path(file).extension().string();
+        for (auto& c : ext) c = char(std::tolower((unsigned char)c));
+        if (!file.empty()) {
+            if (gltf && ext != ".gltf" && ext != ".glb")
+                ctx_.error(fp, "a gltf object needs a .gltf or .glb file, found \"" + file + "\"");
+            else if (!gltf && ext != ".obj" && ext != ".gltf" && ext != ".glb")
+                ctx_.error(fp, "a mesh file must be .obj, .gltf or .glb, found \"" + file + "\"");
+            fs::path base = fs::path(out_.file).parent_path();
+            e.path = (fs::path(file).is_absolute() ? fs::path(file) : base / file).lexically_normal().string();
+        }
+        if (gltf) {
+            e.use_camera = r.boolean("use_camera", false);
+            e.light_radius = float(r.number("light_radius", 0.05, kPositive));
+        }
+        if (const Json* t = r.get("transform")) e.transform = parse_transform(*t, r.ptr("transform"));
+        if (r.has("material")) e.material = int32_t(material_ref(r));
+        r.finish();
+        e.where = ctx_.where(fp);
+        if (ctx_.error_count() == before) out_.externals.push_back(std::move(e));
     }
 
     void check_similarity(const Mat4& m, const std::string& p) {
@@ -379,7 +416,7 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
     return desc;
 }
 
-SceneDesc load_scene_file(const std::string& path) {
+SceneDesc parse_scene_file(const std::string& path) {
     std::ifstream in(path, std::ios::binary);
     if (!in) throw SceneError(path + ": cannot open scene file: " + std::strerror(errno));
     std::ostringstream ss;

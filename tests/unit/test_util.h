@@ -7,6 +7,7 @@
 #include <string>
 
 #include "ntraycer/io/scene_json.h"
+#include "ntraycer/io/scene_load.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace nt_test {

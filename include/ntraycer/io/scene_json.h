@@ -7,8 +7,8 @@
 
 namespace ntraycer {
 
-/// Reads and parses a scene file. Throws SceneError.
-SceneDesc load_scene_file(const std::string& path);
+/// Reads and parses a scene file; referenced model files are not loaded yet. Throws SceneError.
+SceneDesc parse_scene_file(const std::string& path);
 /// Parses scene text; `file` names it in messages. Throws SceneError.
 SceneDesc parse_scene(const std::string& text, const std::string& file);
 

@@ -1,0 +1,21 @@
+#pragma once
+/// The load step: model files referenced by a scene are imported (each file once) and merged
+/// into its SceneDesc; a model file given on its own becomes a scene with its camera or an
+/// automatic framing camera.
+#include <string>
+
+#include "ntraycer/scene/scene_desc.h"
+
+namespace ntraycer {
+
+/// True for .gltf, .glb and .obj paths.
+bool is_model_file(const std::string& path);
+/// A scene that shows one model file: its first camera, or an automatic one after loading.
+SceneDesc scene_for_model_file(const std::string& path);
+/// Imports every ExternalRef of desc and merges objects, materials, textures and cameras.
+/// Throws SceneError naming the scene object and the file's place.
+void load_external_files(SceneDesc& desc);
+/// parse (JSON) or wrap (model file), then load: the whole scene, ready to flatten.
+SceneDesc load_scene_file(const std::string& path);
+
+}  // namespace ntraycer

@@ -1,0 +1,536 @@
+// glTF 2.0 import on tinygltf: node hierarchy, meshes (instanced by sharing MeshData),
+// cameras, materials mapped onto the four ntraycer materials, textures, punctual lights.
+// Every count, offset and index read from the file is checked before use.
+#include <tiny_gltf.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
+
+#include <cstring>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/import.h"
+
+namespace ntraycer {
+
+namespace {
+
+std::string fmt(double x) {
+    std::ostringstream os;
+    os.precision(4);
+    os << x;
+    return os.str();
+}
+
+/// Extensions we read; everything else in extensionsRequired is an error.
+const std::map<std::string, std::string> kHonoured = {
+    {"KHR_materials_emissive_strength", "honoured"},
+    {"KHR_materials_transmission", "approximated (transmission > 0.5 becomes a smooth dielectric)"},
+    {"KHR_materials_ior", "honoured (dielectric ior)"},
+    {"KHR_lights_punctual", "approximated (point and spot lights become small emissive spheres)"},
+};
+
+class GltfImporter {
+public:
+    GltfImporter(std::string path, const ImportOptions& opt) : path_(std::move(path)), opt_(opt) {
+        out_.report.file = path_;
+    }
+
+    ImportedModel run() {
+        load_file();
+        check_extensions();
+        traverse_scene();
+        return std::move(out_);
+    }
+
+private:
+    [[noreturn]] void fail(const std::string& where, const std::string& what) const {
+        throw SceneError(path_ + ": " + where + ": " + what);
+    }
+    void warn(const std::string& w) { out_.report.warnings.push_back(w); }
+
+    void load_file() {
+        namespace fs = std::filesystem;
+        std::error_code ec;
+        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
+        tinygltf::TinyGLTF loader;
+        std::string err, warn_s;
+        std::string ext = fs::path(path_).extension().string();
+        for (auto& c : ext) c = char(std::tolower((unsigned char)c));
+        bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
+                                : loader.LoadASCIIFromFile(&model_, &err, &warn_s, path_);
+        if (!warn_s.empty()) {
+            std::istringstream ws(warn_s);
+            for (std::string line; std::getline(ws, line);)
+                if (!line.empty()) warn(line);
+        }
+        if (!ok) {
+            while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
+            throw SceneError(path_ + ": cannot load glTF: " + (err.empty() ? "unknown error" : err));
+        }
+    }
+
+    void check_extensions() {
+        for (const auto& e : model_.extensionsRequired)
+            if (!kHonoured.count(e))
+                fail("extensionsRequired", "the file requires extension \"" + e + "\", which ntraycer cannot honour");
+        for (const auto& e : model_.extensionsUsed) {
+            auto it = kHonoured.find(e);
+            out_.report.extensions.push_back(e + ": " + (it != kHonoured.end() ? it->second : "ignored"));
+        }
+    }
+
+    // ---- accessors -------------------------------------------------------------------------
+
+    /// Bytes and stride of an accessor after checking it lies inside its buffer.
+    const unsigned char* accessor_data(int index, const std::string& where, size_t& stride, size_t& elem_size) {
+        if (index < 0 || size_t(index) >= model_.accessors.size())
+            fail(where, "accessor " + std::to_string(index) + " does not exist (the file has " +
+                            std::to_string(model_.accessors.size()) + ")");
+        const tinygltf::Accessor& a = model_.accessors[size_t(index)];
+        std::string ap = "accessors[" + std::to_string(index) + "]";
+        if (a.sparse.isSparse) fail(ap, "sparse accessors are not supported");
+        int comps = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+        int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
+        if (comps <= 0 || csize <= 0) fail(ap, "invalid type or componentType");
+        elem_size = size_t(comps) * size_t(csize);
+        if (a.bufferView < 0 || size_t(a.bufferView) >= model_.bufferViews.size())
+            fail(ap + ".bufferView", "buffer view " + std::to_string(a.bufferView) + " does not exist");
+        const tinygltf::BufferView& bv = model_.bufferViews[size_t(a.bufferView)];
+        std::string bp = "bufferViews[" + std::to_string(a.bufferView) + "]";
+        if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size())
+            fail(bp + ".buffer", "buffer " + std::to_string(bv.buffer) + " does not exist");
+        const tinygltf::Buffer& buf = model_.buffers[size_t(bv.buffer)];
+        if (bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset)
+            fail(bp, "byteOffset " + std::to_string(bv.byteOffset) + " + byteLength " + std::to_string(bv.byteLength) +
+                         " exceeds the buffer's " + std::to_string(buf.data.size()) + " bytes");
+        stride = bv.byteStride ? bv.byteStride : elem_size;
+        if (stride < elem_size) fail(bp + ".byteStride", "stride is smaller than one element");
+        if (a.count == 0) return nullptr;
+        // Overflow-safe: count and stride come from the file.
+        size_t need_last = a.byteOffset + elem_size;
+        if (a.count - 1 > (bv.byteLength) / stride || need_last > bv.byteLength ||
+            (a.count - 1) * stride > bv.byteLength - need_last)
+            fail(ap, "count " + std::to_string(a.count) + " with stride " + std::to_string(stride) +
+                         " reads past the end of " + bp + " (" + std::to_string(bv.byteLength) + " bytes)");
+        return buf.data.data() + bv.byteOffset + a.byteOffset;
+    }
+
+    /// Reads a float vector attribute (FLOAT, or normalized UNSIGNED_BYTE/SHORT) of N components.
+    template <int N>
+    std::vector<glm::vec<N, float>> read_floats(int index, const std::string& where, bool allow_normalized) {
+        size_t stride, esize;
+        const unsigned char* p = accessor_data(index, where, stride, esize);
+        const tinygltf::Accessor& a = model_.accessors[size_t(index)];
+        if (tinygltf::GetNumComponentsInType(uint32_t(a.type)) != N)
+            fail(where, "expected a VEC" + std::to_string(N) + " accessor");
+        std::vector<glm::vec<N, float>> out(a.count);
+        for (size_t i = 0; i < a.count; ++i) {
+            const unsigned char* e = p + i * stride;
+            for (int k = 0; k < N; ++k) {
+                float v;
+                switch (a.componentType) {
+                    case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, e + 4 * k, 4); break;
+                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+                        if (!allow_normalized || !a.normalized) fail(where, "unsupported component type for this attribute");
+                        v = float(e[k]) / 255.f;
+                        break;
+                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                        if (!allow_normalized || !a.normalized) fail(where, "unsupported component type for this attribute");
+                        uint16_t s;
+                        std::memcpy(&s, e + 2 * k, 2);
+                        v = float(s) / 65535.f;
+                        break;
+                    }
+                    default: fail(where, "unsupported component type " + std::to_string(a.componentType));
+                }
+                if (!std::isfinite(v))
+                    fail(where, "element " + std::to_string(i) + " is not a finite number (NaN or Inf)");
+                out[i][k] = v;
+            }
+        }
+        return out;
+    }
+
+    std::vector<uint32_t> read_indices(int index, const std::string& where) {
+        size_t stride, esize;
+        const unsigned char* p = accessor_data(index, where, stride, esize);
+        const tinygltf::Accessor& a = model_.accessors[size_t(index)];
+        if (a.type != TINYGLTF_TYPE_SCALAR) fail(where, "index accessor must be SCALAR");
+        std::vector<uint32_t> out(a.count);
+        for (size_t i = 0; i < a.count; ++i) {
+            const unsigned char* e = p + i * stride;
+            switch (a.componentType) {
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out[i] = e[0]; break;
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                    uint16_t s;
+                    std::memcpy(&s, e, 2);
+                    out[i] = s;
+                    break;
+                }
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: std::memcpy(&out[i], e, 4); break;
+                default: fail(where, "index componentType must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+            }
+        }
+        return out;
+    }
+
+    // ---- meshes ----------------------------------------------------------------------------
+
+    struct Prim {
+        std::shared_ptr<const MeshData> data;
+        uint32_t material;
+    };
+
+    std::vector<Prim>& mesh_prims(int mesh_index, const std::string& node_where) {
+        auto it = meshes_.find(mesh_index);
+        if (it != meshes_.end()) return it->second;
+        if (mesh_index < 0 || size_t(mesh_index) >= model_.meshes.size())
+            fail(node_where + ".mesh", "mesh " + std::to_string(mesh_index) + " does not exist");
+        std::vector<Prim> prims;
+        const tinygltf::Mesh& mesh = model_.meshes[size_t(mesh_index)];
+        out_.report.meshes++;
+        for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+            const tinygltf::Primitive& pr = mesh.primitives[pi];
+            std::string where = "meshes[" + std::to_string(mesh_index) + "].primitives[" + std::to_string(pi) + "]";
+            if (pr.mode != TINYGLTF_MODE_TRIANGLES && pr.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+                pr.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+                warn(where + ": mode " + std::to_string(pr.mode) + " (points or lines) skipped");
+                continue;
+            }
+            auto pos_it = pr.attributes.find("POSITION");
+            if (pos_it == pr.attributes.end()) fail(where + ".attributes", "missing POSITION");
+            auto md = std::make_shared<MeshData>();
+            auto pos = read_floats<3>(pos_it->second, where + ".attributes.POSITION", false);
+            md->positions.assign(pos.begin(), pos.end());
+            if (auto n = pr.attributes.find("NORMAL"); n != pr.attributes.end()) {
+                auto nv = read_floats<3>(n->second, where + ".attributes.NORMAL", false);
+                if (nv.size() != pos.size()) fail(where + ".attributes.NORMAL", "count differs from POSITION");
+                md->normals.assign(nv.begin(), nv.end());
+            }
+            if (auto t = pr.attributes.find("TEXCOORD_0"); t != pr.attributes.end()) {
+                auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_0", true);
+                if (tv.size() != pos.size()) fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
+                md->uvs.assign(tv.begin(), tv.end());
+            }
+            std::vector<uint32_t> idx;
+            if (pr.indices >= 0) {
+                idx = read_indices(pr.indices, where + ".indices");
+                for (size_t i = 0; i < idx.size(); ++i)
+                    if (idx[i] >= pos.size())
+                        fail(where + ".indices", "index " + std::to_string(idx[i]) + " at position " + std::to_string(i) +
+                                                     " is out of range (" + std::to_string(pos.size()) + " vertices)");
+            } else {
+                idx.resize(pos.size());
+                for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
+            }
+            // Triangle lists from strips and fans (strips alternate winding to keep it consistent).
+            if (pr.mode == TINYGLTF_MODE_TRIANGLES) {
+                if (idx.size() % 3 != 0) warn(where + ": " + std::to_string(idx.size() % 3) + " trailing indices ignored");
+                idx.resize(idx.size() - idx.size() % 3);
+                md->indices = std::move(idx);
+            } else if (pr.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+                for (size_t i = 2; i < idx.size(); ++i) {
+                    if (i % 2 == 0) md->indices.insert(md->indices.end(), {idx[i - 2], idx[i - 1], idx[i]});
+                    else md->indices.insert(md->indices.end(), {idx[i - 1], idx[i - 2], idx[i]});
+                }
+            } else {
+                for (size_t i = 2; i < idx.size(); ++i) md->indices.insert(md->indices.end(), {idx[0], idx[i - 1], idx[i]});
+            }
+            out_.report.primitives++;
+            out_.report.triangles += md->indices.size() / 3;
+            if (md->indices.empty()) continue;
+            prims.push_back({std::move(md), material(pr.material, where + ".material")});
+        }
+        return meshes_[mesh_index] = std::move(prims);
+    }
+
+    // ---- materials and textures ------------------------------------------------------------
+
+    static double ext_number(const tinygltf::ExtensionMap& ext, const char* name, const char* key, double def) {
+        auto it = ext.find(name);
+        if (it == ext.end() || !it->second.IsObject()) return def;
+        const tinygltf::Value& v = it->second.Get(key);
+        return v.IsNumber() ? v.GetNumberAsDouble() : def;
+    }
+
+    int32_t texture(int tex_index, bool srgb, const std::string& where) {
+        if (tex_index < 0) return -1;
+        if (size_t(tex_index) >= model_.textures.size()) fail(where, "texture " + std::to_string(tex_index) + " does not exist");
+        auto key = std::make_pair(tex_index, srgb);
+        if (auto it = textures_.find(key); it != textures_.end()) return it->second;
+        const tinygltf::Texture& t = model_.textures[size_t(tex_index)];
+        int32_t result = -1;
+        if (t.source < 0 || size_t(t.source) >= model_.images.size()) {
+            warn(where + ": texture " + std::to_string(tex_index) + " has no usable image; ignored");
+        } else {
+            const tinygltf::Image& img = model_.images[size_t(t.source)];
+            if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.bits != 8 || img.component < 1 ||
+                img.component > 4 || img.image.size() < size_t(img.width) * size_t(img.height) * size_t(img.component)) {
+                warn(where + ": image " + std::to_string(t.source) + " (" + (img.uri.empty() ? img.name : img.uri) +
+                     ") could not be decoded as 8-bit; texture ignored");
+            } else {
+                Texture tex = texture_from_8bit(img.image.data(), img.width, img.height, img.component, srgb,
+                                                img.uri.empty() ? "images[" + std::to_string(t.source) + "]" : img.uri);
+                if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
+                    auto wrap = [](int w) {
+                        return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE     ? Wrap::Clamp
+                               : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::Mirror
+                                                                            : Wrap::Repeat;
+                    };
+                    tex.wrap_s = wrap(model_.samplers[size_t(t.sampler)].wrapS);
+                    tex.wrap_t = wrap(model_.samplers[size_t(t.sampler)].wrapT);
+                }
+                result = int32_t(out_.textures.size());
+                out_.textures.push_back(std::make_shared<const Texture>(std::move(tex)));
+            }
+        }
+        textures_[key] = result;
+        return result;
+    }
+
+    uint32_t material(int index, const std::string& where) {
+        if (auto it = materials_.find(index); it != materials_.end()) return it->second;
+        if (index >= 0 && size_t(index) >= model_.materials.size())
+            fail(where, "material " + std::to_string(index) + " does not exist");
+        tinygltf::Material def;  // the glTF default material
+        const tinygltf::Material& m = index >= 0 ? model_.materials[size_t(index)] : def;
+        std::string mp = index >= 0 ? "materials[" + std::to_string(index) + "]" : "default material";
+        std::string name = index >= 0 ? (m.name.empty() ? mp : m.name) : "(default)";
+        const auto& pbr = m.pbrMetallicRoughness;
+        Color base(1.f);
+        if (pbr.baseColorFactor.size() >= 3) base = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
+        base = glm::clamp(base, Color(0.f), Color(1.f));
+        double metallic = pbr.metallicFactor, roughness = std::clamp(pbr.roughnessFactor, 0.0, 1.0);
+        double strength = ext_number(m.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
+        double transmission = ext_number(m.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
+        double ior = ext_number(m.extensions, "KHR_materials_ior", "ior", 1.5);
+        Color emission(0.f);
+        if (m.emissiveFactor.size() >= 3)
+            emission = Color(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]), float(m.emissiveFactor[2])) * float(strength);
+        std::vector<std::string> lost;
+        int32_t base_tex = texture(pbr.baseColorTexture.index, true, mp + ".pbrMetallicRoughness.baseColorTexture");
+        if (m.emissiveTexture.index >= 0) {
+            int32_t et = texture(m.emissiveTexture.index, true, mp + ".emissiveTexture");
+            if (et >= 0) {
+                emission *= out_.textures[size_t(et)]->mean;
+                lost.push_back("emissiveTexture approximated by its mean colour");
+            }
+        }
+        if (m.normalTexture.index >= 0) lost.push_back("normalTexture ignored");
+        if (m.occlusionTexture.index >= 0) lost.push_back("occlusionTexture ignored");
+        if (pbr.metallicRoughnessTexture.index >= 0) lost.push_back("metallicRoughnessTexture ignored");
+        if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty()) lost.push_back("alphaMode " + m.alphaMode + " ignored (opaque)");
+        for (const auto& [ext, _] : m.extensions)
+            if (!kHonoured.count(ext)) lost.push_back(ext + " ignored");
+        if (!std::isfinite(ior) || ior <= 0) {
+            warn(mp + ": KHR_materials_ior " + fmt(ior) + " is not > 0; using 1.5");
+            ior = 1.5;
+        }
+        if (!is_finite(emission) || emission.x < 0 || emission.y < 0 || emission.z < 0) {
+            warn(mp + ": emissive factor is negative or not finite; ignored");
+            emission = Color(0.f);
+        }
+
+        Material out;
+        std::string desc;
+        if (max_component(emission) > 0.f) {
+            Emissive e;
+            e.emission = emission;
+            e.albedo = base;
+            e.texture = base_tex;
+            out = e;
+            desc = "emissive (emission " + fmt(emission.x) + " " + fmt(emission.y) + " " + fmt(emission.z) +
+                   " = emissiveFactor x strength " + fmt(strength) + "; reflects diffusely with baseColor";
+            if (metallic >= 0.5 || transmission > 0.5) desc += "; metal/transmission ignored on an emitter";
+            desc += ")";
+        } else if (transmission > 0.5) {
+            out = Dielectric{float(ior)};
+            desc = "dielectric (ior " + fmt(ior) + ", transmission " + fmt(transmission) + "; baseColor and roughness " +
+                   fmt(roughness) + " ignored: smooth clear interface)";
+        } else if (metallic >= 0.5) {
+            Metal mt;
+            mt.albedo = base;
+            mt.fuzz = float(roughness * roughness);
+            mt.texture = base_tex;
+            out = mt;
+            desc = "metal (albedo baseColor, roughness " + fmt(roughness) + " -> fuzz " + fmt(mt.fuzz) +
+                   " = roughness^2, metallic " + fmt(metallic) + " -> 1)";
+        } else {
+            out = Lambertian{base, base_tex};
+            desc = "lambertian (albedo baseColor; metallic " + fmt(metallic) + " -> 0, roughness " + fmt(roughness) +
+                   " ignored)";
+        }
+        if (base_tex >= 0 && !std::holds_alternative<Dielectric>(out)) desc += ", baseColorTexture multiplies albedo";
+        for (const auto& l : lost) desc += ", " + l;
+        out_.report.materials.push_back(name + " -> " + desc);
+        uint32_t id = uint32_t(out_.materials.size());
+        out_.materials.push_back({name, mp, out});
+        materials_[index] = id;
+        return id;
+    }
+
+    // ---- scene graph -----------------------------------------------------------------------
+
+    Mat4 local_transform(const tinygltf::Node& n, const std::string& where) {
+        if (n.matrix.size() == 16) {
+            Mat4 m;
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r) m[c][r] = float(n.matrix[size_t(c * 4 + r)]);  // column-major
+            for (int c = 0; c < 4; ++c)
+                for (int r = 0; r < 4; ++r)
+                    if (!std::isfinite(m[c][r])) fail(where + ".matrix", "not a finite number");
+            return m;
+        }
+        Mat4 t(1.f), r(1.f), s(1.f);
+        if (n.translation.size() == 3)
+            t = glm::translate(Mat4(1.f), Vec3(float(n.translation[0]), float(n.translation[1]), float(n.translation[2])));
+        if (n.rotation.size() == 4) {
+            glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]), float(n.rotation[2]));  // w, x, y, z
+            float len = glm::length(q);
+            if (!(len > 0.f) || !std::isfinite(len)) fail(where + ".rotation", "not a valid quaternion");
+            r = glm::mat4_cast(q / len);
+        }
+        if (n.scale.size() == 3) s = glm::scale(Mat4(1.f), Vec3(float(n.scale[0]), float(n.scale[1]), float(n.scale[2])));
+        Mat4 m = t * r * s;
+        for (int c = 0; c < 4; ++c)
+            for (int k = 0; k < 4; ++k)
+                if (!std::isfinite(m[c][k])) fail(where, "transform is not finite");
+        return m;
+    }
+
+    void add_light(const tinygltf::Node& n, const Mat4& world, const std::string& where) {
+        auto it = n.extensions.find("KHR_lights_punctual");
+        if (it == n.extensions.end() || !it->second.IsObject()) return;
+        const tinygltf::Value& li = it->second.Get("light");
+        if (!li.IsInt()) fail(where + ".extensions.KHR_lights_punctual.light", "expected a light index");
+        int idx = li.GetNumberAsInt();
+        if (idx < 0 || size_t(idx) >= model_.lights.size())
+            fail(where + ".extensions.KHR_lights_punctual.light", "light " + std::to_string(idx) + " does not exist");
+        const tinygltf::Light& l = model_.lights[size_t(idx)];
+        std::string lname = l.name.empty() ? "lights[" + std::to_string(idx) + "]" : l.name;
+        if (l.type == "directional") {
+            warn(lname + ": directional light skipped (ntraycer has no light at infinity; add an emitter or a sky)");
+            return;
+        }
+        Color c(1.f);
+        if (l.color.size() >= 3) c = Color(float(l.color[0]), float(l.color[1]), float(l.color[2]));
+        float r = opt_.light_radius;
+        // A sphere of radius r and radiance L emits 4 pi^2 r^2 L; a point light of intensity I
+        // emits 4 pi I. Equal power: L = I / (pi r^2).
+        Color radiance = c * float(l.intensity / (kPi * r * r));
+        if (!is_finite(radiance) || radiance.x < 0 || radiance.y < 0 || radiance.z < 0) {
+            warn(lname + ": light intensity or colour is not valid; skipped");
+            return;
+        }
+        ObjectDesc o;
+        o.pointer = where;
+        o.shape = SphereShape{Vec3(world * glm::vec4(0, 0, 0, 1)), r};
+        o.material = uint32_t(out_.materials.size());
+        out_.materials.push_back({"light " + lname, where, Emissive{radiance, false, Color(0.f), -1}});
+        out_.objects.push_back(std::move(o));
+        out_.report.lights++;
+        out_.report.materials.push_back("light " + lname + " -> emissive sphere, radius " + fmt(r) + ", radiance " +
+                                        fmt(radiance.x) + " " + fmt(radiance.y) + " " + fmt(radiance.z) +
+                                        " (= intensity " + fmt(l.intensity) + " / (pi r^2), same power as the " + l.type +
+                                        " light" + (l.type == "spot" ? "; spot cone ignored" : "") + ")");
+    }
+
+    void add_camera(const tinygltf::Node& n, const Mat4& world, const std::string& where) {
+        if (n.camera < 0) return;
+        if (size_t(n.camera) >= model_.cameras.size()) fail(where + ".camera", "camera " + std::to_string(n.camera) + " does not exist");
+        const tinygltf::Camera& c = model_.cameras[size_t(n.camera)];
+        ImportedCamera ic;
+        ic.name = !n.name.empty() ? n.name : (c.name.empty() ? "cameras[" + std::to_string(n.camera) + "]" : c.name);
+        Vec3 pos(world * glm::vec4(0, 0, 0, 1));
+        Vec3 fwd = glm::normalize(Vec3(world * glm::vec4(0, 0, -1, 0)));
+        Vec3 up = glm::normalize(Vec3(world * glm::vec4(0, 1, 0, 0)));
+        ic.camera.position = pos;
+        ic.camera.look_at = pos + fwd;
+        ic.camera.up = up;
+        if (c.type == "orthographic") {
+            ic.orthographic = true;
+        } else {
+            double yfov = c.perspective.yfov;
+            if (!(yfov > 0) || !(yfov < kPi)) fail("cameras[" + std::to_string(n.camera) + "].perspective.yfov", "must be in (0, pi)");
+            ic.camera.fov = float(yfov * 180.0 / kPi);
+            ic.aspect = float(c.perspective.aspectRatio);
+        }
+        out_.cameras.push_back(ic);
+        out_.report.cameras++;
+    }
+
+    void traverse_scene() {
+        std::vector<int> roots;
+        if (!model_.scenes.empty()) {
+            int si = model_.defaultScene >= 0 ? model_.defaultScene : 0;
+            if (size_t(si) >= model_.scenes.size()) fail("scene", "scene " + std::to_string(si) + " does not exist");
+            roots = model_.scenes[size_t(si)].nodes;
+        } else {
+            std::vector<bool> child(model_.nodes.size(), false);
+            for (const auto& n : model_.nodes)
+                for (int c : n.children)
+                    if (c >= 0 && size_t(c) < child.size()) child[size_t(c)] = true;
+            for (size_t i = 0; i < child.size(); ++i)
+                if (!child[i]) roots.push_back(int(i));
+        }
+        std::vector<char> on_path(model_.nodes.size(), 0);
+        int depth = 0;
+        std::function<void(int, const Mat4&, const std::string&)> visit = [&](int ni, const Mat4& parent,
+                                                                            const std::string& from) {
+            if (ni < 0 || size_t(ni) >= model_.nodes.size()) fail(from, "node " + std::to_string(ni) + " does not exist");
+            std::string where = "nodes[" + std::to_string(ni) + "]";
+            if (depth > 1000) fail(where, "the node hierarchy is deeper than 1000 levels");
+            if (on_path[size_t(ni)]) fail(where + ".children", "the node hierarchy has a cycle through node " + std::to_string(ni));
+            on_path[size_t(ni)] = 1;
+            const tinygltf::Node& n = model_.nodes[size_t(ni)];
+            Mat4 world = parent * local_transform(n, where);
+            if (n.mesh >= 0) {
+                for (const Prim& p : mesh_prims(n.mesh, where)) {
+                    ObjectDesc o;
+                    o.pointer = where;
+                    o.shape = MeshShape{p.data};
+                    o.transform = world;
+                    o.material = p.material;
+                    out_.objects.push_back(std::move(o));
+                }
+                out_.report.instances++;
+            }
+            add_camera(n, world, where);
+            add_light(n, world, where);
+            ++depth;
+            for (int c : n.children) visit(c, world, where + ".children");
+            --depth;
+            on_path[size_t(ni)] = 0;
+        };
+        for (int r : roots) visit(r, Mat4(1.f), "scenes.nodes");
+    }
+
+    std::string path_;
+    ImportOptions opt_;
+    tinygltf::Model model_;
+    ImportedModel out_;
+    std::map<int, std::vector<Prim>> meshes_;
+    std::map<int, uint32_t> materials_;
+    std::map<std::pair<int, bool>, int32_t> textures_;
+};
+
+}  // namespace
+
+ImportedModel load_gltf(const std::string& path, const ImportOptions& opt) { return GltfImporter(path, opt).run(); }
+
+ImportedModel load_model(const std::string& path, const ImportOptions& opt) {
+    std::string ext = std::filesystem::path(path).extension().string();
+    for (auto& c : ext) c = char(std::tolower((unsigned char)c));
+    if (ext == ".gltf" || ext == ".glb") return load_gltf(path, opt);
+    if (ext == ".obj") return load_obj(path, opt);
+    throw SceneError(path + ": unknown model format \"" + ext + "\"; expected .gltf, .glb or .obj");
+}
+
+}  // namespace ntraycer

@@ -1,0 +1,32 @@
+#include <sstream>
+
+#include "ntraycer/io/import.h"
+
+namespace ntraycer {
+
+std::string ImportReport::summary() const {
+    std::ostringstream os;
+    os << file << ": " << meshes << " meshes, " << primitives << " primitives, " << triangles << " triangles, "
+       << quads << " quads, " << instances << " instances, " << cameras << " cameras, " << lights << " lights, "
+       << materials.size() << " materials";
+    if (!warnings.empty()) os << ", " << warnings.size() << " warnings";
+    return os.str();
+}
+
+std::string ImportReport::full() const {
+    std::ostringstream os;
+    os << summary() << "\n";
+    os << "materials:\n";
+    for (const auto& m : materials) os << "  " << m << "\n";
+    if (!extensions.empty()) {
+        os << "extensions:\n";
+        for (const auto& e : extensions) os << "  " << e << "\n";
+    }
+    if (!warnings.empty()) {
+        os << "warnings:\n";
+        for (const auto& w : warnings) os << "  " << w << "\n";
+    }
+    return os.str();
+}
+
+}  // namespace ntraycer

@@ -1,0 +1,177 @@
+#include "ntraycer/io/scene_load.h"
+
+#include <filesystem>
+#include <map>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/core/ray.h"
+#include "ntraycer/io/import.h"
+#include "ntraycer/io/scene_json.h"
+
+namespace ntraycer {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+std::string lower_ext(const std::string& p) {
+    std::string e = fs::path(p).extension().string();
+    for (auto& c : e) c = char(std::tolower((unsigned char)c));
+    return e;
+}
+
+bool is_similarity(const Mat4& m) {
+    Vec3 a(m[0]), b(m[1]), c(m[2]);
+    float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+    float tol = 1e-4f * std::max(la, std::max(lb, lc));
+    return std::abs(la - lb) <= tol && std::abs(la - lc) <= tol && std::abs(glm::dot(a, b)) <= tol * la &&
+           std::abs(glm::dot(a, c)) <= tol * la && std::abs(glm::dot(b, c)) <= tol * lb;
+}
+
+Aabb object_bounds(const ObjectDesc& o) {
+    Aabb b;
+    auto P = [&](const Vec3& p) { b.extend(Vec3(o.transform * glm::vec4(p, 1.f))); };
+    if (auto* s = std::get_if<SphereShape>(&o.shape)) {
+        float r = s->radius * glm::length(Vec3(o.transform[0]));
+        Vec3 c(o.transform * glm::vec4(s->center, 1.f));
+        b.extend(c - Vec3(r));
+        b.extend(c + Vec3(r));
+    } else if (auto* q = std::get_if<QuadShape>(&o.shape)) {
+        P(q->origin);
+        P(q->origin + q->u);
+        P(q->origin + q->v);
+        P(q->origin + q->u + q->v);
+    } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
+        P(t->p0);
+        P(t->p1);
+        P(t->p2);
+    } else if (auto* m = std::get_if<MeshShape>(&o.shape)) {
+        for (const Vec3& p : m->data->positions) P(p);
+    }
+    return b;
+}
+
+/// A camera that sees the whole scene: from the front, a little right and above, fov 40.
+CameraDesc framing_camera(const SceneDesc& d) {
+    Aabb b;
+    for (const auto& o : d.objects) b.extend(object_bounds(o));
+    CameraDesc c;
+    c.fov = 40.f;
+    if (b.empty()) return c;
+    Vec3 center = b.center();
+    float radius = std::max(0.5f * glm::length(b.diagonal()), 1e-6f);
+    float dist = radius / std::sin(glm::radians(c.fov * 0.5f)) * 1.05f;
+    c.position = center + dist * glm::normalize(Vec3(0.35f, 0.3f, 1.f));
+    c.look_at = center;
+    c.up = Vec3(0.f, 1.f, 0.f);
+    return c;
+}
+
+}  // namespace
+
+bool is_model_file(const std::string& path) {
+    std::string e = lower_ext(path);
+    return e == ".gltf" || e == ".glb" || e == ".obj";
+}
+
+SceneDesc scene_for_model_file(const std::string& path) {
+    SceneDesc d;
+    d.file = path;
+    ExternalRef e;
+    e.where = path;
+    e.path = path;
+    e.use_camera = false;
+    d.externals.push_back(e);
+    d.auto_camera = true;  // replaced by the file's camera if it has one
+    return d;
+}
+
+void load_external_files(SceneDesc& d) {
+    std::map<std::string, std::shared_ptr<ImportedModel>> cache;
+    std::map<std::string, std::pair<uint32_t, uint32_t>> offsets;  // material, texture offsets per file
+    for (const ExternalRef& e : d.externals) {
+        std::string key = fs::weakly_canonical(fs::path(e.path)).string() + "#r" + std::to_string(e.light_radius);
+        auto& model = cache[key];
+        if (!model) {
+            try {
+                ImportOptions opt;
+                opt.light_radius = e.light_radius;
+                model = std::make_shared<ImportedModel>(load_model(e.path, opt));
+            } catch (const SceneError& err) {
+                throw SceneError(e.where == e.path ? std::string(err.what())
+                                                   : e.where + ": cannot import the file:\n  " + err.what());
+            }
+            offsets[key] = {uint32_t(d.materials.size()), uint32_t(d.textures.size())};
+            for (auto m : model->materials) {
+                std::visit(
+                    [&](auto& mat) {
+                        if constexpr (requires { mat.texture; })
+                            if (mat.texture >= 0) mat.texture += int32_t(offsets[key].second);
+                    },
+                    m.material);
+                d.materials.push_back(std::move(m));
+            }
+            for (const auto& t : model->textures) d.textures.push_back(t);
+            d.import_summaries.push_back(model->report.summary());
+            d.import_reports.push_back(model->report.full());
+            for (const auto& w : model->report.warnings) d.warnings.push_back(e.path + ": warning: " + w);
+        }
+        uint32_t mat_offset = offsets[key].first;
+        bool similar = is_similarity(e.transform);
+        for (const ObjectDesc& src : model->objects) {
+            ObjectDesc o = src;
+            o.transform = e.transform * src.transform;
+            bool is_light_sphere = std::holds_alternative<SphereShape>(o.shape);
+            o.material = (e.material >= 0 && !is_light_sphere) ? uint32_t(e.material) : src.material + mat_offset;
+            if (is_light_sphere && !similar)
+                throw SceneError(e.where + ": the file has punctual lights (imported as spheres), so the transform "
+                                           "must be a similarity (uniform scale, rotation, translation)");
+            d.objects.push_back(std::move(o));
+        }
+        bool take_camera = e.use_camera || (d.auto_camera && !model->cameras.empty());
+        if (take_camera) {
+            if (model->cameras.empty()) throw SceneError(e.where + ": \"use_camera\" is true but the file has no camera");
+            const ImportedCamera& ic = model->cameras.front();
+            if (ic.orthographic)
+                throw SceneError(e.where + ": the file's camera \"" + ic.name +
+                                 "\" is orthographic; ntraycer supports perspective cameras only");
+            CameraDesc c = ic.camera;
+            c.position = Vec3(e.transform * glm::vec4(c.position, 1.f));
+            c.look_at = Vec3(e.transform * glm::vec4(ic.camera.look_at, 1.f));
+            c.up = glm::normalize(Vec3(e.transform * glm::vec4(c.up, 0.f)));
+            d.camera = c;
+            d.camera_aspect = ic.aspect;
+            d.has_camera = true;
+            d.auto_camera = false;
+            if (ic.aspect > 0.f && d.file == e.path) {
+                // A model rendered directly keeps its camera's aspect ratio: 512 pixels high.
+                d.render.height = 512;
+                d.render.width = std::max(1, int(std::lround(512.f * ic.aspect)));
+            }
+        }
+    }
+    if (d.objects.empty()) throw SceneError(d.file + ": the scene has no geometry after loading its model files");
+    if (d.auto_camera) {
+        d.camera = framing_camera(d);
+        d.has_camera = true;
+    }
+    // A model rendered directly with no emitter of its own is lit by a sky.
+    if (d.file == (d.externals.empty() ? std::string() : d.externals.front().path)) {
+        bool emitters = false;
+        for (const auto& m : d.materials)
+            if (auto* em = std::get_if<Emissive>(&m.material)) emitters = emitters || max_component(em->emission) > 0.f;
+        if (!emitters) {
+            d.background.gradient = true;
+            d.background.horizon = Color(1.f);
+            d.background.zenith = Color(0.5f, 0.7f, 1.f);
+        }
+    }
+}
+
+SceneDesc load_scene_file(const std::string& path) {
+    SceneDesc d = is_model_file(path) ? scene_for_model_file(path) : parse_scene_file(path);
+    load_external_files(d);
+    return d;
+}
+
+}  // namespace ntraycer
