@@ -49,6 +49,19 @@ with tempfile.TemporaryDirectory() as tmp:
         rc, out, err = run("render", f, "-o", keep, *small)
         check(f"bad scene {f.name}", rc == 1 and f.name in err, f"rc={rc} err={err}")
     check("existing output untouched by failures", keep.read_bytes() == b"keep")
+    for f in sorted((src / "tests/data/bad_models").iterdir()):
+        if f.suffix == ".expect":
+            continue
+        rc, out, err = run("render", f, "-o", keep, *small)
+        check(f"bad model {f.name}", rc == 1 and f.name in err, f"rc={rc} err={err}")
+        rc, out, err = run("inspect", f)
+        check(f"inspect bad model {f.name}", rc == 1 and f.name in err, f"rc={rc} err={err}")
+    check("existing output untouched by bad models", keep.read_bytes() == b"keep")
+    rc, out, err = run("inspect", src / "assets/blender/spheres.glb")
+    check("inspect report", rc == 0 and "gold -> metal" in out and "KHR_lights_punctual" in out, out + err)
+    for model in ("assets/blender/cornell.glb", "assets/blender/hierarchy.obj", "scenes/imported.json"):
+        rc, out, err = run("render", src / model, "-o", tmp / "model.exr", *small)
+        check(f"render {model}", rc == 0 and "import: " in err, err)
     rc, out, err = run("render", tmp / "missing.json", "-o", tmp / "m.png")
     check("missing scene", rc == 1 and "missing.json" in err and not (tmp / "m.png").exists(), err)
     rc, out, err = run("render", cornell, "-o", tmp / "nodir" / "x.png", *small)

@@ -422,9 +422,12 @@ private:
         Color c(1.f);
         if (l.color.size() >= 3) c = Color(float(l.color[0]), float(l.color[1]), float(l.color[2]));
         float r = opt_.light_radius;
-        // A sphere of radius r and radiance L emits 4 pi^2 r^2 L; a point light of intensity I
-        // emits 4 pi I. Equal power: L = I / (pi r^2).
-        Color radiance = c * float(l.intensity / (kPi * r * r));
+        // glTF intensities are photometric (candela); ntraycer is radiometric, so divide by
+        // 683 lm/W (the factor Blender's exporter multiplies by). A sphere of radius r and radiance
+        // L emits 4 pi^2 r^2 L; a point light of radiant intensity I emits 4 pi I. Equal power:
+        // L = I / (pi r^2).
+        double radiant = l.intensity / 683.0;
+        Color radiance = c * float(radiant / (kPi * r * r));
         if (!is_finite(radiance) || radiance.x < 0 || radiance.y < 0 || radiance.z < 0) {
             warn(lname + ": light intensity or colour is not valid; skipped");
             return;
@@ -438,7 +441,7 @@ private:
         out_.report.lights++;
         out_.report.materials.push_back("light " + lname + " -> emissive sphere, radius " + fmt(r) + ", radiance " +
                                         fmt(radiance.x) + " " + fmt(radiance.y) + " " + fmt(radiance.z) +
-                                        " (= intensity " + fmt(l.intensity) + " / (pi r^2), same power as the " + l.type +
+                                        " (= intensity " + fmt(l.intensity) + " cd / 683 lm/W / (pi r^2), same power as the " + l.type +
                                         " light" + (l.type == "spot" ? "; spot cone ignored" : "") + ")");
     }
 

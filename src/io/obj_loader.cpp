@@ -22,15 +22,26 @@ std::string fmt(double x) {
     return os.str();
 }
 
-/// Line numbers of the face statements ("f ...") in file order.
+/// Line numbers of the face statements ("f ...") in file order. Also rejects non-finite vertex
+/// coordinates, which tinyobjloader would silently read as 0.
 std::vector<size_t> face_lines(const std::string& path) {
     std::ifstream in(path);
     std::vector<size_t> lines;
     std::string line;
     for (size_t n = 1; std::getline(in, line); ++n) {
         size_t i = line.find_first_not_of(" \t");
-        if (i != std::string::npos && line[i] == 'f' && i + 1 < line.size() && (line[i + 1] == ' ' || line[i + 1] == '\t'))
-            lines.push_back(n);
+        if (i == std::string::npos || i + 1 >= line.size() || (line[i + 1] != ' ' && line[i + 1] != '\t')) continue;
+        if (line[i] == 'f') lines.push_back(n);
+        if (line[i] == 'v') {
+            std::istringstream ls(line.substr(i + 1));
+            for (std::string tok; ls >> tok;) {
+                std::string t = tok;
+                for (auto& c : t) c = char(std::tolower((unsigned char)c));
+                if (t.find("nan") != std::string::npos || t.find("inf") != std::string::npos)
+                    throw SceneError(path + ":" + std::to_string(n) + ": vertex coordinate \"" + tok +
+                                     "\" is not a finite number");
+            }
+        }
     }
     return lines;
 }
@@ -75,7 +86,7 @@ public:
             size_t offset = 0;
             for (size_t f = 0; f < mesh.num_face_vertices.size(); ++f, ++face_counter) {
                 size_t n = mesh.num_face_vertices[f];
-                std::string where = face_counter < lines.size() ? "line " + std::to_string(lines[face_counter])
+                std::string where = face_counter < lines.size() ? std::to_string(lines[face_counter])
                                                                  : "face " + std::to_string(face_counter + 1);
                 if (offset + n > mesh.indices.size()) throw SceneError(path_ + ":" + where + ": face has missing indices");
                 int mid = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
@@ -229,8 +240,11 @@ private:
             } else if (m.illum == 3 || m.illum == 5 || (max_component(ks) > 0.5f && m.shininess >= 200.f)) {
                 // Blender writes Ns = 1000 (1 - roughness)^2, so roughness = 1 - sqrt(Ns / 1000).
                 float rough = 1.f - std::sqrt(std::clamp(m.shininess, 0.f, 1000.f) / 1000.f);
-                out = Metal{ks, rough * rough, -1};
-                desc = "metal (albedo Ks, Ns " + fmt(m.shininess) + " -> roughness " + fmt(rough) + " = 1 - sqrt(Ns/1000) -> fuzz " +
+                // Blender writes a metal's colour to Kd and its specular level to Ks; classic MTL
+                // files colour Ks. Use Kd unless it is black.
+                bool use_kd = luminance(kd) > 0.01f;
+                out = Metal{use_kd ? kd : ks, rough * rough, use_kd ? tex : -1};
+                desc = std::string("metal (albedo ") + (use_kd ? "Kd" : "Ks") + ", illum " + std::to_string(m.illum) + ", Ns " + fmt(m.shininess) + " -> roughness " + fmt(rough) + " = 1 - sqrt(Ns/1000) -> fuzz " +
                        fmt(rough * rough) + ")";
             } else {
                 out = Lambertian{kd, tex};

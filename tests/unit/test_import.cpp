@@ -1,0 +1,210 @@
+// Model import: Blender-exported glTF and OBJ assets (counts, transforms, cameras, material
+// mapping), hand-made glTF edge cases, every bad model file, and low-spp renders without NaN.
+#include <doctest/doctest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <map>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/import.h"
+#include "ntraycer/render/renderer.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+namespace fs = std::filesystem;
+
+namespace {
+
+const Material& material_named(const ImportedModel& m, const std::string& name) {
+    for (const auto& md : m.materials)
+        if (md.name == name) return md.material;
+    FAIL("no material " << name);
+    return m.materials.front().material;
+}
+
+size_t triangle_count(const SceneDesc& d) {
+    size_t n = 0;
+    for (const auto& o : d.objects)
+        if (auto* m = std::get_if<MeshShape>(&o.shape)) n += m->data->indices.size() / 3;
+    return n;
+}
+
+/// Renders a tiny image and returns (bad samples, mean luminance).
+std::pair<uint64_t, double> tiny_render(const SceneDesc& d) {
+    RenderScene s = RenderScene::build(d);
+    RenderOptions opt{.width = 16, .height = 12, .spp = 4, .max_depth = 6, .seed = 1, .integrator = Integrator::Mis, .threads = 0};
+    Camera cam(d.camera, opt.width, opt.height);
+    RenderStats st;
+    Film f = render(s, cam, opt, st);
+    double sum = 0;
+    for (int y = 0; y < opt.height; ++y)
+        for (int x = 0; x < opt.width; ++x) sum += luminance(f.mean(x, y));
+    return {st.bad_samples, sum / (opt.width * opt.height)};
+}
+
+}  // namespace
+
+TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the file says") {
+    for (const char* f : {"assets/blender/cornell.glb", "assets/blender/cornell.gltf"}) {
+        INFO(f);
+        ImportedModel m = load_gltf(nt_test::src_path(f));
+        CHECK(m.report.meshes == 7);
+        CHECK(m.report.triangles == 24);
+        CHECK(m.report.instances == 7);
+        REQUIRE(m.cameras.size() == 1);
+        CHECK(m.cameras[0].camera.fov == doctest::Approx(40.f).epsilon(1e-4));
+        // Blender (0, -10.5, 2.775) z-up is (0, 2.775, 10.5) in glTF's y-up, looking down -Z.
+        CHECK(m.cameras[0].camera.position.y == doctest::Approx(2.775f).epsilon(1e-4));
+        CHECK(m.cameras[0].camera.position.z == doctest::Approx(10.5f).epsilon(1e-4));
+        Vec3 dir = m.cameras[0].camera.look_at - m.cameras[0].camera.position;
+        CHECK(dir.z == doctest::Approx(-1.f).epsilon(1e-4));
+        const auto& light = std::get<Emissive>(material_named(m, "light"));
+        CHECK(light.emission == Color(15.f));  // emission shader strength 15 via KHR_materials_emissive_strength
+        CHECK(std::get<Lambertian>(material_named(m, "red")).albedo.x == doctest::Approx(0.65f));
+    }
+    SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/cornell.glb"));
+    auto [bad, mean] = tiny_render(d);
+    CHECK(bad == 0);
+    CHECK(mean > 0.05);
+}
+
+TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
+    ImportedModel m = load_gltf(nt_test::src_path("assets/blender/spheres.glb"));
+    const auto& gold = std::get<Metal>(material_named(m, "gold"));
+    CHECK(gold.fuzz == doctest::Approx(0.09f));  // roughness 0.3 squared
+    CHECK(gold.albedo.y == doctest::Approx(0.77f).epsilon(1e-3));
+    CHECK(std::get<Dielectric>(material_named(m, "glass")).ior == doctest::Approx(1.5f));
+    CHECK(std::get<Emissive>(material_named(m, "lamp")).emission.y == doctest::Approx(2.4f).epsilon(1e-3));
+    CHECK(m.report.lights == 1);
+    size_t spheres = 0;
+    for (const auto& o : m.objects)
+        if (auto* s = std::get_if<SphereShape>(&o.shape)) {
+            ++spheres;
+            CHECK(s->radius == doctest::Approx(0.05f));
+            // Blender lamp at (0, -3, 5) z-up -> (0, 5, 3) y-up.
+            CHECK(s->center.y == doctest::Approx(5.f).epsilon(1e-4));
+            CHECK(s->center.z == doctest::Approx(3.f).epsilon(1e-4));
+        }
+    CHECK(spheres == 1);
+    REQUIRE(m.cameras.size() == 1);
+    CHECK(m.cameras[0].aspect == doctest::Approx(1.6f));
+    CHECK(m.cameras[0].camera.fov == doctest::Approx(35.f).epsilon(1e-3));
+    SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/spheres.glb"));
+    CHECK(d.render.width == 819);  // a model rendered directly keeps its camera's aspect at 512 high
+    CHECK(tiny_render(d).first == 0);
+}
+
+TEST_CASE("import: parented transforms compose and a reused mesh is stored once") {
+    ImportedModel m = load_gltf(nt_test::src_path("assets/blender/hierarchy.glb"));
+    CHECK(m.report.instances == 4);
+    CHECK(m.report.meshes == 2);
+    std::map<const MeshData*, int> uses;
+    for (const auto& o : m.objects)
+        if (auto* ms = std::get_if<MeshShape>(&o.shape)) uses[ms->data.get()]++;
+    REQUIRE(uses.size() == 2);
+    int max_uses = 0;
+    for (auto& [_, n] : uses) max_uses = std::max(max_uses, n);
+    CHECK(max_uses == 3);  // cube_a, cube_b, cube_c share one mesh
+    // cube_c sits at local x = 2 under root (rotated 30 degrees about Blender's z, scaled 2, at z = 1):
+    // world (Blender) = (4 cos 30, 4 sin 30, 1) -> glTF (3.464, 1, -2).
+    bool found = false;
+    for (const auto& o : m.objects) {
+        Vec3 c(o.transform * glm::vec4(0, 0, 0, 1));
+        if (glm::length(c - Vec3(3.4641f, 1.f, -2.f)) < 1e-3f) found = true;
+    }
+    CHECK(found);
+    // Suzanne is smooth-shaded: the mesh carries normals for shading.
+    bool has_normals = false;
+    for (const auto& [data, _] : uses) has_normals = has_normals || !data->normals.empty();
+    CHECK(has_normals);
+    SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/hierarchy.gltf"));
+    CHECK(triangle_count(d) == 3 * 12 + 3936);  // three cube instances and Suzanne
+    CHECK(tiny_render(d).first == 0);
+}
+
+TEST_CASE("import: Blender's OBJ exports: planar quads become Quads, MTL maps as documented") {
+    ImportedModel c = load_obj(nt_test::src_path("assets/blender/cornell.obj"));
+    CHECK(c.report.quads == 12);  // five walls, the light and six cube faces
+    CHECK(c.report.triangles == 0);
+    ImportedModel s = load_obj(nt_test::src_path("assets/blender/spheres.obj"));
+    const auto& gold = std::get<Metal>(material_named(s, "gold"));  // illum 3, Ns 490
+    CHECK(gold.fuzz == doctest::Approx(0.09f).epsilon(1e-3));
+    CHECK(gold.albedo.y == doctest::Approx(0.77f));
+    CHECK(std::get<Emissive>(material_named(s, "lamp")).emission.x == doctest::Approx(4.f));
+    for (const char* f : {"assets/blender/cornell.obj", "assets/blender/spheres.obj", "assets/blender/hierarchy.obj"}) {
+        INFO(f);
+        SceneDesc d = load_scene_file(nt_test::src_path(f));
+        CHECK(tiny_render(d).first == 0);
+    }
+}
+
+TEST_CASE("import: strips, fans, u8/u16 indices, normalized texcoords, data-URI textures, cameras") {
+    ImportedModel strip = load_gltf(nt_test::src_path("tests/data/gltf/strip_u8.gltf"));
+    REQUIRE(strip.objects.size() == 1);
+    const MeshData& sm = *std::get<MeshShape>(strip.objects[0].shape).data;
+    REQUIRE(sm.indices.size() == 6);
+    // Both strip triangles wind the same way (+Z normals).
+    for (int t = 0; t < 2; ++t) {
+        Vec3 a = sm.positions[sm.indices[3 * t]], b = sm.positions[sm.indices[3 * t + 1]], c = sm.positions[sm.indices[3 * t + 2]];
+        CHECK(glm::cross(b - a, c - a).z > 0.f);
+    }
+    ImportedModel fan = load_gltf(nt_test::src_path("tests/data/gltf/fan_u16_points.gltf"));
+    CHECK(fan.report.triangles == 3);
+    CHECK(fan.report.warnings.size() == 1);  // the POINTS primitive
+    ImportedModel tex = load_gltf(nt_test::src_path("tests/data/gltf/texture_normalized_uv.gltf"));
+    REQUIRE(tex.textures.size() == 1);
+    const MeshData& tm = *std::get<MeshShape>(tex.objects[0].shape).data;
+    REQUIRE(tm.uvs.size() == 3);
+    CHECK(tm.uvs[1] == Vec2(1.f, 0.f));
+    const Texture& t = *tex.textures[0];
+    CHECK(t.wrap_s == Wrap::Clamp);
+    // Texel centres: top-left red, bottom-right white; sRGB 255 decodes to linear 1.
+    CHECK(t.lookup(Vec2(0.25f, 0.25f)) == Color(1.f, 0.f, 0.f));
+    CHECK(t.lookup(Vec2(0.75f, 0.75f)) == Color(1.f));
+    CHECK(t.lookup(Vec2(5.f, 0.25f)) == Color(0.f, 1.f, 0.f));  // clamped to the right edge
+    CHECK(std::get<Lambertian>(tex.materials[0].material).texture == 0);
+    ImportedModel cams = load_gltf(nt_test::src_path("tests/data/gltf/cameras.gltf"));
+    REQUIRE(cams.cameras.size() == 2);
+    CHECK(cams.cameras[0].camera.fov == doctest::Approx(0.5 * 180.0 / M_PI));
+    CHECK(cams.cameras[0].aspect == doctest::Approx(2.f));
+    CHECK(cams.cameras[1].orthographic);
+    CHECK_THROWS_WITH_AS(load_scene_file(nt_test::src_path("tests/data/gltf/ortho_only.gltf")),
+                         doctest::Contains("orthographic"), SceneError);
+    ImportedModel obj = load_obj(nt_test::src_path("tests/data/gltf/missing_mtl.obj"));
+    CHECK(obj.report.quads == 1);
+    CHECK(obj.report.triangles == 1);
+    CHECK(std::get<Lambertian>(obj.materials[0].material).albedo == Color(0.6f));
+    CHECK(!obj.report.warnings.empty());
+}
+
+TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(nt_test::src_path("tests/data/bad_models"))) {
+        if (e.path().extension() == ".expect") continue;
+        ++files;
+        fs::path expect = e.path();
+        expect.replace_extension(".expect");
+        REQUIRE_MESSAGE(fs::exists(expect), "missing " << expect);
+        std::string msg;
+        try {
+            load_model(e.path().string());
+        } catch (const SceneError& err) {
+            msg = err.what();
+        }
+        INFO("file: " << e.path().filename().string() << "\nmessage: " << msg);
+        REQUIRE_FALSE(msg.empty());
+        std::ifstream in(expect);
+        for (std::string line; std::getline(in, line);)
+            if (!line.empty()) CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
+    }
+    CHECK(files >= 12);
+}
+
+TEST_CASE("import: a JSON scene places a glTF scene and an OBJ mesh, loading each file once") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/imported.json"));
+    CHECK(d.import_summaries.size() == 2);  // cornell.glb is referenced twice but loaded once
+    CHECK(d.has_camera);
+    CHECK(d.camera.fov == doctest::Approx(40.f).epsilon(1e-4));
+    CHECK(tiny_render(d).first == 0);
+}

@@ -1,0 +1,134 @@
+#!/usr/bin/env python3
+"""Writes the small hand-made glTF/OBJ edge cases under tests/data/gltf (valid) and
+tests/data/bad_models (invalid, each with a .expect file of message substrings):
+    python3 tools/make_gltf_tests.py"""
+import base64
+import json
+import pathlib
+import struct
+import zlib
+
+root = pathlib.Path(__file__).resolve().parent.parent
+good = root / "tests/data/gltf"
+bad = root / "tests/data/bad_models"
+good.mkdir(parents=True, exist_ok=True)
+bad.mkdir(parents=True, exist_ok=True)
+
+
+def data_uri(b, mime="application/octet-stream"):
+    return f"data:{mime};base64," + base64.b64encode(b).decode()
+
+
+def png(w, h, rgb_rows):
+    raw = b"".join(b"\x00" + bytes(row) for row in rgb_rows)
+    def chunk(t, d):
+        return struct.pack(">I", len(d)) + t + d + struct.pack(">I", zlib.crc32(t + d) & 0xFFFFFFFF)
+    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
+            chunk(b"IDAT", zlib.compress(raw)) + chunk(b"IEND", b""))
+
+
+def gltf(buffers, accessors, views, prims, extra=None, nodes=None, uri=None):
+    doc = {
+        "asset": {"version": "2.0", "generator": "ntraycer tools/make_gltf_tests.py"},
+        "scene": 0,
+        "scenes": [{"nodes": [0]}],
+        "nodes": nodes or [{"mesh": 0}],
+        "meshes": [{"primitives": prims}],
+        "buffers": [{"byteLength": len(buffers), "uri": uri if uri is not None else data_uri(buffers)}],
+        "bufferViews": views,
+        "accessors": accessors,
+    }
+    if extra:
+        doc.update(extra)
+    return doc
+
+
+def write(path, doc, expect=None):
+    path.write_text(json.dumps(doc, indent=1) + "\n")
+    if expect:
+        path.with_suffix(".expect").write_text("\n".join(expect) + "\n")
+
+
+quad_pos = struct.pack("<12f", 0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0)
+F, U8, U16, U32 = 5126, 5121, 5123, 5125
+
+
+def pos_accessor(count, view=0, **kw):
+    a = {"bufferView": view, "componentType": F, "count": count, "type": "VEC3",
+         "min": [0, 0, 0], "max": [1, 1, 0]}
+    a.update(kw)
+    return a
+
+
+# Triangle strip with u8 indices: 4 vertices -> 2 triangles with consistent winding.
+buf = quad_pos + bytes([0, 1, 2, 3])
+write(good / "strip_u8.gltf", gltf(buf, [pos_accessor(4), {"bufferView": 1, "componentType": U8, "count": 4, "type": "SCALAR"}],
+      [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 4}],
+      [{"attributes": {"POSITION": 0}, "indices": 1, "mode": 5}]))
+
+# Fan with u16 indices over a pentagon: 3 triangles; plus a POINTS primitive that is skipped.
+pent = b"".join(struct.pack("<3f", x, y, 0) for x, y in [(0, 0), (1, 0), (1.3, 0.8), (0.5, 1.4), (-0.3, 0.8)])
+buf = pent + struct.pack("<5H", 0, 1, 2, 3, 4) + b"\x00\x00"
+write(good / "fan_u16_points.gltf", gltf(buf, [pos_accessor(5, max=[1.3, 1.4, 0], min=[-0.3, 0, 0]),
+      {"bufferView": 1, "componentType": U16, "count": 5, "type": "SCALAR"}],
+      [{"buffer": 0, "byteOffset": 0, "byteLength": 60}, {"buffer": 0, "byteOffset": 60, "byteLength": 10}],
+      [{"attributes": {"POSITION": 0}, "indices": 1, "mode": 6}, {"attributes": {"POSITION": 0}, "mode": 0}]))
+
+# Non-indexed triangles with normalized u8 texture coordinates and a 2x2 PNG data-URI texture
+# (top-left red, top-right green, bottom-left blue, bottom-right white), clamped.
+uv = bytes([0, 0, 255, 0, 0, 255, 255, 255])  # 4 vertices x 2 components, normalized
+buf = quad_pos + uv
+image = png(2, 2, [[255, 0, 0, 0, 255, 0], [0, 0, 255, 255, 255, 255]])
+write(good / "texture_normalized_uv.gltf", gltf(
+    buf, [pos_accessor(3), {"bufferView": 1, "componentType": U8, "normalized": True, "count": 3, "type": "VEC2"}],
+    [{"buffer": 0, "byteOffset": 0, "byteLength": 48}, {"buffer": 0, "byteOffset": 48, "byteLength": 8}],
+    [{"attributes": {"POSITION": 0, "TEXCOORD_0": 1}, "material": 0}],
+    extra={"materials": [{"name": "checker", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}, "metallicFactor": 0}}],
+           "textures": [{"source": 0, "sampler": 0}], "samplers": [{"wrapS": 33071, "wrapT": 33071}],
+           "images": [{"uri": data_uri(image, "image/png")}]}))
+
+# A camera 3 m in front of the quad on +Z, yfov 0.5 rad, aspect 2; an orthographic camera too.
+write(good / "cameras.gltf", gltf(quad_pos, [pos_accessor(4)], [{"buffer": 0, "byteLength": 48}],
+      [{"attributes": {"POSITION": 0}, "mode": 5}],
+      nodes=[{"mesh": 0, "children": [1, 2]}, {"camera": 0, "translation": [0.5, 0.5, 3]}, {"camera": 1, "translation": [0, 0, 5]}],
+      extra={"cameras": [{"type": "perspective", "perspective": {"yfov": 0.5, "aspectRatio": 2.0, "znear": 0.1}},
+                         {"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}]}))
+write(good / "ortho_only.gltf", gltf(quad_pos, [pos_accessor(4)], [{"buffer": 0, "byteLength": 48}],
+      [{"attributes": {"POSITION": 0}, "mode": 5}], nodes=[{"mesh": 0, "children": [1]}, {"camera": 0, "translation": [0, 0, 5]}],
+      extra={"cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}]}))
+
+# ---- invalid files -------------------------------------------------------------------------
+tri = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
+write(bad / "index_out_of_range.gltf", gltf(tri + bytes([0, 1, 7, 0]),
+      [pos_accessor(3), {"bufferView": 1, "componentType": U8, "count": 3, "type": "SCALAR"}],
+      [{"buffer": 0, "byteOffset": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 4}],
+      [{"attributes": {"POSITION": 0}, "indices": 1}]),
+      ["meshes[0].primitives[0].indices", "index 7 at position 2 is out of range (3 vertices)"])
+write(bad / "accessor_out_of_bounds.gltf", gltf(tri, [pos_accessor(300)], [{"buffer": 0, "byteLength": 36}],
+      [{"attributes": {"POSITION": 0}}]), ["accessors[0]", "count 300"])
+write(bad / "nan_position.gltf", gltf(struct.pack("<9f", 0, 0, 0, float("nan"), 0, 0, 0, 1, 0), [pos_accessor(3)],
+      [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}]),
+      ["meshes[0].primitives[0].attributes.POSITION", "element 1 is not a finite number"])
+write(bad / "node_cycle.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
+      nodes=[{"mesh": 0, "children": [1]}, {"children": [0]}]), ["cycle"])
+write(bad / "required_extension.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
+      extra={"extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"]}),
+      ["extensionsRequired", "KHR_draco_mesh_compression"])
+write(bad / "missing_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
+      uri="nothere.bin"), ["missing_buffer.gltf", "nothere.bin"])
+write(bad / "sparse.gltf", gltf(tri, [dict(pos_accessor(3), sparse={"count": 1, "indices": {"bufferView": 0, "componentType": U8},
+                                                                       "values": {"bufferView": 0}})],
+      [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}]), ["sparse accessors are not supported"])
+(bad / "not_json.gltf").write_text("{ this is not json\n")
+(bad / "not_json.expect").write_text("not_json.gltf\ncannot load glTF\n")
+(bad / "bad_magic.glb").write_bytes(b"glTX" + struct.pack("<II", 2, 20) + b"\x00" * 8)
+(bad / "bad_magic.expect").write_text("bad_magic.glb\ncannot load glTF\n")
+(bad / "bad_face.obj").write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\n# a face that names vertex 9\nf 1 2 9\n")
+(bad / "bad_face.expect").write_text("bad_face.obj:5: face references vertex 9, but the file has 3 vertices\n")
+glb = (root / "assets/blender/cornell.glb").read_bytes()
+(bad / "truncated.glb").write_bytes(glb[: len(glb) // 2])
+(bad / "truncated.expect").write_text("truncated.glb\ncannot load glTF\n")
+(bad / "nan_vertex.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
+(bad / "nan_vertex.expect").write_text("nan_vertex.obj:2: vertex coordinate \"nan\" is not a finite number\n")
+(good / "missing_mtl.obj").write_text("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nusemtl ghost\nf 1 2 3 4\nf 2 5 3\n")
+print("wrote", sorted(p.name for p in good.iterdir()), sorted(p.name for p in bad.iterdir()))
