@@ -15,6 +15,8 @@
 #include "ntraycer/accel/bvh.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/geometry/triangle.h"
+#include "ntraycer/io/scene_load.h"
+#include "ntraycer/scene/render_scene.h"
 
 using namespace ntraycer;
 using Clock = std::chrono::steady_clock;
@@ -102,6 +104,27 @@ struct Tracer {
     }
 };
 
+/// Import benchmark: load a model or scene file, flatten it, build the BVH; print the phases.
+int bench_model(const std::string& path, int threads) {
+    auto t0 = Clock::now();
+    SceneDesc d = load_scene_file(path);
+    double load_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+    RenderScene s;
+    auto t1 = Clock::now();
+    tbb::task_arena(threads).execute([&] { s = RenderScene::build(d); });
+    double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t1).count();
+    double total_ms = load_ms + build_ms;
+    size_t tris = std::max<size_t>(1, s.triangles.size());
+    std::printf("model %s: %zu triangles, %zu quads, %zu spheres\n", path.c_str(), s.triangles.size(), s.quads.size(),
+                s.spheres.size());
+    std::printf("load %.0f ms, flatten %.0f ms, bvh build %.0f ms (%d threads), load+flatten+bvh %.0f ms\n", load_ms,
+                build_ms - 1e3 * s.bvh_build_seconds, 1e3 * s.bvh_build_seconds, threads, total_ms);
+    std::printf("render-ready memory %.1f MiB = %.1f bytes per triangle (triangles %zu B, shading data %zu B, BVH nodes)\n",
+                double(s.memory_bytes()) / (1 << 20), double(s.memory_bytes()) / double(tris), sizeof(Triangle),
+                sizeof(TriangleShading));
+    return 0;
+}
+
 template <typename F>
 double timed(int threads, size_t n, F&& f) {
     auto t0 = Clock::now();
@@ -133,8 +156,11 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 4096));
     app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
     app.add_option("--save-rays", save_rays, "Also write the rays used as NTRAYS1");
+    std::string model;
+    app.add_option("--model", model, "Import benchmark: time loading this .glb/.gltf/.obj/.json and building its BVH");
     CLI11_PARSE(app, argc, argv);
     try {
+        if (!model.empty()) return bench_model(model, threads);
         ntbench::Mesh mesh =
             mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
         std::vector<ntbench::RayRec> rays =

@@ -22,33 +22,44 @@ bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
     return false;
 }
 
-/// Bakes one mesh instance into world-space triangles (and shading data when present).
+/// Bakes one mesh instance into world-space triangles (and shading data when present), in
+/// parallel: degenerate faces are found first, then the kept faces are written in order.
 void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material) {
     const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
     const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
     const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
-    for (size_t i = 0; i + 2 < m.indices.size(); i += 3) {
-        uint32_t v[3] = {m.indices[i], m.indices[i + 1], m.indices[i + 2]};
-        Triangle tri{xform_point(x, m.positions[v[0]]), xform_point(x, m.positions[v[1]]),
-                     xform_point(x, m.positions[v[2]]), material, -1};
-        if (!(glm::length(tri.cross_normal()) > 0.f)) continue;  // skip degenerate faces
+    const size_t nf = m.indices.size() / 3;
+    auto make = [&](size_t f) {
+        return Triangle{xform_point(x, m.positions[m.indices[3 * f]]), xform_point(x, m.positions[m.indices[3 * f + 1]]),
+                        xform_point(x, m.positions[m.indices[3 * f + 2]]), material, -1};
+    };
+    std::vector<uint32_t> keep(nf);
+    tbb::parallel_for(size_t(0), nf, [&](size_t f) { keep[f] = glm::length(make(f).cross_normal()) > 0.f; });
+    std::vector<size_t> slot(nf + 1, 0);
+    for (size_t f = 0; f < nf; ++f) slot[f + 1] = slot[f] + keep[f];  // skip degenerate faces
+    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size(), kept = slot[nf];
+    s.triangles.resize(t0 + kept);
+    if (has_n || has_uv) s.tri_shading.resize(s0 + kept);
+    tbb::parallel_for(size_t(0), nf, [&](size_t f) {
+        if (!keep[f]) return;
+        Triangle tri = make(f);
         if (has_n || has_uv) {
-            TriangleShading sh;
+            TriangleShading& sh = s.tri_shading[s0 + slot[f]];
             for (int k = 0; k < 3; ++k) {
+                uint32_t v = m.indices[3 * f + size_t(k)];
                 if (has_n) {
-                    Vec3 n = nx * m.normals[v[k]];
+                    Vec3 n = nx * m.normals[v];
                     float len = glm::length(n);
                     sh.n[k] = (len > 0.f && std::isfinite(len)) ? n / len : tri.normal();
                 }
-                if (has_uv) sh.uv[k] = m.uvs[v[k]];
+                if (has_uv) sh.uv[k] = m.uvs[v];
             }
             sh.has_normals = has_n;
             sh.has_uvs = has_uv;
-            tri.shading = int32_t(s.tri_shading.size());
-            s.tri_shading.push_back(sh);
+            tri.shading = int32_t(s0 + slot[f]);
         }
-        s.triangles.push_back(tri);
-    }
+        s.triangles[t0 + slot[f]] = tri;
+    });
 }
 
 }  // namespace
