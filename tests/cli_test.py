@@ -57,6 +57,9 @@ with tempfile.TemporaryDirectory() as tmp:
         rc, out, err = run("inspect", f)
         check(f"inspect bad model {f.name}", rc == 1 and f.name in err, f"rc={rc} err={err}")
     check("existing output untouched by bad models", keep.read_bytes() == b"keep")
+    (tmp / "folder.glb").mkdir()
+    rc, out, err = run("render", tmp / "folder.glb", "-o", tmp / "f.png")
+    check("unreadable model (a folder)", rc == 1 and "not a regular file" in err and not (tmp / "f.png").exists(), err)
     rc, out, err = run("inspect", src / "assets/blender/spheres.glb")
     check("inspect report", rc == 0 and "gold -> metal" in out and "KHR_lights_punctual" in out, out + err)
     for model in ("assets/blender/cornell.glb", "assets/blender/hierarchy.obj", "scenes/imported.json"):

@@ -119,6 +119,10 @@ write(bad / "missing_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "
 write(bad / "sparse.gltf", gltf(tri, [dict(pos_accessor(3), sparse={"count": 1, "indices": {"bufferView": 0, "componentType": U8},
                                                                        "values": {"bufferView": 0}})],
       [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}]), ["sparse accessors are not supported"])
+missing_tex = json.loads((good / "texture_normalized_uv.gltf").read_text())
+missing_tex["images"] = [{"uri": "nothere.png"}]
+write(bad / "missing_texture.gltf", missing_tex,
+      ["materials[0].pbrMetallicRoughness.baseColorTexture", "images[0] \"nothere.png\" could not be read"])
 (bad / "not_json.gltf").write_text("{ this is not json\n")
 (bad / "not_json.expect").write_text("not_json.gltf\ncannot load glTF\n")
 (bad / "bad_magic.glb").write_bytes(b"glTX" + struct.pack("<II", 2, 20) + b"\x00" * 8)

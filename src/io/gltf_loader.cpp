@@ -58,7 +58,8 @@ private:
     void load_file() {
         namespace fs = std::filesystem;
         std::error_code ec;
-        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
+        if (!fs::exists(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
+        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: not a regular file");
         tinygltf::TinyGLTF loader;
         std::string err, warn_s;
         std::string ext = fs::path(path_).extension().string();
@@ -271,13 +272,27 @@ private:
             warn(where + ": texture " + std::to_string(tex_index) + " has no usable image; ignored");
         } else {
             const tinygltf::Image& img = model_.images[size_t(t.source)];
-            if (img.image.empty() || img.width <= 0 || img.height <= 0 || img.bits != 8 || img.component < 1 ||
-                img.component > 4 || img.image.size() < size_t(img.width) * size_t(img.height) * size_t(img.component)) {
-                warn(where + ": image " + std::to_string(t.source) + " (" + (img.uri.empty() ? img.name : img.uri) +
-                     ") could not be decoded as 8-bit; texture ignored");
-            } else {
-                Texture tex = texture_from_8bit(img.image.data(), img.width, img.height, img.component, srgb,
-                                                img.uri.empty() ? "images[" + std::to_string(t.source) + "]" : img.uri);
+            std::string ip = "images[" + std::to_string(t.source) + "]";
+            size_t texels = size_t(std::max(img.width, 0)) * size_t(std::max(img.height, 0));
+            int bytes = img.bits == 16 ? 2 : 1;
+            if (img.image.empty() || img.width <= 0 || img.height <= 0 || (img.bits != 8 && img.bits != 16) ||
+                img.component < 1 || img.component > 4 || img.image.size() < texels * size_t(img.component * bytes))
+                fail(where, ip + (img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? std::string() : " \"" + img.uri + "\"") +
+                                " could not be read or decoded (missing file or unsupported image)");
+            {
+                std::vector<unsigned char> px8;
+                const unsigned char* px = img.image.data();
+                if (bytes == 2) {  // 16-bit: keep the high byte of each native-endian sample
+                    px8.resize(texels * size_t(img.component));
+                    for (size_t i = 0; i < px8.size(); ++i) {
+                        uint16_t v;
+                        std::memcpy(&v, img.image.data() + 2 * i, 2);
+                        px8[i] = (unsigned char)(v >> 8);
+                    }
+                    px = px8.data();
+                }
+                Texture tex = texture_from_8bit(px, img.width, img.height, img.component, srgb,
+                                                img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
                 if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
                     auto wrap = [](int w) {
                         return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE     ? Wrap::Clamp

@@ -55,7 +55,8 @@ public:
     ImportedModel run() {
         namespace fs = std::filesystem;
         std::error_code ec;
-        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
+        if (!fs::exists(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
+        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: not a regular file");
         tinyobj::ObjReaderConfig cfg;
         cfg.triangulate = false;
         cfg.vertex_color = false;
