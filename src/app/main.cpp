@@ -16,6 +16,7 @@
 #include "ntraycer/io/scene_load.h"
 #include "ntraycer/render/progress.h"
 #include "ntraycer/render/renderer.h"
+#include "ntraycer/scene/features.h"
 #include "ntraycer/version.h"
 
 using namespace ntraycer;
@@ -29,6 +30,10 @@ struct RenderArgs {
     std::optional<std::string> integrator;
     float exposure = 0.f;
     bool quiet = false;
+    bool explain = false;
+    bool generic = false;
+    std::optional<std::string> caustics, indirect;
+    std::optional<int> max_specular_depth;
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -71,6 +76,11 @@ int run_render(const RenderArgs& a) {
                          : *a.integrator == "nee" ? Integrator::Nee
                                                   : Integrator::Mis;
     opt.threads = a.threads.value_or(0);
+    opt.effects = desc.effects;
+    if (a.caustics) opt.effects.caustics = *a.caustics == "on";
+    if (a.indirect) opt.effects.indirect = *a.indirect == "on";
+    if (a.max_specular_depth) opt.effects.max_specular_depth = *a.max_specular_depth;
+    opt.generic = a.generic;
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
         std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
@@ -85,6 +95,10 @@ int run_render(const RenderArgs& a) {
     double build_s = seconds_since(t_build);
     Camera camera(desc.camera, opt.width, opt.height);
 
+    if (a.explain) {
+        SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+        std::cerr << explain_plan(f, opt.effects, opt.integrator, kernel_mask(f, opt.generic));
+    }
     RenderProgress progress;
     RenderStats stats;
     Film film(1, 1);
@@ -110,6 +124,7 @@ int run_render(const RenderArgs& a) {
             "materials\n"
             "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
             "%.3fs, write %.3fs\n"
+            "kernel: %s, %s%s\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
             a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
@@ -117,7 +132,8 @@ int run_render(const RenderArgs& a) {
             scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
             scene.materials.size(), parse_s, load_s, build_s - scene.bvh_build_seconds,
             scene.bvh_build_seconds, scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds,
-            write_s, double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
+            write_s, kernel_name(stats.kernel).c_str(), integrator_name(stats.kernel_integrator),
+            stats.kernel == feature::kAll ? " (generic)" : " (specialised)", double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (stats.bad_samples)
             std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n",
@@ -127,6 +143,14 @@ int run_render(const RenderArgs& a) {
 }
 
 }  // namespace
+
+int run_plan(const std::string& path) {
+    SceneDesc desc = load_scene_file(path);
+    RenderScene scene = RenderScene::build(desc);
+    SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+    std::cout << explain_plan(f, desc.effects, desc.render.integrator, kernel_mask(f, false));
+    return 0;
+}
 
 int run_inspect(const std::string& path) {
     SceneDesc desc = is_model_file(path) ? scene_for_model_file(path) : parse_scene_file(path);
@@ -171,6 +195,17 @@ int main(int argc, char** argv) {
     render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")
         ->check(CLI::Range(-64.0, 64.0));
     render_cmd->add_flag("-q,--quiet", ra.quiet, "No progress or summary on stderr");
+    render_cmd->add_flag("--explain", ra.explain, "Print the render plan (effects on/off and kernel) before rendering");
+    render_cmd->add_flag("--generic", ra.generic, "Run the generic kernel instead of the scene-specialised one");
+    render_cmd->add_option("--caustics", ra.caustics, "Caustic paths (overrides effects.caustics; off is biased)")
+        ->check(CLI::IsMember({"on", "off"}));
+    render_cmd->add_option("--indirect", ra.indirect, "Indirect light (overrides effects.indirect; off is biased)")
+        ->check(CLI::IsMember({"on", "off"}));
+    render_cmd->add_option("--max-specular-depth", ra.max_specular_depth, "Maximum specular bounces per path")
+        ->check(CLI::Range(0, 100000));
+    std::string plan_path;
+    CLI::App* plan_cmd = app.add_subcommand("plan", "Print the render plan of a scene without rendering");
+    plan_cmd->add_option("file", plan_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
     std::string inspect_path;
     CLI::App* inspect_cmd = app.add_subcommand("inspect", "Print the import report of a scene or model file");
     inspect_cmd->add_option("file", inspect_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
@@ -184,6 +219,7 @@ int main(int argc, char** argv) {
     try {
         if (*render_cmd) return run_render(ra);
         if (*inspect_cmd) return run_inspect(inspect_path);
+        if (*plan_cmd) return run_plan(plan_path);
     } catch (const SceneError& e) {
         std::cerr << e.what() << "\n";
         return 1;

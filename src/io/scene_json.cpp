@@ -56,6 +56,14 @@ public:
             out_.has_camera = true;
         }
         if (const Json* b = top.get("background")) parse_background(*b, top.ptr("background"));
+        if (const Json* e = top.get("effects")) {
+            ObjectReader r(ctx_, *e, top.ptr("effects"));
+            out_.effects.caustics = r.boolean("caustics", true);
+            out_.effects.indirect = r.boolean("indirect", true);
+            out_.effects.max_specular_depth =
+                int(r.number("max_specular_depth", -1, Range{.min = 0, .max = 100000, .integer = true}));
+            r.finish();
+        }
         if (const Json* m = top.get("materials")) parse_materials(*m, top.ptr("materials"));
         if (const Json* o = top.get("objects"))
             parse_objects(*o, top.ptr("objects"));

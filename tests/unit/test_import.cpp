@@ -33,7 +33,7 @@ size_t triangle_count(const SceneDesc& d) {
 /// Renders a tiny image and returns (bad samples, mean luminance).
 std::pair<uint64_t, double> tiny_render(const SceneDesc& d) {
     RenderScene s = RenderScene::build(d);
-    RenderOptions opt{.width = 16, .height = 12, .spp = 4, .max_depth = 6, .seed = 1, .integrator = Integrator::Mis, .threads = 0};
+    RenderOptions opt = nt_test::options(16, 12, 4, 6, 1, Integrator::Mis, 0);
     Camera cam(d.camera, opt.width, opt.height);
     RenderStats st;
     Film f = render(s, cam, opt, st);

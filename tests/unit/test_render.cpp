@@ -25,13 +25,7 @@ TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel s
       "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
         "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
-        RenderOptions opt{.width = 8,
-                          .height = 8,
-                          .spp = 512,
-                          .max_depth = 200,
-                          .seed = 3,
-                          .integrator = mode,
-                          .threads = 0};
+        RenderOptions opt = nt_test::options(8, 8, 512, 200, 3, mode, 0);
         Film f = render_desc(d, opt);
         int outside = 0;
         double worst = 0;
@@ -50,13 +44,7 @@ TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel s
 
 TEST_CASE("render: the image is bit-identical for 1 and 2 threads and changes with the seed") {
     SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
-    RenderOptions opt{.width = 40,
-                      .height = 32,
-                      .spp = 8,
-                      .max_depth = 8,
-                      .seed = 5,
-                      .integrator = Integrator::Mis,
-                      .threads = 1};
+    RenderOptions opt = nt_test::options(40, 32, 8, 8, 5, Integrator::Mis, 1);
     std::vector<float> one = render_desc(d, opt).pixels();
     opt.threads = 2;
     std::vector<float> two = render_desc(d, opt).pixels();
@@ -73,13 +61,7 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
     };
     std::vector<Est> est;
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
-        RenderOptions opt{.width = w,
-                          .height = h,
-                          .spp = 1024,
-                          .max_depth = 16,
-                          .seed = 11,
-                          .integrator = mode,
-                          .threads = 0};
+        RenderOptions opt = nt_test::options(w, h, 1024, 16, 11, mode, 0);
         Film f = render_desc(d, opt);
         Est e{};
         for (int c = 0; c < 3; ++c) {

@@ -8,6 +8,7 @@
 
 #include "ntraycer/io/scene_json.h"
 #include "ntraycer/io/scene_load.h"
+#include "ntraycer/render/renderer.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace nt_test {
@@ -49,6 +50,20 @@ inline double gamma_q(double a, double x) {
 
 /// p-value of a chi-square statistic with `dof` degrees of freedom.
 inline double chi2_pvalue(double chi2, int dof) { return gamma_q(0.5 * dof, 0.5 * chi2); }
+
+/// Render options without designated initialisers (so new fields keep their defaults).
+inline ntraycer::RenderOptions options(int w, int h, int spp, int depth, uint64_t seed, ntraycer::Integrator integ,
+                                       int threads) {
+    ntraycer::RenderOptions o;
+    o.width = w;
+    o.height = h;
+    o.spp = spp;
+    o.max_depth = depth;
+    o.seed = seed;
+    o.integrator = integ;
+    o.threads = threads;
+    return o;
+}
 
 /// Scene description from JSON text.
 inline ntraycer::SceneDesc scene_from(const std::string& json) {

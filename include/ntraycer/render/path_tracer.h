@@ -3,10 +3,16 @@
 /// Path length counts segments: a camera ray that hits an emitter is depth 1; max_depth bounds
 /// the segments of every contributing path, identically for all three strategies, so they
 /// converge to the same image.
+///
+/// The tracer is a template on the strategy and on feature bits (scene/feature_bits.h): code for
+/// a feature the kernel leaves out is removed at compile time, and every feature the kernel keeps
+/// is still guarded by the same runtime test, so a specialised kernel and the generic one
+/// (all bits) do the same arithmetic and draw the same random numbers: identical images.
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
+#include "ntraycer/scene/features.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace ntraycer {
@@ -19,24 +25,28 @@ struct PathStats {
 /// Depth from which Russian roulette may end a path.
 inline constexpr int kRouletteDepth = 3;
 
-/// Radiance arriving along `ray`, estimated with strategy Mode.
-template <Integrator Mode>
-Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, PathStats& st) {
+/// Radiance arriving along `ray`, estimated with strategy Mode by a kernel with feature bits Mask.
+template <Integrator Mode, uint32_t Mask = feature::kAll>
+Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, PathStats& st,
+                 const Effects& fx = {}) {
+    constexpr bool kMayLight = (Mask & feature::kLights) != 0 && Mode != Integrator::Bsdf;
+    constexpr bool kMayTexture = (Mask & feature::kTextures) != 0;
     Color L(0.f), beta(1.f);
     bool specular = true;  // the camera ray sees emitters with weight 1, like a delta bounce
     float prev_pdf = 0.f;
     Vec3 prev_p(0.f);
-    const bool has_lights = !scene.lights.empty();
+    const bool lights_on = kMayLight && !scene.lights.empty();
+    int diffuse_bounces = 0, specular_bounces = 0;
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
-        if (!scene.intersect(ray, hit)) {
+        if (!scene.intersect<Mask>(ray, hit)) {
             // Background: never light-sampled, so every strategy adds it in full.
             L += beta * scene.background_radiance(ray.d);
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
-        const Material mat = scene.shading_material(sp);  // textures applied
+        const Material mat = kMayTexture ? scene.shading_material(sp) : scene.materials[sp.material];
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
 
@@ -48,13 +58,14 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
                 if (!specular) {
                     if constexpr (Mode == Integrator::Nee) w = 0.f;
                     if constexpr (Mode == Integrator::Mis)
-                        w = power_heuristic(prev_pdf,
-                                            scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
+                        w = power_heuristic(prev_pdf, scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
                 }
                 L += beta * le * w;
             }
         }
         if (depth >= max_depth) break;
+        // effects.indirect = false: after one non-specular bounce only that bounce's light counts.
+        if (!fx.indirect && diffuse_bounces >= 1) break;
 
         // Shading frame: the shading normal turned to the side the ray arrives from (decided by
         // the geometric normal); where the viewer is below it (interpolated and geometric normals
@@ -64,26 +75,30 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
         Frame frame = Frame::from_z(glm::dot(ns_side, wo_world) > 0.f ? ns_side : ng_side);
         Vec3 wo = frame.to_local(wo_world);
         const bool delta = is_delta(mat);
+        // effects.caustics = false: a path that went diffuse stops at a specular surface.
+        if (delta && !fx.caustics && diffuse_bounces > 0) break;
+        if (delta && fx.max_specular_depth >= 0 && specular_bounces >= fx.max_specular_depth) break;
 
         // Sample a light (next event estimation), MIS-weighted against BSDF sampling.
-        if constexpr (Mode != Integrator::Bsdf) {
-            float u_pick = rng.next_float();
-            Vec2 u_light(rng.next_float(), rng.next_float());
-            LightSample ls;
-            Color le;
-            // Non-delta lobes only reflect: a light below the geometric surface (seen from wo's
-            // side) is skipped even where the shading normal would let it through (no leaks).
-            if (has_lights && !delta && scene.sample_light(sp.p, u_pick, u_light, ls, le) &&
-                !is_black(le) && glm::dot(ls.wi, ng_side) > 0.f) {
-                Vec3 wi = frame.to_local(ls.wi);
-                Color f = eval(mat, wo, wi);
-                if (!is_black(f)) {
-                    ++st.rays;
-                    if (!scene.occluded(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
-                        float w = 1.f;
-                        if constexpr (Mode == Integrator::Mis)
-                            w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
-                        L += beta * f * le * (w / ls.pdf);
+        if constexpr (kMayLight) {
+            if (lights_on && !delta) {
+                float u_pick = rng.next_float();
+                Vec2 u_light(rng.next_float(), rng.next_float());
+                LightSample ls;
+                Color le;
+                // Non-delta lobes only reflect: a light below the geometric surface (seen from
+                // wo's side) is skipped even where the shading normal would let it through.
+                if (scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le) &&
+                    glm::dot(ls.wi, ng_side) > 0.f) {
+                    Vec3 wi = frame.to_local(ls.wi);
+                    Color f = eval(mat, wo, wi);
+                    if (!is_black(f)) {
+                        ++st.rays;
+                        if (!scene.occluded<Mask>(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
+                            float w = 1.f;
+                            if constexpr (Mode == Integrator::Mis) w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
+                            L += beta * f * le * (w / ls.pdf);
+                        }
                     }
                 }
             }
@@ -101,6 +116,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
         beta *= bs.weight;
         if (is_black(beta)) break;
         specular = bs.delta;
+        (bs.delta ? specular_bounces : diffuse_bounces)++;
         prev_pdf = bs.pdf;
         prev_p = sp.p;
         ray = spawn_ray(sp.p, sp.err, sp.ng, wi_world);

@@ -19,6 +19,8 @@ struct RenderOptions {
     uint64_t seed = 0;                        ///< random seed
     Integrator integrator = Integrator::Mis;  ///< strategy
     int threads = 0;                          ///< 0 = all cores
+    Effects effects;                          ///< effect switches
+    bool generic = false;                     ///< force the generic kernel instead of the specialised one
 };
 
 /// Live counters a progress display may read while rendering.
@@ -34,6 +36,8 @@ struct RenderStats {
     uint64_t bad_samples = 0;  ///< non-finite or negative samples dropped (counted as black)
     double seconds = 0;        ///< wall time of the render loop
     int threads = 0;           ///< threads used
+    uint32_t kernel = 0;       ///< feature bits of the kernel that ran
+    Integrator kernel_integrator = Integrator::Mis;  ///< strategy of the kernel that ran
 };
 
 /// Renders the scene into a film.

@@ -28,6 +28,13 @@ struct RenderSettings {
     Integrator integrator = Integrator::Mis;  ///< strategy
 };
 
+/// Effect switches (scene "effects" block and command line). Each may bias the image.
+struct Effects {
+    bool caustics = true;         ///< paths that went diffuse may continue through specular bounces
+    bool indirect = true;         ///< light may bounce off more than one non-specular surface
+    int max_specular_depth = -1;  ///< maximum specular bounces per path, -1 = unlimited
+};
+
 /// The "camera" block.
 struct CameraDesc {
     bool thin_lens = false;        ///< "thin_lens" instead of "pinhole"
@@ -102,6 +109,7 @@ struct SceneDesc {
     std::string file;                     ///< path it was read from ("" if from a string)
     uint64_t content_hash = 0;            ///< FNV-1a of the file bytes
     RenderSettings render;                ///< render settings
+    Effects effects;                      ///< effect switches
     CameraDesc camera;                    ///< camera
     BackgroundDesc background;            ///< background
     std::vector<MaterialDesc> materials;  ///< material table

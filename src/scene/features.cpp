@@ -1,0 +1,159 @@
+#include "ntraycer/scene/features.h"
+
+#include <set>
+#include <sstream>
+
+#include "ntraycer/core/rng.h"
+#include "ntraycer/core/sampling.h"
+
+namespace ntraycer {
+
+uint32_t scene_feature_mask(const RenderScene& s) {
+    bool textures = false;
+    for (const auto& m : s.materials)
+        std::visit(
+            [&](const auto& x) {
+                if constexpr (requires { x.texture; }) textures = textures || x.texture >= 0;
+            },
+            m);
+    return (s.triangles.empty() ? 0u : feature::kTriangles) | (s.quads.empty() ? 0u : feature::kQuads) |
+           (s.spheres.empty() ? 0u : feature::kSpheres) | (s.lights.empty() ? 0u : feature::kLights) |
+           (textures ? feature::kTextures : 0u);
+}
+
+SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float aperture) {
+    SceneFeatures f;
+    f.triangles = s.triangles.size();
+    f.quads = s.quads.size();
+    f.spheres = s.spheres.size();
+    f.emitters = s.lights.size();
+    std::set<uint32_t> used;
+    for (const auto& t : s.triangles) used.insert(t.material);
+    for (const auto& q : s.quads) used.insert(q.material);
+    for (const auto& sp : s.spheres) used.insert(sp.material);
+    bool any_non_delta = false, any_delta = false;
+    for (uint32_t m = 0; m < s.materials.size(); ++m) {
+        const Material& mat = s.materials[m];
+        bool in_use = used.count(m) > 0;
+        if (!in_use) {
+            if (std::holds_alternative<Emissive>(mat)) f.unused_emissive++;
+            continue;
+        }
+        std::visit(
+            [&](const auto& x) {
+                using T = std::decay_t<decltype(x)>;
+                if constexpr (std::is_same_v<T, Lambertian>) f.lambertian++;
+                else if constexpr (std::is_same_v<T, Metal>) (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++;
+                else if constexpr (std::is_same_v<T, Dielectric>) f.dielectric++;
+                else f.emissive++;
+                if constexpr (requires { x.texture; }) f.textures = f.textures || x.texture >= 0;
+            },
+            mat);
+        (is_delta(mat) ? any_delta : any_non_delta) = true;
+    }
+    f.all_delta = any_delta && !any_non_delta;
+    f.background_black = s.background.gradient ? (is_black(s.background.horizon) && is_black(s.background.zenith))
+                                               : is_black(s.background.color);
+    // Probe: how much of the view from the camera position escapes to the background.
+    Rng rng(12345);
+    const int probes = 4096;
+    int escaped = 0;
+    for (int i = 0; i < probes; ++i) {
+        Ray r{camera_pos, sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()))};
+        Hit h;
+        if (!s.intersect(r, h)) ++escaped;
+    }
+    f.background_seen = double(escaped) / probes;
+    f.aperture = aperture > 0.f;
+    f.shading_normals = false;
+    for (const auto& sh : s.tri_shading) f.shading_normals = f.shading_normals || sh.has_normals;
+    bool light_source = f.emitters > 0 || !f.background_black;
+    f.caustics_possible = any_delta && any_non_delta && light_source;
+    f.mask = scene_feature_mask(s);
+    return f;
+}
+
+uint32_t kernel_mask(const SceneFeatures& f, bool generic) {
+    if (generic) return feature::kAll;
+    uint32_t m = f.mask;
+    // Only single-kind scenes get a primitive-specialised traversal; mixed scenes use the
+    // general leaf switch (the other combinations were not worth their compile time).
+    uint32_t prims = m & feature::kPrims;
+    if (prims != feature::kTriangles && prims != feature::kSpheres) m |= feature::kPrims;
+    return m;
+}
+
+std::string kernel_name(uint32_t mask) {
+    std::string p;
+    auto add = [&](bool on, const char* n) {
+        if (!on) return;
+        if (!p.empty()) p += '+';
+        p += n;
+    };
+    add(mask & feature::kTriangles, "triangles");
+    add(mask & feature::kQuads, "quads");
+    add(mask & feature::kSpheres, "spheres");
+    p += (mask & feature::kLights) ? ", light sampling" : ", no light sampling";
+    p += (mask & feature::kTextures) ? ", textures" : ", no textures";
+    return p;
+}
+
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, uint32_t mask) {
+    std::vector<std::string> on, off;
+    auto plural = [](size_t n, const char* what) { return std::to_string(n) + " " + what; };
+    if (f.emitters)
+        on.push_back("direct light from " + plural(f.emitters, f.emitters == 1 ? "emitter" : "emitters") +
+                     (integ == Integrator::Bsdf ? " (BSDF sampling only)"
+                                                : integ == Integrator::Nee ? " (light sampling, power-weighted)"
+                                                                           : " (NEE+MIS, power-weighted)"));
+    else {
+        std::string why = "light sampling (no emitters";
+        if (f.unused_emissive) why += ", " + plural(f.unused_emissive, "emissive materials unused");
+        why += "; the bsdf kernel runs whatever the integrator)";
+        off.push_back(why);
+    }
+    if (!f.background_black)
+        on.push_back("background lighting (escaping rays; " + std::to_string(int(100 * f.background_seen + 0.5)) +
+                     "% of directions from the camera escape)");
+    else
+        off.push_back(f.background_seen == 0 ? "background lookups (black background, closed scene)"
+                                              : "background lookups (black background)");
+    if (f.lambertian || f.emissive) {
+        if (e.indirect) on.push_back("diffuse interreflection");
+        else off.push_back("indirect light (effects.indirect = false: direct light only, biased)");
+    }
+    if (f.metal_mirror || f.metal_rough)
+        on.push_back("mirror/fuzzy reflection (" + plural(f.metal_mirror + f.metal_rough, "metal") + ", " +
+                     plural(f.metal_mirror, "sharp") + ")");
+    else
+        off.push_back("metal reflection (no metals)");
+    if (f.dielectric) on.push_back("refraction (" + plural(f.dielectric, "dielectric") + ")");
+    else off.push_back("refraction (no dielectrics)");
+    if (f.caustics_possible) {
+        if (e.caustics) on.push_back("caustics (specular surfaces seen from diffuse ones)");
+        else off.push_back("caustics (effects.caustics = false, biased)");
+    } else {
+        off.push_back("caustics (no specular surface can be seen from a diffuse one)");
+    }
+    if (e.max_specular_depth >= 0)
+        on.push_back("at most " + std::to_string(e.max_specular_depth) + " specular bounces (biased)");
+    (f.aperture ? on : off).push_back(f.aperture ? "depth of field" : "depth of field (aperture 0)");
+    (f.textures ? on : off).push_back(f.textures ? "textures" : "textures (none used)");
+    if (f.shading_normals) on.push_back("interpolated shading normals");
+    if (!f.spheres) off.push_back("sphere intersection (no spheres)");
+    if (!f.quads) off.push_back("quad intersection (no quads)");
+    if (!f.triangles) off.push_back("triangle intersection (no triangles)");
+    std::ostringstream os;
+    auto list = [&](const char* head, const std::vector<std::string>& xs) {
+        os << head;
+        for (size_t i = 0; i < xs.size(); ++i) os << (i ? ",\n             " : "") << xs[i];
+        os << "\n";
+    };
+    list("effects on:  ", on);
+    list("effects off: ", off);
+    os << "kernel:      " << kernel_name(mask) << ", " << integrator_name(f.emitters ? integ : Integrator::Bsdf)
+       << (mask == feature::kAll ? " (generic)" : " (specialised)") << "\n";
+    return os.str();
+}
+
+}  // namespace ntraycer
