@@ -8,6 +8,7 @@
 
 #include <CLI/CLI.hpp>
 #include <chrono>
+#include <filesystem>
 #include <cmath>
 #include <cstdio>
 
@@ -16,6 +17,8 @@
 #include "ntraycer/core/rng.h"
 #include "ntraycer/geometry/triangle.h"
 #include "ntraycer/io/scene_load.h"
+#include "ntraycer/render/renderer.h"
+#include "ntraycer/scene/features.h"
 #include "ntraycer/scene/render_scene.h"
 
 using namespace ntraycer;
@@ -125,6 +128,39 @@ int bench_model(const std::string& path, int threads) {
     return 0;
 }
 
+/// Kernel benchmark: each scene rendered by its specialised and by the generic kernel,
+/// alternating, `reps` times each at `spp` samples; prints the best times and their ratio.
+int bench_kernels(const std::vector<std::string>& scenes, int spp, int reps, int threads) {
+    std::printf("%-28s %-52s %10s %10s %8s\n", "scene", "specialised kernel", "spec s", "generic s", "gen/spec");
+    for (const auto& path : scenes) {
+        SceneDesc d = load_scene_file(path);
+        RenderScene s;
+        tbb::task_arena(threads).execute([&] { s = RenderScene::build(d); });
+        RenderOptions opt;
+        opt.width = d.render.width;
+        opt.height = d.render.height;
+        opt.spp = spp;
+        opt.max_depth = d.render.max_depth;
+        opt.seed = d.render.seed;
+        opt.integrator = d.render.integrator;
+        opt.threads = threads;
+        opt.effects = d.effects;
+        Camera cam(d.camera, opt.width, opt.height);
+        double best[2] = {1e30, 1e30};
+        RenderStats st[2];
+        for (int r = 0; r < reps; ++r)
+            for (int g = 0; g < 2; ++g) {
+                opt.generic = g == 1;
+                render(s, cam, opt, st[g]);
+                best[g] = std::min(best[g], st[g].seconds);
+            }
+        std::string kernel = kernel_description(opt.integrator, !s.lights.empty(), false).substr(0, 52);
+        std::printf("%-28s %-52s %10.3f %10.3f %8.3f\n", std::filesystem::path(path).filename().c_str(), kernel.c_str(),
+                    best[0], best[1], best[1] / best[0]);
+    }
+    return 0;
+}
+
 template <typename F>
 double timed(int threads, size_t n, F&& f) {
     auto t0 = Clock::now();
@@ -157,10 +193,16 @@ int main(int argc, char** argv) {
     app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
     app.add_option("--save-rays", save_rays, "Also write the rays used as NTRAYS1");
     std::string model;
+    std::vector<std::string> kernel_scenes;
+    int kernel_spp = 8, kernel_reps = 3;
+    app.add_option("--kernels", kernel_scenes, "Kernel benchmark: specialised vs generic render time per scene");
+    app.add_option("--kernel-spp", kernel_spp, "Samples per pixel for --kernels")->check(CLI::Range(1, 1 << 20));
+    app.add_option("--kernel-reps", kernel_reps, "Repetitions for --kernels (best time is kept)")->check(CLI::Range(1, 100));
     app.add_option("--model", model, "Import benchmark: time loading this .glb/.gltf/.obj/.json and building its BVH");
     CLI11_PARSE(app, argc, argv);
     try {
         if (!model.empty()) return bench_model(model, threads);
+        if (!kernel_scenes.empty()) return bench_kernels(kernel_scenes, kernel_spp, kernel_reps, threads);
         ntbench::Mesh mesh =
             mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
         std::vector<ntbench::RayRec> rays =

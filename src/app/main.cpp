@@ -97,7 +97,7 @@ int run_render(const RenderArgs& a) {
 
     if (a.explain) {
         SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
-        std::cerr << explain_plan(f, opt.effects, opt.integrator, kernel_mask(f, opt.generic));
+        std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.generic);
     }
     RenderProgress progress;
     RenderStats stats;
@@ -124,7 +124,7 @@ int run_render(const RenderArgs& a) {
             "materials\n"
             "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
             "%.3fs, write %.3fs\n"
-            "kernel: %s, %s%s\n"
+            "kernel: %s\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
             a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
@@ -132,8 +132,8 @@ int run_render(const RenderArgs& a) {
             scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
             scene.materials.size(), parse_s, load_s, build_s - scene.bvh_build_seconds,
             scene.bvh_build_seconds, scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds,
-            write_s, kernel_name(stats.kernel).c_str(), integrator_name(stats.kernel_integrator),
-            stats.kernel == feature::kAll ? " (generic)" : " (specialised)", double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
+            write_s, kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
+            double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (stats.bad_samples)
             std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n",
@@ -148,7 +148,7 @@ int run_plan(const std::string& path) {
     SceneDesc desc = load_scene_file(path);
     RenderScene scene = RenderScene::build(desc);
     SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
-    std::cout << explain_plan(f, desc.effects, desc.render.integrator, kernel_mask(f, false));
+    std::cout << explain_plan(f, desc.effects, desc.render.integrator, false);
     return 0;
 }
 

@@ -13,7 +13,7 @@ namespace ntraycer {
 
 namespace {
 
-template <Integrator Mode, uint32_t Mask>
+template <Integrator Mode>
 void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                   Film& film, RenderStats& stats, RenderProgress* progress) {
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
@@ -36,7 +36,7 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                             float fx = float(x) + rng.next_float(),
                                   fy = float(y) + rng.next_float();
                             Vec2 ul(rng.next_float(), rng.next_float());
-                            Color L = trace_path<Mode, Mask>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
+                            Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
                             if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                                 ++local_bad;
                                 continue;
@@ -57,39 +57,12 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
     stats.bad_samples = bad.load();
 }
 
-template <Integrator M, uint32_t Lights>
-void dispatch_bits(uint32_t mask, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-                   Film& film, RenderStats& stats, RenderProgress* progress) {
-    using namespace feature;
-    const bool tex = mask & kTextures;
-    const uint32_t prims = mask & kPrims;
-    if (prims == kTriangles) {
-        if (tex) render_tiles<M, kTriangles | Lights | kTextures>(scene, camera, opt, film, stats, progress);
-        else render_tiles<M, kTriangles | Lights>(scene, camera, opt, film, stats, progress);
-    } else if (prims == kSpheres) {
-        if (tex) render_tiles<M, kSpheres | Lights | kTextures>(scene, camera, opt, film, stats, progress);
-        else render_tiles<M, kSpheres | Lights>(scene, camera, opt, film, stats, progress);
-    } else {
-        if (tex) render_tiles<M, kPrims | Lights | kTextures>(scene, camera, opt, film, stats, progress);
-        else render_tiles<M, kPrims | Lights>(scene, camera, opt, film, stats, progress);
-    }
-}
-
-void dispatch(Integrator mode, uint32_t mask, const RenderScene& scene, const Camera& camera,
-              const RenderOptions& opt, Film& film, RenderStats& stats, RenderProgress* progress) {
-    const bool lights = mask & feature::kLights;
+void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+              Film& film, RenderStats& stats, RenderProgress* progress) {
     switch (mode) {
-        case Integrator::Bsdf:
-            dispatch_bits<Integrator::Bsdf, 0>(mask, scene, camera, opt, film, stats, progress);
-            break;
-        case Integrator::Nee:
-            if (lights) dispatch_bits<Integrator::Nee, feature::kLights>(mask, scene, camera, opt, film, stats, progress);
-            else dispatch_bits<Integrator::Nee, 0>(mask, scene, camera, opt, film, stats, progress);
-            break;
-        case Integrator::Mis:
-            if (lights) dispatch_bits<Integrator::Mis, feature::kLights>(mask, scene, camera, opt, film, stats, progress);
-            else dispatch_bits<Integrator::Mis, 0>(mask, scene, camera, opt, film, stats, progress);
-            break;
+        case Integrator::Bsdf: render_tiles<Integrator::Bsdf>(scene, camera, opt, film, stats, progress); break;
+        case Integrator::Nee: render_tiles<Integrator::Nee>(scene, camera, opt, film, stats, progress); break;
+        case Integrator::Mis: render_tiles<Integrator::Mis>(scene, camera, opt, film, stats, progress); break;
     }
 }
 
@@ -105,20 +78,15 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
         progress->tiles_done = 0;
     }
     auto t0 = std::chrono::steady_clock::now();
-    // Choose the kernel once per render: the scene's feature bits, or all of them if generic.
-    // Without emitters every strategy gives the bsdf image, so the bsdf kernel runs.
-    uint32_t mask = opt.generic ? feature::kAll : scene_feature_mask(scene);
+    // Choose the kernel once per render. Without emitters every strategy gives the bsdf
+    // image (no light sampling happens), so the bsdf kernel runs unless --generic.
+    uint32_t mask = scene_feature_mask(scene);
     Integrator mode = opt.integrator;
-    if (!opt.generic) {
-        uint32_t prims = mask & feature::kPrims;
-        if (prims != feature::kTriangles && prims != feature::kSpheres) mask |= feature::kPrims;
-        if (!(mask & feature::kLights)) mode = Integrator::Bsdf;
-        if (mode == Integrator::Bsdf) mask &= ~feature::kLights;
-    }
-    stats.kernel = mask;
+    if (!opt.generic && !(mask & feature::kLights)) mode = Integrator::Bsdf;
+    stats.kernel = opt.generic ? feature::kAll : mask;
     stats.kernel_integrator = mode;
     tbb::task_arena arena(threads);
-    arena.execute([&] { dispatch(mode, mask, scene, camera, opt, film, stats, progress); });
+    arena.execute([&] { dispatch(mode, scene, camera, opt, film, stats, progress); });
     stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.samples = uint64_t(opt.width) * opt.height * opt.spp;
     stats.threads = threads;

@@ -73,32 +73,16 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
     return f;
 }
 
-uint32_t kernel_mask(const SceneFeatures& f, bool generic) {
-    if (generic) return feature::kAll;
-    uint32_t m = f.mask;
-    // Only single-kind scenes get a primitive-specialised traversal; mixed scenes use the
-    // general leaf switch (the other combinations were not worth their compile time).
-    uint32_t prims = m & feature::kPrims;
-    if (prims != feature::kTriangles && prims != feature::kSpheres) m |= feature::kPrims;
-    return m;
+std::string kernel_description(Integrator requested, bool has_emitters, bool generic) {
+    std::string r = integrator_name(requested);
+    if (generic) return r + " (generic: --generic)";
+    if (!has_emitters && requested != Integrator::Bsdf)
+        return std::string("bsdf (specialised: no emitters, so the light-sampling code of ") + r +
+               " has nothing to do; same image)";
+    return r;
 }
 
-std::string kernel_name(uint32_t mask) {
-    std::string p;
-    auto add = [&](bool on, const char* n) {
-        if (!on) return;
-        if (!p.empty()) p += '+';
-        p += n;
-    };
-    add(mask & feature::kTriangles, "triangles");
-    add(mask & feature::kQuads, "quads");
-    add(mask & feature::kSpheres, "spheres");
-    p += (mask & feature::kLights) ? ", light sampling" : ", no light sampling";
-    p += (mask & feature::kTextures) ? ", textures" : ", no textures";
-    return p;
-}
-
-std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, uint32_t mask) {
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, bool generic) {
     std::vector<std::string> on, off;
     auto plural = [](size_t n, const char* what) { return std::to_string(n) + " " + what; };
     if (f.emitters)
@@ -151,8 +135,7 @@ std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator in
     };
     list("effects on:  ", on);
     list("effects off: ", off);
-    os << "kernel:      " << kernel_name(mask) << ", " << integrator_name(f.emitters ? integ : Integrator::Bsdf)
-       << (mask == feature::kAll ? " (generic)" : " (specialised)") << "\n";
+    os << "kernel:      " << kernel_description(integ, f.emitters > 0, generic) << "\n";
     return os.str();
 }
 

@@ -73,13 +73,16 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
     CHECK(fr.emitters == 1);
     CHECK(fr.mask == (feature::kQuads | feature::kLights));
     CHECK_FALSE(fr.caustics_possible);  // nothing specular
-    std::string plan = explain_plan(fr, Effects{}, Integrator::Mis, kernel_mask(fr, false));
+    std::string plan = explain_plan(fr, Effects{}, Integrator::Mis, false);
     CHECK(plan.find("closed scene") != std::string::npos);
     CHECK(plan.find("direct light from 1 emitter") != std::string::npos);
     // The shipped Cornell box: everything but textures and depth of field.
     SceneFeatures fc = analyse(load_scene_file(nt_test::src_path("scenes/cornell.json")));
     CHECK(fc.caustics_possible);
     CHECK(fc.mask == (feature::kPrims | feature::kLights));
+    // No emitters: the plan names the bsdf kernel whatever strategy was asked for.
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("bsdf (specialised: no emitters") != std::string::npos);
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis, true).find("mis (generic") != std::string::npos);
 }
 
 TEST_CASE("features: specialised kernels give bit-identical images to the generic kernel on every scene") {

@@ -4,10 +4,10 @@
 /// the segments of every contributing path, identically for all three strategies, so they
 /// converge to the same image.
 ///
-/// The tracer is a template on the strategy and on feature bits (scene/feature_bits.h): code for
-/// a feature the kernel leaves out is removed at compile time, and every feature the kernel keeps
-/// is still guarded by the same runtime test, so a specialised kernel and the generic one
-/// (all bits) do the same arithmetic and draw the same random numbers: identical images.
+/// The tracer is a template on the strategy: the bsdf kernel has no light-sampling code. In a
+/// scene without emitters the nee and mis kernels skip light sampling at run time and draw no
+/// random numbers for it, so they give exactly the bsdf kernel's image, and the renderer runs the
+/// bsdf kernel there (the render plan says so).
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
@@ -25,12 +25,11 @@ struct PathStats {
 /// Depth from which Russian roulette may end a path.
 inline constexpr int kRouletteDepth = 3;
 
-/// Radiance arriving along `ray`, estimated with strategy Mode by a kernel with feature bits Mask.
-template <Integrator Mode, uint32_t Mask = feature::kAll>
+/// Radiance arriving along `ray`, estimated with strategy Mode.
+template <Integrator Mode>
 Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, PathStats& st,
                  const Effects& fx = {}) {
-    constexpr bool kMayLight = (Mask & feature::kLights) != 0 && Mode != Integrator::Bsdf;
-    constexpr bool kMayTexture = (Mask & feature::kTextures) != 0;
+    constexpr bool kMayLight = Mode != Integrator::Bsdf;
     Color L(0.f), beta(1.f);
     bool specular = true;  // the camera ray sees emitters with weight 1, like a delta bounce
     float prev_pdf = 0.f;
@@ -40,13 +39,13 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
-        if (!scene.intersect<Mask>(ray, hit)) {
+        if (!scene.intersect(ray, hit)) {
             // Background: never light-sampled, so every strategy adds it in full.
             L += beta * scene.background_radiance(ray.d);
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
-        const Material mat = kMayTexture ? scene.shading_material(sp) : scene.materials[sp.material];
+        const Material mat = scene.shading_material(sp);  // textures applied
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
 
@@ -94,7 +93,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, Pat
                     Color f = eval(mat, wo, wi);
                     if (!is_black(f)) {
                         ++st.rays;
-                        if (!scene.occluded<Mask>(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
+                        if (!scene.occluded(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                             float w = 1.f;
                             if constexpr (Mode == Integrator::Mis) w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
                             L += beta * f * le * (w / ls.pdf);

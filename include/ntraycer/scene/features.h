@@ -29,11 +29,9 @@ struct SceneFeatures {
 uint32_t scene_feature_mask(const RenderScene& s);
 /// Analyses a flattened scene seen by a camera at camera_pos (aperture as given).
 SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float aperture);
-/// Kernel feature bits for a scene: the needed bits, or feature::kAll when forced generic.
-uint32_t kernel_mask(const SceneFeatures& f, bool generic);
 /// The render plan in words: effects on and off, and the kernel.
-std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integrator, uint32_t mask);
-/// Short name of a kernel, e.g. "triangles+quads, lights, no textures".
-std::string kernel_name(uint32_t mask);
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integrator, bool generic);
+/// Which kernel runs for a requested strategy, e.g. "bsdf (specialised: no emitters, ...)".
+std::string kernel_description(Integrator requested, bool has_emitters, bool generic);
 
 }  // namespace ntraycer

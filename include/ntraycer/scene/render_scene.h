@@ -7,7 +7,6 @@
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/sphere.h"
 #include "ntraycer/geometry/triangle.h"
-#include "ntraycer/scene/feature_bits.h"
 #include "ntraycer/scene/scene_desc.h"
 
 namespace ntraycer {
@@ -48,14 +47,12 @@ public:
     /// Builds from a description: bakes transforms, collects lights, builds the BVH.
     static RenderScene build(const SceneDesc& desc);
 
-    /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax. Mask names the primitive kinds
-    /// the scene may contain (feature bits), so a single-kind scene skips the kind switch.
-    template <uint32_t Mask = feature::kAll>
+    /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
     bool intersect(Ray& ray, Hit& hit) const {
         return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             bool any = false;
             for (uint32_t i = b; i < e; ++i) {
-                if (intersect_prim<Mask>(prims[i], r, hit)) {
+                if (intersect_prim(prims[i], r, hit)) {
                     hit.prim = prims[i];
                     r.tmax = hit.t;
                     any = true;
@@ -65,29 +62,22 @@ public:
         });
     }
     /// True if anything blocks ray in (tmin, tmax].
-    template <uint32_t Mask = feature::kAll>
     bool occluded(const Ray& ray) const {
         Ray r = ray;
         Hit h;
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) {
             for (uint32_t i = b; i < e; ++i)
-                if (intersect_prim<Mask>(prims[i], rr, h)) return true;
+                if (intersect_prim(prims[i], rr, h)) return true;
             return false;
         });
     }
-    /// Primitive test by reference.
-    template <uint32_t Mask = feature::kAll>
+    /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
+    /// measured 0.90-1.00x the speed of this switch and removed; see README.)
     [[gnu::always_inline]] bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
-        constexpr uint32_t kinds = Mask & feature::kPrims;
-        if constexpr (kinds == feature::kTriangles) return triangles[p.index()].intersect(r, h);
-        else if constexpr (kinds == feature::kSpheres) return spheres[p.index()].intersect(r, h);
-        else if constexpr (kinds == feature::kQuads) return quads[p.index()].intersect(r, h);
-        else {
-            switch (p.kind()) {
-                case PrimKind::Triangle: return triangles[p.index()].intersect(r, h);
-                case PrimKind::Quad: return quads[p.index()].intersect(r, h);
-                default: return spheres[p.index()].intersect(r, h);
-            }
+        switch (p.kind()) {
+            case PrimKind::Triangle: return triangles[p.index()].intersect(r, h);
+            case PrimKind::Quad: return quads[p.index()].intersect(r, h);
+            default: return spheres[p.index()].intersect(r, h);
         }
     }
     /// Full surface point of a hit of ray.
