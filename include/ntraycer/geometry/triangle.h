@@ -6,6 +6,7 @@
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/hit.h"
+#include "ntraycer/geometry/watertight.h"
 
 namespace ntraycer {
 
@@ -31,25 +32,14 @@ struct Triangle {
     /// Unit geometric normal.
     Vec3 normal() const { return glm::normalize(cross_normal()); }
 
-    /// Ray parameter and barycentrics (u = b1, v = b2) of a hit in (ray.tmin, ray.tmax]
-    /// (Moeller-Trumbore; edge-robust watertight test is a later hardening step).
+    /// Ray parameter and barycentrics (u = b1, v = b2) of a hit in (ray.tmin, ray.tmax];
+    /// watertight along shared edges and vertices.
     bool intersect(const Ray& ray, Hit& hit) const {
-        Vec3 e1 = p1 - p0, e2 = p2 - p0;
-        Vec3 pv = glm::cross(ray.d, e2);
-        float det = glm::dot(e1, pv);
-        if (det == 0.f || !std::isfinite(det)) return false;
-        float inv = 1.f / det;
-        Vec3 tv = ray.o - p0;
-        float u = glm::dot(tv, pv) * inv;
-        if (u < 0.f || u > 1.f) return false;
-        Vec3 qv = glm::cross(tv, e1);
-        float v = glm::dot(ray.d, qv) * inv;
-        if (v < 0.f || u + v > 1.f) return false;
-        float t = glm::dot(e2, qv) * inv;
-        if (!(t > ray.tmin && t <= ray.tmax)) return false;
+        float t, b1, b2;
+        if (!intersect_watertight(p0, p1, p2, ray, t, b1, b2)) return false;
         hit.t = t;
-        hit.u = u;
-        hit.v = v;
+        hit.u = b1;
+        hit.v = b2;
         return true;
     }
     /// Position at barycentrics (b1, b2).
