@@ -2,6 +2,7 @@
 // and light sampling densities that integrate to the solid angle.
 #include <doctest/doctest.h>
 
+#include <array>
 #include <functional>
 
 #include "ntraycer/core/frame.h"
@@ -156,4 +157,79 @@ TEST_CASE("geometry: light sampling densities integrate to the subtended solid a
     check_solid_angle("tiny far sphere", 2 * M_PI * (1 - std::sqrt(1 - sin2)), [&](Rng& rng) {
         return 1.f / far.sample(ref_far, Vec2(rng.next_float(), rng.next_float())).pdf;
     });
+}
+
+namespace {
+
+/// Closed icosphere-like mesh: an octahedron subdivided n times and pushed onto the unit sphere.
+std::vector<Triangle> closed_sphere_mesh(int n) {
+    std::vector<std::array<Vec3, 3>> tris = {
+        {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)},  {Vec3(0, 1, 0), Vec3(-1, 0, 0), Vec3(0, 0, 1)},
+        {Vec3(-1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, 1)}, {Vec3(0, -1, 0), Vec3(1, 0, 0), Vec3(0, 0, 1)},
+        {Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, -1)},  {Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, -1)},
+        {Vec3(0, -1, 0), Vec3(-1, 0, 0), Vec3(0, 0, -1)}, {Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, -1)}};
+    for (int k = 0; k < n; ++k) {
+        std::vector<std::array<Vec3, 3>> next;
+        for (auto& t : tris) {
+            Vec3 a = glm::normalize(t[0] + t[1]), b = glm::normalize(t[1] + t[2]), c = glm::normalize(t[2] + t[0]);
+            next.push_back({t[0], a, c});
+            next.push_back({a, t[1], b});
+            next.push_back({c, b, t[2]});
+            next.push_back({a, b, c});
+        }
+        tris = next;
+    }
+    std::vector<Triangle> out;
+    for (auto& t : tris) out.push_back(Triangle{t[0] * 3.7f + Vec3(0.3f), t[1] * 3.7f + Vec3(0.3f), t[2] * 3.7f + Vec3(0.3f)});
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed mesh always hit") {
+    std::vector<Triangle> mesh = closed_sphere_mesh(4);  // 2048 triangles
+    Rng rng(21);
+    int misses = 0, aimed = 0;
+    auto hits_any = [&](const Ray& r) {
+        Hit h;
+        for (const auto& t : mesh)
+            if (t.intersect(r, h)) return true;
+        return false;
+    };
+    for (size_t i = 0; i < mesh.size(); i += 3) {
+        const Triangle& t = mesh[i];
+        const Vec3 targets[] = {t.p0, t.p1, t.p2, 0.5f * (t.p0 + t.p1), t.p1 + 0.25f * (t.p2 - t.p1)};
+        for (const Vec3& target : targets) {
+            // From outside, on a line that crosses the surface at the target and goes on inside
+            // (a ray that only grazes a convex surface may legitimately miss it).
+            Vec3 o = target + 4.f * (target - Vec3(0.3f)) +
+                     0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+            ++aimed;
+            if (!hits_any(Ray{o, target - o})) ++misses;
+            // From inside, too: a closed mesh has no way out.
+            if (!hits_any(Ray{Vec3(0.3f), target - Vec3(0.3f)})) ++misses;
+        }
+    }
+    INFO(misses << " misses of " << 2 * aimed << " rays");
+    CHECK(misses == 0);
+    // A closed box of six quads, aimed at its corners and edges from outside and inside.
+    std::vector<Quad> box = {{Vec3(0, 0, 0), Vec3(0, 2, 0), Vec3(2, 0, 0)}, {Vec3(0, 0, 2), Vec3(2, 0, 0), Vec3(0, 2, 0)},
+                             {Vec3(0, 0, 0), Vec3(0, 0, 2), Vec3(0, 2, 0)}, {Vec3(2, 0, 0), Vec3(0, 2, 0), Vec3(0, 0, 2)},
+                             {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 0, 2)}, {Vec3(0, 2, 0), Vec3(0, 0, 2), Vec3(2, 0, 0)}};
+    int box_misses = 0;
+    for (int i = 0; i < 2000; ++i) {
+        Vec3 corner(float(i & 1) * 2.f, float((i >> 1) & 1) * 2.f, float((i >> 2) & 1) * 2.f);
+        Vec3 target = corner;
+        int axis = i % 3;
+        target[axis] = 2.f * rng.next_float();  // somewhere along an edge through the corner
+        Vec3 outside = target + 4.f * (target - Vec3(1.f)) +
+                       0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+        for (Vec3 o : {outside, Vec3(1.f)}) {
+            Hit h;
+            bool hit = false;
+            for (const auto& q : box) hit = q.intersect(Ray{o, target - o}, h) || hit;
+            box_misses += !hit;
+        }
+    }
+    CHECK(box_misses == 0);
 }
