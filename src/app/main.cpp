@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <iostream>
 #include <optional>
+#include <sstream>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/image_output.h"
@@ -34,6 +35,7 @@ struct RenderArgs {
     bool generic = false;
     std::optional<std::string> caustics, indirect;
     std::optional<int> max_specular_depth;
+    std::optional<std::string> debug_pixel;
 };
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
@@ -99,6 +101,19 @@ int run_render(const RenderArgs& a) {
         SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
         std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.generic);
     }
+    for (const auto& w : scene.warnings) std::cerr << "warning: " << w << "\n";
+    if (a.debug_pixel) {
+        int x = -1, y = -1;
+        char comma = 0;
+        std::istringstream ps(*a.debug_pixel);
+        if (!(ps >> x >> comma >> y) || comma != ',' || x < 0 || y < 0 || x >= opt.width || y >= opt.height) {
+            std::cerr << "ntraycer: error: --debug-pixel expects x,y inside the " << opt.width << "x" << opt.height
+                      << " image\n";
+            return 2;
+        }
+        debug_pixel(scene, camera, opt, x, y, stdout);
+        return 0;
+    }
     RenderProgress progress;
     RenderStats stats;
     Film film(1, 1);
@@ -136,8 +151,11 @@ int run_render(const RenderArgs& a) {
             double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (stats.bad_samples)
-            std::fprintf(stderr, "warning: %llu non-finite samples were dropped\n",
-                         (unsigned long long)stats.bad_samples);
+            std::fprintf(stderr,
+                         "warning: %llu non-finite or negative samples were dropped; the first at pixel (%d, %d), "
+                         "sample %d: replay with --debug-pixel %d,%d\n",
+                         (unsigned long long)stats.bad_samples, stats.bad_x, stats.bad_y, stats.bad_sample,
+                         stats.bad_x, stats.bad_y);
     }
     return 0;
 }
@@ -203,6 +221,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"on", "off"}));
     render_cmd->add_option("--max-specular-depth", ra.max_specular_depth, "Maximum specular bounces per path")
         ->check(CLI::Range(0, 100000));
+    render_cmd->add_option("--debug-pixel", ra.debug_pixel,
+                           "Replay one pixel: print each of its samples (x,y), write no image");
     std::string plan_path;
     CLI::App* plan_cmd = app.add_subcommand("plan", "Print the render plan of a scene without rendering");
     plan_cmd->add_option("file", plan_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();

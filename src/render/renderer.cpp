@@ -19,6 +19,7 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
     const int tiles_y = (opt.height + kTileSize - 1) / kTileSize;
     std::atomic<uint64_t> rays{0}, bad{0};
+    std::atomic<uint64_t> first_bad{~0ull};  // pixel index * spp + sample of the first bad sample
     tbb::parallel_for(
         tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
             PathStats st;
@@ -37,8 +38,13 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                                   fy = float(y) + rng.next_float();
                             Vec2 ul(rng.next_float(), rng.next_float());
                             Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
+                            // NaN/Inf firewall: a bad sample never reaches the film.
                             if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                                 ++local_bad;
+                                uint64_t key = pixel * uint64_t(opt.spp) + uint64_t(s);
+                                uint64_t cur = first_bad.load();
+                                while (key < cur && !first_bad.compare_exchange_weak(cur, key)) {
+                                }
                                 continue;
                             }
                             for (int c = 0; c < 3; ++c) {
@@ -55,6 +61,12 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
         });
     stats.rays = rays.load();
     stats.bad_samples = bad.load();
+    if (stats.bad_samples) {
+        uint64_t k = first_bad.load(), pixel = k / uint64_t(opt.spp);
+        stats.bad_sample = int(k % uint64_t(opt.spp));
+        stats.bad_x = int(pixel % uint64_t(opt.width));
+        stats.bad_y = int(pixel / uint64_t(opt.width));
+    }
 }
 
 void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
@@ -66,7 +78,41 @@ void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, c
     }
 }
 
+template <Integrator Mode>
+int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
+                     std::FILE* out) {
+    PathStats st;
+    int bad = 0;
+    double sum[3] = {0, 0, 0};
+    uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
+    for (int s = 0; s < opt.spp; ++s) {
+        Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
+        float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
+        Vec2 ul(rng.next_float(), rng.next_float());
+        Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
+        bool ok = is_finite(L) && L.x >= 0.f && L.y >= 0.f && L.z >= 0.f;
+        bad += !ok;
+        if (ok)
+            for (int c = 0; c < 3; ++c) sum[c] += L[c];
+        std::fprintf(out, "pixel (%d, %d) sample %d: %g %g %g%s\n", x, y, s, L.x, L.y, L.z, ok ? "" : "  <- dropped");
+    }
+    std::fprintf(out, "pixel (%d, %d): mean %g %g %g over %d samples, %d dropped\n", x, y, sum[0] / opt.spp,
+                 sum[1] / opt.spp, sum[2] / opt.spp, opt.spp, bad);
+    return bad;
+}
+
 }  // namespace
+
+int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
+                std::FILE* out) {
+    Integrator mode = opt.integrator;
+    if (!opt.generic && !(scene_feature_mask(scene) & feature::kLights)) mode = Integrator::Bsdf;
+    switch (mode) {
+        case Integrator::Bsdf: return debug_pixel_impl<Integrator::Bsdf>(scene, camera, opt, x, y, out);
+        case Integrator::Nee: return debug_pixel_impl<Integrator::Nee>(scene, camera, opt, x, y, out);
+        default: return debug_pixel_impl<Integrator::Mis>(scene, camera, opt, x, y, out);
+    }
+}
 
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
             RenderStats& stats, RenderProgress* progress) {

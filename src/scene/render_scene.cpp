@@ -2,6 +2,7 @@
 
 #include <tbb/parallel_for.h>
 
+#include <atomic>
 #include <chrono>
 
 #include "ntraycer/core/error.h"
@@ -24,7 +25,8 @@ bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
 
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
 /// parallel: degenerate faces are found first, then the kept faces are written in order.
-void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material) {
+void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material, size_t& degenerate,
+              std::atomic<size_t>& bad_normals) {
     const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
     const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
     const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
@@ -38,6 +40,7 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
     std::vector<size_t> slot(nf + 1, 0);
     for (size_t f = 0; f < nf; ++f) slot[f + 1] = slot[f] + keep[f];  // skip degenerate faces
     const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size(), kept = slot[nf];
+    degenerate += nf - kept;
     s.triangles.resize(t0 + kept);
     if (has_n || has_uv) s.tri_shading.resize(s0 + kept);
     tbb::parallel_for(size_t(0), nf, [&](size_t f) {
@@ -50,7 +53,9 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
                 if (has_n) {
                     Vec3 n = nx * m.normals[v];
                     float len = glm::length(n);
-                    sh.n[k] = (len > 0.f && std::isfinite(len)) ? n / len : tri.normal();
+                    bool good = len > 0.f && std::isfinite(len);
+                    if (!good) bad_normals.fetch_add(1, std::memory_order_relaxed);
+                    sh.n[k] = good ? n / len : tri.normal();
                 }
                 if (has_uv) sh.uv[k] = m.uvs[v];
             }
@@ -72,6 +77,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     if (s.materials.empty()) s.materials.push_back(Lambertian{});
 
     // Bake transforms into world-space primitives.
+    size_t degenerate = 0;
+    std::atomic<size_t> bad_normals{0};
     for (const auto& o : desc.objects) {
         const Mat4& x = o.transform;
         if (auto* sp = std::get_if<SphereShape>(&o.shape)) {
@@ -84,9 +91,14 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1),
                                    xform_point(x, t->p2), o.material, -1});
         } else if (auto* ms = std::get_if<MeshShape>(&o.shape)) {
-            add_mesh(s, *ms->data, x, o.material);
+            add_mesh(s, *ms->data, x, o.material, degenerate, bad_normals);
         }
     }
+    if (degenerate)
+        s.warnings.push_back(std::to_string(degenerate) + " zero-area mesh triangles skipped");
+    if (bad_normals.load())
+        s.warnings.push_back(std::to_string(bad_normals.load()) +
+                             " zero-length or non-finite vertex normals replaced by the face normal");
     NT_CHECK(s.triangles.size() <= PrimRef::kIndexMask && s.quads.size() <= PrimRef::kIndexMask &&
              s.spheres.size() <= PrimRef::kIndexMask);
 

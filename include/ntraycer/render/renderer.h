@@ -3,6 +3,7 @@
 /// stream is derived from (pixel, sample index, seed) and each pixel is summed in sample order.
 #include <atomic>
 #include <cstdint>
+#include <cstdio>
 
 #include "ntraycer/render/camera.h"
 #include "ntraycer/render/film.h"
@@ -34,6 +35,7 @@ struct RenderStats {
     uint64_t rays = 0;         ///< rays traced
     uint64_t samples = 0;      ///< camera samples
     uint64_t bad_samples = 0;  ///< non-finite or negative samples dropped (counted as black)
+    int bad_x = -1, bad_y = -1, bad_sample = -1;  ///< the first dropped sample in pixel order
     double seconds = 0;        ///< wall time of the render loop
     int threads = 0;           ///< threads used
     uint32_t kernel = 0;       ///< feature bits of the kernel that ran
@@ -43,6 +45,11 @@ struct RenderStats {
 /// Renders the scene into a film.
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
             RenderStats& stats, RenderProgress* progress = nullptr);
+
+/// Re-renders the samples of one pixel exactly as render() does and prints each sample's
+/// radiance (non-finite ones marked), for replaying a NaN or firefly. Returns the bad count.
+int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
+                std::FILE* out);
 
 /// Side length of a square render tile.
 inline constexpr int kTileSize = 16;

@@ -43,6 +43,7 @@ public:
     Aabb bounds;                      ///< world bounds
     BackgroundDesc background;        ///< background
     double bvh_build_seconds = 0;     ///< wall time of the BVH build inside build()
+    std::vector<std::string> warnings;  ///< degenerate input that was skipped or repaired, counted
 
     /// Builds from a description: bakes transforms, collects lights, builds the BVH.
     static RenderScene build(const SceneDesc& desc);
