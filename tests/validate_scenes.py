@@ -14,7 +14,7 @@ jsonschema.Draft202012Validator.check_schema(schema)
 validator = jsonschema.Draft202012Validator(schema)
 
 failures = 0
-scenes = sorted((root / "scenes").glob("*.json")) + sorted((root / "tests/data/good").glob("*.json"))
+scenes = sorted((root / "scenes").glob("*.json")) + sorted((root / "scenes/hard").glob("*.json")) + sorted((root / "tests/data/good").glob("*.json"))
 for path in scenes:
     doc = json.loads(path.read_text())
     errors = sorted(validator.iter_errors(doc), key=lambda e: list(e.path))
@@ -22,7 +22,7 @@ for path in scenes:
         failures += 1
         for e in errors[:5]:
             print(f"FAIL {path}: /{'/'.join(map(str, e.path))}: {e.message[:300]}")
-    if path.parent.name == "scenes" and not str(doc.get("$schema", "")).endswith("schemas/scene.schema.json"):
+    if path.parent.name in ("scenes", "hard") and not str(doc.get("$schema", "")).endswith("schemas/scene.schema.json"):
         failures += 1
         print(f"FAIL {path}: does not name the schema in \"$schema\"")
 

@@ -87,20 +87,23 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
 
 TEST_CASE("features: specialised kernels give bit-identical images to the generic kernel on every scene") {
     int scenes = 0;
-    for (const auto& e : fs::directory_iterator(nt_test::src_path("scenes"))) {
-        if (e.path().extension() != ".json") continue;
-        SceneDesc d = load_scene_file(e.path().string());
+    std::vector<fs::path> files;
+    for (const char* dir : {"scenes", "scenes/hard"})
+        for (const auto& e : fs::directory_iterator(nt_test::src_path(dir)))
+            if (e.path().extension() == ".json") files.push_back(e.path());
+    for (const fs::path& path : files) {
+        SceneDesc d = load_scene_file(path.string());
         ++scenes;
         for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
             RenderOptions opt = nt_test::options(24, 16, 3, 8, 9, mode, 0);
             std::vector<float> spec = render_with(d, opt).pixels();
             opt.generic = true;
             std::vector<float> gen = render_with(d, opt).pixels();
-            INFO(e.path().filename().string() << " with " << integrator_name(mode));
+            INFO(path.filename().string() << " with " << integrator_name(mode));
             CHECK(spec == gen);
         }
     }
-    CHECK(scenes >= 5);
+    CHECK(scenes >= 20);
 }
 
 TEST_CASE("features: with caustics off, a floor lit only through glass is exactly black") {

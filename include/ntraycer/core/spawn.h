@@ -19,7 +19,10 @@ inline constexpr float gamma_bound(int n) {
 /// p (with per-axis absolute error bound err) moved off its surface (unit normal n) to the side
 /// that direction w points to.
 inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
-    float d = glm::dot(glm::abs(n), err);
+    // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
+    // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a
+    // zero bound, yet a ray leaving it could still report a tiny positive t).
+    float d = std::max(glm::dot(glm::abs(n), err), gamma_bound(8) * max_component(glm::abs(p)) + 1e-30f);
     Vec3 off = d * n;
     if (glm::dot(w, n) < 0.f) off = -off;
     Vec3 po = p + off;
@@ -38,12 +41,14 @@ inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng, const Vec3&
 }
 
 /// Shadow segment from surface point p to point q on a light; both ends are moved off their
-/// surfaces toward each other by their error bounds, and the segment is t in (0, 1).
+/// surfaces toward each other by their error bounds, and the segment is t in (0, 1 - 1e-4].
 inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q,
                          const Vec3& qerr, const Vec3& nq) {
     Vec3 o = offset_ray_origin(p, perr, ng, q - p);
     Vec3 e = offset_ray_origin(q, qerr, nq, o - q);
-    return Ray{o, e - o, 0.f, 1.f};
+    // Stop a little short of the moved end as well (pbrt's ShadowEpsilon, relative to the
+    // segment, so it does not depend on scene scale).
+    return Ray{o, e - o, 0.f, 1.f - 1e-4f};
 }
 
 }  // namespace ntraycer
