@@ -73,6 +73,11 @@ with tempfile.TemporaryDirectory() as tmp:
     check("--generic", rc == 0 and "kernel: nee (generic" in err, err)
     rc, out, err = run("render", cornell, "-o", tmp / "x.png", *small, "--caustics", "maybe")
     check("bad --caustics is a usage error", rc == 2, err)
+    rc, out, err = run("render", cornell, "-o", tmp / "dbg.png", *small, "--debug-pixel", "5,6")
+    check("--debug-pixel", rc == 0 and "pixel (5, 6) sample 1:" in out and "over 2 samples, 0 dropped" in out
+          and not (tmp / "dbg.png").exists(), out + err)
+    rc, out, err = run("render", cornell, "-o", tmp / "dbg.png", *small, "--debug-pixel", "99,0")
+    check("--debug-pixel outside the image", rc == 2 and "inside the 16x12 image" in err, err)
     rc, out, err = run("render", tmp / "missing.json", "-o", tmp / "m.png")
     check("missing scene", rc == 1 and "missing.json" in err and not (tmp / "m.png").exists(), err)
     rc, out, err = run("render", cornell, "-o", tmp / "nodir" / "x.png", *small)

@@ -83,8 +83,8 @@ TEST_CASE("material: sampling matches pdf (chi-square, significance 1% over all 
         {"metal fuzz 0.5", Metal{Color(0.9f), 0.5f}},
         {"metal fuzz 1", Metal{Color(0.9f), 1.f}},
     };
-    const float angles[] = {5.f, 45.f, 80.f};
-    const int tests = int(mats.size()) * 3;
+    const float angles[] = {5.f, 45.f, 80.f, 88.f};  // 88: grazing, many microfacet samples fall below
+    const int tests = int(mats.size()) * 4;
     const double alpha = 0.01 / tests;  // Bonferroni
     uint64_t seed = 1;
     for (auto& [name, m] : mats)
@@ -95,6 +95,30 @@ TEST_CASE("material: sampling matches pdf (chi-square, significance 1% over all 
             CHECK(p > alpha);
             CHECK(bad == 0);
         }
+}
+
+TEST_CASE("material: dielectric reflects with probability F and refracts otherwise (binomial, 5 sigma)") {
+    Rng rng(17);
+    for (float ior : {1.5f, 0.75f, 2.4f, 1.f})
+        for (bool front : {true, false})
+            for (float deg : {0.f, 30.f, 60.f, 85.f, 89.9f}) {
+                Vec3 wo = wo_at(deg);
+                float eta = front ? ior : 1.f / ior;
+                double f = fresnel_dielectric(wo.z, eta);
+                const int n = 20000;
+                int reflected = 0;
+                for (int i = 0; i < n; ++i) {
+                    BsdfSample bs;
+                    REQUIRE(sample(Dielectric{ior}, wo, front, Vec2(0.5f), rng.next_float(), bs));
+                    CHECK(std::isfinite(bs.wi.x + bs.wi.y + bs.wi.z));
+                    CHECK(std::abs(glm::length(bs.wi) - 1.f) < 1e-4f);
+                    reflected += bs.wi.z > 0.f;
+                }
+                double sigma = std::sqrt(std::max(f * (1 - f), 1e-12) / n);
+                INFO("ior " << ior << (front ? " entering" : " leaving") << " at " << deg << " deg: " << double(reflected) / n
+                            << " vs F = " << f);
+                CHECK(std::abs(double(reflected) / n - f) <= 5 * sigma + 1e-9);
+            }
 }
 
 TEST_CASE("material: albedo-1 Lambertian reflects exactly all energy; metals never gain energy") {
