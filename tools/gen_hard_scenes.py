@@ -62,6 +62,31 @@ write("leak_inside_mesh", {
     "objects": [{"type": "mesh", "positions": pos, "indices": idx,
                  "material": {"type": "lambertian", "albedo": [0.8, 0.8, 0.8]}}]})
 
+# Shading normals bent at random (up to about 60 degrees off) on the same closed mesh: still no
+# light may leak in. And a coarse smooth sphere under the sky: no black facets at the terminator.
+import random
+rng = random.Random(5)
+bent = []
+for p in pos:
+    n = [c / 2.0 for c in p]
+    n = [n[k] + rng.uniform(-0.9, 0.9) for k in range(3)]
+    bent.append([round(c, 6) for c in n])
+write("leak_shading_normals", {
+    "version": 1,
+    "render": {"width": 32, "height": 32, "spp": 16, "max_depth": 8, "seed": 1, "integrator": "mis"},
+    "camera": {"type": "pinhole", "position": [0.3, -0.2, 0.1], "look_at": [1, 0.5, -1], "fov": 120},
+    "background": {"type": "constant", "color": [10, 10, 10]},
+    "objects": [{"type": "mesh", "positions": pos, "normals": bent, "indices": idx,
+                 "material": {"type": "lambertian", "albedo": [0.8, 0.8, 0.8]}}]})
+cpos, cidx = sphere_mesh(1, 1.0, (0, 0, 0))  # 32 triangles: strongly faceted
+write("terminator_smooth_mesh", {
+    "version": 1,
+    "render": {"width": 32, "height": 32, "spp": 32, "max_depth": 4, "seed": 1, "integrator": "mis"},
+    "camera": {"type": "pinhole", "position": [0, 0, 4], "look_at": [0, 0, 0], "fov": 25},
+    "background": {"type": "constant", "color": [1, 1, 1]},
+    "objects": [{"type": "mesh", "positions": cpos, "normals": [list(v) for v in cpos], "indices": cidx,
+                 "material": {"type": "lambertian", "albedo": [0.5, 0.5, 0.5]}}]})
+
 sky = {"type": "constant", "color": [1, 1, 1]}
 for name, shift in [("acne_plane_grazing", 0.0), ("acne_plane_far", 1e5)]:
     write(name, {

@@ -386,6 +386,15 @@ private:
             for (size_t i = 0; i < pos->size(); ++i)
                 m->positions.push_back(
                     read_vec3(ctx_, (*pos)[i], pp + "/" + std::to_string(i), Vec3(0.f), kAny));
+        if (const Json* nrm = r.get("normals")) {
+            std::string np = r.ptr("normals");
+            if (!nrm->is_array() || nrm->size() != m->positions.size())
+                ctx_.error(np, "expected one [x, y, z] normal per position (" + std::to_string(m->positions.size()) +
+                                   "), found " + json_kind(*nrm));
+            else
+                for (size_t i = 0; i < nrm->size(); ++i)
+                    m->normals.push_back(read_vec3(ctx_, (*nrm)[i], np + "/" + std::to_string(i), Vec3(0.f), kAny));
+        }
         if (!idx)
             ctx_.error(p,
                        "missing required key \"indices\" (a flat array of vertex indices, 3 per "

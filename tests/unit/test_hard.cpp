@@ -76,6 +76,19 @@ TEST_CASE("hard: no light leaks into a closed mesh under a bright sky") {
     CHECK(r.stats.bad_samples == 0);
 }
 
+TEST_CASE("hard: bent shading normals neither leak light nor make black facets") {
+    Result leak = render_hard("leak_shading_normals");
+    CHECK(pixel_range(leak.film).second == 0.f);  // closed mesh, random shading normals: still black inside
+    CHECK(leak.stats.bad_samples == 0);
+    // A 32-triangle sphere with smooth normals under a uniform sky (albedo 0.5): every pixel on it
+    // keeps most of the sky's light; the geometric-normal fallback leaves no black facet.
+    Result t = render_hard("terminator_smooth_mesh");
+    auto [lo, hi] = pixel_range(t.film);
+    INFO("pixels in [" << lo << ", " << hi << "]");
+    CHECK(lo > 0.3f);
+    CHECK(hi <= 1.f + 1e-5f);
+}
+
 TEST_CASE("hard: no acne: Lambertian surfaces under a uniform sky return exactly albedo x sky") {
     // With one bounce, a sample on a convex (or flat) surface sees the sky in every direction it
     // can sample, so it is exactly 0.5; a self-intersection would give 0 and a darker pixel.
