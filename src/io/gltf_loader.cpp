@@ -21,12 +21,7 @@ namespace ntraycer {
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream os;
-    os.precision(4);
-    os << x;
-    return os.str();
-}
+std::string fmt(double x) { return format_number(x); }
 
 /// Extensions we read; everything else in extensionsRequired is an error.
 const std::map<std::string, std::string> kHonoured = {
@@ -57,9 +52,7 @@ private:
 
     void load_file() {
         namespace fs = std::filesystem;
-        std::error_code ec;
-        if (!fs::exists(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
-        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: not a regular file");
+        check_model_file(path_);
         tinygltf::TinyGLTF loader;
         std::string err, warn_s;
         std::string ext = fs::path(path_).extension().string();

@@ -1,8 +1,25 @@
+#include <filesystem>
 #include <sstream>
+
+#include "ntraycer/core/error.h"
 
 #include "ntraycer/io/import.h"
 
 namespace ntraycer {
+
+std::string format_number(double x) {
+    std::ostringstream os;
+    os.precision(4);
+    os << x;
+    return os.str();
+}
+
+void check_model_file(const std::string& path) {
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw SceneError(path + ": cannot open model file: no such file");
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw SceneError(path + ": cannot open model file: not a regular file");
+}
 
 std::string ImportReport::summary() const {
     std::ostringstream os;

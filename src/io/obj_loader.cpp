@@ -15,12 +15,7 @@ namespace ntraycer {
 
 namespace {
 
-std::string fmt(double x) {
-    std::ostringstream os;
-    os.precision(4);
-    os << x;
-    return os.str();
-}
+std::string fmt(double x) { return format_number(x); }
 
 /// Line numbers of the face statements ("f ...") in file order. Also rejects non-finite vertex
 /// coordinates, which tinyobjloader would silently read as 0.
@@ -54,9 +49,7 @@ public:
 
     ImportedModel run() {
         namespace fs = std::filesystem;
-        std::error_code ec;
-        if (!fs::exists(path_, ec)) throw SceneError(path_ + ": cannot open model file: no such file");
-        if (!fs::is_regular_file(path_, ec)) throw SceneError(path_ + ": cannot open model file: not a regular file");
+        check_model_file(path_);
         tinyobj::ObjReaderConfig cfg;
         cfg.triangulate = false;
         cfg.vertex_color = false;

@@ -179,25 +179,8 @@ TEST_CASE("import: strips, fans, u8/u16 indices, normalized texcoords, data-URI 
 }
 
 TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {
-    int files = 0;
-    for (const auto& e : fs::directory_iterator(nt_test::src_path("tests/data/bad_models"))) {
-        if (e.path().extension() == ".expect") continue;
-        ++files;
-        fs::path expect = e.path();
-        expect.replace_extension(".expect");
-        REQUIRE_MESSAGE(fs::exists(expect), "missing " << expect);
-        std::string msg;
-        try {
-            load_model(e.path().string());
-        } catch (const SceneError& err) {
-            msg = err.what();
-        }
-        INFO("file: " << e.path().filename().string() << "\nmessage: " << msg);
-        REQUIRE_FALSE(msg.empty());
-        std::ifstream in(expect);
-        for (std::string line; std::getline(in, line);)
-            if (!line.empty()) CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
-    }
+    int files = nt_test::check_expected_failures(nt_test::src_path("tests/data/bad_models"),
+                                                 [](const std::string& f) { return load_model(f); });
     CHECK(files >= 12);
 }
 

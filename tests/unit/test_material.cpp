@@ -106,14 +106,14 @@ TEST_CASE("material: dielectric reflects with probability F and refracts otherwi
                 float eta = front ? ior : 1.f / ior;
                 double f = fresnel_dielectric(wo.z, eta);
                 const int n = 20000;
-                int reflected = 0;
+                int reflected = 0, bad = 0;
                 for (int i = 0; i < n; ++i) {
                     BsdfSample bs;
-                    REQUIRE(sample(Dielectric{ior}, wo, front, Vec2(0.5f), rng.next_float(), bs));
-                    CHECK(std::isfinite(bs.wi.x + bs.wi.y + bs.wi.z));
-                    CHECK(std::abs(glm::length(bs.wi) - 1.f) < 1e-4f);
+                    bool ok = sample(Dielectric{ior}, wo, front, Vec2(0.5f), rng.next_float(), bs);
+                    bad += !ok || !is_finite(bs.wi) || std::abs(glm::length(bs.wi) - 1.f) > 1e-4f;
                     reflected += bs.wi.z > 0.f;
                 }
+                CHECK(bad == 0);
                 double sigma = std::sqrt(std::max(f * (1 - f), 1e-12) / n);
                 INFO("ior " << ior << (front ? " entering" : " leaving") << " at " << deg << " deg: " << double(reflected) / n
                             << " vs F = " << f);

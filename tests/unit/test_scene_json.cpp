@@ -40,29 +40,8 @@ TEST_CASE("scene_json: the contract scene parses with the values written in it")
 }
 
 TEST_CASE("scene_json: every tests/data/bad file fails with its expected message") {
-    int files = 0;
-    for (const auto& e : fs::directory_iterator(nt_test::src_path("tests/data/bad"))) {
-        if (e.path().extension() != ".json") continue;
-        ++files;
-        fs::path expect = e.path();
-        expect.replace_extension(".expect");
-        REQUIRE_MESSAGE(fs::exists(expect), "missing " << expect);
-        std::string msg;
-        try {
-            load_scene_file(e.path().string());
-        } catch (const SceneError& err) {
-            msg = err.what();
-        }
-        INFO("file: " << e.path().filename().string() << "\nmessage:\n" << msg);
-        REQUIRE_FALSE(msg.empty());
-        CHECK(msg.find(e.path().filename().string()) != std::string::npos);
-        std::ifstream in(expect);
-        std::string line;
-        while (std::getline(in, line)) {
-            if (line.empty()) continue;
-            CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
-        }
-    }
+    int files = nt_test::check_expected_failures(nt_test::src_path("tests/data/bad"),
+                                                 [](const std::string& f) { return parse_scene_file(f); });
     CHECK(files >= 20);
 }
 

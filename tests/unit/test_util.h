@@ -1,4 +1,6 @@
 #pragma once
+#include <doctest/doctest.h>
+
 // Shared helpers for the unit tests: statistics and small scene builders.
 #include <cmath>
 #include <filesystem>
@@ -6,6 +8,7 @@
 #include <sstream>
 #include <string>
 
+#include "ntraycer/core/error.h"
 #include "ntraycer/io/scene_json.h"
 #include "ntraycer/io/scene_load.h"
 #include "ntraycer/render/renderer.h"
@@ -63,6 +66,33 @@ inline ntraycer::RenderOptions options(int w, int h, int spp, int depth, uint64_
     o.integrator = integ;
     o.threads = threads;
     return o;
+}
+
+/// Every file in dir (but .expect files) must make `load` throw a SceneError whose message holds
+/// each non-empty line of the file's NAME.expect. Returns the number of files checked.
+template <typename Load>
+int check_expected_failures(const std::string& dir, Load&& load) {
+    int files = 0;
+    for (const auto& e : std::filesystem::directory_iterator(dir)) {
+        if (e.path().extension() == ".expect") continue;
+        ++files;
+        std::filesystem::path expect = e.path();
+        expect.replace_extension(".expect");
+        REQUIRE_MESSAGE(std::filesystem::exists(expect), "missing " << expect);
+        std::string msg;
+        try {
+            load(e.path().string());
+        } catch (const ntraycer::SceneError& err) {
+            msg = err.what();
+        }
+        INFO("file: " << e.path().filename().string() << "\nmessage:\n" << msg);
+        REQUIRE_FALSE(msg.empty());
+        CHECK(msg.find(e.path().filename().string()) != std::string::npos);
+        std::ifstream in(expect);
+        for (std::string line; std::getline(in, line);)
+            if (!line.empty()) CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
+    }
+    return files;
 }
 
 /// Scene description from JSON text.

@@ -32,49 +32,29 @@ struct Quad {
     /// its two corners only, so neighbouring quads agree), then t and (s, t) come from the half
     /// (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point.
     bool intersect(const Ray& ray, Hit& hit) const {
-        const Vec3& d = ray.d;
-        Vec3 ad = glm::abs(d);
-        int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
-        int kx = kz == 2 ? 0 : kz + 1;
-        int ky = kx == 2 ? 0 : kx + 1;
-        if (d[kz] < 0.f) std::swap(kx, ky);
-        if (d[kz] == 0.f) return false;
-        const float sx = d[kx] / d[kz], sy = d[ky] / d[kz], sz = 1.f / d[kz];
-        const Vec3 pa = origin - ray.o, pb = origin + u - ray.o, pc = origin + u + v - ray.o, pd = origin + v - ray.o;
-        const float ax = pa[kx] - sx * pa[kz], ay = pa[ky] - sy * pa[kz];
-        const float bx = pb[kx] - sx * pb[kz], by = pb[ky] - sy * pb[kz];
-        const float cx = pc[kx] - sx * pc[kz], cy = pc[ky] - sy * pc[kz];
-        const float dx = pd[kx] - sx * pd[kz], dy = pd[ky] - sy * pd[kz];
-        // e(P, Q) = Px Qy - Py Qx for the edges A-B, B-C, C-D, D-A and the diagonal A-C.
-        float e1 = bx * ay - by * ax, e2 = cx * by - cy * bx, e3 = dx * cy - dy * cx, e4 = ax * dy - ay * dx;
-        float diag = ax * cy - ay * cx;
-        if (e1 == 0.f || e2 == 0.f || e3 == 0.f || e4 == 0.f || diag == 0.f) {
-            auto e = [](float px, float py, float qx, float qy) {
-                return float(double(px) * double(qy) - double(py) * double(qx));
-            };
-            e1 = e(bx, by, ax, ay);
-            e2 = e(cx, cy, bx, by);
-            e3 = e(dx, dy, cx, cy);
-            e4 = e(ax, ay, dx, dy);
-            diag = e(ax, ay, cx, cy);
-        }
+        const ShearedRay sr(ray);
+        if (!sr.valid) return false;
+        const Vec3 a = sr.project(origin), b = sr.project(origin + u), c = sr.project(origin + u + v),
+                   d = sr.project(origin + v);
+        // Edge functions of A-B, B-C, C-D, D-A and of the diagonal A-C.
+        const float e1 = edge_function(b, a), e2 = edge_function(c, b), e3 = edge_function(d, c),
+                    e4 = edge_function(a, d), diag = edge_function(a, c);
         if ((e1 < 0.f || e2 < 0.f || e3 < 0.f || e4 < 0.f) && (e1 > 0.f || e2 > 0.f || e3 > 0.f || e4 > 0.f))
             return false;
-        const float az = sz * pa[kz], bz = sz * pb[kz], cz = sz * pc[kz], dz = sz * pd[kz];
         const bool pos = e1 > 0.f || e2 > 0.f || e3 > 0.f || e4 > 0.f;
         float t, s_out, t_out;
         if (pos ? diag >= 0.f : diag <= 0.f) {  // half A, B, C: weights e2 (A), diag (B), e1 (C)
             float det = e1 + e2 + diag;
             if (det == 0.f || !std::isfinite(det)) return false;
             float inv = 1.f / det;
-            t = (e2 * az + diag * bz + e1 * cz) * inv;
+            t = sr.sz * (e2 * a.z + diag * b.z + e1 * c.z) * inv;
             s_out = (diag + e1) * inv;
             t_out = e1 * inv;
         } else {  // half A, C, D: weights e3 (A), e4 (C), -diag (D)
             float det = e3 + e4 - diag;
             if (det == 0.f || !std::isfinite(det)) return false;
             float inv = 1.f / det;
-            t = (e3 * az + e4 * cz - diag * dz) * inv;
+            t = sr.sz * (e3 * a.z + e4 * c.z - diag * d.z) * inv;
             s_out = e4 * inv;
             t_out = (e4 - diag) * inv;
         }
@@ -84,6 +64,7 @@ struct Quad {
         hit.v = std::clamp(t_out, 0.f, 1.f);
         return true;
     }
+
     /// Position at (s, t).
     Vec3 point(float s, float t) const { return origin + s * u + t * v; }
     /// Error bound of point(s, t).

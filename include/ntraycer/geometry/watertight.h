@@ -10,36 +10,52 @@
 
 namespace ntraycer {
 
+/// A ray sheared so that it runs along +z from the origin (Woop et al.): the largest direction
+/// axis becomes z, x and y keep the winding, and points are projected relative to the origin.
+struct ShearedRay {
+    int kx = 0, ky = 1, kz = 2;  ///< axis permutation
+    float sx = 0.f, sy = 0.f, sz = 0.f;  ///< shear constants
+    Vec3 o;  ///< ray origin
+    bool valid = false;  ///< false for a zero direction
+
+    explicit ShearedRay(const Ray& ray) : o(ray.o) {
+        const Vec3& d = ray.d;
+        Vec3 ad = glm::abs(d);
+        kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
+        kx = kz == 2 ? 0 : kz + 1;
+        ky = kx == 2 ? 0 : kx + 1;
+        if (d[kz] < 0.f) std::swap(kx, ky);
+        valid = d[kz] != 0.f;
+        if (!valid) return;
+        sx = d[kx] / d[kz];
+        sy = d[ky] / d[kz];
+        sz = 1.f / d[kz];
+    }
+    /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
+    Vec3 project(const Vec3& p) const {
+        Vec3 a = p - o;
+        return Vec3(a[kx] - sx * a[kz], a[ky] - sy * a[kz], a[kz]);
+    }
+};
+
+/// 2D edge function P x Q of sheared points, recomputed in double when the float result is 0.
+inline float edge_function(const Vec3& p, const Vec3& q) {
+    float e = p.x * q.y - p.y * q.x;
+    return e != 0.f ? e : float(double(p.x) * double(q.y) - double(p.y) * double(q.x));
+}
+
 /// Hit of ray with triangle (p0, p1, p2) in (ray.tmin, ray.tmax]: t and barycentrics of p1, p2.
 [[gnu::always_inline]] inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
                                                        const Ray& ray, float& t_out, float& b1_out,
                                                        float& b2_out) {
-    const Vec3& d = ray.d;
-    // Dimension where the ray direction is largest becomes z; keep the winding by swapping x, y.
-    Vec3 ad = glm::abs(d);
-    int kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
-    int kx = kz == 2 ? 0 : kz + 1;
-    int ky = kx == 2 ? 0 : kx + 1;
-    if (d[kz] < 0.f) std::swap(kx, ky);
-    if (d[kz] == 0.f) return false;
-    const float sx = d[kx] / d[kz], sy = d[ky] / d[kz], sz = 1.f / d[kz];
-    const Vec3 a = p0 - ray.o, b = p1 - ray.o, c = p2 - ray.o;
-    const float ax = a[kx] - sx * a[kz], ay = a[ky] - sy * a[kz];
-    const float bx = b[kx] - sx * b[kz], by = b[ky] - sy * b[kz];
-    const float cx = c[kx] - sx * c[kz], cy = c[ky] - sy * c[kz];
-    float u = cx * by - cy * bx;
-    float v = ax * cy - ay * cx;
-    float w = bx * ay - by * ax;
-    if (u == 0.f || v == 0.f || w == 0.f) {
-        u = float(double(cx) * double(by) - double(cy) * double(bx));
-        v = float(double(ax) * double(cy) - double(ay) * double(cx));
-        w = float(double(bx) * double(ay) - double(by) * double(ax));
-    }
+    const ShearedRay sr(ray);
+    if (!sr.valid) return false;
+    const Vec3 a = sr.project(p0), b = sr.project(p1), c = sr.project(p2);
+    const float u = edge_function(c, b), v = edge_function(a, c), w = edge_function(b, a);
     if ((u < 0.f || v < 0.f || w < 0.f) && (u > 0.f || v > 0.f || w > 0.f)) return false;
     const float det = u + v + w;
     if (det == 0.f || !std::isfinite(det)) return false;
-    const float az = sz * a[kz], bz = sz * b[kz], cz = sz * c[kz];
-    const float tt = u * az + v * bz + w * cz;
+    const float tt = sr.sz * (u * a.z + v * b.z + w * c.z);
     const float inv = 1.f / det;
     const float t = tt * inv;
     if (!(t > ray.tmin && t <= ray.tmax)) return false;
