@@ -8,7 +8,9 @@ cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNT_WERROR=ON >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
 if [ "${NT_NO_SANITIZE:-0}" != "1" ]; then
-  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DNT_WERROR=ON -DNT_SANITIZE=address,undefined >/dev/null
+  # -O1 -g1: sanitizer builds compile faster and still run the statistical tests quickly.
+  cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1" \
+    -DNT_WERROR=ON -DNT_SANITIZE=address,undefined >/dev/null
   cmake --build build-asan -j"$jobs" --target ntraycer_tests ntraycer
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 ASAN_OPTIONS=detect_leaks=1 \
     ctest --test-dir build-asan --output-on-failure -j"$jobs" -E '^bench\.'

@@ -15,6 +15,7 @@
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/scene_json.h"
 #include "ntraycer/io/scene_load.h"
+#include "ntraycer/render/metrics.h"
 #include "ntraycer/render/progress.h"
 #include "ntraycer/render/renderer.h"
 #include "ntraycer/scene/features.h"
@@ -36,7 +37,24 @@ struct RenderArgs {
     std::optional<std::string> caustics, indirect;
     std::optional<int> max_specular_depth;
     std::optional<std::string> debug_pixel;
+    std::optional<std::string> time_budget;
+    std::optional<double> target_error;
 };
+
+/// "30s", "2m", "1.5h" or plain seconds; negative or unparsable gives -1.
+double parse_duration(const std::string& t) {
+    size_t pos = 0;
+    double v = -1;
+    try {
+        v = std::stod(t, &pos);
+    } catch (...) {
+        return -1;
+    }
+    std::string unit = t.substr(pos);
+    double scale = unit.empty() || unit == "s" ? 1 : unit == "ms" ? 1e-3 : unit == "m" || unit == "min" ? 60 : unit == "h" ? 3600 : -1;
+    if (scale < 0 || !(v > 0) || !std::isfinite(v)) return -1;
+    return v * scale;
+}
 
 double seconds_since(std::chrono::steady_clock::time_point t) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -116,10 +134,42 @@ int run_render(const RenderArgs& a) {
     }
     RenderProgress progress;
     RenderStats stats;
-    Film film(1, 1);
-    {
+    Film film(opt.width, opt.height);
+    double budget = -1;
+    if (a.time_budget) {
+        budget = parse_duration(*a.time_budget);
+        if (budget <= 0) {
+            std::cerr << "ntraycer: error: --time expects a duration such as 30s, 2m or 0.5h, found \"" << *a.time_budget
+                      << "\"\n";
+            return 2;
+        }
+    }
+    double estimate = -1;
+    if (budget > 0 || a.target_error) {
+        // Progressive: passes of 1, 1, 2, 4, ... samples (doubling the total), up to the spp cap
+        // (--spp, else 65536). --time runs a pass only if it is predicted to fit in the budget;
+        // --target-error stops once the half-buffer estimate of the relative error is below it.
+        int cap = a.spp.value_or(65536);
+        int done = 0;
         ProgressDisplay display(progress, a.quiet);
-        film = render(scene, camera, opt, stats, &progress);
+        while (done < cap) {
+            int next = std::min(cap, done == 0 ? 2 : 2 * done);
+            if (budget > 0 && done > 0) {
+                // Fit the last pass to what remains of the budget.
+                double per_sample = stats.seconds / done;
+                int fit = int(std::floor((budget - stats.seconds) / per_sample));
+                if (fit < 1) break;
+                next = std::min(next, done + fit);
+            }
+            render_pass(scene, camera, opt, film, done, next, stats, &progress);
+            done = next;
+            estimate = std::sqrt(half_buffer_rel_mse(film));
+            if (a.target_error && estimate <= *a.target_error) break;
+        }
+        opt.spp = done;
+    } else {
+        ProgressDisplay display(progress, a.quiet);
+        render_pass(scene, camera, opt, film, 0, opt.spp, stats, &progress);
     }
 
     auto t_write = clock::now();
@@ -150,6 +200,9 @@ int run_render(const RenderArgs& a) {
             write_s, kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
             double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
+        if (estimate >= 0)
+            std::fprintf(stderr, "progressive: %d spp reached; estimated relative error %.4g (half-buffer)\n",
+                         opt.spp, estimate);
         if (stats.bad_samples)
             std::fprintf(stderr,
                          "warning: %llu non-finite or negative samples were dropped; the first at pixel (%d, %d), "
@@ -221,6 +274,11 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"on", "off"}));
     render_cmd->add_option("--max-specular-depth", ra.max_specular_depth, "Maximum specular bounces per path")
         ->check(CLI::Range(0, 100000));
+    render_cmd->add_option("--time", ra.time_budget,
+                           "Render whole sample passes until this much render time is spent (e.g. 30s, 2m)");
+    render_cmd->add_option("--target-error", ra.target_error,
+                           "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
+        ->check(CLI::Range(1e-6, 10.0));
     render_cmd->add_option("--debug-pixel", ra.debug_pixel,
                            "Replay one pixel: print each of its samples (x,y), write no image");
     std::string plan_path;

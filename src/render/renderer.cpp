@@ -6,6 +6,7 @@
 
 #include <chrono>
 
+#include "ntraycer/core/error.h"
 #include "ntraycer/render/path_tracer.h"
 #include "ntraycer/scene/features.h"
 
@@ -14,12 +15,12 @@ namespace ntraycer {
 namespace {
 
 template <Integrator Mode>
-void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int s_begin, int s_end,
                   Film& film, RenderStats& stats, RenderProgress* progress) {
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
     const int tiles_y = (opt.height + kTileSize - 1) / kTileSize;
     std::atomic<uint64_t> rays{0}, bad{0};
-    std::atomic<uint64_t> first_bad{~0ull};  // pixel index * spp + sample of the first bad sample
+    std::atomic<uint64_t> first_bad{~0ull};  // (pixel index << 24) + sample of the first bad sample
     tbb::parallel_for(
         tbb::blocked_range<int>(0, tiles_x * tiles_y, 1), [&](const tbb::blocked_range<int>& r) {
             PathStats st;
@@ -30,9 +31,9 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                     y1 = std::min(y0 + kTileSize, opt.height);
                 for (int y = y0; y < y1; ++y)
                     for (int x = x0; x < x1; ++x) {
-                        double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0};
+                        double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
                         uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
-                        for (int s = 0; s < opt.spp; ++s) {
+                        for (int s = s_begin; s < s_end; ++s) {
                             Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
                             float fx = float(x) + rng.next_float(),
                                   fy = float(y) + rng.next_float();
@@ -41,7 +42,7 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                             // NaN/Inf firewall: a bad sample never reaches the film.
                             if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                                 ++local_bad;
-                                uint64_t key = pixel * uint64_t(opt.spp) + uint64_t(s);
+                                uint64_t key = (pixel << 24) + uint64_t(s);
                                 uint64_t cur = first_bad.load();
                                 while (key < cur && !first_bad.compare_exchange_weak(cur, key)) {
                                 }
@@ -50,31 +51,32 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                             for (int c = 0; c < 3; ++c) {
                                 sum[c] += L[c];
                                 sq[c] += double(L[c]) * L[c];
+                                if (s % 2 == 0) even[c] += L[c];
                             }
                         }
-                        film.set(x, y, sum, sq, opt.spp);
+                        film.add(x, y, sum, sq, even);
                     }
                 if (progress) progress->tiles_done.fetch_add(1, std::memory_order_relaxed);
             }
             rays.fetch_add(st.rays, std::memory_order_relaxed);
             bad.fetch_add(local_bad, std::memory_order_relaxed);
         });
-    stats.rays = rays.load();
-    stats.bad_samples = bad.load();
-    if (stats.bad_samples) {
-        uint64_t k = first_bad.load(), pixel = k / uint64_t(opt.spp);
-        stats.bad_sample = int(k % uint64_t(opt.spp));
+    stats.rays += rays.load();
+    if (bad.load() && stats.bad_samples == 0) {  // the first pass with a bad sample names it
+        uint64_t k = first_bad.load(), pixel = k >> 24;
+        stats.bad_sample = int(k & ((1u << 24) - 1));
         stats.bad_x = int(pixel % uint64_t(opt.width));
         stats.bad_y = int(pixel / uint64_t(opt.width));
     }
+    stats.bad_samples += bad.load();
 }
 
 void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-              Film& film, RenderStats& stats, RenderProgress* progress) {
+              int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
     switch (mode) {
-        case Integrator::Bsdf: render_tiles<Integrator::Bsdf>(scene, camera, opt, film, stats, progress); break;
-        case Integrator::Nee: render_tiles<Integrator::Nee>(scene, camera, opt, film, stats, progress); break;
-        case Integrator::Mis: render_tiles<Integrator::Mis>(scene, camera, opt, film, stats, progress); break;
+        case Integrator::Bsdf: render_tiles<Integrator::Bsdf>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
+        case Integrator::Nee: render_tiles<Integrator::Nee>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
+        case Integrator::Mis: render_tiles<Integrator::Mis>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
     }
 }
 
@@ -114,9 +116,9 @@ int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOpti
     }
 }
 
-Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-            RenderStats& stats, RenderProgress* progress) {
-    Film film(opt.width, opt.height);
+void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, Film& film, int s_begin,
+                 int s_end, RenderStats& stats, RenderProgress* progress) {
+    NT_CHECK(film.width() == opt.width && film.height() == opt.height && film.samples() == s_begin && s_end > s_begin);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     if (progress) {
         progress->tiles_total = uint64_t((opt.width + kTileSize - 1) / kTileSize) *
@@ -132,10 +134,18 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
     stats.kernel = opt.generic ? feature::kAll : mask;
     stats.kernel_integrator = mode;
     tbb::task_arena arena(threads);
-    arena.execute([&] { dispatch(mode, scene, camera, opt, film, stats, progress); });
-    stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.samples = uint64_t(opt.width) * opt.height * opt.spp;
+    arena.execute([&] { dispatch(mode, scene, camera, opt, s_begin, s_end, film, stats, progress); });
+    film.set_samples(s_end);
+    stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    stats.samples += uint64_t(opt.width) * opt.height * uint64_t(s_end - s_begin);
     stats.threads = threads;
+}
+
+Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, RenderStats& stats,
+            RenderProgress* progress) {
+    Film film(opt.width, opt.height);
+    stats = RenderStats{};
+    render_pass(scene, camera, opt, film, 0, opt.spp, stats, progress);
     return film;
 }
 

@@ -42,7 +42,13 @@ struct RenderStats {
     Integrator kernel_integrator = Integrator::Mis;  ///< strategy of the kernel that ran
 };
 
-/// Renders the scene into a film.
+/// Adds samples [s_begin, s_end) of every pixel to a film that holds samples [0, s_begin), so a
+/// render can grow progressively and ends bit-identical to one pass of s_end samples. Stats
+/// accumulate (time, samples, rays).
+void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, Film& film, int s_begin,
+                 int s_end, RenderStats& stats, RenderProgress* progress = nullptr);
+
+/// Renders the scene into a new film with opt.spp samples per pixel.
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
             RenderStats& stats, RenderProgress* progress = nullptr);
 

@@ -1,0 +1,82 @@
+// Progressive rendering, error metrics and the half-buffer estimate.
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <iterator>
+
+#include "ntraycer/render/metrics.h"
+#include "ntraycer/render/renderer.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+
+TEST_CASE("metrics: RMSE, relative MSE, MAE and bias on hand-computed images") {
+    std::vector<float> ref = {1, 1, 1, 0, 0, 0};
+    std::vector<float> img = {2, 1, 1, 0, 0, 0.5f};
+    CHECK(rmse(img, ref) == doctest::Approx(std::sqrt((1.0 + 0.25) / 6)));
+    CHECK(rel_mse(img, ref, 0.01) == doctest::Approx((1.0 / 1.01 + 0.25 / 0.01) / 6));
+    CHECK(mae(img, ref) == doctest::Approx(1.5 / 6));
+    CHECK(mean_bias(img, ref) == doctest::Approx(1.5 / 6));
+    CHECK(mean_bias(ref, ref) == 0.0);
+}
+
+TEST_CASE("progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sample pass, bit for bit") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
+    RenderScene s = RenderScene::build(d);
+    RenderOptions opt = nt_test::options(24, 20, 16, 8, 3, Integrator::Mis, 0);
+    Camera cam(d.camera, opt.width, opt.height);
+    RenderStats st;
+    std::vector<float> once = render(s, cam, opt, st).pixels();
+    Film f(opt.width, opt.height);
+    RenderStats st2;
+    int done = 0;
+    for (int next : {2, 4, 8, 16}) {
+        render_pass(s, cam, opt, f, done, next, st2);
+        done = next;
+    }
+    CHECK(f.samples() == 16);
+    CHECK(f.pixels() == once);
+    CHECK(st2.samples == st.samples);
+}
+
+TEST_CASE("progressive: the half-buffer estimate tracks the true error, and relMSE falls as 1/spp") {
+    // The Cornell box with its glass and steel made diffuse (caustic fireflies are heavy-tailed,
+    // which no variance estimate tracks at low spp). Reference: the same small view at 4096 spp.
+    // True relMSE of N-spp images against it, and the half-buffer estimate, at N = 64 and 256.
+    std::ifstream in(nt_test::src_path("scenes/cornell.json"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto replace = [&](const std::string& a, const std::string& b) {
+        size_t at = text.find(a);
+        REQUIRE(at != std::string::npos);
+        text.replace(at, a.size(), b);
+    };
+    replace(R"("glass": { "type": "dielectric", "ior": 1.5 })", R"("glass": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] })");
+    replace(R"("steel": { "type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05 })",
+            R"("steel": { "type": "lambertian", "albedo": [0.3, 0.3, 0.6] })");
+    SceneDesc d = parse_scene(text, "diffuse cornell");
+    RenderScene s = RenderScene::build(d);
+    RenderOptions opt = nt_test::options(16, 16, 4096, 8, 99, Integrator::Mis, 0);
+    Camera cam(d.camera, opt.width, opt.height);
+    RenderStats st;
+    std::vector<float> ref = render(s, cam, opt, st).pixels();
+    double true_err[2], est[2];
+    int spps[2] = {64, 256};
+    for (int k = 0; k < 2; ++k) {
+        opt.spp = spps[k];
+        opt.seed = 5;  // independent of the reference's seed
+        Film f = render(s, cam, opt, st);
+        true_err[k] = rel_mse(f.pixels(), ref);
+        est[k] = half_buffer_rel_mse(f);
+        INFO(spps[k] << " spp: true relMSE " << true_err[k] << ", half-buffer estimate " << est[k]);
+        // The reference adds 1/64 and 1/16 of the test images' variance to the true error, and
+        // the estimate has its own noise: they must agree within a factor 1.5 either way.
+        CHECK(est[k] > true_err[k] / 1.5);
+        CHECK(est[k] < true_err[k] * 1.5);
+    }
+    // Four times the samples: relMSE about a quarter (0.25 plus the reference's share, within
+    // [0.18, 0.36]).
+    double ratio = true_err[1] / true_err[0];
+    INFO("relMSE ratio at 4x samples: " << ratio);
+    CHECK(ratio > 0.18);
+    CHECK(ratio < 0.36);
+}
