@@ -38,6 +38,7 @@ struct RenderArgs {
     std::optional<int> max_specular_depth;
     std::optional<std::string> debug_pixel;
     std::optional<std::string> time_budget;
+    std::optional<std::string> sampler;
     std::optional<double> target_error;
 };
 
@@ -101,6 +102,8 @@ int run_render(const RenderArgs& a) {
     if (a.indirect) opt.effects.indirect = *a.indirect == "on";
     if (a.max_specular_depth) opt.effects.max_specular_depth = *a.max_specular_depth;
     opt.generic = a.generic;
+    opt.sampler = rs.sobol ? SamplerKind::Sobol : SamplerKind::Independent;
+    if (a.sampler) opt.sampler = *a.sampler == "sobol" ? SamplerKind::Sobol : SamplerKind::Independent;
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
         std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
@@ -184,7 +187,7 @@ int run_render(const RenderArgs& a) {
         getrusage(RUSAGE_SELF, &ru);
         std::fprintf(
             stderr,
-            "wrote %s (%dx%d, %d spp, %s, max depth %d, seed %llu)\n"
+            "wrote %s (%dx%d, %d spp, %s, %s sampler, max depth %d, seed %llu)\n"
             "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
             "materials\n"
             "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
@@ -192,7 +195,7 @@ int run_render(const RenderArgs& a) {
             "kernel: %s\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
-            a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
+            a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator), sampler_name(opt.sampler),
             opt.max_depth, (unsigned long long)opt.seed, scene.primitive_count(),
             scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
             scene.materials.size(), parse_s, load_s, build_s - scene.bvh_build_seconds,
@@ -274,6 +277,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"on", "off"}));
     render_cmd->add_option("--max-specular-depth", ra.max_specular_depth, "Maximum specular bounces per path")
         ->check(CLI::Range(0, 100000));
+    render_cmd->add_option("--sampler", ra.sampler, "Sample generator (overrides the scene)")
+        ->check(CLI::IsMember({"independent", "sobol"}));
     render_cmd->add_option("--time", ra.time_budget,
                            "Render whole sample passes until this much render time is spent (e.g. 30s, 2m)");
     render_cmd->add_option("--target-error", ra.target_error,

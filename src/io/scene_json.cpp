@@ -93,6 +93,7 @@ private:
         s.seed = uint64_t(
             r.number("seed", 0, Range{.min = 0, .max = 9007199254740992.0, .integer = true}));
         std::string integ = r.choice("integrator", {"bsdf", "nee", "mis"}, "mis");
+        s.sobol = r.choice("sampler", {"independent", "sobol"}, "independent") == "sobol";
         s.integrator = integ == "bsdf"  ? Integrator::Bsdf
                        : integ == "nee" ? Integrator::Nee
                                         : Integrator::Mis;

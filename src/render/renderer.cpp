@@ -14,7 +14,7 @@ namespace ntraycer {
 
 namespace {
 
-template <Integrator Mode>
+template <Integrator Mode, typename Sampler>
 void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int s_begin, int s_end,
                   Film& film, RenderStats& stats, RenderProgress* progress) {
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
@@ -34,7 +34,7 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                         double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
                         uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
                         for (int s = s_begin; s < s_end; ++s) {
-                            Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
+                            Sampler rng(opt.seed, pixel, uint32_t(s));
                             float fx = float(x) + rng.next_float(),
                                   fy = float(y) + rng.next_float();
                             Vec2 ul(rng.next_float(), rng.next_float());
@@ -71,16 +71,31 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
     stats.bad_samples += bad.load();
 }
 
-void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-              int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
+template <typename Sampler>
+void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                   int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
     switch (mode) {
-        case Integrator::Bsdf: render_tiles<Integrator::Bsdf>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
-        case Integrator::Nee: render_tiles<Integrator::Nee>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
-        case Integrator::Mis: render_tiles<Integrator::Mis>(scene, camera, opt, s_begin, s_end, film, stats, progress); break;
+        case Integrator::Bsdf:
+            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            break;
+        case Integrator::Nee:
+            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            break;
+        case Integrator::Mis:
+            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            break;
     }
 }
 
-template <Integrator Mode>
+void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+              int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
+    if (opt.sampler == SamplerKind::Sobol)
+        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats, progress);
+    else
+        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats, progress);
+}
+
+template <Integrator Mode, typename Sampler>
 int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
                      std::FILE* out) {
     PathStats st;
@@ -88,7 +103,7 @@ int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const Rende
     double sum[3] = {0, 0, 0};
     uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
     for (int s = 0; s < opt.spp; ++s) {
-        Rng rng(hash3(opt.seed, pixel, uint64_t(s)));
+        Sampler rng(opt.seed, pixel, uint32_t(s));
         float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
         Vec2 ul(rng.next_float(), rng.next_float());
         Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
@@ -110,9 +125,18 @@ int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOpti
     Integrator mode = opt.integrator;
     if (!opt.generic && !(scene_feature_mask(scene) & feature::kLights)) mode = Integrator::Bsdf;
     switch (mode) {
-        case Integrator::Bsdf: return debug_pixel_impl<Integrator::Bsdf>(scene, camera, opt, x, y, out);
-        case Integrator::Nee: return debug_pixel_impl<Integrator::Nee>(scene, camera, opt, x, y, out);
-        default: return debug_pixel_impl<Integrator::Mis>(scene, camera, opt, x, y, out);
+        case Integrator::Bsdf:
+            return opt.sampler == SamplerKind::Sobol
+                       ? debug_pixel_impl<Integrator::Bsdf, SobolSampler>(scene, camera, opt, x, y, out)
+                       : debug_pixel_impl<Integrator::Bsdf, IndependentSampler>(scene, camera, opt, x, y, out);
+        case Integrator::Nee:
+            return opt.sampler == SamplerKind::Sobol
+                       ? debug_pixel_impl<Integrator::Nee, SobolSampler>(scene, camera, opt, x, y, out)
+                       : debug_pixel_impl<Integrator::Nee, IndependentSampler>(scene, camera, opt, x, y, out);
+        default:
+            return opt.sampler == SamplerKind::Sobol
+                       ? debug_pixel_impl<Integrator::Mis, SobolSampler>(scene, camera, opt, x, y, out)
+                       : debug_pixel_impl<Integrator::Mis, IndependentSampler>(scene, camera, opt, x, y, out);
     }
 }
 

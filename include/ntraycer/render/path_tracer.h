@@ -10,6 +10,7 @@
 /// bsdf kernel there (the render plan says so).
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
+#include "ntraycer/core/sampler.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
 #include "ntraycer/scene/features.h"
@@ -26,8 +27,8 @@ struct PathStats {
 inline constexpr int kRouletteDepth = 3;
 
 /// Radiance arriving along `ray`, estimated with strategy Mode.
-template <Integrator Mode>
-Color trace_path(const RenderScene& scene, Ray ray, Rng& rng, int max_depth, PathStats& st,
+template <Integrator Mode, typename Sampler>
+Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth, PathStats& st,
                  const Effects& fx = {}) {
     constexpr bool kMayLight = Mode != Integrator::Bsdf;
     Color L(0.f), beta(1.f);

@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 
+#include "ntraycer/core/sampler.h"
 #include "ntraycer/render/camera.h"
 #include "ntraycer/render/film.h"
 #include "ntraycer/scene/render_scene.h"
@@ -21,6 +22,7 @@ struct RenderOptions {
     Integrator integrator = Integrator::Mis;  ///< strategy
     int threads = 0;                          ///< 0 = all cores
     Effects effects;                          ///< effect switches
+    SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
     bool generic = false;                     ///< force the generic kernel instead of the specialised one
 };
 

@@ -26,6 +26,7 @@ struct RenderSettings {
     int max_depth = 16;  ///< maximum path segments (1 = emitters seen directly only)
     uint64_t seed = 0;   ///< random seed
     Integrator integrator = Integrator::Mis;  ///< strategy
+    bool sobol = false;                       ///< Owen-scrambled Sobol samples instead of independent ones
 };
 
 /// Effect switches (scene "effects" block and command line). Each may bias the image.

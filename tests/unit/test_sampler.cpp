@@ -1,0 +1,74 @@
+// Samplers: Owen-scrambled Sobol keeps its stratification in every padded dimension group, is
+// deterministic, and beats independent samples on a diffuse scene.
+#include <doctest/doctest.h>
+
+#include <fstream>
+#include <iterator>
+
+#include "ntraycer/core/sampler.h"
+#include "ntraycer/render/metrics.h"
+#include "ntraycer/render/renderer.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+
+TEST_CASE("sampler: Sobol direction numbers match the known first values") {
+    using namespace sobol_detail;
+    // Dimension 1 (polynomial x + 1) gives 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8 for indices 0..7.
+    const double expect[8] = {0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875};
+    for (uint32_t i = 0; i < 8; ++i) CHECK(sobol(i, 1) * 0x1p-32 == doctest::Approx(expect[i]));
+    for (uint32_t i = 0; i < 1000; ++i)
+        for (int d = 0; d < 4; ++d) CHECK(sobol_reversed(i, d) == reverse_bits(sobol(i, d)));
+}
+
+TEST_CASE("sampler: the first two dimensions of every padded group form a (0,8,2)-net: one point per cell") {
+    for (uint64_t pixel : {0ull, 12345ull})
+        for (int pair : {0, 2, 4}) {
+            // Dimensions (4g, 4g+1) are Sobol's first two dimensions, scrambled: fully stratified.
+            int cells[16][16] = {};
+            for (uint32_t i = 0; i < 256; ++i) {
+                SobolSampler smp(7, pixel, i);
+                float v[12];
+                for (float& x : v) x = smp.next_float();
+                float a = v[2 * pair], b = v[2 * pair + 1];
+                cells[int(a * 16)][int(b * 16)]++;
+            }
+            int bad = 0;
+            for (auto& row : cells)
+                for (int c : row) bad += c != 1;
+            INFO("pixel " << pixel << " dimensions " << 2 * pair << "," << 2 * pair + 1);
+            CHECK(bad == 0);
+        }
+    // Deterministic and different per pixel.
+    SobolSampler a(1, 5, 3), b(1, 5, 3), c(1, 6, 3);
+    float x = a.next_float(), y = b.next_float(), z = c.next_float();
+    CHECK(x == y);
+    CHECK(x != z);
+}
+
+TEST_CASE("sampler: Sobol gives a lower relMSE than independent samples on a diffuse scene") {
+    std::ifstream in(nt_test::src_path("scenes/cornell.json"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    for (auto [a, b] : {std::pair<std::string, std::string>{R"("type": "dielectric", "ior": 1.5)", R"("type": "lambertian", "albedo": [0.5, 0.5, 0.5])"},
+                        {R"("type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05)", R"("type": "lambertian", "albedo": [0.3, 0.3, 0.6])"}})
+        text.replace(text.find(a), a.size(), b);
+    SceneDesc d = parse_scene(text, "diffuse cornell");
+    RenderScene s = RenderScene::build(d);
+    RenderOptions opt = nt_test::options(16, 16, 4096, 4, 99, Integrator::Mis, 0);
+    Camera cam(d.camera, opt.width, opt.height);
+    RenderStats st;
+    std::vector<float> ref = render(s, cam, opt, st).pixels();
+    opt.spp = 64;
+    double err[2];
+    for (int k = 0; k < 2; ++k) {
+        opt.sampler = k ? SamplerKind::Sobol : SamplerKind::Independent;
+        double sum = 0;
+        for (uint64_t seed = 1; seed <= 4; ++seed) {  // average over seeds to steady the comparison
+            opt.seed = seed;
+            sum += rel_mse(render(s, cam, opt, st).pixels(), ref);
+        }
+        err[k] = sum / 4;
+    }
+    INFO("relMSE at 64 spp: independent " << err[0] << ", sobol " << err[1]);
+    CHECK(err[1] < 0.85 * err[0]);
+}
