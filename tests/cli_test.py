@@ -87,6 +87,13 @@ with tempfile.TemporaryDirectory() as tmp:
     check("--time stays near its budget (loosely: under 1.5 s of render time)", rc == 0 and m and float(m.group(1)) < 1.5, err)
     rc, out, err = run("render", cornell, "-o", tmp / "tb.exr", "--time", "soon")
     check("bad --time is a usage error", rc == 2 and "--time expects a duration" in err, err)
+    rc, out, err = run("study", cornell, "--out", tmp / "study", "--width", 12, "--height", 12, "--spp-max", 8,
+                       "--reference-spp", 64, "--depths", "1,2", "-q")
+    csv_rows = (tmp / "study" / "study.csv").read_text().splitlines() if (tmp / "study" / "study.csv").exists() else []
+    check("study writes its table", rc == 0 and len(csv_rows) == 1 + 6 * 4 + 2 and (tmp / "study" / "README.md").exists()
+          and (tmp / "study" / "equal_time_reference.png").exists(), err)
+    rc, out, err = run("study", cornell, "--out", tmp / "study2", "--integrators", "path")
+    check("study with a bad axis value is a usage error", rc == 2 and "unknown" in err, err)
     rc, out, err = run("render", tmp / "missing.json", "-o", tmp / "m.png")
     check("missing scene", rc == 1 and "missing.json" in err and not (tmp / "m.png").exists(), err)
     rc, out, err = run("render", cornell, "-o", tmp / "nodir" / "x.png", *small)

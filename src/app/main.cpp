@@ -18,6 +18,7 @@
 #include "ntraycer/render/metrics.h"
 #include "ntraycer/render/progress.h"
 #include "ntraycer/render/renderer.h"
+#include "ntraycer/render/study.h"
 #include "ntraycer/scene/features.h"
 #include "ntraycer/version.h"
 
@@ -286,6 +287,22 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1e-6, 10.0));
     render_cmd->add_option("--debug-pixel", ra.debug_pixel,
                            "Replay one pixel: print each of its samples (x,y), write no image");
+    std::string study_scene;
+    StudyOptions study;
+    std::string study_integrators = "bsdf,nee,mis", study_samplers = "independent,sobol", study_depths = "1,2,3,4,6,8,16";
+    CLI::App* study_cmd = app.add_subcommand("study", "Measure error against render time per configuration");
+    study_cmd->add_option("scene", study_scene, "Scene (.json) or model file")->required();
+    study_cmd->add_option("--out", study.out_dir, "Output folder")->required();
+    study_cmd->add_option("--width", study.width, "Image width")->check(CLI::Range(1, 4096));
+    study_cmd->add_option("--height", study.height, "Image height")->check(CLI::Range(1, 4096));
+    study_cmd->add_option("--spp-max", study.spp_max, "Last rung of the 1, 2, 4, ... spp ladder")->check(CLI::Range(1, 1 << 20));
+    study_cmd->add_option("--integrators", study_integrators, "Comma-separated: bsdf,nee,mis");
+    study_cmd->add_option("--samplers", study_samplers, "Comma-separated: independent,sobol");
+    study_cmd->add_option("--depths", study_depths, "Comma-separated max_depth values for the depth axis (empty: none)");
+    study_cmd->add_option("--reference", study.reference, "Reference EXR of the same size (default: render one and cache it)");
+    study_cmd->add_option("--reference-spp", study.reference_spp, "Samples of a rendered reference")->check(CLI::Range(1, 1 << 24));
+    study_cmd->add_option("--threads", study.threads, "Worker threads")->check(CLI::Range(1, 4096));
+    study_cmd->add_flag("-q,--quiet", study.quiet, "No progress");
     std::string plan_path;
     CLI::App* plan_cmd = app.add_subcommand("plan", "Print the render plan of a scene without rendering");
     plan_cmd->add_option("file", plan_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
@@ -303,6 +320,48 @@ int main(int argc, char** argv) {
         if (*render_cmd) return run_render(ra);
         if (*inspect_cmd) return run_inspect(inspect_path);
         if (*plan_cmd) return run_plan(plan_path);
+        if (*study_cmd) {
+            auto split = [](const std::string& list) {
+                std::vector<std::string> out;
+                std::stringstream ss(list);
+                for (std::string item; std::getline(ss, item, ',');)
+                    if (!item.empty()) out.push_back(item);
+                return out;
+            };
+            study.integrators.clear();
+            for (const auto& i : split(study_integrators)) {
+                if (i != "bsdf" && i != "nee" && i != "mis") {
+                    std::cerr << "ntraycer: error: --integrators: unknown \"" << i << "\" (bsdf, nee, mis)\n";
+                    return 2;
+                }
+                study.integrators.push_back(i == "bsdf" ? Integrator::Bsdf : i == "nee" ? Integrator::Nee : Integrator::Mis);
+            }
+            study.samplers.clear();
+            for (const auto& smp : split(study_samplers)) {
+                if (smp != "independent" && smp != "sobol") {
+                    std::cerr << "ntraycer: error: --samplers: unknown \"" << smp << "\" (independent, sobol)\n";
+                    return 2;
+                }
+                study.samplers.push_back(smp == "sobol" ? SamplerKind::Sobol : SamplerKind::Independent);
+            }
+            study.depths.clear();
+            for (const auto& d : split(study_depths)) {
+                int v = std::atoi(d.c_str());
+                if (v < 1) {
+                    std::cerr << "ntraycer: error: --depths: \"" << d << "\" is not a depth >= 1\n";
+                    return 2;
+                }
+                study.depths.push_back(v);
+            }
+            if (study.integrators.empty() || study.samplers.empty()) {
+                std::cerr << "ntraycer: error: the study needs at least one integrator and one sampler\n";
+                return 2;
+            }
+            SceneDesc desc = load_scene_file(study_scene);
+            run_study(desc, study);
+            if (!study.quiet) std::cerr << "study: wrote " << study.out_dir << "/README.md, study.csv, study.json\n";
+            return 0;
+        }
     } catch (const SceneError& e) {
         std::cerr << e.what() << "\n";
         return 1;

@@ -1,0 +1,222 @@
+#include "ntraycer/render/study.h"
+
+#include <tbb/info.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/image_output.h"
+#include "ntraycer/io/scene_json.h"
+#include "ntraycer/render/metrics.h"
+#include "ntraycer/version.h"
+
+namespace ntraycer {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Fit {
+    double slope = 0, intercept = 0;  // log10(relMSE) = intercept + slope * log10(time)
+    bool ok = false;
+};
+
+Fit fit_loglog(const std::vector<StudyRow>& rows) {
+    double n = 0, sx = 0, sy = 0, sxx = 0, sxy = 0;
+    for (const auto& r : rows) {
+        if (r.spp < 4 || !(r.rel_mse > 0) || !(r.seconds > 0)) continue;
+        double x = std::log10(r.seconds), y = std::log10(r.rel_mse);
+        n += 1;
+        sx += x;
+        sy += y;
+        sxx += x * x;
+        sxy += x * y;
+    }
+    Fit f;
+    double den = n * sxx - sx * sx;
+    if (n < 2 || den == 0) return f;
+    f.slope = (n * sxy - sx * sy) / den;
+    f.intercept = (sy - f.slope * sx) / n;
+    f.ok = true;
+    return f;
+}
+
+/// Time to reach a relative error (sqrt relMSE): measured if a rung reached it, else extrapolated.
+std::string time_to(const std::vector<StudyRow>& rows, const Fit& fit, double rel_err) {
+    for (const auto& r : rows)
+        if (std::sqrt(r.rel_mse) <= rel_err) {
+            char b[64];
+            std::snprintf(b, sizeof b, "%.3g s (measured)", r.seconds);
+            return b;
+        }
+    if (!fit.ok || fit.slope >= 0) return "n/a";
+    double t = std::pow(10.0, (std::log10(rel_err * rel_err) - fit.intercept) / fit.slope);
+    char b[64];
+    std::snprintf(b, sizeof b, "%.3g s (extrapolated)", t);
+    return b;
+}
+
+std::string config_name(Integrator i, SamplerKind s) {
+    return std::string(integrator_name(i)) + "/" + sampler_name(s);
+}
+
+}  // namespace
+
+std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
+    std::error_code ec;
+    fs::create_directories(so.out_dir, ec);
+    if (ec) throw IoError(so.out_dir + ": cannot create the study folder: " + ec.message());
+    RenderScene scene = RenderScene::build(desc);
+    Camera cam(desc.camera, so.width, so.height);
+    auto base = [&](int spp, Integrator integ, SamplerKind smp, int depth) {
+        RenderOptions o;
+        o.width = so.width;
+        o.height = so.height;
+        o.spp = spp;
+        o.max_depth = depth;
+        o.seed = desc.render.seed;
+        o.integrator = integ;
+        o.sampler = smp;
+        o.threads = so.threads;
+        o.effects = desc.effects;
+        return o;
+    };
+    auto say = [&](const std::string& s) {
+        if (!so.quiet) std::fprintf(stderr, "study: %s\n", s.c_str());
+    };
+
+    // Reference: the user's image, or a high-spp render cached by scene hash and settings.
+    std::vector<float> ref;
+    std::string ref_note;
+    if (!so.reference.empty()) {
+        int w, h;
+        ref = read_image(so.reference, w, h);
+        if (w != so.width || h != so.height)
+            throw IoError(so.reference + ": the reference is " + std::to_string(w) + "x" + std::to_string(h) +
+                          ", the study renders " + std::to_string(so.width) + "x" + std::to_string(so.height));
+        ref_note = "user reference " + so.reference;
+    } else {
+        char key[128];
+        std::snprintf(key, sizeof key, "reference-%016llx-%dx%d-%dspp-d%d-s%llu.exr", (unsigned long long)desc.content_hash,
+                      so.width, so.height, so.reference_spp, desc.render.max_depth,
+                      (unsigned long long)(desc.render.seed + 1000003));
+        fs::path cached = fs::path(so.out_dir) / key;
+        if (fs::exists(cached)) {
+            int w, h;
+            ref = read_image(cached.string(), w, h);
+            ref_note = "cached reference " + cached.filename().string();
+        } else {
+            say("rendering the reference (" + std::to_string(so.reference_spp) + " spp, mis, sobol)");
+            RenderOptions o = base(so.reference_spp, Integrator::Mis, SamplerKind::Sobol, desc.render.max_depth);
+            o.seed = desc.render.seed + 1000003;  // independent of the study's samples
+            RenderStats st;
+            ref = render(scene, cam, o, st).pixels();
+            write_image(cached.string(), ref, so.width, so.height, ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file});
+            ref_note = "rendered reference " + cached.filename().string();
+        }
+    }
+
+    std::vector<StudyRow> rows;
+    std::map<std::string, std::vector<StudyRow>> by_config;
+    std::map<std::string, std::vector<std::pair<double, std::vector<float>>>> images;  // per rung, for equal time
+    for (Integrator integ : so.integrators)
+        for (SamplerKind smp : so.samplers) {
+            std::string name = config_name(integ, smp);
+            say("ladder 1.." + std::to_string(so.spp_max) + " spp for " + name);
+            RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
+            Film film(so.width, so.height);
+            RenderStats st;
+            for (int done = 0, next = 1; done < so.spp_max; done = next, next = std::min(so.spp_max, 2 * next)) {
+                render_pass(scene, cam, o, film, done, next, st);
+                std::vector<float> img = film.pixels();
+                StudyRow r{"spp", name, next, o.max_depth, st.seconds, rmse(img, ref), rel_mse(img, ref), mae(img, ref),
+                           mean_bias(img, ref), next >= 2 ? half_buffer_rel_mse(film) : -1};
+                rows.push_back(r);
+                by_config[name].push_back(r);
+                images[name].push_back({st.seconds, std::move(img)});
+            }
+        }
+    // Depth axis: truncation bias against time.
+    int depth_spp = std::max(1, so.spp_max / 4);
+    for (int depth : so.depths) {
+        RenderOptions o = base(depth_spp, Integrator::Mis, SamplerKind::Independent, depth);
+        RenderStats st;
+        std::vector<float> img = render(scene, cam, o, st).pixels();
+        rows.push_back({"depth", "mis/independent/depth=" + std::to_string(depth), depth_spp, depth, st.seconds,
+                        rmse(img, ref), rel_mse(img, ref), mae(img, ref), mean_bias(img, ref), -1});
+    }
+
+    // study.csv
+    {
+        std::ofstream csv(fs::path(so.out_dir) / "study.csv");
+        csv << "axis,config,spp,max_depth,seconds,rmse,rel_mse,mae,bias,est_rel_mse\n";
+        for (const auto& r : rows)
+            csv << r.axis << "," << r.config << "," << r.spp << "," << r.max_depth << "," << r.seconds << "," << r.rmse << ","
+                << r.rel_mse << "," << r.mae << "," << r.bias << "," << r.est_rel_mse << "\n";
+        if (!csv) throw IoError(so.out_dir + "/study.csv: cannot write");
+    }
+    // Equal time: the budget every configuration reached; each one's last rung within it.
+    double t_equal = 1e300;
+    for (auto& [name, v] : by_config) t_equal = std::min(t_equal, v.back().seconds);
+    std::ostringstream md, js;
+    int threads = so.threads > 0 ? so.threads : tbb::info::default_concurrency();
+    md << "# Convergence study of " << desc.file << "\n\n"
+       << so.width << "x" << so.height << " pixels, spp ladder 1.." << so.spp_max << ", max depth " << desc.render.max_depth
+       << ", " << threads << " threads; error against the " << ref_note << ". Relative error = sqrt(relMSE), relMSE "
+       << "with epsilon " << kRelMseEpsilon << ". Time is render time only.\n\n"
+       << "| config | spp | time s | relMSE | half-buffer est. | efficiency 1/(relMSE t) | slope d log relMSE / d log t | "
+          "time to 10 % | to 1 % | to 0.1 % | relMSE at equal time " << t_equal << " s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+    js << "{\n  \"scene\": \"" << desc.file << "\",\n  \"scene_hash\": \"" << std::hex << desc.content_hash << std::dec
+       << "\",\n  \"version\": \"" << NTRAYCER_VERSION << "\",\n  \"threads\": " << threads << ",\n  \"width\": " << so.width
+       << ",\n  \"height\": " << so.height << ",\n  \"spp_max\": " << so.spp_max << ",\n  \"reference\": \"" << ref_note
+       << "\",\n  \"equal_time_seconds\": " << t_equal << ",\n  \"configs\": [";
+    bool first = true;
+    for (auto& [name, v] : by_config) {
+        Fit fit = fit_loglog(v);
+        const StudyRow& last = v.back();
+        // relMSE at the equal-time budget: the last rung within it.
+        const StudyRow* eq = &v.front();
+        size_t eq_i = 0;
+        for (size_t i = 0; i < v.size(); ++i)
+            if (v[i].seconds <= t_equal * 1.0001) {
+                eq = &v[i];
+                eq_i = i;
+            }
+        double eff = 1.0 / (last.rel_mse * last.seconds);
+        char line[512];
+        std::snprintf(line, sizeof line, "| %s | %d | %.3g | %.3g | %.3g | %.3g | %.3f | %s | %s | %s | %.3g (%d spp) |\n",
+                      name.c_str(), last.spp, last.seconds, last.rel_mse, last.est_rel_mse, eff, fit.slope,
+                      time_to(v, fit, 0.1).c_str(), time_to(v, fit, 0.01).c_str(), time_to(v, fit, 0.001).c_str(),
+                      eq->rel_mse, eq->spp);
+        md << line;
+        js << (first ? "" : ",") << "\n    {\"config\": \"" << name << "\", \"slope\": " << fit.slope << ", \"efficiency\": " << eff
+           << ", \"equal_time_rel_mse\": " << eq->rel_mse << ", \"equal_time_spp\": " << eq->spp << "}";
+        first = false;
+        std::string file = "equal_time_" + name.substr(0, name.find('/')) + "_" + name.substr(name.find('/') + 1) + ".png";
+        write_image((fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width, so.height,
+                    ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file});
+    }
+    write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width, so.height, ImageMetadata{});
+    md << "\n| max_depth | spp | time s | relMSE | bias of the mean |\n|---|---|---|---|---|\n";
+    for (const auto& r : rows)
+        if (r.axis == "depth") {
+            char line[256];
+            std::snprintf(line, sizeof line, "| %d | %d | %.3g | %.3g | %.3g |\n", r.max_depth, r.spp, r.seconds, r.rel_mse, r.bias);
+            md << line;
+        }
+    md << "\nThe half-buffer estimate needs no reference: it is E[(A-B)^2]/4 over the even and odd samples. With the "
+          "sobol sampler the halves are not independent, so there it is only indicative.\n\n"
+          "![error vs time](error_vs_time.png)\n\n![equal time](equal_time.png)\n\n"
+          "Plots: `python3 tools/plot_study.py " << so.out_dir << "` (matplotlib).\n";
+    js << "\n  ]\n}\n";
+    std::ofstream(fs::path(so.out_dir) / "README.md") << md.str();
+    std::ofstream(fs::path(so.out_dir) / "study.json") << js.str();
+    return rows;
+}
+
+}  // namespace ntraycer
