@@ -42,5 +42,5 @@ for a, n in zip(axes, names):
     a.axis("off")
 fig.suptitle(f"equal time: {meta['equal_time_seconds']:.3g} s of render time each", fontsize=9)
 fig.tight_layout()
-fig.savefig(d / "equal_time.png", dpi=110)
+fig.savefig(d / "equal_time.png", dpi=70)
 print("wrote", d / "error_vs_time.png", "and", d / "equal_time.png")
