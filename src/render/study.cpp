@@ -2,6 +2,8 @@
 
 #include <tbb/info.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -171,10 +173,22 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
        << "with epsilon " << kRelMseEpsilon << ". Time is render time only.\n\n"
        << "| config | spp | time s | relMSE | half-buffer est. | efficiency 1/(relMSE t) | slope d log relMSE / d log t | "
           "time to 10 % | to 1 % | to 0.1 % | relMSE at equal time " << t_equal << " s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
-    js << "{\n  \"scene\": \"" << desc.file << "\",\n  \"scene_hash\": \"" << std::hex << desc.content_hash << std::dec
+    std::string cpu = "unknown";
+    {
+        std::ifstream info("/proc/cpuinfo");
+        for (std::string line; std::getline(info, line);)
+            if (line.rfind("model name", 0) == 0) {
+                cpu = line.substr(line.find(':') + 2);
+                break;
+            }
+        for (auto& c : cpu)
+            if (c == '"' || c == '\\') c = ' ';
+    }
+    js << "{\n  \"machine\": {\"cpu\": \"" << cpu << "\", \"hardware_threads\": " << tbb::info::default_concurrency()
+       << "},\n  \"scene\": " << nlohmann::json(desc.file).dump() << ",\n  \"scene_hash\": \"" << std::hex << desc.content_hash << std::dec
        << "\",\n  \"version\": \"" << NTRAYCER_VERSION << "\",\n  \"threads\": " << threads << ",\n  \"width\": " << so.width
-       << ",\n  \"height\": " << so.height << ",\n  \"spp_max\": " << so.spp_max << ",\n  \"reference\": \"" << ref_note
-       << "\",\n  \"equal_time_seconds\": " << t_equal << ",\n  \"configs\": [";
+       << ",\n  \"height\": " << so.height << ",\n  \"spp_max\": " << so.spp_max << ",\n  \"reference\": " << nlohmann::json(ref_note).dump()
+       << ",\n  \"equal_time_seconds\": " << t_equal << ",\n  \"configs\": [";
     bool first = true;
     for (auto& [name, v] : by_config) {
         Fit fit = fit_loglog(v);
