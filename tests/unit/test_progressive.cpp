@@ -40,20 +40,10 @@ TEST_CASE("progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sa
 }
 
 TEST_CASE("progressive: the half-buffer estimate tracks the true error, and relMSE falls as 1/spp") {
-    // The Cornell box with its glass and steel made diffuse (caustic fireflies are heavy-tailed,
-    // which no variance estimate tracks at low spp). Reference: the same small view at 4096 spp.
+    // The diffuse Cornell box (caustic fireflies are heavy-tailed, which no variance estimate
+    // tracks at low spp). Reference: the same small view at 4096 spp.
     // True relMSE of N-spp images against it, and the half-buffer estimate, at N = 64 and 256.
-    std::ifstream in(nt_test::src_path("scenes/cornell.json"));
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    auto replace = [&](const std::string& a, const std::string& b) {
-        size_t at = text.find(a);
-        REQUIRE(at != std::string::npos);
-        text.replace(at, a.size(), b);
-    };
-    replace(R"("glass": { "type": "dielectric", "ior": 1.5 })", R"("glass": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] })");
-    replace(R"("steel": { "type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05 })",
-            R"("steel": { "type": "lambertian", "albedo": [0.3, 0.3, 0.6] })");
-    SceneDesc d = parse_scene(text, "diffuse cornell");
+    SceneDesc d = nt_test::diffuse_cornell();
     RenderScene s = RenderScene::build(d);
     RenderOptions opt = nt_test::options(16, 16, 4096, 8, 99, Integrator::Mis, 0);
     Camera cam(d.camera, opt.width, opt.height);

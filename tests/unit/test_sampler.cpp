@@ -47,12 +47,7 @@ TEST_CASE("sampler: the first two dimensions of every padded group form a (0,8,2
 }
 
 TEST_CASE("sampler: Sobol gives a lower relMSE than independent samples on a diffuse scene") {
-    std::ifstream in(nt_test::src_path("scenes/cornell.json"));
-    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    for (auto [a, b] : {std::pair<std::string, std::string>{R"("type": "dielectric", "ior": 1.5)", R"("type": "lambertian", "albedo": [0.5, 0.5, 0.5])"},
-                        {R"("type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05)", R"("type": "lambertian", "albedo": [0.3, 0.3, 0.6])"}})
-        text.replace(text.find(a), a.size(), b);
-    SceneDesc d = parse_scene(text, "diffuse cornell");
+    SceneDesc d = nt_test::diffuse_cornell();
     RenderScene s = RenderScene::build(d);
     RenderOptions opt = nt_test::options(16, 16, 4096, 4, 99, Integrator::Mis, 0);
     Camera cam(d.camera, opt.width, opt.height);

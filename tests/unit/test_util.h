@@ -4,6 +4,8 @@
 // Shared helpers for the unit tests: statistics and small scene builders.
 #include <cmath>
 #include <filesystem>
+#include <iterator>
+#include <utility>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -93,6 +95,22 @@ int check_expected_failures(const std::string& dir, Load&& load) {
             if (!line.empty()) CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
     }
     return files;
+}
+
+/// The contract Cornell box with its glass and steel made Lambertian: no caustic fireflies, so
+/// error estimates and convergence rates behave as the textbooks say.
+inline ntraycer::SceneDesc diffuse_cornell() {
+    std::ifstream in(src_path("scenes/cornell.json"));
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::pair<std::string, std::string> swaps[] = {
+        {R"("type": "dielectric", "ior": 1.5)", R"("type": "lambertian", "albedo": [0.5, 0.5, 0.5])"},
+        {R"("type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05)", R"("type": "lambertian", "albedo": [0.3, 0.3, 0.6])"}};
+    for (const auto& [a, b] : swaps) {
+        size_t at = text.find(a);
+        REQUIRE(at != std::string::npos);
+        text.replace(at, a.size(), b);
+    }
+    return ntraycer::parse_scene(text, "diffuse cornell");
 }
 
 /// Scene description from JSON text.
