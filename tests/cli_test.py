@@ -92,6 +92,12 @@ with tempfile.TemporaryDirectory() as tmp:
     csv_rows = (tmp / "study" / "study.csv").read_text().splitlines() if (tmp / "study" / "study.csv").exists() else []
     check("study writes its table", rc == 0 and len(csv_rows) == 1 + 6 * 4 + 2 and (tmp / "study" / "README.md").exists()
           and (tmp / "study" / "equal_time_reference.png").exists(), err)
+    rc, out, err = run("study", cornell, "--out", tmp / "study3", "--width", 8, "--height", 8, "--spp-max", 4,
+                       "--reference-spp", 16, "--integrators", "mis", "--samplers", "independent",
+                       "--effects", "default,no-caustics", "--depths", "", "-q")
+    text = (tmp / "study3" / "study.csv").read_text() if (tmp / "study3" / "study.csv").exists() else ""
+    check("study effects axis", rc == 0 and "mis/independent/no-caustics" in text
+          and (tmp / "study3" / "equal_time_mis_independent_no-caustics.png").exists(), err + text)
     rc, out, err = run("study", cornell, "--out", tmp / "study2", "--integrators", "path")
     check("study with a bad axis value is a usage error", rc == 2 and "unknown" in err, err)
     rc, out, err = run("render", tmp / "missing.json", "-o", tmp / "m.png")

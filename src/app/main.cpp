@@ -53,7 +53,11 @@ double parse_duration(const std::string& t) {
         return -1;
     }
     std::string unit = t.substr(pos);
-    double scale = unit.empty() || unit == "s" ? 1 : unit == "ms" ? 1e-3 : unit == "m" || unit == "min" ? 60 : unit == "h" ? 3600 : -1;
+    double scale = unit.empty() || unit == "s"    ? 1
+                   : unit == "ms"                 ? 1e-3
+                   : unit == "m" || unit == "min" ? 60
+                   : unit == "h"                  ? 3600
+                                                  : -1;
     if (scale < 0 || !(v > 0) || !std::isfinite(v)) return -1;
     return v * scale;
 }
@@ -76,7 +80,8 @@ int run_render(const RenderArgs& a) {
         return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
     }
     auto t_parse = clock::now();
-    SceneDesc desc = is_model_file(a.scene) ? scene_for_model_file(a.scene) : parse_scene_file(a.scene);
+    SceneDesc desc =
+        is_model_file(a.scene) ? scene_for_model_file(a.scene) : parse_scene_file(a.scene);
     double parse_s = seconds_since(t_parse);
     auto t_load = clock::now();
     load_external_files(desc);
@@ -104,14 +109,19 @@ int run_render(const RenderArgs& a) {
     if (a.max_specular_depth) opt.effects.max_specular_depth = *a.max_specular_depth;
     opt.generic = a.generic;
     opt.sampler = rs.sobol ? SamplerKind::Sobol : SamplerKind::Independent;
-    if (a.sampler) opt.sampler = *a.sampler == "sobol" ? SamplerKind::Sobol : SamplerKind::Independent;
+    if (a.sampler)
+        opt.sampler = *a.sampler == "sobol" ? SamplerKind::Sobol : SamplerKind::Independent;
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-    if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
-        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
-                  << float(opt.width) / float(opt.height) << "; keeping its vertical field of view\n";
-    if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
-        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
-                  << float(opt.width) / float(opt.height) << "; keeping its vertical field of view\n";
+    if (desc.camera_aspect > 0.f &&
+        std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
+        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect
+                  << " differs from the image's " << float(opt.width) / float(opt.height)
+                  << "; keeping its vertical field of view\n";
+    if (desc.camera_aspect > 0.f &&
+        std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
+        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect
+                  << " differs from the image's " << float(opt.width) / float(opt.height)
+                  << "; keeping its vertical field of view\n";
 
     auto t_build = clock::now();
     RenderScene scene;
@@ -120,7 +130,8 @@ int run_render(const RenderArgs& a) {
     Camera camera(desc.camera, opt.width, opt.height);
 
     if (a.explain) {
-        SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+        SceneFeatures f = analyse_scene(scene, desc.camera.position,
+                                        desc.camera.thin_lens ? desc.camera.aperture : 0.f);
         std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.generic);
     }
     for (const auto& w : scene.warnings) std::cerr << "warning: " << w << "\n";
@@ -128,9 +139,10 @@ int run_render(const RenderArgs& a) {
         int x = -1, y = -1;
         char comma = 0;
         std::istringstream ps(*a.debug_pixel);
-        if (!(ps >> x >> comma >> y) || comma != ',' || x < 0 || y < 0 || x >= opt.width || y >= opt.height) {
-            std::cerr << "ntraycer: error: --debug-pixel expects x,y inside the " << opt.width << "x" << opt.height
-                      << " image\n";
+        if (!(ps >> x >> comma >> y) || comma != ',' || x < 0 || y < 0 || x >= opt.width ||
+            y >= opt.height) {
+            std::cerr << "ntraycer: error: --debug-pixel expects x,y inside the " << opt.width
+                      << "x" << opt.height << " image\n";
             return 2;
         }
         debug_pixel(scene, camera, opt, x, y, stdout);
@@ -143,8 +155,9 @@ int run_render(const RenderArgs& a) {
     if (a.time_budget) {
         budget = parse_duration(*a.time_budget);
         if (budget <= 0) {
-            std::cerr << "ntraycer: error: --time expects a duration such as 30s, 2m or 0.5h, found \"" << *a.time_budget
-                      << "\"\n";
+            std::cerr
+                << "ntraycer: error: --time expects a duration such as 30s, 2m or 0.5h, found \""
+                << *a.time_budget << "\"\n";
             return 2;
         }
     }
@@ -191,28 +204,33 @@ int run_render(const RenderArgs& a) {
             "wrote %s (%dx%d, %d spp, %s, %s sampler, max depth %d, seed %llu)\n"
             "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
             "materials\n"
-            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), render "
+            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), "
+            "render "
             "%.3fs, write %.3fs\n"
             "kernel: %s\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
-            a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator), sampler_name(opt.sampler),
-            opt.max_depth, (unsigned long long)opt.seed, scene.primitive_count(),
-            scene.triangles.size(), scene.quads.size(), scene.spheres.size(), scene.lights.size(),
-            scene.materials.size(), parse_s, load_s, build_s - scene.bvh_build_seconds,
-            scene.bvh_build_seconds, scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds,
-            write_s, kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
+            a.output.c_str(), opt.width, opt.height, opt.spp, integrator_name(opt.integrator),
+            sampler_name(opt.sampler), opt.max_depth, (unsigned long long)opt.seed,
+            scene.primitive_count(), scene.triangles.size(), scene.quads.size(),
+            scene.spheres.size(), scene.lights.size(), scene.materials.size(), parse_s, load_s,
+            build_s - scene.bvh_build_seconds, scene.bvh_build_seconds, scene.bvh.nodes.size(),
+            scene.bvh.depth(), stats.seconds, write_s,
+            kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
             double(stats.samples) / stats.seconds, double(stats.rays) / stats.seconds,
             stats.threads, double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);
         if (estimate >= 0)
-            std::fprintf(stderr, "progressive: %d spp reached; estimated relative error %.4g (half-buffer)\n",
-                         opt.spp, estimate);
+            std::fprintf(
+                stderr,
+                "progressive: %d spp reached; estimated relative error %.4g (half-buffer)\n",
+                opt.spp, estimate);
         if (stats.bad_samples)
             std::fprintf(stderr,
-                         "warning: %llu non-finite or negative samples were dropped; the first at pixel (%d, %d), "
+                         "warning: %llu non-finite or negative samples were dropped; the first at "
+                         "pixel (%d, %d), "
                          "sample %d: replay with --debug-pixel %d,%d\n",
-                         (unsigned long long)stats.bad_samples, stats.bad_x, stats.bad_y, stats.bad_sample,
-                         stats.bad_x, stats.bad_y);
+                         (unsigned long long)stats.bad_samples, stats.bad_x, stats.bad_y,
+                         stats.bad_sample, stats.bad_x, stats.bad_y);
     }
     return 0;
 }
@@ -222,7 +240,8 @@ int run_render(const RenderArgs& a) {
 int run_plan(const std::string& path) {
     SceneDesc desc = load_scene_file(path);
     RenderScene scene = RenderScene::build(desc);
-    SceneFeatures f = analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+    SceneFeatures f = analyse_scene(scene, desc.camera.position,
+                                    desc.camera.thin_lens ? desc.camera.aperture : 0.f);
     std::cout << explain_plan(f, desc.effects, desc.render.integrator, false);
     return 0;
 }
@@ -235,10 +254,11 @@ int run_inspect(const std::string& path) {
     size_t tris = 0;
     for (const auto& o : desc.objects)
         if (auto* m = std::get_if<MeshShape>(&o.shape)) tris += m->data->indices.size() / 3;
-    std::cout << "scene " << path << ": " << desc.objects.size() << " objects (" << tris << " mesh triangles), "
-              << desc.materials.size() << " materials, " << desc.textures.size() << " textures; camera at ("
-              << desc.camera.position.x << ", " << desc.camera.position.y << ", " << desc.camera.position.z
-              << ") looking at (" << desc.camera.look_at.x << ", " << desc.camera.look_at.y << ", "
+    std::cout << "scene " << path << ": " << desc.objects.size() << " objects (" << tris
+              << " mesh triangles), " << desc.materials.size() << " materials, "
+              << desc.textures.size() << " textures; camera at (" << desc.camera.position.x << ", "
+              << desc.camera.position.y << ", " << desc.camera.position.z << ") looking at ("
+              << desc.camera.look_at.x << ", " << desc.camera.look_at.y << ", "
               << desc.camera.look_at.z << "), fov " << desc.camera.fov << "\n";
     return 0;
 }
@@ -249,7 +269,8 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     RenderArgs ra;
     CLI::App* render_cmd = app.add_subcommand("render", "Render a scene file to an image");
-    render_cmd->add_option("scene", ra.scene, "Scene (.json) or model file (.gltf, .glb, .obj)")->required();
+    render_cmd->add_option("scene", ra.scene, "Scene (.json) or model file (.gltf, .glb, .obj)")
+        ->required();
     render_cmd
         ->add_option("-o,--output", ra.output,
                      "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
@@ -270,45 +291,69 @@ int main(int argc, char** argv) {
     render_cmd->add_option("--exposure", ra.exposure, "Exposure in stops for 8-bit outputs")
         ->check(CLI::Range(-64.0, 64.0));
     render_cmd->add_flag("-q,--quiet", ra.quiet, "No progress or summary on stderr");
-    render_cmd->add_flag("--explain", ra.explain, "Print the render plan (effects on/off and kernel) before rendering");
-    render_cmd->add_flag("--generic", ra.generic, "Run the generic kernel instead of the scene-specialised one");
-    render_cmd->add_option("--caustics", ra.caustics, "Caustic paths (overrides effects.caustics; off is biased)")
+    render_cmd->add_flag("--explain", ra.explain,
+                         "Print the render plan (effects on/off and kernel) before rendering");
+    render_cmd->add_flag("--generic", ra.generic,
+                         "Run the generic kernel instead of the scene-specialised one");
+    render_cmd
+        ->add_option("--caustics", ra.caustics,
+                     "Caustic paths (overrides effects.caustics; off is biased)")
         ->check(CLI::IsMember({"on", "off"}));
-    render_cmd->add_option("--indirect", ra.indirect, "Indirect light (overrides effects.indirect; off is biased)")
+    render_cmd
+        ->add_option("--indirect", ra.indirect,
+                     "Indirect light (overrides effects.indirect; off is biased)")
         ->check(CLI::IsMember({"on", "off"}));
-    render_cmd->add_option("--max-specular-depth", ra.max_specular_depth, "Maximum specular bounces per path")
+    render_cmd
+        ->add_option("--max-specular-depth", ra.max_specular_depth,
+                     "Maximum specular bounces per path")
         ->check(CLI::Range(0, 100000));
     render_cmd->add_option("--sampler", ra.sampler, "Sample generator (overrides the scene)")
         ->check(CLI::IsMember({"independent", "sobol"}));
-    render_cmd->add_option("--time", ra.time_budget,
-                           "Render whole sample passes until this much render time is spent (e.g. 30s, 2m)");
-    render_cmd->add_option("--target-error", ra.target_error,
-                           "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
+    render_cmd->add_option(
+        "--time", ra.time_budget,
+        "Render whole sample passes until this much render time is spent (e.g. 30s, 2m)");
+    render_cmd
+        ->add_option(
+            "--target-error", ra.target_error,
+            "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
         ->check(CLI::Range(1e-6, 10.0));
     render_cmd->add_option("--debug-pixel", ra.debug_pixel,
                            "Replay one pixel: print each of its samples (x,y), write no image");
     std::string study_scene;
     StudyOptions study;
-    std::string study_integrators = "bsdf,nee,mis", study_samplers = "independent,sobol", study_depths = "1,2,3,4,6,8,16";
-    CLI::App* study_cmd = app.add_subcommand("study", "Measure error against render time per configuration");
+    std::string study_integrators = "bsdf,nee,mis", study_samplers = "independent,sobol",
+                study_depths = "1,2,3,4,6,8,16";
+    CLI::App* study_cmd =
+        app.add_subcommand("study", "Measure error against render time per configuration");
     study_cmd->add_option("scene", study_scene, "Scene (.json) or model file")->required();
     study_cmd->add_option("--out", study.out_dir, "Output folder")->required();
     study_cmd->add_option("--width", study.width, "Image width")->check(CLI::Range(1, 4096));
     study_cmd->add_option("--height", study.height, "Image height")->check(CLI::Range(1, 4096));
-    study_cmd->add_option("--spp-max", study.spp_max, "Last rung of the 1, 2, 4, ... spp ladder")->check(CLI::Range(1, 1 << 20));
+    study_cmd->add_option("--spp-max", study.spp_max, "Last rung of the 1, 2, 4, ... spp ladder")
+        ->check(CLI::Range(1, 1 << 20));
     study_cmd->add_option("--integrators", study_integrators, "Comma-separated: bsdf,nee,mis");
     study_cmd->add_option("--samplers", study_samplers, "Comma-separated: independent,sobol");
-    study_cmd->add_option("--depths", study_depths, "Comma-separated max_depth values for the depth axis (empty: none)");
-    study_cmd->add_option("--reference", study.reference, "Reference EXR of the same size (default: render one and cache it)");
-    study_cmd->add_option("--reference-spp", study.reference_spp, "Samples of a rendered reference")->check(CLI::Range(1, 1 << 24));
+    std::string study_effects = "default";
+    study_cmd->add_option("--effects", study_effects,
+                          "Comma-separated effect-switch axis: default, no-caustics, direct-only");
+    study_cmd->add_option("--depths", study_depths,
+                          "Comma-separated max_depth values for the depth axis (empty: none)");
+    study_cmd->add_option("--reference", study.reference,
+                          "Reference EXR of the same size (default: render one and cache it)");
+    study_cmd->add_option("--reference-spp", study.reference_spp, "Samples of a rendered reference")
+        ->check(CLI::Range(1, 1 << 24));
     study_cmd->add_option("--threads", study.threads, "Worker threads")->check(CLI::Range(1, 4096));
     study_cmd->add_flag("-q,--quiet", study.quiet, "No progress");
     std::string plan_path;
-    CLI::App* plan_cmd = app.add_subcommand("plan", "Print the render plan of a scene without rendering");
-    plan_cmd->add_option("file", plan_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
+    CLI::App* plan_cmd =
+        app.add_subcommand("plan", "Print the render plan of a scene without rendering");
+    plan_cmd->add_option("file", plan_path, "Scene (.json) or model (.gltf, .glb, .obj)")
+        ->required();
     std::string inspect_path;
-    CLI::App* inspect_cmd = app.add_subcommand("inspect", "Print the import report of a scene or model file");
-    inspect_cmd->add_option("file", inspect_path, "Scene (.json) or model (.gltf, .glb, .obj)")->required();
+    CLI::App* inspect_cmd =
+        app.add_subcommand("inspect", "Print the import report of a scene or model file");
+    inspect_cmd->add_option("file", inspect_path, "Scene (.json) or model (.gltf, .glb, .obj)")
+        ->required();
 
     try {
         app.parse(argc, argv);
@@ -331,19 +376,32 @@ int main(int argc, char** argv) {
             study.integrators.clear();
             for (const auto& i : split(study_integrators)) {
                 if (i != "bsdf" && i != "nee" && i != "mis") {
-                    std::cerr << "ntraycer: error: --integrators: unknown \"" << i << "\" (bsdf, nee, mis)\n";
+                    std::cerr << "ntraycer: error: --integrators: unknown \"" << i
+                              << "\" (bsdf, nee, mis)\n";
                     return 2;
                 }
-                study.integrators.push_back(i == "bsdf" ? Integrator::Bsdf : i == "nee" ? Integrator::Nee : Integrator::Mis);
+                study.integrators.push_back(i == "bsdf"  ? Integrator::Bsdf
+                                            : i == "nee" ? Integrator::Nee
+                                                         : Integrator::Mis);
             }
             study.samplers.clear();
             for (const auto& smp : split(study_samplers)) {
                 if (smp != "independent" && smp != "sobol") {
-                    std::cerr << "ntraycer: error: --samplers: unknown \"" << smp << "\" (independent, sobol)\n";
+                    std::cerr << "ntraycer: error: --samplers: unknown \"" << smp
+                              << "\" (independent, sobol)\n";
                     return 2;
                 }
-                study.samplers.push_back(smp == "sobol" ? SamplerKind::Sobol : SamplerKind::Independent);
+                study.samplers.push_back(smp == "sobol" ? SamplerKind::Sobol
+                                                        : SamplerKind::Independent);
             }
+            study.effects = split(study_effects);
+            for (const auto& fx : study.effects)
+                if (fx != "default" && fx != "no-caustics" && fx != "direct-only") {
+                    std::cerr << "ntraycer: error: --effects: unknown \"" << fx
+                              << "\" (default, no-caustics, direct-only)\n";
+                    return 2;
+                }
+            if (study.effects.empty()) study.effects = {"default"};
             study.depths.clear();
             for (const auto& d : split(study_depths)) {
                 int v = std::atoi(d.c_str());
@@ -354,12 +412,15 @@ int main(int argc, char** argv) {
                 study.depths.push_back(v);
             }
             if (study.integrators.empty() || study.samplers.empty()) {
-                std::cerr << "ntraycer: error: the study needs at least one integrator and one sampler\n";
+                std::cerr
+                    << "ntraycer: error: the study needs at least one integrator and one sampler\n";
                 return 2;
             }
             SceneDesc desc = load_scene_file(study_scene);
             run_study(desc, study);
-            if (!study.quiet) std::cerr << "study: wrote " << study.out_dir << "/README.md, study.csv, study.json\n";
+            if (!study.quiet)
+                std::cerr << "study: wrote " << study.out_dir
+                          << "/README.md, study.csv, study.json\n";
             return 0;
         }
     } catch (const SceneError& e) {

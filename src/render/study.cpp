@@ -2,13 +2,13 @@
 
 #include <tbb/info.h>
 
-#include <nlohmann/json.hpp>
-
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "ntraycer/core/error.h"
@@ -56,7 +56,8 @@ std::string time_to(const std::vector<StudyRow>& rows, const Fit& fit, double re
             std::snprintf(b, sizeof b, "%.3g s (measured)", r.seconds);
             return b;
         }
-    if (!fit.ok || fit.slope >= 0) return "n/a";
+    // A slope this flat means the error is not falling (bias or the reference's noise dominates).
+    if (!fit.ok || fit.slope > -0.2) return "n/a (error not falling)";
     double t = std::pow(10.0, (std::log10(rel_err * rel_err) - fit.intercept) / fit.slope);
     char b[64];
     std::snprintf(b, sizeof b, "%.3g s (extrapolated)", t);
@@ -99,58 +100,97 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         int w, h;
         ref = read_image(so.reference, w, h);
         if (w != so.width || h != so.height)
-            throw IoError(so.reference + ": the reference is " + std::to_string(w) + "x" + std::to_string(h) +
-                          ", the study renders " + std::to_string(so.width) + "x" + std::to_string(so.height));
+            throw IoError(so.reference + ": the reference is " + std::to_string(w) + "x" +
+                          std::to_string(h) + ", the study renders " + std::to_string(so.width) +
+                          "x" + std::to_string(so.height));
         ref_note = "user reference " + so.reference;
     } else {
         char key[128];
-        std::snprintf(key, sizeof key, "reference-%016llx-%dx%d-%dspp-d%d-s%llu.exr", (unsigned long long)desc.content_hash,
-                      so.width, so.height, so.reference_spp, desc.render.max_depth,
-                      (unsigned long long)(desc.render.seed + 1000003));
+        std::snprintf(key, sizeof key, "reference-%016llx-%dx%d-%dspp-d%d-s%llu.exr",
+                      (unsigned long long)desc.content_hash, so.width, so.height, so.reference_spp,
+                      desc.render.max_depth, (unsigned long long)(desc.render.seed + 1000003));
         fs::path cached = fs::path(so.out_dir) / key;
         if (fs::exists(cached)) {
             int w, h;
             ref = read_image(cached.string(), w, h);
             ref_note = "cached reference " + cached.filename().string();
         } else {
-            say("rendering the reference (" + std::to_string(so.reference_spp) + " spp, mis, sobol)");
-            RenderOptions o = base(so.reference_spp, Integrator::Mis, SamplerKind::Sobol, desc.render.max_depth);
+            say("rendering the reference (" + std::to_string(so.reference_spp) +
+                " spp, mis, sobol; not in the bar)");
+            RenderOptions o =
+                base(so.reference_spp, Integrator::Mis, SamplerKind::Sobol, desc.render.max_depth);
             o.seed = desc.render.seed + 1000003;  // independent of the study's samples
             RenderStats st;
             ref = render(scene, cam, o, st).pixels();
-            write_image(cached.string(), ref, so.width, so.height, ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file});
+            write_image(cached.string(), ref, so.width, so.height,
+                        ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file});
             ref_note = "rendered reference " + cached.filename().string();
         }
     }
 
     std::vector<StudyRow> rows;
     std::map<std::string, std::vector<StudyRow>> by_config;
-    std::map<std::string, std::vector<std::pair<double, std::vector<float>>>> images;  // per rung, for equal time
+    std::map<std::string, std::vector<std::pair<double, std::vector<float>>>>
+        images;  // per rung, for equal time
+    // Progress over the whole study, in samples (ladders plus the depth axis).
+    const double pixels = double(so.width) * so.height;
+    const double total = pixels * (double(so.spp_max) * so.integrators.size() * so.samplers.size() *
+                                       so.effects.size() +
+                                   double(std::max(1, so.spp_max / 4)) * so.depths.size());
+    double done_samples = 0;
+    auto progress = [&](double add) {
+        done_samples += add;
+        if (so.quiet) return;
+        int fill = int(40 * done_samples / total);
+        std::fprintf(stderr, "\rstudy: [%s%s] %5.1f%%", std::string(size_t(fill), '#').c_str(),
+                     std::string(size_t(40 - fill), '.').c_str(), 100 * done_samples / total);
+        if (done_samples >= total) std::fputc('\n', stderr);
+        std::fflush(stderr);
+    };
     for (Integrator integ : so.integrators)
-        for (SamplerKind smp : so.samplers) {
-            std::string name = config_name(integ, smp);
-            say("ladder 1.." + std::to_string(so.spp_max) + " spp for " + name);
-            RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
-            Film film(so.width, so.height);
-            RenderStats st;
-            for (int done = 0, next = 1; done < so.spp_max; done = next, next = std::min(so.spp_max, 2 * next)) {
-                render_pass(scene, cam, o, film, done, next, st);
-                std::vector<float> img = film.pixels();
-                StudyRow r{"spp", name, next, o.max_depth, st.seconds, rmse(img, ref), rel_mse(img, ref), mae(img, ref),
-                           mean_bias(img, ref), next >= 2 ? half_buffer_rel_mse(film) : -1};
-                rows.push_back(r);
-                by_config[name].push_back(r);
-                images[name].push_back({st.seconds, std::move(img)});
+        for (SamplerKind smp : so.samplers)
+            for (const std::string& fx : so.effects) {
+                std::string name = config_name(integ, smp) + (fx == "default" ? "" : "/" + fx);
+                RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
+                if (fx == "no-caustics")
+                    o.effects.caustics = false;
+                else if (fx == "direct-only")
+                    o.effects.indirect = false;
+                else if (fx != "default")
+                    throw IoError("unknown effects axis value \"" + fx +
+                                  "\" (default, no-caustics, direct-only)");
+                Film film(so.width, so.height);
+                RenderStats st;
+                for (int done = 0, next = 1; done < so.spp_max;
+                     done = next, next = std::min(so.spp_max, 2 * next)) {
+                    render_pass(scene, cam, o, film, done, next, st);
+                    progress(pixels * (next - done));
+                    std::vector<float> img = film.pixels();
+                    StudyRow r{"spp",
+                               name,
+                               next,
+                               o.max_depth,
+                               st.seconds,
+                               rmse(img, ref),
+                               rel_mse(img, ref),
+                               mae(img, ref),
+                               mean_bias(img, ref),
+                               next >= 2 ? half_buffer_rel_mse(film) : -1};
+                    rows.push_back(r);
+                    by_config[name].push_back(r);
+                    images[name].push_back({st.seconds, std::move(img)});
+                }
             }
-        }
     // Depth axis: truncation bias against time.
     int depth_spp = std::max(1, so.spp_max / 4);
     for (int depth : so.depths) {
         RenderOptions o = base(depth_spp, Integrator::Mis, SamplerKind::Independent, depth);
         RenderStats st;
         std::vector<float> img = render(scene, cam, o, st).pixels();
-        rows.push_back({"depth", "mis/independent/depth=" + std::to_string(depth), depth_spp, depth, st.seconds,
-                        rmse(img, ref), rel_mse(img, ref), mae(img, ref), mean_bias(img, ref), -1});
+        progress(pixels * depth_spp);
+        rows.push_back({"depth", "mis/independent/depth=" + std::to_string(depth), depth_spp, depth,
+                        st.seconds, rmse(img, ref), rel_mse(img, ref), mae(img, ref),
+                        mean_bias(img, ref), -1});
     }
 
     // study.csv
@@ -158,8 +198,9 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         std::ofstream csv(fs::path(so.out_dir) / "study.csv");
         csv << "axis,config,spp,max_depth,seconds,rmse,rel_mse,mae,bias,est_rel_mse\n";
         for (const auto& r : rows)
-            csv << r.axis << "," << r.config << "," << r.spp << "," << r.max_depth << "," << r.seconds << "," << r.rmse << ","
-                << r.rel_mse << "," << r.mae << "," << r.bias << "," << r.est_rel_mse << "\n";
+            csv << r.axis << "," << r.config << "," << r.spp << "," << r.max_depth << ","
+                << r.seconds << "," << r.rmse << "," << r.rel_mse << "," << r.mae << "," << r.bias
+                << "," << r.est_rel_mse << "\n";
         if (!csv) throw IoError(so.out_dir + "/study.csv: cannot write");
     }
     // Equal time: the budget every configuration reached; each one's last rung within it.
@@ -168,11 +209,14 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     std::ostringstream md, js;
     int threads = so.threads > 0 ? so.threads : tbb::info::default_concurrency();
     md << "# Convergence study of " << desc.file << "\n\n"
-       << so.width << "x" << so.height << " pixels, spp ladder 1.." << so.spp_max << ", max depth " << desc.render.max_depth
-       << ", " << threads << " threads; error against the " << ref_note << ". Relative error = sqrt(relMSE), relMSE "
+       << so.width << "x" << so.height << " pixels, spp ladder 1.." << so.spp_max << ", max depth "
+       << desc.render.max_depth << ", " << threads << " threads; error against the " << ref_note
+       << ". Relative error = sqrt(relMSE), relMSE "
        << "with epsilon " << kRelMseEpsilon << ". Time is render time only.\n\n"
-       << "| config | spp | time s | relMSE | half-buffer est. | efficiency 1/(relMSE t) | slope d log relMSE / d log t | "
-          "time to 10 % | to 1 % | to 0.1 % | relMSE at equal time " << t_equal << " s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+       << "| config | spp | time s | relMSE | half-buffer est. | efficiency 1/(relMSE t) | slope d "
+          "log relMSE / d log t | "
+          "time to 10 % | to 1 % | to 0.1 % | relMSE at equal time "
+       << t_equal << " s |\n|---|---|---|---|---|---|---|---|---|---|---|\n";
     std::string cpu = "unknown";
     {
         std::ifstream info("/proc/cpuinfo");
@@ -184,10 +228,13 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         for (auto& c : cpu)
             if (c == '"' || c == '\\') c = ' ';
     }
-    js << "{\n  \"machine\": {\"cpu\": \"" << cpu << "\", \"hardware_threads\": " << tbb::info::default_concurrency()
-       << "},\n  \"scene\": " << nlohmann::json(desc.file).dump() << ",\n  \"scene_hash\": \"" << std::hex << desc.content_hash << std::dec
-       << "\",\n  \"version\": \"" << NTRAYCER_VERSION << "\",\n  \"threads\": " << threads << ",\n  \"width\": " << so.width
-       << ",\n  \"height\": " << so.height << ",\n  \"spp_max\": " << so.spp_max << ",\n  \"reference\": " << nlohmann::json(ref_note).dump()
+    js << "{\n  \"machine\": {\"cpu\": \"" << cpu
+       << "\", \"hardware_threads\": " << tbb::info::default_concurrency()
+       << "},\n  \"scene\": " << nlohmann::json(desc.file).dump() << ",\n  \"scene_hash\": \""
+       << std::hex << desc.content_hash << std::dec << "\",\n  \"version\": \"" << NTRAYCER_VERSION
+       << "\",\n  \"threads\": " << threads << ",\n  \"width\": " << so.width
+       << ",\n  \"height\": " << so.height << ",\n  \"spp_max\": " << so.spp_max
+       << ",\n  \"reference\": " << nlohmann::json(ref_note).dump()
        << ",\n  \"equal_time_seconds\": " << t_equal << ",\n  \"configs\": [";
     bool first = true;
     for (auto& [name, v] : by_config) {
@@ -203,30 +250,40 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
             }
         double eff = 1.0 / (last.rel_mse * last.seconds);
         char line[512];
-        std::snprintf(line, sizeof line, "| %s | %d | %.3g | %.3g | %.3g | %.3g | %.3f | %s | %s | %s | %.3g (%d spp) |\n",
-                      name.c_str(), last.spp, last.seconds, last.rel_mse, last.est_rel_mse, eff, fit.slope,
-                      time_to(v, fit, 0.1).c_str(), time_to(v, fit, 0.01).c_str(), time_to(v, fit, 0.001).c_str(),
-                      eq->rel_mse, eq->spp);
+        std::snprintf(
+            line, sizeof line,
+            "| %s | %d | %.3g | %.3g | %.3g | %.3g | %.3f | %s | %s | %s | %.3g (%d spp) |\n",
+            name.c_str(), last.spp, last.seconds, last.rel_mse, last.est_rel_mse, eff, fit.slope,
+            time_to(v, fit, 0.1).c_str(), time_to(v, fit, 0.01).c_str(),
+            time_to(v, fit, 0.001).c_str(), eq->rel_mse, eq->spp);
         md << line;
-        js << (first ? "" : ",") << "\n    {\"config\": \"" << name << "\", \"slope\": " << fit.slope << ", \"efficiency\": " << eff
-           << ", \"equal_time_rel_mse\": " << eq->rel_mse << ", \"equal_time_spp\": " << eq->spp << "}";
+        js << (first ? "" : ",") << "\n    {\"config\": \"" << name
+           << "\", \"slope\": " << fit.slope << ", \"efficiency\": " << eff
+           << ", \"equal_time_rel_mse\": " << eq->rel_mse << ", \"equal_time_spp\": " << eq->spp
+           << "}";
         first = false;
-        std::string file = "equal_time_" + name.substr(0, name.find('/')) + "_" + name.substr(name.find('/') + 1) + ".png";
-        write_image((fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width, so.height,
+        std::string file = "equal_time_" + name + ".png";
+        std::replace(file.begin(), file.end(), '/', '_');
+        write_image((fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width,
+                    so.height,
                     ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file});
     }
-    write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width, so.height, ImageMetadata{});
+    write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width,
+                so.height, ImageMetadata{});
     md << "\n| max_depth | spp | time s | relMSE | bias of the mean |\n|---|---|---|---|---|\n";
     for (const auto& r : rows)
         if (r.axis == "depth") {
             char line[256];
-            std::snprintf(line, sizeof line, "| %d | %d | %.3g | %.3g | %.3g |\n", r.max_depth, r.spp, r.seconds, r.rel_mse, r.bias);
+            std::snprintf(line, sizeof line, "| %d | %d | %.3g | %.3g | %.3g |\n", r.max_depth,
+                          r.spp, r.seconds, r.rel_mse, r.bias);
             md << line;
         }
-    md << "\nThe half-buffer estimate needs no reference: it is E[(A-B)^2]/4 over the even and odd samples. With the "
+    md << "\nThe half-buffer estimate needs no reference: it is E[(A-B)^2]/4 over the even and odd "
+          "samples. With the "
           "sobol sampler the halves are not independent, so there it is only indicative.\n\n"
           "![error vs time](error_vs_time.png)\n\n![equal time](equal_time.png)\n\n"
-          "Plots: `python3 tools/plot_study.py " << so.out_dir << "` (matplotlib).\n";
+          "Plots: `python3 tools/plot_study.py "
+       << so.out_dir << "` (matplotlib).\n";
     js << "\n  ]\n}\n";
     std::ofstream(fs::path(so.out_dir) / "README.md") << md.str();
     std::ofstream(fs::path(so.out_dir) / "study.json") << js.str();

@@ -16,6 +16,8 @@ struct StudyOptions {
     int spp_max = 256;                          ///< last rung of the doubling ladder
     std::vector<Integrator> integrators = {Integrator::Bsdf, Integrator::Nee, Integrator::Mis};  ///< axis
     std::vector<SamplerKind> samplers = {SamplerKind::Independent, SamplerKind::Sobol};         ///< axis
+    /// Effect-switch axis: "default" (the scene's effects), "no-caustics", "direct-only".
+    std::vector<std::string> effects = {"default"};
     std::vector<int> depths = {1, 2, 3, 4, 6, 8, 16};  ///< max_depth axis (mis, independent, spp_max/4 spp)
     std::string reference;                      ///< user reference EXR ("" = render one)
     int reference_spp = 4096;                   ///< spp of a rendered reference
