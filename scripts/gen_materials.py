@@ -2,8 +2,8 @@
 """Writes scenes/materials.json: one sphere per material and parameter value, a row per
 material type (Lambertian albedo, metal fuzz, dielectric ior, emissive strength), on a grey
 floor under an area light and a sky gradient:  python3 scripts/gen_materials.py"""
-import json
-import pathlib
+
+from scene_writer import write_scene
 
 xs = [-2.0, -1.0, 0.0, 1.0, 2.0]
 rows = {
@@ -31,8 +31,5 @@ scene = {
     },
     "objects": objects,
 }
-out = pathlib.Path(__file__).resolve().parent.parent / "scenes" / "materials.json"
-lines = ",\n    ".join(json.dumps(o) for o in objects)
-head = json.dumps({k: v for k, v in scene.items() if k != "objects"}, indent=2)[:-2]
-out.write_text(head + ',\n  "objects": [\n    ' + lines + "\n  ]\n}\n")
+out = write_scene("materials", scene)
 print(f"wrote {out} with {len(objects)} objects")

@@ -2,10 +2,10 @@
 """Writes scenes/spheres.json: the final scene of "Ray Tracing in One Weekend" (a large ground
 sphere and about 480 small random spheres of the three non-emissive materials under a sky
 gradient), generated with a fixed seed so the file is reproducible:  python3 scripts/gen_spheres.py"""
-import json
 import math
-import pathlib
 import random
+
+from scene_writer import write_scene
 
 rng = random.Random(20240611)
 r = lambda lo=0.0, hi=1.0: lo + (hi - lo) * rng.random()
@@ -45,8 +45,5 @@ scene = {
     },
     "objects": objects,
 }
-out = pathlib.Path(__file__).resolve().parent.parent / "scenes" / "spheres.json"
-lines = ",\n    ".join(json.dumps(o) for o in objects)
-head = json.dumps({k: v for k, v in scene.items() if k != "objects"}, indent=2)[:-2]
-out.write_text(head + ',\n  "objects": [\n    ' + lines + "\n  ]\n}\n")
+out = write_scene("spheres", scene)
 print(f"wrote {out} with {len(objects)} spheres")

@@ -3,25 +3,23 @@
 // Every count, offset and index read from the file is checked before use.
 #include <tiny_gltf.h>
 
-#include <glm/gtc/matrix_transform.hpp>
-#include <glm/gtc/quaternion.hpp>
-#include <glm/gtc/type_ptr.hpp>
-
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include <glm/gtc/type_ptr.hpp>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
 
 namespace ntraycer {
 
 namespace {
-
-std::string fmt(double x) { return format_number(x); }
 
 /// Extensions we read; everything else in extensionsRequired is an error.
 const std::map<std::string, std::string> kHonoured = {
@@ -55,10 +53,9 @@ private:
         check_model_file(path_);
         tinygltf::TinyGLTF loader;
         std::string err, warn_s;
-        std::string ext = fs::path(path_).extension().string();
-        for (auto& c : ext) c = char(std::tolower((unsigned char)c));
-        bool ok = ext == ".glb" ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
-                                : loader.LoadASCIIFromFile(&model_, &err, &warn_s, path_);
+        bool ok = lower_extension(path_) == ".glb"
+                      ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
+                      : loader.LoadASCIIFromFile(&model_, &err, &warn_s, path_);
         if (!warn_s.empty()) {
             std::istringstream ws(warn_s);
             for (std::string line; std::getline(ws, line);)
@@ -66,24 +63,28 @@ private:
         }
         if (!ok) {
             while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
-            throw SceneError(path_ + ": cannot load glTF: " + (err.empty() ? "unknown error" : err));
+            throw SceneError(path_ +
+                             ": cannot load glTF: " + (err.empty() ? "unknown error" : err));
         }
     }
 
     void check_extensions() {
         for (const auto& e : model_.extensionsRequired)
             if (!kHonoured.count(e))
-                fail("extensionsRequired", "the file requires extension \"" + e + "\", which ntraycer cannot honour");
+                fail("extensionsRequired",
+                     "the file requires extension \"" + e + "\", which ntraycer cannot honour");
         for (const auto& e : model_.extensionsUsed) {
             auto it = kHonoured.find(e);
-            out_.report.extensions.push_back(e + ": " + (it != kHonoured.end() ? it->second : "ignored"));
+            out_.report.extensions.push_back(e + ": " +
+                                             (it != kHonoured.end() ? it->second : "ignored"));
         }
     }
 
     // ---- accessors -------------------------------------------------------------------------
 
     /// Bytes and stride of an accessor after checking it lies inside its buffer.
-    const unsigned char* accessor_data(int index, const std::string& where, size_t& stride, size_t& elem_size) {
+    const unsigned char* accessor_data(int index, const std::string& where, size_t& stride,
+                                       size_t& elem_size) {
         if (index < 0 || size_t(index) >= model_.accessors.size())
             fail(where, "accessor " + std::to_string(index) + " does not exist (the file has " +
                             std::to_string(model_.accessors.size()) + ")");
@@ -95,15 +96,17 @@ private:
         if (comps <= 0 || csize <= 0) fail(ap, "invalid type or componentType");
         elem_size = size_t(comps) * size_t(csize);
         if (a.bufferView < 0 || size_t(a.bufferView) >= model_.bufferViews.size())
-            fail(ap + ".bufferView", "buffer view " + std::to_string(a.bufferView) + " does not exist");
+            fail(ap + ".bufferView",
+                 "buffer view " + std::to_string(a.bufferView) + " does not exist");
         const tinygltf::BufferView& bv = model_.bufferViews[size_t(a.bufferView)];
         std::string bp = "bufferViews[" + std::to_string(a.bufferView) + "]";
         if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size())
             fail(bp + ".buffer", "buffer " + std::to_string(bv.buffer) + " does not exist");
         const tinygltf::Buffer& buf = model_.buffers[size_t(bv.buffer)];
         if (bv.byteOffset > buf.data.size() || bv.byteLength > buf.data.size() - bv.byteOffset)
-            fail(bp, "byteOffset " + std::to_string(bv.byteOffset) + " + byteLength " + std::to_string(bv.byteLength) +
-                         " exceeds the buffer's " + std::to_string(buf.data.size()) + " bytes");
+            fail(bp, "byteOffset " + std::to_string(bv.byteOffset) + " + byteLength " +
+                         std::to_string(bv.byteLength) + " exceeds the buffer's " +
+                         std::to_string(buf.data.size()) + " bytes");
         stride = bv.byteStride ? bv.byteStride : elem_size;
         if (stride < elem_size) fail(bp + ".byteStride", "stride is smaller than one element");
         if (a.count == 0) return nullptr;
@@ -112,13 +115,15 @@ private:
         if (a.count - 1 > (bv.byteLength) / stride || need_last > bv.byteLength ||
             (a.count - 1) * stride > bv.byteLength - need_last)
             fail(ap, "count " + std::to_string(a.count) + " with stride " + std::to_string(stride) +
-                         " reads past the end of " + bp + " (" + std::to_string(bv.byteLength) + " bytes)");
+                         " reads past the end of " + bp + " (" + std::to_string(bv.byteLength) +
+                         " bytes)");
         return buf.data.data() + bv.byteOffset + a.byteOffset;
     }
 
     /// Reads a float vector attribute (FLOAT, or normalized UNSIGNED_BYTE/SHORT) of N components.
     template <int N>
-    std::vector<glm::vec<N, float>> read_floats(int index, const std::string& where, bool allow_normalized) {
+    std::vector<glm::vec<N, float>> read_floats(int index, const std::string& where,
+                                                bool allow_normalized) {
         size_t stride, esize;
         const unsigned char* p = accessor_data(index, where, stride, esize);
         const tinygltf::Accessor& a = model_.accessors[size_t(index)];
@@ -130,22 +135,29 @@ private:
             for (int k = 0; k < N; ++k) {
                 float v;
                 switch (a.componentType) {
-                    case TINYGLTF_COMPONENT_TYPE_FLOAT: std::memcpy(&v, e + 4 * k, 4); break;
+                    case TINYGLTF_COMPONENT_TYPE_FLOAT:
+                        std::memcpy(&v, e + 4 * k, 4);
+                        break;
                     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-                        if (!allow_normalized || !a.normalized) fail(where, "unsupported component type for this attribute");
+                        if (!allow_normalized || !a.normalized)
+                            fail(where, "unsupported component type for this attribute");
                         v = float(e[k]) / 255.f;
                         break;
                     case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-                        if (!allow_normalized || !a.normalized) fail(where, "unsupported component type for this attribute");
+                        if (!allow_normalized || !a.normalized)
+                            fail(where, "unsupported component type for this attribute");
                         uint16_t s;
                         std::memcpy(&s, e + 2 * k, 2);
                         v = float(s) / 65535.f;
                         break;
                     }
-                    default: fail(where, "unsupported component type " + std::to_string(a.componentType));
+                    default:
+                        fail(where,
+                             "unsupported component type " + std::to_string(a.componentType));
                 }
                 if (!std::isfinite(v))
-                    fail(where, "element " + std::to_string(i) + " is not a finite number (NaN or Inf)");
+                    fail(where,
+                         "element " + std::to_string(i) + " is not a finite number (NaN or Inf)");
                 out[i][k] = v;
             }
         }
@@ -161,15 +173,22 @@ private:
         for (size_t i = 0; i < a.count; ++i) {
             const unsigned char* e = p + i * stride;
             switch (a.componentType) {
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: out[i] = e[0]; break;
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+                    out[i] = e[0];
+                    break;
                 case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
                     uint16_t s;
                     std::memcpy(&s, e, 2);
                     out[i] = s;
                     break;
                 }
-                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: std::memcpy(&out[i], e, 4); break;
-                default: fail(where, "index componentType must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+                case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+                    std::memcpy(&out[i], e, 4);
+                    break;
+                default:
+                    fail(where,
+                         "index componentType must be UNSIGNED_BYTE, UNSIGNED_SHORT or "
+                         "UNSIGNED_INT");
             }
         }
         return out;
@@ -192,7 +211,8 @@ private:
         out_.report.meshes++;
         for (size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const tinygltf::Primitive& pr = mesh.primitives[pi];
-            std::string where = "meshes[" + std::to_string(mesh_index) + "].primitives[" + std::to_string(pi) + "]";
+            std::string where =
+                "meshes[" + std::to_string(mesh_index) + "].primitives[" + std::to_string(pi) + "]";
             if (pr.mode != TINYGLTF_MODE_TRIANGLES && pr.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
                 pr.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 warn(where + ": mode " + std::to_string(pr.mode) + " (points or lines) skipped");
@@ -205,12 +225,14 @@ private:
             md->positions.assign(pos.begin(), pos.end());
             if (auto n = pr.attributes.find("NORMAL"); n != pr.attributes.end()) {
                 auto nv = read_floats<3>(n->second, where + ".attributes.NORMAL", false);
-                if (nv.size() != pos.size()) fail(where + ".attributes.NORMAL", "count differs from POSITION");
+                if (nv.size() != pos.size())
+                    fail(where + ".attributes.NORMAL", "count differs from POSITION");
                 md->normals.assign(nv.begin(), nv.end());
             }
             if (auto t = pr.attributes.find("TEXCOORD_0"); t != pr.attributes.end()) {
                 auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_0", true);
-                if (tv.size() != pos.size()) fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
+                if (tv.size() != pos.size())
+                    fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
                 md->uvs.assign(tv.begin(), tv.end());
             }
             std::vector<uint32_t> idx;
@@ -218,24 +240,31 @@ private:
                 idx = read_indices(pr.indices, where + ".indices");
                 for (size_t i = 0; i < idx.size(); ++i)
                     if (idx[i] >= pos.size())
-                        fail(where + ".indices", "index " + std::to_string(idx[i]) + " at position " + std::to_string(i) +
-                                                     " is out of range (" + std::to_string(pos.size()) + " vertices)");
+                        fail(where + ".indices", "index " + std::to_string(idx[i]) +
+                                                     " at position " + std::to_string(i) +
+                                                     " is out of range (" +
+                                                     std::to_string(pos.size()) + " vertices)");
             } else {
                 idx.resize(pos.size());
                 for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
             }
             // Triangle lists from strips and fans (strips alternate winding to keep it consistent).
             if (pr.mode == TINYGLTF_MODE_TRIANGLES) {
-                if (idx.size() % 3 != 0) warn(where + ": " + std::to_string(idx.size() % 3) + " trailing indices ignored");
+                if (idx.size() % 3 != 0)
+                    warn(where + ": " + std::to_string(idx.size() % 3) +
+                         " trailing indices ignored");
                 idx.resize(idx.size() - idx.size() % 3);
                 md->indices = std::move(idx);
             } else if (pr.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
                 for (size_t i = 2; i < idx.size(); ++i) {
-                    if (i % 2 == 0) md->indices.insert(md->indices.end(), {idx[i - 2], idx[i - 1], idx[i]});
-                    else md->indices.insert(md->indices.end(), {idx[i - 1], idx[i - 2], idx[i]});
+                    if (i % 2 == 0)
+                        md->indices.insert(md->indices.end(), {idx[i - 2], idx[i - 1], idx[i]});
+                    else
+                        md->indices.insert(md->indices.end(), {idx[i - 1], idx[i - 2], idx[i]});
                 }
             } else {
-                for (size_t i = 2; i < idx.size(); ++i) md->indices.insert(md->indices.end(), {idx[0], idx[i - 1], idx[i]});
+                for (size_t i = 2; i < idx.size(); ++i)
+                    md->indices.insert(md->indices.end(), {idx[0], idx[i - 1], idx[i]});
             }
             out_.report.primitives++;
             out_.report.triangles += md->indices.size() / 3;
@@ -247,7 +276,8 @@ private:
 
     // ---- materials and textures ------------------------------------------------------------
 
-    static double ext_number(const tinygltf::ExtensionMap& ext, const char* name, const char* key, double def) {
+    static double ext_number(const tinygltf::ExtensionMap& ext, const char* name, const char* key,
+                             double def) {
         auto it = ext.find(name);
         if (it == ext.end() || !it->second.IsObject()) return def;
         const tinygltf::Value& v = it->second.Get(key);
@@ -256,22 +286,29 @@ private:
 
     int32_t texture(int tex_index, bool srgb, const std::string& where) {
         if (tex_index < 0) return -1;
-        if (size_t(tex_index) >= model_.textures.size()) fail(where, "texture " + std::to_string(tex_index) + " does not exist");
+        if (size_t(tex_index) >= model_.textures.size())
+            fail(where, "texture " + std::to_string(tex_index) + " does not exist");
         auto key = std::make_pair(tex_index, srgb);
         if (auto it = textures_.find(key); it != textures_.end()) return it->second;
         const tinygltf::Texture& t = model_.textures[size_t(tex_index)];
         int32_t result = -1;
         if (t.source < 0 || size_t(t.source) >= model_.images.size()) {
-            warn(where + ": texture " + std::to_string(tex_index) + " has no usable image; ignored");
+            warn(where + ": texture " + std::to_string(tex_index) +
+                 " has no usable image; ignored");
         } else {
             const tinygltf::Image& img = model_.images[size_t(t.source)];
             std::string ip = "images[" + std::to_string(t.source) + "]";
             size_t texels = size_t(std::max(img.width, 0)) * size_t(std::max(img.height, 0));
             int bytes = img.bits == 16 ? 2 : 1;
-            if (img.image.empty() || img.width <= 0 || img.height <= 0 || (img.bits != 8 && img.bits != 16) ||
-                img.component < 1 || img.component > 4 || img.image.size() < texels * size_t(img.component * bytes))
-                fail(where, ip + (img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? std::string() : " \"" + img.uri + "\"") +
-                                " could not be read or decoded (missing file or unsupported image)");
+            if (img.image.empty() || img.width <= 0 || img.height <= 0 ||
+                (img.bits != 8 && img.bits != 16) || img.component < 1 || img.component > 4 ||
+                img.image.size() < texels * size_t(img.component * bytes))
+                fail(where,
+                     ip +
+                         (img.uri.empty() || img.uri.rfind("data:", 0) == 0
+                              ? std::string()
+                              : " \"" + img.uri + "\"") +
+                         " could not be read or decoded (missing file or unsupported image)");
             {
                 std::vector<unsigned char> px8;
                 const unsigned char* px = img.image.data();
@@ -284,8 +321,9 @@ private:
                     }
                     px = px8.data();
                 }
-                Texture tex = texture_from_8bit(px, img.width, img.height, img.component, srgb,
-                                                img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
+                Texture tex = texture_from_8bit(
+                    px, img.width, img.height, img.component, srgb,
+                    img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
                 if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
                     auto wrap = [](int w) {
                         return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE     ? Wrap::Clamp
@@ -309,21 +347,29 @@ private:
             fail(where, "material " + std::to_string(index) + " does not exist");
         tinygltf::Material def;  // the glTF default material
         const tinygltf::Material& m = index >= 0 ? model_.materials[size_t(index)] : def;
-        std::string mp = index >= 0 ? "materials[" + std::to_string(index) + "]" : "default material";
+        std::string mp =
+            index >= 0 ? "materials[" + std::to_string(index) + "]" : "default material";
         std::string name = index >= 0 ? (m.name.empty() ? mp : m.name) : "(default)";
         const auto& pbr = m.pbrMetallicRoughness;
         Color base(1.f);
-        if (pbr.baseColorFactor.size() >= 3) base = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]), float(pbr.baseColorFactor[2]));
+        if (pbr.baseColorFactor.size() >= 3)
+            base = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]),
+                         float(pbr.baseColorFactor[2]));
         base = glm::clamp(base, Color(0.f), Color(1.f));
         double metallic = pbr.metallicFactor, roughness = std::clamp(pbr.roughnessFactor, 0.0, 1.0);
-        double strength = ext_number(m.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
-        double transmission = ext_number(m.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
+        double strength =
+            ext_number(m.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
+        double transmission =
+            ext_number(m.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
         double ior = ext_number(m.extensions, "KHR_materials_ior", "ior", 1.5);
         Color emission(0.f);
         if (m.emissiveFactor.size() >= 3)
-            emission = Color(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]), float(m.emissiveFactor[2])) * float(strength);
+            emission = Color(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]),
+                             float(m.emissiveFactor[2])) *
+                       float(strength);
         std::vector<std::string> lost;
-        int32_t base_tex = texture(pbr.baseColorTexture.index, true, mp + ".pbrMetallicRoughness.baseColorTexture");
+        int32_t base_tex = texture(pbr.baseColorTexture.index, true,
+                                   mp + ".pbrMetallicRoughness.baseColorTexture");
         if (m.emissiveTexture.index >= 0) {
             int32_t et = texture(m.emissiveTexture.index, true, mp + ".emissiveTexture");
             if (et >= 0) {
@@ -333,12 +379,14 @@ private:
         }
         if (m.normalTexture.index >= 0) lost.push_back("normalTexture ignored");
         if (m.occlusionTexture.index >= 0) lost.push_back("occlusionTexture ignored");
-        if (pbr.metallicRoughnessTexture.index >= 0) lost.push_back("metallicRoughnessTexture ignored");
-        if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty()) lost.push_back("alphaMode " + m.alphaMode + " ignored (opaque)");
+        if (pbr.metallicRoughnessTexture.index >= 0)
+            lost.push_back("metallicRoughnessTexture ignored");
+        if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
+            lost.push_back("alphaMode " + m.alphaMode + " ignored (opaque)");
         for (const auto& [ext, _] : m.extensions)
             if (!kHonoured.count(ext)) lost.push_back(ext + " ignored");
         if (!std::isfinite(ior) || ior <= 0) {
-            warn(mp + ": KHR_materials_ior " + fmt(ior) + " is not > 0; using 1.5");
+            warn(mp + ": KHR_materials_ior " + format_number(ior) + " is not > 0; using 1.5");
             ior = 1.5;
         }
         if (!is_finite(emission) || emission.x < 0 || emission.y < 0 || emission.z < 0) {
@@ -354,28 +402,34 @@ private:
             e.albedo = base;
             e.texture = base_tex;
             out = e;
-            desc = "emissive (emission " + fmt(emission.x) + " " + fmt(emission.y) + " " + fmt(emission.z) +
-                   " = emissiveFactor x strength " + fmt(strength) + "; reflects diffusely with baseColor";
-            if (metallic >= 0.5 || transmission > 0.5) desc += "; metal/transmission ignored on an emitter";
+            desc = "emissive (emission " + format_number(emission.x) + " " +
+                   format_number(emission.y) + " " + format_number(emission.z) +
+                   " = emissiveFactor x strength " + format_number(strength) +
+                   "; reflects diffusely with baseColor";
+            if (metallic >= 0.5 || transmission > 0.5)
+                desc += "; metal/transmission ignored on an emitter";
             desc += ")";
         } else if (transmission > 0.5) {
             out = Dielectric{float(ior)};
-            desc = "dielectric (ior " + fmt(ior) + ", transmission " + fmt(transmission) + "; baseColor and roughness " +
-                   fmt(roughness) + " ignored: smooth clear interface)";
+            desc = "dielectric (ior " + format_number(ior) + ", transmission " +
+                   format_number(transmission) + "; baseColor and roughness " +
+                   format_number(roughness) + " ignored: smooth clear interface)";
         } else if (metallic >= 0.5) {
             Metal mt;
             mt.albedo = base;
             mt.fuzz = float(roughness * roughness);
             mt.texture = base_tex;
             out = mt;
-            desc = "metal (albedo baseColor, roughness " + fmt(roughness) + " -> fuzz " + fmt(mt.fuzz) +
-                   " = roughness^2, metallic " + fmt(metallic) + " -> 1)";
+            desc = "metal (albedo baseColor, roughness " + format_number(roughness) + " -> fuzz " +
+                   format_number(mt.fuzz) + " = roughness^2, metallic " + format_number(metallic) +
+                   " -> 1)";
         } else {
             out = Lambertian{base, base_tex};
-            desc = "lambertian (albedo baseColor; metallic " + fmt(metallic) + " -> 0, roughness " + fmt(roughness) +
-                   " ignored)";
+            desc = "lambertian (albedo baseColor; metallic " + format_number(metallic) +
+                   " -> 0, roughness " + format_number(roughness) + " ignored)";
         }
-        if (base_tex >= 0 && !std::holds_alternative<Dielectric>(out)) desc += ", baseColorTexture multiplies albedo";
+        if (base_tex >= 0 && !std::holds_alternative<Dielectric>(out))
+            desc += ", baseColorTexture multiplies albedo";
         for (const auto& l : lost) desc += ", " + l;
         out_.report.materials.push_back(name + " -> " + desc);
         uint32_t id = uint32_t(out_.materials.size());
@@ -390,7 +444,8 @@ private:
         if (n.matrix.size() == 16) {
             Mat4 m;
             for (int c = 0; c < 4; ++c)
-                for (int r = 0; r < 4; ++r) m[c][r] = float(n.matrix[size_t(c * 4 + r)]);  // column-major
+                for (int r = 0; r < 4; ++r)
+                    m[c][r] = float(n.matrix[size_t(c * 4 + r)]);  // column-major
             for (int c = 0; c < 4; ++c)
                 for (int r = 0; r < 4; ++r)
                     if (!std::isfinite(m[c][r])) fail(where + ".matrix", "not a finite number");
@@ -398,14 +453,19 @@ private:
         }
         Mat4 t(1.f), r(1.f), s(1.f);
         if (n.translation.size() == 3)
-            t = glm::translate(Mat4(1.f), Vec3(float(n.translation[0]), float(n.translation[1]), float(n.translation[2])));
+            t = glm::translate(Mat4(1.f), Vec3(float(n.translation[0]), float(n.translation[1]),
+                                               float(n.translation[2])));
         if (n.rotation.size() == 4) {
-            glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]), float(n.rotation[2]));  // w, x, y, z
+            glm::quat q(float(n.rotation[3]), float(n.rotation[0]), float(n.rotation[1]),
+                        float(n.rotation[2]));  // w, x, y, z
             float len = glm::length(q);
-            if (!(len > 0.f) || !std::isfinite(len)) fail(where + ".rotation", "not a valid quaternion");
+            if (!(len > 0.f) || !std::isfinite(len))
+                fail(where + ".rotation", "not a valid quaternion");
             r = glm::mat4_cast(q / len);
         }
-        if (n.scale.size() == 3) s = glm::scale(Mat4(1.f), Vec3(float(n.scale[0]), float(n.scale[1]), float(n.scale[2])));
+        if (n.scale.size() == 3)
+            s = glm::scale(Mat4(1.f),
+                           Vec3(float(n.scale[0]), float(n.scale[1]), float(n.scale[2])));
         Mat4 m = t * r * s;
         for (int c = 0; c < 4; ++c)
             for (int k = 0; k < 4; ++k)
@@ -417,14 +477,18 @@ private:
         auto it = n.extensions.find("KHR_lights_punctual");
         if (it == n.extensions.end() || !it->second.IsObject()) return;
         const tinygltf::Value& li = it->second.Get("light");
-        if (!li.IsInt()) fail(where + ".extensions.KHR_lights_punctual.light", "expected a light index");
+        if (!li.IsInt())
+            fail(where + ".extensions.KHR_lights_punctual.light", "expected a light index");
         int idx = li.GetNumberAsInt();
         if (idx < 0 || size_t(idx) >= model_.lights.size())
-            fail(where + ".extensions.KHR_lights_punctual.light", "light " + std::to_string(idx) + " does not exist");
+            fail(where + ".extensions.KHR_lights_punctual.light",
+                 "light " + std::to_string(idx) + " does not exist");
         const tinygltf::Light& l = model_.lights[size_t(idx)];
         std::string lname = l.name.empty() ? "lights[" + std::to_string(idx) + "]" : l.name;
         if (l.type == "directional") {
-            warn(lname + ": directional light skipped (ntraycer has no light at infinity; add an emitter or a sky)");
+            warn(lname +
+                 ": directional light skipped (ntraycer has no light at infinity; add an emitter "
+                 "or a sky)");
             return;
         }
         Color c(1.f);
@@ -444,21 +508,27 @@ private:
         o.pointer = where;
         o.shape = SphereShape{Vec3(world * glm::vec4(0, 0, 0, 1)), r};
         o.material = uint32_t(out_.materials.size());
-        out_.materials.push_back({"light " + lname, where, Emissive{radiance, false, Color(0.f), -1}});
+        out_.materials.push_back(
+            {"light " + lname, where, Emissive{radiance, false, Color(0.f), -1}});
         out_.objects.push_back(std::move(o));
         out_.report.lights++;
-        out_.report.materials.push_back("light " + lname + " -> emissive sphere, radius " + fmt(r) + ", radiance " +
-                                        fmt(radiance.x) + " " + fmt(radiance.y) + " " + fmt(radiance.z) +
-                                        " (= intensity " + fmt(l.intensity) + " cd / 683 lm/W / (pi r^2), same power as the " + l.type +
-                                        " light" + (l.type == "spot" ? "; spot cone ignored" : "") + ")");
+        out_.report.materials.push_back(
+            "light " + lname + " -> emissive sphere, radius " + format_number(r) + ", radiance " +
+            format_number(radiance.x) + " " + format_number(radiance.y) + " " +
+            format_number(radiance.z) + " (= intensity " + format_number(l.intensity) +
+            " cd / 683 lm/W / (pi r^2), same power as the " + l.type + " light" +
+            (l.type == "spot" ? "; spot cone ignored" : "") + ")");
     }
 
     void add_camera(const tinygltf::Node& n, const Mat4& world, const std::string& where) {
         if (n.camera < 0) return;
-        if (size_t(n.camera) >= model_.cameras.size()) fail(where + ".camera", "camera " + std::to_string(n.camera) + " does not exist");
+        if (size_t(n.camera) >= model_.cameras.size())
+            fail(where + ".camera", "camera " + std::to_string(n.camera) + " does not exist");
         const tinygltf::Camera& c = model_.cameras[size_t(n.camera)];
         ImportedCamera ic;
-        ic.name = !n.name.empty() ? n.name : (c.name.empty() ? "cameras[" + std::to_string(n.camera) + "]" : c.name);
+        ic.name = !n.name.empty()
+                      ? n.name
+                      : (c.name.empty() ? "cameras[" + std::to_string(n.camera) + "]" : c.name);
         Vec3 pos(world * glm::vec4(0, 0, 0, 1));
         Vec3 fwd = glm::normalize(Vec3(world * glm::vec4(0, 0, -1, 0)));
         Vec3 up = glm::normalize(Vec3(world * glm::vec4(0, 1, 0, 0)));
@@ -469,7 +539,9 @@ private:
             ic.orthographic = true;
         } else {
             double yfov = c.perspective.yfov;
-            if (!(yfov > 0) || !(yfov < kPi)) fail("cameras[" + std::to_string(n.camera) + "].perspective.yfov", "must be in (0, pi)");
+            if (!(yfov > 0) || !(yfov < kPi))
+                fail("cameras[" + std::to_string(n.camera) + "].perspective.yfov",
+                     "must be in (0, pi)");
             ic.camera.fov = float(yfov * 180.0 / kPi);
             ic.aspect = float(c.perspective.aspectRatio);
         }
@@ -481,7 +553,8 @@ private:
         std::vector<int> roots;
         if (!model_.scenes.empty()) {
             int si = model_.defaultScene >= 0 ? model_.defaultScene : 0;
-            if (size_t(si) >= model_.scenes.size()) fail("scene", "scene " + std::to_string(si) + " does not exist");
+            if (size_t(si) >= model_.scenes.size())
+                fail("scene", "scene " + std::to_string(si) + " does not exist");
             roots = model_.scenes[size_t(si)].nodes;
         } else {
             std::vector<bool> child(model_.nodes.size(), false);
@@ -493,33 +566,36 @@ private:
         }
         std::vector<char> on_path(model_.nodes.size(), 0);
         int depth = 0;
-        std::function<void(int, const Mat4&, const std::string&)> visit = [&](int ni, const Mat4& parent,
-                                                                            const std::string& from) {
-            if (ni < 0 || size_t(ni) >= model_.nodes.size()) fail(from, "node " + std::to_string(ni) + " does not exist");
-            std::string where = "nodes[" + std::to_string(ni) + "]";
-            if (depth > 1000) fail(where, "the node hierarchy is deeper than 1000 levels");
-            if (on_path[size_t(ni)]) fail(where + ".children", "the node hierarchy has a cycle through node " + std::to_string(ni));
-            on_path[size_t(ni)] = 1;
-            const tinygltf::Node& n = model_.nodes[size_t(ni)];
-            Mat4 world = parent * local_transform(n, where);
-            if (n.mesh >= 0) {
-                for (const Prim& p : mesh_prims(n.mesh, where)) {
-                    ObjectDesc o;
-                    o.pointer = where;
-                    o.shape = MeshShape{p.data};
-                    o.transform = world;
-                    o.material = p.material;
-                    out_.objects.push_back(std::move(o));
+        std::function<void(int, const Mat4&, const std::string&)> visit =
+            [&](int ni, const Mat4& parent, const std::string& from) {
+                if (ni < 0 || size_t(ni) >= model_.nodes.size())
+                    fail(from, "node " + std::to_string(ni) + " does not exist");
+                std::string where = "nodes[" + std::to_string(ni) + "]";
+                if (depth > 1000) fail(where, "the node hierarchy is deeper than 1000 levels");
+                if (on_path[size_t(ni)])
+                    fail(where + ".children",
+                         "the node hierarchy has a cycle through node " + std::to_string(ni));
+                on_path[size_t(ni)] = 1;
+                const tinygltf::Node& n = model_.nodes[size_t(ni)];
+                Mat4 world = parent * local_transform(n, where);
+                if (n.mesh >= 0) {
+                    for (const Prim& p : mesh_prims(n.mesh, where)) {
+                        ObjectDesc o;
+                        o.pointer = where;
+                        o.shape = MeshShape{p.data};
+                        o.transform = world;
+                        o.material = p.material;
+                        out_.objects.push_back(std::move(o));
+                    }
+                    out_.report.instances++;
                 }
-                out_.report.instances++;
-            }
-            add_camera(n, world, where);
-            add_light(n, world, where);
-            ++depth;
-            for (int c : n.children) visit(c, world, where + ".children");
-            --depth;
-            on_path[size_t(ni)] = 0;
-        };
+                add_camera(n, world, where);
+                add_light(n, world, where);
+                ++depth;
+                for (int c : n.children) visit(c, world, where + ".children");
+                --depth;
+                on_path[size_t(ni)] = 0;
+            };
         for (int r : roots) visit(r, Mat4(1.f), "scenes.nodes");
     }
 
@@ -534,11 +610,12 @@ private:
 
 }  // namespace
 
-ImportedModel load_gltf(const std::string& path, const ImportOptions& opt) { return GltfImporter(path, opt).run(); }
+ImportedModel load_gltf(const std::string& path, const ImportOptions& opt) {
+    return GltfImporter(path, opt).run();
+}
 
 ImportedModel load_model(const std::string& path, const ImportOptions& opt) {
-    std::string ext = std::filesystem::path(path).extension().string();
-    for (auto& c : ext) c = char(std::tolower((unsigned char)c));
+    const std::string ext = lower_extension(path);
     if (ext == ".gltf" || ext == ".glb") return load_gltf(path, opt);
     if (ext == ".obj") return load_obj(path, opt);
     throw SceneError(path + ": unknown model format \"" + ext + "\"; expected .gltf, .glb or .obj");

@@ -11,19 +11,13 @@
 #include <filesystem>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/file_ext.h"
 
 namespace ntraycer {
 
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lower_ext(const std::string& path) {
-    std::string e = fs::path(path).extension().string();
-    std::transform(e.begin(), e.end(), e.begin(),
-                   [](unsigned char c) { return char(std::tolower(c)); });
-    return e;
-}
 
 /// Moves a finished temporary file over the destination (atomic on one file system).
 void commit_file(const fs::path& tmp, const fs::path& dest) {
@@ -56,12 +50,12 @@ void write_pfm(const fs::path& file, const std::vector<float>& rgb, int width, i
 }  // namespace
 
 bool is_display_format(const std::string& path) {
-    std::string e = lower_ext(path);
+    std::string e = lower_extension(path);
     return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
 }
 
 std::string output_problem(const std::string& path) {
-    std::string e = lower_ext(path);
+    std::string e = lower_extension(path);
     if (!is_display_format(path) && e != ".exr" && e != ".hdr" && e != ".pfm")
         return "unsupported output format \"" + (e.empty() ? std::string("(no extension)") : e) +
                "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)";
@@ -88,7 +82,7 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     fs::path final_path(path);
     fs::path tmp = final_path.parent_path() / (".ntraycer-tmp-" + std::to_string(getpid()) + "-" +
                                                final_path.filename().string());
-    if (lower_ext(path) == ".pfm") {
+    if (lower_extension(path) == ".pfm") {
         // Debian 12's OpenImageIO (2.4) reads PFM but has no PFM writer, so write it here.
         write_pfm(tmp, rgb, width, height);
         return commit_file(tmp, final_path);

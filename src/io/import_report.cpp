@@ -2,7 +2,6 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
-
 #include "ntraycer/io/import.h"
 
 namespace ntraycer {
@@ -16,16 +15,17 @@ std::string format_number(double x) {
 
 void check_model_file(const std::string& path) {
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw SceneError(path + ": cannot open model file: no such file");
+    if (!std::filesystem::exists(path, ec))
+        throw SceneError(path + ": cannot open model file: no such file");
     if (!std::filesystem::is_regular_file(path, ec))
         throw SceneError(path + ": cannot open model file: not a regular file");
 }
 
 std::string ImportReport::summary() const {
     std::ostringstream os;
-    os << file << ": " << meshes << " meshes, " << primitives << " primitives, " << triangles << " triangles, "
-       << quads << " quads, " << instances << " instances, " << cameras << " cameras, " << lights << " lights, "
-       << materials.size() << " materials";
+    os << file << ": " << meshes << " meshes, " << primitives << " primitives, " << triangles
+       << " triangles, " << quads << " quads, " << instances << " instances, " << cameras
+       << " cameras, " << lights << " lights, " << materials.size() << " materials";
     if (!warnings.empty()) os << ", " << warnings.size() << " warnings";
     return os.str();
 }

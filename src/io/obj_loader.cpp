@@ -15,8 +15,6 @@ namespace ntraycer {
 
 namespace {
 
-std::string fmt(double x) { return format_number(x); }
-
 /// Line numbers of the face statements ("f ...") in file order. Also rejects non-finite vertex
 /// coordinates, which tinyobjloader would silently read as 0.
 std::vector<size_t> face_lines(const std::string& path) {
@@ -25,7 +23,9 @@ std::vector<size_t> face_lines(const std::string& path) {
     std::string line;
     for (size_t n = 1; std::getline(in, line); ++n) {
         size_t i = line.find_first_not_of(" \t");
-        if (i == std::string::npos || i + 1 >= line.size() || (line[i + 1] != ' ' && line[i + 1] != '\t')) continue;
+        if (i == std::string::npos || i + 1 >= line.size() ||
+            (line[i + 1] != ' ' && line[i + 1] != '\t'))
+            continue;
         if (line[i] == 'f') lines.push_back(n);
         if (line[i] == 'v') {
             std::istringstream ls(line.substr(i + 1));
@@ -33,8 +33,8 @@ std::vector<size_t> face_lines(const std::string& path) {
                 std::string t = tok;
                 for (auto& c : t) c = char(std::tolower((unsigned char)c));
                 if (t.find("nan") != std::string::npos || t.find("inf") != std::string::npos)
-                    throw SceneError(path + ":" + std::to_string(n) + ": vertex coordinate \"" + tok +
-                                     "\" is not a finite number");
+                    throw SceneError(path + ":" + std::to_string(n) + ": vertex coordinate \"" +
+                                     tok + "\" is not a finite number");
             }
         }
     }
@@ -67,9 +67,11 @@ public:
         const auto& attrib = reader.GetAttrib();
         const auto& mats = reader.GetMaterials();
         std::vector<size_t> lines = face_lines(path_);
-        size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3, nt = attrib.texcoords.size() / 2;
+        size_t nv = attrib.vertices.size() / 3, nn = attrib.normals.size() / 3,
+               nt = attrib.texcoords.size() / 2;
         for (float v : attrib.vertices)
-            if (!std::isfinite(v)) throw SceneError(path_ + ": a vertex position is not a finite number (NaN or Inf)");
+            if (!std::isfinite(v))
+                throw SceneError(path_ + ": a vertex position is not a finite number (NaN or Inf)");
 
         size_t face_counter = 0;
         for (const auto& shape : reader.GetShapes()) {
@@ -80,14 +82,17 @@ public:
             size_t offset = 0;
             for (size_t f = 0; f < mesh.num_face_vertices.size(); ++f, ++face_counter) {
                 size_t n = mesh.num_face_vertices[f];
-                std::string where = face_counter < lines.size() ? std::to_string(lines[face_counter])
-                                                                 : "face " + std::to_string(face_counter + 1);
-                if (offset + n > mesh.indices.size()) throw SceneError(path_ + ":" + where + ": face has missing indices");
+                std::string where = face_counter < lines.size()
+                                        ? std::to_string(lines[face_counter])
+                                        : "face " + std::to_string(face_counter + 1);
+                if (offset + n > mesh.indices.size())
+                    throw SceneError(path_ + ":" + where + ": face has missing indices");
                 int mid = f < mesh.material_ids.size() ? mesh.material_ids[f] : -1;
                 if (mid >= int(mats.size())) mid = -1;
                 Vec3 p[64];
                 if (n < 3) {
-                    out_.report.warnings.push_back(where + ": face with " + std::to_string(n) + " vertices skipped");
+                    out_.report.warnings.push_back(where + ": face with " + std::to_string(n) +
+                                                   " vertices skipped");
                     offset += n;
                     continue;
                 }
@@ -95,20 +100,25 @@ public:
                 for (size_t k = 0; k < n; ++k) {
                     const auto& ix = mesh.indices[offset + k];
                     if (ix.vertex_index < 0 || size_t(ix.vertex_index) >= nv)
-                        throw SceneError(path_ + ":" + where + ": face references vertex " + std::to_string(ix.vertex_index + 1) +
+                        throw SceneError(path_ + ":" + where + ": face references vertex " +
+                                         std::to_string(ix.vertex_index + 1) +
                                          ", but the file has " + std::to_string(nv) + " vertices");
                     if (ix.normal_index >= 0 && size_t(ix.normal_index) >= nn)
-                        throw SceneError(path_ + ":" + where + ": face references normal " + std::to_string(ix.normal_index + 1) +
+                        throw SceneError(path_ + ":" + where + ": face references normal " +
+                                         std::to_string(ix.normal_index + 1) +
                                          ", but the file has " + std::to_string(nn));
                     if (ix.texcoord_index >= 0 && size_t(ix.texcoord_index) >= nt)
-                        throw SceneError(path_ + ":" + where + ": face references texture coordinate " +
-                                         std::to_string(ix.texcoord_index + 1) + ", but the file has " + std::to_string(nt));
+                        throw SceneError(path_ + ":" + where +
+                                         ": face references texture coordinate " +
+                                         std::to_string(ix.texcoord_index + 1) +
+                                         ", but the file has " + std::to_string(nt));
                     has_n = has_n && ix.normal_index >= 0;
                     has_t = has_t && ix.texcoord_index >= 0;
                     if (k < 64) p[k] = vertex(attrib, ix.vertex_index);
                 }
                 if (n > 64) {
-                    out_.report.warnings.push_back(where + ": polygon with " + std::to_string(n) + " vertices skipped (limit 64)");
+                    out_.report.warnings.push_back(where + ": polygon with " + std::to_string(n) +
+                                                   " vertices skipped (limit 64)");
                     offset += n;
                     continue;
                 }
@@ -137,16 +147,20 @@ public:
                     const auto& ix = mesh.indices[offset + k];
                     g->positions.push_back(p[k]);
                     g->normals.push_back(ix.normal_index >= 0
-                                             ? Vec3(attrib.normals[3 * size_t(ix.normal_index)], attrib.normals[3 * size_t(ix.normal_index) + 1],
+                                             ? Vec3(attrib.normals[3 * size_t(ix.normal_index)],
+                                                    attrib.normals[3 * size_t(ix.normal_index) + 1],
                                                     attrib.normals[3 * size_t(ix.normal_index) + 2])
                                              : Vec3(0.f));
                     // OBJ's v grows upward; ntraycer (like glTF) samples images with v downward.
-                    g->uvs.push_back(ix.texcoord_index >= 0
-                                         ? Vec2(attrib.texcoords[2 * size_t(ix.texcoord_index)],
-                                                1.f - attrib.texcoords[2 * size_t(ix.texcoord_index) + 1])
-                                         : Vec2(0.f));
+                    g->uvs.push_back(
+                        ix.texcoord_index >= 0
+                            ? Vec2(attrib.texcoords[2 * size_t(ix.texcoord_index)],
+                                   1.f - attrib.texcoords[2 * size_t(ix.texcoord_index) + 1])
+                            : Vec2(0.f));
                 }
-                for (size_t k = 2; k < n; ++k) g->indices.insert(g->indices.end(), {base, base + uint32_t(k - 1), base + uint32_t(k)});
+                for (size_t k = 2; k < n; ++k)
+                    g->indices.insert(g->indices.end(),
+                                      {base, base + uint32_t(k - 1), base + uint32_t(k)});
                 out_.report.triangles += n - 2;
                 offset += n;
             }
@@ -156,7 +170,8 @@ public:
                 for (const Vec3& nrm : g->normals)
                     if (!is_finite(nrm)) {
                         g->normals.clear();
-                        out_.report.warnings.push_back(shape.name + ": non-finite vertex normals ignored");
+                        out_.report.warnings.push_back(shape.name +
+                                                       ": non-finite vertex normals ignored");
                         break;
                     }
                 ObjectDesc o;
@@ -174,21 +189,25 @@ public:
 
 private:
     static Vec3 vertex(const tinyobj::attrib_t& a, int i) {
-        return Vec3(a.vertices[3 * size_t(i)], a.vertices[3 * size_t(i) + 1], a.vertices[3 * size_t(i) + 2]);
+        return Vec3(a.vertices[3 * size_t(i)], a.vertices[3 * size_t(i) + 1],
+                    a.vertices[3 * size_t(i) + 2]);
     }
 
     static bool is_parallelogram(const Vec3* p) {
         Vec3 u = p[1] - p[0], v = p[3] - p[0];
         float scale = std::max(glm::length(u), glm::length(v));
         if (!(glm::length(glm::cross(u, v)) > 1e-12f * scale * scale)) return false;
-        return glm::length((p[0] + p[2]) - (p[1] + p[3])) <= 1e-5f * scale;  // planar and opposite sides equal
+        return glm::length((p[0] + p[2]) - (p[1] + p[3])) <=
+               1e-5f * scale;  // planar and opposite sides equal
     }
 
-    bool flat_normals(const tinyobj::attrib_t& a, const tinyobj::mesh_t& m, size_t offset, const Vec3* p) const {
+    bool flat_normals(const tinyobj::attrib_t& a, const tinyobj::mesh_t& m, size_t offset,
+                      const Vec3* p) const {
         Vec3 fn = glm::normalize(glm::cross(p[1] - p[0], p[3] - p[0]));
         for (size_t k = 0; k < 4; ++k) {
             int ni = m.indices[offset + k].normal_index;
-            Vec3 n(a.normals[3 * size_t(ni)], a.normals[3 * size_t(ni) + 1], a.normals[3 * size_t(ni) + 2]);
+            Vec3 n(a.normals[3 * size_t(ni)], a.normals[3 * size_t(ni) + 1],
+                   a.normals[3 * size_t(ni) + 2]);
             float len = glm::length(n);
             if (!(len > 0.f) || glm::dot(n / len, fn) < 0.9999f) return false;
         }
@@ -216,36 +235,46 @@ private:
             Color ke = glm::max(c3(m.emission), Color(0.f));
             Color tf = c3(m.transmittance);
             int32_t tex = diffuse_texture(m);
-            bool dielectric = m.illum == 4 || m.illum == 6 || m.illum == 7 || m.dissolve < 1.f || max_component(tf) > 0.f;
+            bool dielectric = m.illum == 4 || m.illum == 6 || m.illum == 7 || m.dissolve < 1.f ||
+                              max_component(tf) > 0.f;
             if (!is_finite(ke)) ke = Color(0.f);
             if (max_component(ke) > 0.f) {
                 out = Emissive{ke, false, kd, tex};
-                desc = "emissive (Ke " + fmt(ke.x) + " " + fmt(ke.y) + " " + fmt(ke.z) + ", reflects diffusely with Kd)";
+                desc = "emissive (Ke " + format_number(ke.x) + " " + format_number(ke.y) + " " +
+                       format_number(ke.z) + ", reflects diffusely with Kd)";
             } else if (dielectric) {
                 // tinyobjloader reports a missing Ni as 1, which would make the object vanish.
                 float ior = m.ior > 0.f && std::isfinite(m.ior) && m.ior != 1.f ? m.ior : 1.5f;
                 out = Dielectric{ior};
-                desc = "dielectric (ior " + fmt(ior) + " from Ni; illum " + std::to_string(m.illum) + ", d " + fmt(m.dissolve) +
+                desc = "dielectric (ior " + format_number(ior) + " from Ni; illum " +
+                       std::to_string(m.illum) + ", d " + format_number(m.dissolve) +
                        "; Kd and Tf colour ignored)";
             } else if (m.metallic >= 0.5f) {
                 float fuzz = std::clamp(m.roughness, 0.f, 1.f);
                 out = Metal{kd, fuzz * fuzz, tex};
-                desc = "metal (albedo Kd, Pm " + fmt(m.metallic) + ", Pr " + fmt(m.roughness) + " -> fuzz " + fmt(fuzz * fuzz) + " = Pr^2)";
-            } else if (m.illum == 3 || m.illum == 5 || (max_component(ks) > 0.5f && m.shininess >= 200.f)) {
+                desc = "metal (albedo Kd, Pm " + format_number(m.metallic) + ", Pr " +
+                       format_number(m.roughness) + " -> fuzz " + format_number(fuzz * fuzz) +
+                       " = Pr^2)";
+            } else if (m.illum == 3 || m.illum == 5 ||
+                       (max_component(ks) > 0.5f && m.shininess >= 200.f)) {
                 // Blender writes Ns = 1000 (1 - roughness)^2, so roughness = 1 - sqrt(Ns / 1000).
                 float rough = 1.f - std::sqrt(std::clamp(m.shininess, 0.f, 1000.f) / 1000.f);
                 // Blender writes a metal's colour to Kd and its specular level to Ks; classic MTL
                 // files colour Ks. Use Kd unless it is black.
                 bool use_kd = luminance(kd) > 0.01f;
                 out = Metal{use_kd ? kd : ks, rough * rough, use_kd ? tex : -1};
-                desc = std::string("metal (albedo ") + (use_kd ? "Kd" : "Ks") + ", illum " + std::to_string(m.illum) + ", Ns " + fmt(m.shininess) + " -> roughness " + fmt(rough) + " = 1 - sqrt(Ns/1000) -> fuzz " +
-                       fmt(rough * rough) + ")";
+                desc = std::string("metal (albedo ") + (use_kd ? "Kd" : "Ks") + ", illum " +
+                       std::to_string(m.illum) + ", Ns " + format_number(m.shininess) +
+                       " -> roughness " + format_number(rough) + " = 1 - sqrt(Ns/1000) -> fuzz " +
+                       format_number(rough * rough) + ")";
             } else {
                 out = Lambertian{kd, tex};
-                desc = "lambertian (albedo Kd" + std::string(tex >= 0 ? ", map_Kd multiplies it" : "") + ")";
+                desc = "lambertian (albedo Kd" +
+                       std::string(tex >= 0 ? ", map_Kd multiplies it" : "") + ")";
                 if (max_component(ks) > 0.f) desc += ", specular Ks ignored";
             }
-            if (!m.bump_texname.empty() || !m.normal_texname.empty()) desc += ", bump/normal map ignored";
+            if (!m.bump_texname.empty() || !m.normal_texname.empty())
+                desc += ", bump/normal map ignored";
         }
         out_.report.materials.push_back(name + " -> " + desc);
         uint32_t id = uint32_t(out_.materials.size());
@@ -258,10 +287,12 @@ private:
         if (m.diffuse_texname.empty()) return -1;
         std::filesystem::path p = std::filesystem::path(path_).parent_path() / m.diffuse_texname;
         try {
-            out_.textures.push_back(std::make_shared<const Texture>(load_texture_file(p.string(), true)));
+            out_.textures.push_back(
+                std::make_shared<const Texture>(load_texture_file(p.string(), true)));
             return int32_t(out_.textures.size() - 1);
         } catch (const IoError& e) {
-            out_.report.warnings.push_back(m.name + ": map_Kd texture " + p.string() + " could not be read; ignored");
+            out_.report.warnings.push_back(m.name + ": map_Kd texture " + p.string() +
+                                           " could not be read; ignored");
             return -1;
         }
     }
@@ -274,6 +305,8 @@ private:
 
 }  // namespace
 
-ImportedModel load_obj(const std::string& path, const ImportOptions& opt) { return ObjImporter(path, opt).run(); }
+ImportedModel load_obj(const std::string& path, const ImportOptions& opt) {
+    return ObjImporter(path, opt).run();
+}
 
 }  // namespace ntraycer

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/json_reader.h"
 
 namespace ntraycer {
@@ -60,8 +61,8 @@ public:
             ObjectReader r(ctx_, *e, top.ptr("effects"));
             out_.effects.caustics = r.boolean("caustics", true);
             out_.effects.indirect = r.boolean("indirect", true);
-            out_.effects.max_specular_depth =
-                int(r.number("max_specular_depth", -1, Range{.min = 0, .max = 100000, .integer = true}));
+            out_.effects.max_specular_depth = int(r.number(
+                "max_specular_depth", -1, Range{.min = 0, .max = 100000, .integer = true}));
             r.finish();
         }
         if (const Json* m = top.get("materials")) parse_materials(*m, top.ptr("materials"));
@@ -72,7 +73,9 @@ public:
         bool file_camera = false;
         for (const auto& e : out_.externals) file_camera = file_camera || e.use_camera;
         if (file_camera && out_.has_camera)
-            ctx_.error(top.ptr("camera"), "the scene has a \"camera\" block and a gltf object with \"use_camera\": true; keep one");
+            ctx_.error(top.ptr("camera"),
+                       "the scene has a \"camera\" block and a gltf object with \"use_camera\": "
+                       "true; keep one");
         if (!out_.has_camera && !file_camera)
             ctx_.error("",
                        "missing required key \"camera\" (an object with \"type\", \"position\", "
@@ -287,7 +290,8 @@ private:
         if (type.empty()) return;
         r.string("name", "");
         size_t before = ctx_.error_count();
-        if (type == "gltf" || (type == "mesh" && r.has("file"))) return parse_external(r, p, type == "gltf");
+        if (type == "gltf" || (type == "mesh" && r.has("file")))
+            return parse_external(r, type == "gltf");
         ObjectDesc o;
         o.pointer = p;
         if (type == "sphere") {
@@ -333,28 +337,29 @@ private:
     }
 
     /// A mesh or glTF file placed in the scene; loaded later by load_external_files.
-    void parse_external(ObjectReader& r, const std::string& p, bool gltf) {
+    void parse_external(ObjectReader& r, bool gltf) {
         size_t before = ctx_.error_count();
         ExternalRef e;
-        e.where = ctx_.where(p);
         std::string file = r.string("file");
         std::string fp = r.ptr("file");
         namespace fs = std::filesystem;
-        std::string ext = fs::path(file).extension().string();
-        for (auto& c : ext) c = char(std::tolower((unsigned char)c));
+        std::string ext = lower_extension(file);
         if (!file.empty()) {
             if (gltf && ext != ".gltf" && ext != ".glb")
                 ctx_.error(fp, "a gltf object needs a .gltf or .glb file, found \"" + file + "\"");
             else if (!gltf && ext != ".obj" && ext != ".gltf" && ext != ".glb")
                 ctx_.error(fp, "a mesh file must be .obj, .gltf or .glb, found \"" + file + "\"");
             fs::path base = fs::path(out_.file).parent_path();
-            e.path = (fs::path(file).is_absolute() ? fs::path(file) : base / file).lexically_normal().string();
+            e.path = (fs::path(file).is_absolute() ? fs::path(file) : base / file)
+                         .lexically_normal()
+                         .string();
         }
         if (gltf) {
             e.use_camera = r.boolean("use_camera", false);
             e.light_radius = float(r.number("light_radius", 0.05, kPositive));
         }
-        if (const Json* t = r.get("transform")) e.transform = parse_transform(*t, r.ptr("transform"));
+        if (const Json* t = r.get("transform"))
+            e.transform = parse_transform(*t, r.ptr("transform"));
         if (r.has("material")) e.material = int32_t(material_ref(r));
         r.finish();
         e.where = ctx_.where(fp);
@@ -362,12 +367,7 @@ private:
     }
 
     void check_similarity(const Mat4& m, const std::string& p) {
-        Vec3 a(m[0]), b(m[1]), c(m[2]);
-        float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
-        float tol = 1e-4f * std::max(la, std::max(lb, lc));
-        if (std::abs(la - lb) > tol || std::abs(la - lc) > tol ||
-            std::abs(glm::dot(a, b)) > tol * la || std::abs(glm::dot(a, c)) > tol * la ||
-            std::abs(glm::dot(b, c)) > tol * lb)
+        if (!is_similarity(m))
             ctx_.error(p,
                        "a sphere's transform must keep it a sphere (uniform scale, rotation and "
                        "translation only)");
@@ -390,11 +390,13 @@ private:
         if (const Json* nrm = r.get("normals")) {
             std::string np = r.ptr("normals");
             if (!nrm->is_array() || nrm->size() != m->positions.size())
-                ctx_.error(np, "expected one [x, y, z] normal per position (" + std::to_string(m->positions.size()) +
-                                   "), found " + json_kind(*nrm));
+                ctx_.error(np, "expected one [x, y, z] normal per position (" +
+                                   std::to_string(m->positions.size()) + "), found " +
+                                   json_kind(*nrm));
             else
                 for (size_t i = 0; i < nrm->size(); ++i)
-                    m->normals.push_back(read_vec3(ctx_, (*nrm)[i], np + "/" + std::to_string(i), Vec3(0.f), kAny));
+                    m->normals.push_back(
+                        read_vec3(ctx_, (*nrm)[i], np + "/" + std::to_string(i), Vec3(0.f), kAny));
         }
         if (!idx)
             ctx_.error(p,

@@ -5,6 +5,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/core/ray.h"
+#include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
 #include "ntraycer/io/scene_json.h"
 
@@ -13,20 +14,6 @@ namespace ntraycer {
 namespace fs = std::filesystem;
 
 namespace {
-
-std::string lower_ext(const std::string& p) {
-    std::string e = fs::path(p).extension().string();
-    for (auto& c : e) c = char(std::tolower((unsigned char)c));
-    return e;
-}
-
-bool is_similarity(const Mat4& m) {
-    Vec3 a(m[0]), b(m[1]), c(m[2]);
-    float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
-    float tol = 1e-4f * std::max(la, std::max(lb, lc));
-    return std::abs(la - lb) <= tol && std::abs(la - lc) <= tol && std::abs(glm::dot(a, b)) <= tol * la &&
-           std::abs(glm::dot(a, c)) <= tol * la && std::abs(glm::dot(b, c)) <= tol * lb;
-}
 
 Aabb object_bounds(const ObjectDesc& o) {
     Aabb b;
@@ -70,7 +57,7 @@ CameraDesc framing_camera(const SceneDesc& d) {
 }  // namespace
 
 bool is_model_file(const std::string& path) {
-    std::string e = lower_ext(path);
+    std::string e = lower_extension(path);
     return e == ".gltf" || e == ".glb" || e == ".obj";
 }
 
@@ -88,9 +75,11 @@ SceneDesc scene_for_model_file(const std::string& path) {
 
 void load_external_files(SceneDesc& d) {
     std::map<std::string, std::shared_ptr<ImportedModel>> cache;
-    std::map<std::string, std::pair<uint32_t, uint32_t>> offsets;  // material, texture offsets per file
+    std::map<std::string, std::pair<uint32_t, uint32_t>>
+        offsets;  // material, texture offsets per file
     for (const ExternalRef& e : d.externals) {
-        std::string key = fs::weakly_canonical(fs::path(e.path)).string() + "#r" + std::to_string(e.light_radius);
+        std::string key =
+            fs::weakly_canonical(fs::path(e.path)).string() + "#r" + std::to_string(e.light_radius);
         auto& model = cache[key];
         if (!model) {
             try {
@@ -98,8 +87,9 @@ void load_external_files(SceneDesc& d) {
                 opt.light_radius = e.light_radius;
                 model = std::make_shared<ImportedModel>(load_model(e.path, opt));
             } catch (const SceneError& err) {
-                throw SceneError(e.where == e.path ? std::string(err.what())
-                                                   : e.where + ": cannot import the file:\n  " + err.what());
+                throw SceneError(e.where == e.path
+                                     ? std::string(err.what())
+                                     : e.where + ": cannot import the file:\n  " + err.what());
             }
             offsets[key] = {uint32_t(d.materials.size()), uint32_t(d.textures.size())};
             for (auto m : model->materials) {
@@ -114,7 +104,8 @@ void load_external_files(SceneDesc& d) {
             for (const auto& t : model->textures) d.textures.push_back(t);
             d.import_summaries.push_back(model->report.summary());
             d.import_reports.push_back(model->report.full());
-            for (const auto& w : model->report.warnings) d.warnings.push_back(e.path + ": warning: " + w);
+            for (const auto& w : model->report.warnings)
+                d.warnings.push_back(e.path + ": warning: " + w);
         }
         uint32_t mat_offset = offsets[key].first;
         bool similar = is_similarity(e.transform);
@@ -122,15 +113,19 @@ void load_external_files(SceneDesc& d) {
             ObjectDesc o = src;
             o.transform = e.transform * src.transform;
             bool is_light_sphere = std::holds_alternative<SphereShape>(o.shape);
-            o.material = (e.material >= 0 && !is_light_sphere) ? uint32_t(e.material) : src.material + mat_offset;
+            o.material = (e.material >= 0 && !is_light_sphere) ? uint32_t(e.material)
+                                                               : src.material + mat_offset;
             if (is_light_sphere && !similar)
-                throw SceneError(e.where + ": the file has punctual lights (imported as spheres), so the transform "
-                                           "must be a similarity (uniform scale, rotation, translation)");
+                throw SceneError(
+                    e.where +
+                    ": the file has punctual lights (imported as spheres), so the transform "
+                    "must be a similarity (uniform scale, rotation, translation)");
             d.objects.push_back(std::move(o));
         }
         bool take_camera = e.use_camera || (d.auto_camera && !model->cameras.empty());
         if (take_camera) {
-            if (model->cameras.empty()) throw SceneError(e.where + ": \"use_camera\" is true but the file has no camera");
+            if (model->cameras.empty())
+                throw SceneError(e.where + ": \"use_camera\" is true but the file has no camera");
             const ImportedCamera& ic = model->cameras.front();
             if (ic.orthographic)
                 throw SceneError(e.where + ": the file's camera \"" + ic.name +
@@ -150,7 +145,8 @@ void load_external_files(SceneDesc& d) {
             }
         }
     }
-    if (d.objects.empty()) throw SceneError(d.file + ": the scene has no geometry after loading its model files");
+    if (d.objects.empty())
+        throw SceneError(d.file + ": the scene has no geometry after loading its model files");
     if (d.auto_camera) {
         d.camera = framing_camera(d);
         d.has_camera = true;
@@ -159,7 +155,8 @@ void load_external_files(SceneDesc& d) {
     if (d.file == (d.externals.empty() ? std::string() : d.externals.front().path)) {
         bool emitters = false;
         for (const auto& m : d.materials)
-            if (auto* em = std::get_if<Emissive>(&m.material)) emitters = emitters || max_component(em->emission) > 0.f;
+            if (auto* em = std::get_if<Emissive>(&m.material))
+                emitters = emitters || max_component(em->emission) > 0.f;
         if (!emitters) {
             d.background.gradient = true;
             d.background.horizon = Color(1.f);

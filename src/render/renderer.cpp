@@ -15,8 +15,9 @@ namespace ntraycer {
 namespace {
 
 template <Integrator Mode, typename Sampler>
-void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int s_begin, int s_end,
-                  Film& film, RenderStats& stats, RenderProgress* progress) {
+void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                  int s_begin, int s_end, Film& film, RenderStats& stats,
+                  RenderProgress* progress) {
     const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
     const int tiles_y = (opt.height + kTileSize - 1) / kTileSize;
     std::atomic<uint64_t> rays{0}, bad{0};
@@ -38,7 +39,8 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                             float fx = float(x) + rng.next_float(),
                                   fy = float(y) + rng.next_float();
                             Vec2 ul(rng.next_float(), rng.next_float());
-                            Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
+                            Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng,
+                                                       opt.max_depth, st, opt.effects);
                             // NaN/Inf firewall: a bad sample never reaches the film.
                             if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                                 ++local_bad;
@@ -71,33 +73,47 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
     stats.bad_samples += bad.load();
 }
 
+/// The strategy whose kernel runs: the requested one, or bsdf in a scene without emitters (where
+/// nee and mis would sample no light and give the same image) unless the generic kernel is forced.
+Integrator kernel_strategy(const RenderScene& scene, const RenderOptions& opt) {
+    if (!opt.generic && !(scene_feature_mask(scene) & feature::kLights)) return Integrator::Bsdf;
+    return opt.integrator;
+}
+
 template <typename Sampler>
-void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-                   int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
+void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& camera,
+                   const RenderOptions& opt, int s_begin, int s_end, Film& film, RenderStats& stats,
+                   RenderProgress* progress) {
     switch (mode) {
         case Integrator::Bsdf:
-            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
+                                                    progress);
             break;
         case Integrator::Nee:
-            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
+                                                   progress);
             break;
         case Integrator::Mis:
-            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, stats, progress);
+            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
+                                                   progress);
             break;
     }
 }
 
-void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-              int s_begin, int s_end, Film& film, RenderStats& stats, RenderProgress* progress) {
+void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera,
+              const RenderOptions& opt, int s_begin, int s_end, Film& film, RenderStats& stats,
+              RenderProgress* progress) {
     if (opt.sampler == SamplerKind::Sobol)
-        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats, progress);
+        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats,
+                                    progress);
     else
-        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats, progress);
+        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats,
+                                          progress);
 }
 
 template <Integrator Mode, typename Sampler>
-int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
-                     std::FILE* out) {
+int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                     int x, int y, std::FILE* out) {
     PathStats st;
     int bad = 0;
     double sum[3] = {0, 0, 0};
@@ -106,43 +122,50 @@ int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const Rende
         Sampler rng(opt.seed, pixel, uint32_t(s));
         float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
         Vec2 ul(rng.next_float(), rng.next_float());
-        Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st, opt.effects);
+        Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st,
+                                   opt.effects);
         bool ok = is_finite(L) && L.x >= 0.f && L.y >= 0.f && L.z >= 0.f;
         bad += !ok;
         if (ok)
             for (int c = 0; c < 3; ++c) sum[c] += L[c];
-        std::fprintf(out, "pixel (%d, %d) sample %d: %g %g %g%s\n", x, y, s, L.x, L.y, L.z, ok ? "" : "  <- dropped");
+        std::fprintf(out, "pixel (%d, %d) sample %d: %g %g %g%s\n", x, y, s, L.x, L.y, L.z,
+                     ok ? "" : "  <- dropped");
     }
-    std::fprintf(out, "pixel (%d, %d): mean %g %g %g over %d samples, %d dropped\n", x, y, sum[0] / opt.spp,
-                 sum[1] / opt.spp, sum[2] / opt.spp, opt.spp, bad);
+    std::fprintf(out, "pixel (%d, %d): mean %g %g %g over %d samples, %d dropped\n", x, y,
+                 sum[0] / opt.spp, sum[1] / opt.spp, sum[2] / opt.spp, opt.spp, bad);
     return bad;
 }
 
 }  // namespace
 
-int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
-                std::FILE* out) {
-    Integrator mode = opt.integrator;
-    if (!opt.generic && !(scene_feature_mask(scene) & feature::kLights)) mode = Integrator::Bsdf;
-    switch (mode) {
+int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x,
+                int y, std::FILE* out) {
+    switch (kernel_strategy(scene, opt)) {
         case Integrator::Bsdf:
             return opt.sampler == SamplerKind::Sobol
-                       ? debug_pixel_impl<Integrator::Bsdf, SobolSampler>(scene, camera, opt, x, y, out)
-                       : debug_pixel_impl<Integrator::Bsdf, IndependentSampler>(scene, camera, opt, x, y, out);
+                       ? debug_pixel_impl<Integrator::Bsdf, SobolSampler>(scene, camera, opt, x, y,
+                                                                          out)
+                       : debug_pixel_impl<Integrator::Bsdf, IndependentSampler>(scene, camera, opt,
+                                                                                x, y, out);
         case Integrator::Nee:
             return opt.sampler == SamplerKind::Sobol
-                       ? debug_pixel_impl<Integrator::Nee, SobolSampler>(scene, camera, opt, x, y, out)
-                       : debug_pixel_impl<Integrator::Nee, IndependentSampler>(scene, camera, opt, x, y, out);
+                       ? debug_pixel_impl<Integrator::Nee, SobolSampler>(scene, camera, opt, x, y,
+                                                                         out)
+                       : debug_pixel_impl<Integrator::Nee, IndependentSampler>(scene, camera, opt,
+                                                                               x, y, out);
         default:
             return opt.sampler == SamplerKind::Sobol
-                       ? debug_pixel_impl<Integrator::Mis, SobolSampler>(scene, camera, opt, x, y, out)
-                       : debug_pixel_impl<Integrator::Mis, IndependentSampler>(scene, camera, opt, x, y, out);
+                       ? debug_pixel_impl<Integrator::Mis, SobolSampler>(scene, camera, opt, x, y,
+                                                                         out)
+                       : debug_pixel_impl<Integrator::Mis, IndependentSampler>(scene, camera, opt,
+                                                                               x, y, out);
     }
 }
 
-void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, Film& film, int s_begin,
-                 int s_end, RenderStats& stats, RenderProgress* progress) {
-    NT_CHECK(film.width() == opt.width && film.height() == opt.height && film.samples() == s_begin && s_end > s_begin);
+void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                 Film& film, int s_begin, int s_end, RenderStats& stats, RenderProgress* progress) {
+    NT_CHECK(film.width() == opt.width && film.height() == opt.height &&
+             film.samples() == s_begin && s_end > s_begin);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     if (progress) {
         progress->tiles_total = uint64_t((opt.width + kTileSize - 1) / kTileSize) *
@@ -152,21 +175,18 @@ void render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     auto t0 = std::chrono::steady_clock::now();
     // Choose the kernel once per render. Without emitters every strategy gives the bsdf
     // image (no light sampling happens), so the bsdf kernel runs unless --generic.
-    uint32_t mask = scene_feature_mask(scene);
-    Integrator mode = opt.integrator;
-    if (!opt.generic && !(mask & feature::kLights)) mode = Integrator::Bsdf;
-    stats.kernel = opt.generic ? feature::kAll : mask;
-    stats.kernel_integrator = mode;
+    const Integrator mode = kernel_strategy(scene, opt);
     tbb::task_arena arena(threads);
-    arena.execute([&] { dispatch(mode, scene, camera, opt, s_begin, s_end, film, stats, progress); });
+    arena.execute(
+        [&] { dispatch(mode, scene, camera, opt, s_begin, s_end, film, stats, progress); });
     film.set_samples(s_end);
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     stats.samples += uint64_t(opt.width) * opt.height * uint64_t(s_end - s_begin);
     stats.threads = threads;
 }
 
-Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, RenderStats& stats,
-            RenderProgress* progress) {
+Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+            RenderStats& stats, RenderProgress* progress) {
     Film film(opt.width, opt.height);
     stats = RenderStats{};
     render_pass(scene, camera, opt, film, 0, opt.spp, stats, progress);

@@ -141,10 +141,7 @@ TEST_CASE("features: with caustics off, a floor lit only through glass is exactl
 }
 
 TEST_CASE("features: indirect off leaves exactly direct light (furnace: E + aE instead of E/(1-a))") {
-    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
-      "camera": { "type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90 },
-      "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
-        "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
+    SceneDesc d = nt_test::furnace_scene();
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
         RenderOptions opt = nt_test::options(8, 8, 256, 100, 4, mode, 0);
         opt.effects.indirect = false;

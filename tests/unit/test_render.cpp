@@ -20,10 +20,7 @@ Film render_desc(const SceneDesc& d, RenderOptions opt) {
 
 TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel sees E/(1-a)") {
     // Closed sphere, diffuse albedo a = 0.5, emission E = 1 on both sides: L = E / (1 - a) = 2.
-    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
-      "camera": { "type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90 },
-      "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
-        "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
+    SceneDesc d = nt_test::furnace_scene();
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
         RenderOptions opt = nt_test::options(8, 8, 512, 200, 3, mode, 0);
         Film f = render_desc(d, opt);

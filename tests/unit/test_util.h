@@ -4,11 +4,11 @@
 // Shared helpers for the unit tests: statistics and small scene builders.
 #include <cmath>
 #include <filesystem>
-#include <iterator>
-#include <utility>
 #include <fstream>
+#include <iterator>
 #include <sstream>
 #include <string>
+#include <utility>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/scene_json.h"
@@ -57,8 +57,8 @@ inline double gamma_q(double a, double x) {
 inline double chi2_pvalue(double chi2, int dof) { return gamma_q(0.5 * dof, 0.5 * chi2); }
 
 /// Render options without designated initialisers (so new fields keep their defaults).
-inline ntraycer::RenderOptions options(int w, int h, int spp, int depth, uint64_t seed, ntraycer::Integrator integ,
-                                       int threads) {
+inline ntraycer::RenderOptions options(int w, int h, int spp, int depth, uint64_t seed,
+                                       ntraycer::Integrator integ, int threads) {
     ntraycer::RenderOptions o;
     o.width = w;
     o.height = h;
@@ -92,7 +92,8 @@ int check_expected_failures(const std::string& dir, Load&& load) {
         CHECK(msg.find(e.path().filename().string()) != std::string::npos);
         std::ifstream in(expect);
         for (std::string line; std::getline(in, line);)
-            if (!line.empty()) CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
+            if (!line.empty())
+                CHECK_MESSAGE(msg.find(line) != std::string::npos, "expected substring: " << line);
     }
     return files;
 }
@@ -103,8 +104,10 @@ inline ntraycer::SceneDesc diffuse_cornell() {
     std::ifstream in(src_path("scenes/cornell.json"));
     std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const std::pair<std::string, std::string> swaps[] = {
-        {R"("type": "dielectric", "ior": 1.5)", R"("type": "lambertian", "albedo": [0.5, 0.5, 0.5])"},
-        {R"("type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05)", R"("type": "lambertian", "albedo": [0.3, 0.3, 0.6])"}};
+        {R"("type": "dielectric", "ior": 1.5)",
+         R"("type": "lambertian", "albedo": [0.5, 0.5, 0.5])"},
+        {R"("type": "metal", "albedo": [0.8, 0.85, 0.88], "fuzz": 0.05)",
+         R"("type": "lambertian", "albedo": [0.3, 0.3, 0.6])"}};
     for (const auto& [a, b] : swaps) {
         size_t at = text.find(a);
         REQUIRE(at != std::string::npos);
@@ -116,6 +119,15 @@ inline ntraycer::SceneDesc diffuse_cornell() {
 /// Scene description from JSON text.
 inline ntraycer::SceneDesc scene_from(const std::string& json) {
     return ntraycer::parse_scene(json, "<test>");
+}
+
+/// The furnace: the camera inside a closed, two-sided emitting sphere (emission 1, diffuse albedo
+/// 0.5), whose every pixel sees E / (1 - a) = 2 in expectation.
+inline ntraycer::SceneDesc furnace_scene() {
+    return scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 0], "look_at": [0, 0, -1], "fov": 90 },
+      "objects": [ { "type": "sphere", "center": [0.1, -0.2, 0.05], "radius": 1,
+        "material": { "type": "emissive", "emission": [1, 1, 1], "albedo": [0.5, 0.5, 0.5], "two_sided": true } } ] })");
 }
 
 }  // namespace nt_test

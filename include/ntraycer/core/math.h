@@ -36,6 +36,17 @@ constexpr T sqr(T x) {
 /// sqrt clamped at zero, so tiny negative rounding errors give 0 instead of NaN.
 inline float safe_sqrt(float x) { return std::sqrt(std::max(x, 0.f)); }
 
+/// True if the linear part of m is a rotation times a uniform scale (within 1e-4 relative), so it
+/// maps spheres to spheres.
+inline bool is_similarity(const Mat4& m) {
+    Vec3 a(m[0]), b(m[1]), c(m[2]);
+    float la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
+    float tol = 1e-4f * std::max(la, std::max(lb, lc));
+    return std::abs(la - lb) <= tol && std::abs(la - lc) <= tol &&
+           std::abs(glm::dot(a, b)) <= tol * la && std::abs(glm::dot(a, c)) <= tol * la &&
+           std::abs(glm::dot(b, c)) <= tol * lb;
+}
+
 /// Prints a vector as (x, y, z) so failing tests show values.
 inline std::ostream& operator<<(std::ostream& os, const Vec3& v) {
     return os << '(' << v.x << ", " << v.y << ", " << v.z << ')';

@@ -40,8 +40,6 @@ struct RenderStats {
     int bad_x = -1, bad_y = -1, bad_sample = -1;  ///< the first dropped sample in pixel order
     double seconds = 0;        ///< wall time of the render loop
     int threads = 0;           ///< threads used
-    uint32_t kernel = 0;       ///< feature bits of the kernel that ran
-    Integrator kernel_integrator = Integrator::Mis;  ///< strategy of the kernel that ran
 };
 
 /// Adds samples [s_begin, s_end) of every pixel to a film that holds samples [0, s_begin), so a
