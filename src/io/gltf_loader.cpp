@@ -29,6 +29,56 @@ const std::map<std::string, std::string> kHonoured = {
     {"KHR_lights_punctual", "approximated (point and spot lights become small emissive spheres)"},
 };
 
+/// True for a URI with a scheme such as https://, which names something on the network.
+bool is_network_uri(const std::string& s) {
+    size_t p = s.find("://");
+    if (p == std::string::npos) return false;
+    // the scheme is the run of letters before "://" (the joined path may have a folder prefix)
+    size_t b = p;
+    while (b > 0 && std::isalpha((unsigned char)s[b - 1])) --b;
+    return b < p;
+}
+
+/// File access for tinygltf: records every file read, refuses network URIs (a render never
+/// downloads) and files larger than the memory limit.
+struct FileAccess {
+    std::vector<std::string> files;
+    std::string refused;  ///< the first network URI seen
+    double max_bytes = 0;
+    static bool exists(const std::string& f, void* u) {
+        auto* self = static_cast<FileAccess*>(u);
+        if (is_network_uri(f)) {
+            if (self->refused.empty()) self->refused = f;
+            return false;
+        }
+        return tinygltf::FileExists(f, nullptr);
+    }
+    static std::string expand(const std::string& f, void*) { return f; }
+    static bool read(std::vector<unsigned char>* out, std::string* err, const std::string& f,
+                     void* u) {
+        auto* self = static_cast<FileAccess*>(u);
+        if (is_network_uri(f)) {
+            if (self->refused.empty()) self->refused = f;
+            if (err) *err += "refused network URI " + f + "\n";
+            return false;
+        }
+        std::error_code ec;
+        auto size = std::filesystem::file_size(f, ec);
+        if (!ec && double(size) > self->max_bytes) {
+            if (err)
+                *err += f + " has " + std::to_string(size) +
+                        " bytes, more than the memory limit allows\n";
+            return false;
+        }
+        self->files.push_back(f);
+        return tinygltf::ReadWholeFile(out, err, f, nullptr);
+    }
+    static bool write(std::string*, const std::string&, const std::vector<unsigned char>&,
+                      void*) {
+        return false;
+    }
+};
+
 class GltfImporter {
 public:
     GltfImporter(std::string path, const ImportOptions& opt) : path_(std::move(path)), opt_(opt) {
@@ -52,6 +102,15 @@ private:
         namespace fs = std::filesystem;
         check_model_file(path_);
         tinygltf::TinyGLTF loader;
+        FileAccess access;
+        access.max_bytes = opt_.max_file_bytes;
+        loader.SetFsCallbacks({&FileAccess::exists, &FileAccess::expand, &FileAccess::read,
+                               &FileAccess::write, &access});
+        std::error_code size_ec;
+        auto own_size = fs::file_size(path_, size_ec);
+        if (!size_ec && double(own_size) > opt_.max_file_bytes)
+            throw SceneError(path_ + ": the file has " + std::to_string(own_size) +
+                             " bytes, more than the memory limit allows (--max-memory)");
         std::string err, warn_s;
         bool ok = lower_extension(path_) == ".glb"
                       ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
@@ -60,6 +119,19 @@ private:
             std::istringstream ws(warn_s);
             for (std::string line; std::getline(ws, line);)
                 if (!line.empty()) warn(line);
+        }
+        out_.report.files.push_back(path_);
+        for (const auto& f : access.files)
+            if (f != path_) out_.report.files.push_back(f);
+        if (!access.refused.empty()) {
+            std::string uri = access.refused;
+            size_t p = uri.find("://");
+            size_t b = p;
+            while (b > 0 && std::isalpha((unsigned char)uri[b - 1])) --b;
+            throw SceneError(path_ + ": a buffer or image URI points at the network (\"" +
+                             uri.substr(b) +
+                             "\"); ntraycer never downloads: save the file next to the model "
+                             "and use a relative URI");
         }
         if (!ok) {
             while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();

@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
 
 namespace ntraycer {
@@ -18,18 +19,6 @@ namespace ntraycer {
 namespace fs = std::filesystem;
 
 namespace {
-
-/// Moves a finished temporary file over the destination (atomic on one file system).
-void commit_file(const fs::path& tmp, const fs::path& dest) {
-    std::error_code ec;
-    fs::rename(tmp, dest, ec);
-    if (ec) {
-        std::error_code ignore;
-        fs::remove(tmp, ignore);
-        throw IoError(dest.string() +
-                      ": cannot move the finished image into place: " + ec.message());
-    }
-}
 
 /// Little-endian PFM: "PF", size, scale -1 (little-endian), rows from the bottom.
 void write_pfm(const fs::path& file, const std::vector<float>& rgb, int width, int height) {
@@ -79,13 +68,12 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     std::string problem = output_problem(path);
     if (!problem.empty()) throw IoError(path + ": " + problem);
     const bool display = is_display_format(path);
-    fs::path final_path(path);
-    fs::path tmp = final_path.parent_path() / (".ntraycer-tmp-" + std::to_string(getpid()) + "-" +
-                                               final_path.filename().string());
+    AtomicFile file(path);
+    const fs::path tmp(file.temp_path());
     if (lower_extension(path) == ".pfm") {
         // Debian 12's OpenImageIO (2.4) reads PFM but has no PFM writer, so write it here.
         write_pfm(tmp, rgb, width, height);
-        return commit_file(tmp, final_path);
+        return file.commit();
     }
     auto out = OIIO::ImageOutput::create(path);
     if (!out) throw IoError(path + ": no image writer for this format: " + OIIO::geterror());
@@ -97,6 +85,8 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     spec.attribute("ntraycer:render_seconds", float(meta.render_seconds));
     spec.attribute("ntraycer:scene_hash", meta.scene_hash);
     spec.attribute("ntraycer:scene_file", meta.scene_file);
+    if (meta.interrupted) spec.attribute("ntraycer:interrupted", 1);
+    if (!meta.settings.empty()) spec.attribute("ntraycer:settings", meta.settings);
     if (display)
         spec.attribute("oiio:ColorSpace", "sRGB");
     else
@@ -116,12 +106,9 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
         ok = out->close() && ok;
     }
     if (!ok) {
-        std::string err = out->geterror();
-        std::error_code ec;
-        fs::remove(tmp, ec);
-        throw IoError(path + ": cannot write image: " + err);
+        throw IoError(path + ": cannot write image: " + out->geterror());
     }
-    commit_file(tmp, final_path);
+    file.commit();
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {

@@ -50,6 +50,11 @@ public:
     ImportedModel run() {
         namespace fs = std::filesystem;
         check_model_file(path_);
+        std::error_code size_ec;
+        auto size = fs::file_size(path_, size_ec);
+        if (!size_ec && double(size) > opt_.max_file_bytes)
+            throw SceneError(path_ + ": the file has " + std::to_string(size) +
+                             " bytes, more than the memory limit allows (--max-memory)");
         tinyobj::ObjReaderConfig cfg;
         cfg.triangulate = false;
         cfg.vertex_color = false;
@@ -64,6 +69,7 @@ public:
             while (!e.empty() && (e.back() == '\n' || e.back() == ' ')) e.pop_back();
             throw SceneError(path_ + ": cannot load OBJ: " + (e.empty() ? "unknown error" : e));
         }
+        record_files();
         const auto& attrib = reader.GetAttrib();
         const auto& mats = reader.GetMaterials();
         std::vector<size_t> lines = face_lines(path_);
@@ -283,9 +289,26 @@ private:
         return id;
     }
 
+    /// The .obj and the .mtl files its mtllib statements name (those that exist).
+    void record_files() {
+        namespace fs = std::filesystem;
+        out_.report.files.push_back(path_);
+        std::ifstream in(path_);
+        for (std::string line; std::getline(in, line);) {
+            if (line.rfind("mtllib", 0) != 0) continue;
+            std::istringstream ls(line.substr(6));
+            for (std::string name; ls >> name;) {
+                fs::path p = fs::path(path_).parent_path() / name;
+                std::error_code ec;
+                if (fs::is_regular_file(p, ec)) out_.report.files.push_back(p.string());
+            }
+        }
+    }
+
     int32_t diffuse_texture(const tinyobj::material_t& m) {
         if (m.diffuse_texname.empty()) return -1;
         std::filesystem::path p = std::filesystem::path(path_).parent_path() / m.diffuse_texname;
+        out_.report.files.push_back(p.string());
         try {
             out_.textures.push_back(
                 std::make_shared<const Texture>(load_texture_file(p.string(), true)));

@@ -430,6 +430,7 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
     SceneDesc desc;
     desc.file = file;
     desc.content_hash = fnv1a64(text);
+    if (!file.empty()) desc.input_files.push_back(file);
     SceneParser(ctx, desc).run();
     ctx.throw_if_errors();
     desc.warnings = ctx.warnings();

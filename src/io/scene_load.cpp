@@ -1,6 +1,9 @@
 #include "ntraycer/io/scene_load.h"
 
 #include <filesystem>
+#include <algorithm>
+#include <fstream>
+#include <iterator>
 #include <map>
 
 #include "ntraycer/core/error.h"
@@ -73,7 +76,23 @@ SceneDesc scene_for_model_file(const std::string& path) {
     return d;
 }
 
-void load_external_files(SceneDesc& d) {
+uint64_t scene_inputs_hash(const SceneDesc& d) {
+    std::string all;
+    std::vector<std::string> seen;
+    for (const auto& f : d.input_files) {
+        std::string key = fs::weakly_canonical(fs::path(f)).string();
+        if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
+        seen.push_back(key);
+        std::ifstream in(f, std::ios::binary);
+        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        // the file's name within its folder and its size delimit the bytes
+        all += fs::path(f).filename().string() + ":" + std::to_string(bytes.size()) + ":";
+        all += std::to_string(fnv1a64(bytes)) + ";";
+    }
+    return fnv1a64(all);
+}
+
+void load_external_files(SceneDesc& d, double max_file_bytes) {
     std::map<std::string, std::shared_ptr<ImportedModel>> cache;
     std::map<std::string, std::pair<uint32_t, uint32_t>>
         offsets;  // material, texture offsets per file
@@ -85,6 +104,7 @@ void load_external_files(SceneDesc& d) {
             try {
                 ImportOptions opt;
                 opt.light_radius = e.light_radius;
+                opt.max_file_bytes = max_file_bytes;
                 model = std::make_shared<ImportedModel>(load_model(e.path, opt));
             } catch (const SceneError& err) {
                 throw SceneError(e.where == e.path
@@ -102,6 +122,7 @@ void load_external_files(SceneDesc& d) {
                 d.materials.push_back(std::move(m));
             }
             for (const auto& t : model->textures) d.textures.push_back(t);
+            for (const auto& f : model->report.files) d.input_files.push_back(f);
             d.import_summaries.push_back(model->report.summary());
             d.import_reports.push_back(model->report.full());
             for (const auto& w : model->report.warnings)

@@ -1,6 +1,17 @@
 #include "ntraycer/render/film.h"
 
+#include "ntraycer/core/error.h"
+
 namespace ntraycer {
+
+void Film::accumulate(const Film& pass) {
+    NT_CHECK(pass.width_ == width_ && pass.height_ == height_);
+    for (size_t i = 0; i < sum_.size(); ++i) {
+        sum_[i] += pass.sum_[i];
+        sum_sq_[i] += pass.sum_sq_[i];
+        sum_even_[i] += pass.sum_even_[i];
+    }
+}
 
 std::vector<float> Film::pixels() const {
     std::vector<float> px(size_t(width_) * height_ * 3);

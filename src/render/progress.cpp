@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <string>
 
@@ -46,9 +47,9 @@ static std::string fmt_seconds(double s) {
 }
 
 void ProgressDisplay::print(bool final) {
-    uint64_t total = p_.tiles_total ? p_.tiles_total : 1;
-    uint64_t done = p_.tiles_done.load();
-    double frac = double(done) / double(total);
+    uint64_t total = p_.total ? p_.total : 1;
+    uint64_t done = p_.done.load();
+    double frac = std::min(1.0, double(done) / double(total));
     double el = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
     std::string eta = frac > 0 ? fmt_seconds(el / frac - el) : "?";
     if (tty_) {

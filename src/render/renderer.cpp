@@ -16,10 +16,12 @@ namespace {
 
 template <Integrator Mode, typename Sampler>
 void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-                  int s_begin, int s_end, Film& film, RenderStats& stats,
-                  RenderProgress* progress) {
-    const int tiles_x = (opt.width + kTileSize - 1) / kTileSize;
-    const int tiles_y = (opt.height + kTileSize - 1) / kTileSize;
+                  int s_begin, int s_end, Film& film, bool replace, RenderStats& stats,
+                  RenderProgress* progress, const std::atomic<bool>* cancel) {
+    // Tiles cover the film's rectangle; x, y below are full-image pixel coordinates.
+    const int fx0 = film.x0(), fy0 = film.y0();
+    const int tiles_x = (film.width() + kTileSize - 1) / kTileSize;
+    const int tiles_y = (film.height() + kTileSize - 1) / kTileSize;
     std::atomic<uint64_t> rays{0}, bad{0};
     std::atomic<uint64_t> first_bad{~0ull};  // (pixel index << 24) + sample of the first bad sample
     tbb::parallel_for(
@@ -27,9 +29,11 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
             PathStats st;
             uint64_t local_bad = 0;
             for (int tile = r.begin(); tile != r.end(); ++tile) {
-                int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
-                int x1 = std::min(x0 + kTileSize, opt.width),
-                    y1 = std::min(y0 + kTileSize, opt.height);
+                if (cancel && cancel->load(std::memory_order_relaxed)) break;
+                int x0 = fx0 + (tile % tiles_x) * kTileSize,
+                    y0 = fy0 + (tile / tiles_x) * kTileSize;
+                int x1 = std::min(x0 + kTileSize, fx0 + film.width()),
+                    y1 = std::min(y0 + kTileSize, fy0 + film.height());
                 for (int y = y0; y < y1; ++y)
                     for (int x = x0; x < x1; ++x) {
                         double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
@@ -56,9 +60,15 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                                 if (s % 2 == 0) even[c] += L[c];
                             }
                         }
-                        film.add(x, y, sum, sq, even);
+                        if (replace)
+                            film.set(x - fx0, y - fy0, sum, sq, even);
+                        else
+                            film.add(x - fx0, y - fy0, sum, sq, even);
                     }
-                if (progress) progress->tiles_done.fetch_add(1, std::memory_order_relaxed);
+                if (progress)
+                    progress->done.fetch_add(uint64_t(x1 - x0) * uint64_t(y1 - y0) *
+                                                 uint64_t(s_end - s_begin),
+                                             std::memory_order_relaxed);
             }
             rays.fetch_add(st.rays, std::memory_order_relaxed);
             bad.fetch_add(local_bad, std::memory_order_relaxed);
@@ -82,33 +92,33 @@ Integrator kernel_strategy(const RenderScene& scene, const RenderOptions& opt) {
 
 template <typename Sampler>
 void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& camera,
-                   const RenderOptions& opt, int s_begin, int s_end, Film& film, RenderStats& stats,
-                   RenderProgress* progress) {
+                   const RenderOptions& opt, int s_begin, int s_end, Film& film, bool replace,
+                   RenderStats& stats, RenderProgress* progress, const std::atomic<bool>* cancel) {
     switch (mode) {
         case Integrator::Bsdf:
-            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
-                                                    progress);
+            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
+                                                    stats, progress, cancel);
             break;
         case Integrator::Nee:
-            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
-                                                   progress);
+            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
+                                                    stats, progress, cancel);
             break;
         case Integrator::Mis:
-            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, stats,
-                                                   progress);
+            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
+                                                    stats, progress, cancel);
             break;
     }
 }
 
 void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera,
-              const RenderOptions& opt, int s_begin, int s_end, Film& film, RenderStats& stats,
-              RenderProgress* progress) {
+              const RenderOptions& opt, int s_begin, int s_end, Film& film, bool replace,
+              RenderStats& stats, RenderProgress* progress, const std::atomic<bool>* cancel) {
     if (opt.sampler == SamplerKind::Sobol)
-        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats,
-                                    progress);
+        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, replace, stats,
+                                    progress, cancel);
     else
-        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, stats,
-                                          progress);
+        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, replace,
+                                          stats, progress, cancel);
 }
 
 template <Integrator Mode, typename Sampler>
@@ -162,34 +172,63 @@ int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOpti
     }
 }
 
-void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
-                 Film& film, int s_begin, int s_end, RenderStats& stats, RenderProgress* progress) {
-    NT_CHECK(film.width() == opt.width && film.height() == opt.height &&
-             film.samples() == s_begin && s_end > s_begin);
+bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                 Film& film, int s_end, RenderStats& stats, RenderProgress* progress,
+                 const std::atomic<bool>* cancel) {
+    const int s_begin = film.sample_end();
+    NT_CHECK(film.x0() >= 0 && film.y0() >= 0 && film.x0() + film.width() <= opt.width &&
+             film.y0() + film.height() <= opt.height && s_end > s_begin);
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-    if (progress) {
-        progress->tiles_total = uint64_t((opt.width + kTileSize - 1) / kTileSize) *
-                                uint64_t((opt.height + kTileSize - 1) / kTileSize);
-        progress->tiles_done = 0;
-    }
     auto t0 = std::chrono::steady_clock::now();
     // Choose the kernel once per render. Without emitters every strategy gives the bsdf
     // image (no light sampling happens), so the bsdf kernel runs unless --generic.
     const Integrator mode = kernel_strategy(scene, opt);
     tbb::task_arena arena(threads);
-    arena.execute(
-        [&] { dispatch(mode, scene, camera, opt, s_begin, s_end, film, stats, progress); });
-    film.set_samples(s_end);
+    RenderStats pass_stats;
+    if (cancel) {
+        // A cancellable pass renders into its own buffer (every pixel written once, so no
+        // clearing) and is added only when complete: the same sums as adding in place.
+        Film pass(film.width(), film.height(), film.x0(), film.y0(), s_begin);
+        arena.execute([&] {
+            dispatch(mode, scene, camera, opt, s_begin, s_end, pass, true, pass_stats, progress,
+                     cancel);
+        });
+        if (cancel->load()) return false;
+        film.accumulate(pass);
+    } else {
+        arena.execute([&] {
+            dispatch(mode, scene, camera, opt, s_begin, s_end, film, false, pass_stats, progress,
+                     nullptr);
+        });
+    }
+    film.set_samples(s_end - film.sample_begin());
+    if (pass_stats.bad_samples && stats.bad_samples == 0) {  // the first pass with one names it
+        stats.bad_x = pass_stats.bad_x;
+        stats.bad_y = pass_stats.bad_y;
+        stats.bad_sample = pass_stats.bad_sample;
+    }
+    stats.bad_samples += pass_stats.bad_samples;
+    stats.rays += pass_stats.rays;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.samples += uint64_t(opt.width) * opt.height * uint64_t(s_end - s_begin);
+    stats.samples += uint64_t(film.width()) * film.height() * uint64_t(s_end - s_begin);
     stats.threads = threads;
+    return true;
+}
+
+std::string render_settings_key(const RenderOptions& opt) {
+    return "width=" + std::to_string(opt.width) + " height=" + std::to_string(opt.height) +
+           " max_depth=" + std::to_string(opt.max_depth) + " seed=" + std::to_string(opt.seed) +
+           " integrator=" + integrator_name(opt.integrator) + " sampler=" +
+           sampler_name(opt.sampler) + " caustics=" + (opt.effects.caustics ? "on" : "off") +
+           " indirect=" + (opt.effects.indirect ? "on" : "off") +
+           " max_specular_depth=" + std::to_string(opt.effects.max_specular_depth);
 }
 
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
             RenderStats& stats, RenderProgress* progress) {
     Film film(opt.width, opt.height);
     stats = RenderStats{};
-    render_pass(scene, camera, opt, film, 0, opt.spp, stats, progress);
+    render_pass(scene, camera, opt, film, opt.spp, stats, progress);
     return film;
 }
 

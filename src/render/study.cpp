@@ -123,7 +123,7 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
             RenderStats st;
             ref = render(scene, cam, o, st).pixels();
             write_image(cached.string(), ref, so.width, so.height,
-                        ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file});
+                        ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file, false, ""});
             ref_note = "rendered reference " + cached.filename().string();
         }
     }
@@ -163,7 +163,7 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
                 RenderStats st;
                 for (int done = 0, next = 1; done < so.spp_max;
                      done = next, next = std::min(so.spp_max, 2 * next)) {
-                    render_pass(scene, cam, o, film, done, next, st);
+                    render_pass(scene, cam, o, film, next, st);
                     progress(pixels * (next - done));
                     std::vector<float> img = film.pixels();
                     StudyRow r{"spp",
@@ -266,7 +266,7 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         std::replace(file.begin(), file.end(), '/', '_');
         write_image((fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width,
                     so.height,
-                    ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file});
+                    ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file, false, ""});
     }
     write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width,
                 so.height, ImageMetadata{});

@@ -272,6 +272,27 @@ float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, cons
     return cosl > 0.f ? pick * dist2 / (cosl * l.area) : 0.f;
 }
 
+double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitives) {
+    double tris = 0, quads = 0, spheres = 0;
+    for (const auto& o : desc.objects) {
+        if (auto* m = std::get_if<MeshShape>(&o.shape))
+            tris += double(m->data->indices.size() / 3);
+        else if (std::holds_alternative<TriangleShape>(o.shape))
+            tris += 1;
+        else if (std::holds_alternative<QuadShape>(o.shape))
+            quads += 1;
+        else
+            spheres += 1;
+    }
+    if (primitives) primitives[0] = size_t(tris + quads + spheres);
+    // Per primitive: its record and PrimRef, at most two BVH nodes (leaves hold >= 1), and
+    // the builder's temporaries (bounds, centroids and index arrays, about 64 bytes).
+    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 64.0;
+    return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
+           quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
+           double(desc.textures.size()) * 64.0;
+}
+
 size_t RenderScene::memory_bytes() const {
     return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) +
            spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) +

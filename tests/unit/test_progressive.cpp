@@ -29,11 +29,7 @@ TEST_CASE("progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sa
     std::vector<float> once = render(s, cam, opt, st).pixels();
     Film f(opt.width, opt.height);
     RenderStats st2;
-    int done = 0;
-    for (int next : {2, 4, 8, 16}) {
-        render_pass(s, cam, opt, f, done, next, st2);
-        done = next;
-    }
+    for (int next : {2, 4, 8, 16}) render_pass(s, cam, opt, f, next, st2);
     CHECK(f.samples() == 16);
     CHECK(f.pixels() == once);
     CHECK(st2.samples == st.samples);

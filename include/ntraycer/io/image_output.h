@@ -15,6 +15,8 @@ struct ImageMetadata {
     double render_seconds = 0;    ///< render time
     std::string scene_hash;       ///< hash of the scene file's bytes (hex)
     std::string scene_file;       ///< scene path
+    bool interrupted = false;     ///< the render was stopped early (spp is what completed)
+    std::string settings;         ///< render settings key (merged images)
 };
 
 /// "" if `path` can be written (known extension, existing writable folder), else the reason.

@@ -12,6 +12,7 @@ namespace ntraycer {
 /// Settings for an import.
 struct ImportOptions {
     float light_radius = 0.05f;  ///< radius of the emissive sphere that stands in for a punctual light
+    double max_file_bytes = 1e18;  ///< refuse model, buffer and image files larger than this
 };
 
 /// What an import found and did, for `ntraycer inspect` and the render summary.
@@ -27,6 +28,7 @@ struct ImportReport {
     std::vector<std::string> materials;   ///< "name -> type (details)" per material
     std::vector<std::string> extensions;  ///< "name: honoured|approximated|ignored (why)"
     std::vector<std::string> warnings;    ///< non-fatal problems
+    std::vector<std::string> files;       ///< every file read: the model, buffers, images, .mtl
     /// One line: counts and warning count.
     std::string summary() const;
     /// The whole report, several lines.

@@ -14,7 +14,11 @@ bool is_model_file(const std::string& path);
 SceneDesc scene_for_model_file(const std::string& path);
 /// Imports every ExternalRef of desc and merges objects, materials, textures and cameras.
 /// Throws SceneError naming the scene object and the file's place.
-void load_external_files(SceneDesc& desc);
+/// Model, buffer and image files larger than max_file_bytes are refused.
+void load_external_files(SceneDesc& desc, double max_file_bytes = 1e18);
+/// FNV-1a hash over the bytes of every input file of a loaded scene (the scene file, model
+/// files, buffers, images, .mtl): parts and checkpoints of a changed asset do not match.
+uint64_t scene_inputs_hash(const SceneDesc& desc);
 /// parse (JSON) or wrap (model file), then load: the whole scene, ready to flatten.
 SceneDesc load_scene_file(const std::string& path);
 

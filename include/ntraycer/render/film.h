@@ -1,25 +1,34 @@
 #pragma once
 /// Film: per-pixel sums of samples (double precision) and of their squares, for the mean image
-/// and its per-pixel variance.
+/// and its per-pixel variance, over a rectangle of the image (the whole image or a region) and a
+/// contiguous range of sample indices.
 #include <vector>
 
 #include "ntraycer/core/math.h"
 
 namespace ntraycer {
 
-/// Accumulated radiance of every pixel: sums of all samples, of their squares, and of the
-/// even-indexed samples alone, so the film splits into two independent half-buffers.
+/// Accumulated radiance of every pixel of a rectangle: sums of all samples, of their squares,
+/// and of the even-indexed samples alone, so the film splits into two independent half-buffers.
+/// Pixel coordinates of add/mean are local to the rectangle, whose corner in the full image is
+/// (x0, y0). The film holds the sample indices [sample_begin, sample_begin + samples).
 class Film {
 public:
-    /// Black film of the given size.
-    Film(int width, int height)
+    /// Black film of the given size, with its corner at (x0, y0) in the full image, whose
+    /// first sample index will be sample_begin.
+    Film(int width, int height, int x0 = 0, int y0 = 0, int sample_begin = 0)
         : width_(width),
           height_(height),
+          x0_(x0),
+          y0_(y0),
+          sample_begin_(sample_begin),
           sum_(size_t(width) * height * 3, 0.0),
           sum_sq_(size_t(width) * height * 3, 0.0),
           sum_even_(size_t(width) * height * 3, 0.0) {}
     int width() const { return width_; }    ///< width in pixels
     int height() const { return height_; }  ///< height in pixels
+    int x0() const { return x0_; }          ///< left column in the full image
+    int y0() const { return y0_; }          ///< top row in the full image
     /// Adds a pixel's totals for one pass (each pixel is written by exactly one task per pass).
     void add(int x, int y, const double sum[3], const double sum_sq[3], const double sum_even[3]) {
         size_t i = (size_t(y) * width_ + x) * 3;
@@ -29,7 +38,18 @@ public:
             sum_even_[i + c] += sum_even[c];
         }
     }
-    /// Records that every pixel now holds n samples (indices 0 .. n-1).
+    /// Replaces a pixel's totals (a pass buffer, written once per pixel per pass).
+    void set(int x, int y, const double sum[3], const double sum_sq[3], const double sum_even[3]) {
+        size_t i = (size_t(y) * width_ + x) * 3;
+        for (int c = 0; c < 3; ++c) {
+            sum_[i + c] = sum[c];
+            sum_sq_[i + c] = sum_sq[c];
+            sum_even_[i + c] = sum_even[c];
+        }
+    }
+    /// Adds every pixel of a pass buffer of the same rectangle (the same arithmetic as add()).
+    void accumulate(const Film& pass);
+    /// Records that every pixel now holds n samples (indices sample_begin .. sample_begin+n-1).
     void set_samples(int n) { samples_ = n; }
     /// Mean radiance of a pixel.
     Color mean(int x, int y) const {
@@ -37,14 +57,20 @@ public:
         double inv = samples_ > 0 ? 1.0 / samples_ : 0.0;
         return Color(float(sum_[i] * inv), float(sum_[i + 1] * inv), float(sum_[i + 2] * inv));
     }
+    /// Samples of the even (half 0) or odd (half 1) sample indices.
+    int half_samples(int half) const {
+        int b = sample_begin_, e = sample_begin_ + samples_;
+        int even = (e + 1) / 2 - (b + 1) / 2;
+        return half == 0 ? even : samples_ - even;
+    }
     /// Mean of one half-buffer: half 0 holds the even sample indices, half 1 the odd ones.
     Color half_mean(int x, int y, int half) const {
         size_t i = (size_t(y) * width_ + x) * 3;
-        int n_even = (samples_ + 1) / 2, n_odd = samples_ / 2;
-        int n = half == 0 ? n_even : n_odd;
+        int n = half_samples(half);
         if (n == 0) return Color(0.f);
         Color c;
-        for (int k = 0; k < 3; ++k) c[k] = float((half == 0 ? sum_even_[i + k] : sum_[i + k] - sum_even_[i + k]) / n);
+        for (int k = 0; k < 3; ++k)
+            c[k] = float((half == 0 ? sum_even_[i + k] : sum_[i + k] - sum_even_[i + k]) / n);
         return c;
     }
     /// Variance of the mean of channel c of a pixel (sample variance / n).
@@ -56,11 +82,26 @@ public:
     }
     /// Samples per pixel accumulated.
     int samples() const { return samples_; }
+    /// First sample index held.
+    int sample_begin() const { return sample_begin_; }
+    /// One past the last sample index held.
+    int sample_end() const { return sample_begin_ + samples_; }
     /// Mean image as interleaved float RGB, row-major from the top.
     std::vector<float> pixels() const;
 
+    /// Raw sums (interleaved RGB, row-major), for checkpoints.
+    std::vector<double>& sums() { return sum_; }
+    std::vector<double>& sums_sq() { return sum_sq_; }      ///< raw sums of squares
+    std::vector<double>& sums_even() { return sum_even_; }  ///< raw sums of even samples
+    const std::vector<double>& sums() const { return sum_; }              ///< raw sums
+    const std::vector<double>& sums_sq() const { return sum_sq_; }        ///< of squares
+    const std::vector<double>& sums_even() const { return sum_even_; }    ///< of even samples
+
+    /// Bytes a film of this many pixels holds (for memory estimates).
+    static double bytes_for(double pixels) { return pixels * 9.0 * sizeof(double); }
+
 private:
-    int width_, height_;
+    int width_, height_, x0_, y0_, sample_begin_;
     std::vector<double> sum_, sum_sq_, sum_even_;
     int samples_ = 0;
 };

@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cstdint>
 #include <cstdio>
+#include <string>
 
 #include "ntraycer/core/sampler.h"
 #include "ntraycer/render/camera.h"
@@ -28,8 +29,8 @@ struct RenderOptions {
 
 /// Live counters a progress display may read while rendering.
 struct RenderProgress {
-    std::atomic<uint64_t> tiles_done{0};  ///< finished tiles
-    uint64_t tiles_total = 0;             ///< all tiles (set before rendering starts)
+    std::atomic<uint64_t> done{0};  ///< pixel samples finished
+    uint64_t total = 0;             ///< pixel samples to do (set by the caller before starting)
 };
 
 /// Totals of a finished render.
@@ -42,11 +43,14 @@ struct RenderStats {
     int threads = 0;           ///< threads used
 };
 
-/// Adds samples [s_begin, s_end) of every pixel to a film that holds samples [0, s_begin), so a
-/// render can grow progressively and ends bit-identical to one pass of s_end samples. Stats
-/// accumulate (time, samples, rays).
-void render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, Film& film, int s_begin,
-                 int s_end, RenderStats& stats, RenderProgress* progress = nullptr);
+/// Adds samples [film.sample_end(), s_end) of every pixel of the film's rectangle to it, so a
+/// render can grow progressively. The film may cover a region of the opt.width x opt.height
+/// image; each pixel's samples are those of the whole image. Stats accumulate (time, samples,
+/// rays); progress->done grows by the pixel samples finished. If `cancel` becomes true during
+/// the pass, the pass is abandoned: the film is left as it was and false is returned.
+bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                 Film& film, int s_end, RenderStats& stats, RenderProgress* progress = nullptr,
+                 const std::atomic<bool>* cancel = nullptr);
 
 /// Renders the scene into a new film with opt.spp samples per pixel.
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
@@ -56,6 +60,10 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
 /// radiance (non-finite ones marked), for replaying a NaN or firefly. Returns the bad count.
 int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
                 std::FILE* out);
+
+/// Every setting that changes a pixel's samples, as one canonical string (image size, depth,
+/// seed, strategy, sampler, effects): parts and checkpoints must agree on it to be combined.
+std::string render_settings_key(const RenderOptions& opt);
 
 /// Side length of a square render tile.
 inline constexpr int kTileSize = 16;

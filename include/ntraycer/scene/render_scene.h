@@ -109,6 +109,10 @@ public:
     size_t primitive_count() const { return triangles.size() + quads.size() + spheres.size(); }
     /// Bytes used by geometry and BVH.
     size_t memory_bytes() const;
+    /// Upper estimate of the bytes build() will allocate for a description (primitives after
+    /// instancing, shading data, BVH and its build temporaries), computed from counts alone so
+    /// that a file whose counts are huge is refused before anything is allocated.
+    static double estimate_build_bytes(const SceneDesc& desc, size_t* primitives = nullptr);
 };
 
 }  // namespace ntraycer

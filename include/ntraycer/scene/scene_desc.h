@@ -123,6 +123,7 @@ struct SceneDesc {
     float camera_aspect = 0.f;            ///< aspect ratio stored with a file camera (0 = none)
     std::vector<std::string> import_summaries;  ///< one line per loaded model file
     std::vector<std::string> import_reports;    ///< full report per loaded model file
+    std::vector<std::string> input_files;       ///< every file read: scene, models, buffers, images
 };
 
 }  // namespace ntraycer

@@ -1,0 +1,110 @@
+#include "ntraycer/io/checkpoint.h"
+
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/atomic_file.h"
+#include "ntraycer/io/scene_json.h"
+
+namespace ntraycer {
+
+// Layout: "NTCKPT1\n", one line of JSON (the header), then the sums, sums of squares and even
+// sums as little-endian doubles (3 per pixel each), then the FNV-1a hash of all bytes before it.
+namespace {
+constexpr char kMagic[] = "NTCKPT1\n";
+constexpr size_t kMagicLen = 8;
+constexpr size_t kMaxHeader = 1 << 16;
+}  // namespace
+
+void write_checkpoint(const std::string& path, const Film& film, const CheckpointInfo& info) {
+    nlohmann::json h = {{"version", info.version},
+                        {"scene_hash", info.scene_hash},
+                        {"settings", info.settings},
+                        {"image_width", info.image_width},
+                        {"image_height", info.image_height},
+                        {"x0", film.x0()},
+                        {"y0", film.y0()},
+                        {"width", film.width()},
+                        {"height", film.height()},
+                        {"sample_begin", film.sample_begin()},
+                        {"samples", film.samples()}};
+    std::string bytes = std::string(kMagic, kMagicLen) + h.dump() + "\n";
+    for (const std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even()})
+        bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+    uint64_t hash = fnv1a64(bytes);
+    bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
+    AtomicFile file(path);
+    {
+        std::ofstream out(file.temp_path(), std::ios::binary);
+        out.write(bytes.data(), std::streamsize(bytes.size()));
+        out.close();
+        if (!out) throw IoError(path + ": cannot write checkpoint");
+    }
+    file.commit();
+}
+
+Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
+    auto bad = [&](const std::string& what) -> IoError {
+        return IoError(path + ": not a usable checkpoint: " + what);
+    };
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(path, ec))
+        throw IoError(path + ": no checkpoint to resume (run with --checkpoint first)");
+    std::ifstream in(path, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in && !in.eof()) throw bad("cannot read it");
+    if (bytes.size() < kMagicLen + 8 || bytes.compare(0, kMagicLen, kMagic) != 0)
+        throw bad("it does not start with the NTCKPT1 signature");
+    size_t eol = bytes.find('\n', kMagicLen);
+    if (eol == std::string::npos || eol - kMagicLen > kMaxHeader) throw bad("no header line");
+    nlohmann::json h = nlohmann::json::parse(bytes.begin() + long(kMagicLen),
+                                             bytes.begin() + long(eol), nullptr, false);
+    if (h.is_discarded() || !h.is_object()) throw bad("the header is not JSON");
+    auto get_int = [&](const char* key, long lo, long hi) {
+        auto it = h.find(key);
+        if (it == h.end() || !it->is_number_integer() || it->get<long>() < lo ||
+            it->get<long>() > hi)
+            throw bad(std::string("header field \"") + key + "\" missing or outside [" +
+                      std::to_string(lo) + ", " + std::to_string(hi) + "]");
+        return int(it->get<long>());
+    };
+    auto get_str = [&](const char* key) {
+        auto it = h.find(key);
+        if (it == h.end() || !it->is_string())
+            throw bad(std::string("header field \"") + key + "\" missing");
+        return it->get<std::string>();
+    };
+    info.version = get_str("version");
+    info.scene_hash = get_str("scene_hash");
+    info.settings = get_str("settings");
+    info.image_width = get_int("image_width", 1, 65536);
+    info.image_height = get_int("image_height", 1, 65536);
+    int x0 = get_int("x0", 0, info.image_width - 1), y0 = get_int("y0", 0, info.image_height - 1);
+    int w = get_int("width", 1, info.image_width - x0);
+    int hgt = get_int("height", 1, info.image_height - y0);
+    int begin = get_int("sample_begin", 0, 1 << 24);
+    int samples = get_int("samples", 0, (1 << 24) - begin);
+    size_t values = size_t(w) * size_t(hgt) * 3;
+    size_t expect = eol + 1 + 3 * values * sizeof(double) + 8;
+    if (bytes.size() != expect)
+        throw bad("it has " + std::to_string(bytes.size()) + " bytes where its header implies " +
+                  std::to_string(expect) + " (truncated or corrupted)");
+    uint64_t stored;
+    std::memcpy(&stored, bytes.data() + expect - 8, 8);
+    if (fnv1a64(bytes.substr(0, expect - 8)) != stored)
+        throw bad("its checksum does not match (corrupted)");
+    Film film(w, hgt, x0, y0, begin);
+    const char* p = bytes.data() + eol + 1;
+    for (std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even()}) {
+        std::memcpy(v->data(), p, values * sizeof(double));
+        p += values * sizeof(double);
+    }
+    film.set_samples(samples);
+    return film;
+}
+
+}  // namespace ntraycer

@@ -1,0 +1,132 @@
+#include "ntraycer/io/part_file.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <cmath>
+#include <cstdlib>
+
+#include "ntraycer/core/error.h"
+#include "ntraycer/io/atomic_file.h"
+#include "ntraycer/io/file_ext.h"
+
+namespace ntraycer {
+
+namespace {
+const std::vector<std::string> kChannels = {"R", "G", "B", "samples",
+                                            "variance.R", "variance.G", "variance.B"};
+}
+
+void write_part(const std::string& path, const Film& film, const PartInfo& info) {
+    if (lower_extension(path) != ".exr")
+        throw IoError(path + ": a part file must be OpenEXR (.exr)");
+    const int w = film.width(), h = film.height(), nc = int(kChannels.size());
+    OIIO::ImageSpec spec(w, h, nc, OIIO::TypeDesc::FLOAT);
+    spec.channelnames = kChannels;
+    spec.x = film.x0();
+    spec.y = film.y0();
+    spec.full_x = 0;
+    spec.full_y = 0;
+    spec.full_width = info.image_width;
+    spec.full_height = info.image_height;
+    spec.attribute("compression", "zip");
+    spec.attribute("Software", "ntraycer");
+    spec.attribute("ntraycer:part", 1);
+    spec.attribute("ntraycer:version", info.version);
+    spec.attribute("ntraycer:scene_hash", info.scene_hash);
+    spec.attribute("ntraycer:scene_file", info.scene_file);
+    spec.attribute("ntraycer:settings", info.settings);
+    spec.attribute("ntraycer:sample_begin", film.sample_begin());
+    spec.attribute("ntraycer:sample_end", film.sample_end());
+    spec.attribute("ntraycer:spp", film.samples());
+    spec.attribute("ntraycer:render_seconds", float(info.render_seconds));
+    std::vector<float> px(size_t(w) * h * nc);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            float* p = &px[(size_t(y) * w + x) * nc];
+            Color m = film.mean(x, y);
+            p[0] = m.x;
+            p[1] = m.y;
+            p[2] = m.z;
+            p[3] = float(film.samples());
+            for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
+        }
+    AtomicFile file(path);
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) throw IoError(path + ": no OpenEXR writer: " + OIIO::geterror());
+    bool ok = out->open(file.temp_path(), spec) &&
+              out->write_image(OIIO::TypeDesc::FLOAT, px.data());
+    ok = out->close() && ok;
+    if (!ok) throw IoError(path + ": cannot write part file: " + out->geterror());
+    file.commit();
+}
+
+Part read_part(const std::string& path) {
+    auto bad = [&](const std::string& what) { return IoError(path + ": not a usable part file: " + what); };
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw IoError(path + ": cannot read: " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    if (spec.get_int_attribute("ntraycer:part", 0) != 1)
+        throw bad("it has no ntraycer:part metadata (write parts with render --samples/--region)");
+    Part part;
+    part.file = path;
+    PartInfo& pi = part.info;
+    pi.version = spec.get_string_attribute("ntraycer:version");
+    pi.scene_hash = spec.get_string_attribute("ntraycer:scene_hash");
+    pi.scene_file = spec.get_string_attribute("ntraycer:scene_file");
+    pi.settings = spec.get_string_attribute("ntraycer:settings");
+    pi.sample_begin = spec.get_int_attribute("ntraycer:sample_begin", -1);
+    pi.sample_end = spec.get_int_attribute("ntraycer:sample_end", -1);
+    pi.render_seconds = spec.get_float_attribute("ntraycer:render_seconds", 0.f);
+    pi.image_width = spec.full_width;
+    pi.image_height = spec.full_height;
+    pi.x0 = spec.x;
+    pi.y0 = spec.y;
+    pi.width = spec.width;
+    pi.height = spec.height;
+    if (pi.version.empty() || pi.scene_hash.empty() || pi.settings.empty())
+        throw bad("version, scene hash or settings missing from its metadata");
+    if (pi.sample_begin < 0 || pi.sample_end <= pi.sample_begin || pi.sample_end > (1 << 24))
+        throw bad("its sample range [" + std::to_string(pi.sample_begin) + ", " +
+                  std::to_string(pi.sample_end) + ") is not valid");
+    if (pi.image_width < 1 || pi.image_height < 1 || pi.image_width > 65536 ||
+        pi.image_height > 65536 || spec.full_x != 0 || spec.full_y != 0)
+        throw bad("its display window is not a valid image size");
+    if (pi.width < 1 || pi.height < 1 || pi.x0 < 0 || pi.y0 < 0 ||
+        pi.x0 + pi.width > pi.image_width || pi.y0 + pi.height > pi.image_height ||
+        spec.depth != 1)
+        throw bad("its data window is not inside its display window");
+    int idx[7];
+    for (size_t k = 0; k < kChannels.size(); ++k) {
+        idx[k] = spec.channelindex(kChannels[k]);
+        if (idx[k] < 0) throw bad("channel \"" + kChannels[k] + "\" is missing");
+    }
+    const int nc = spec.nchannels;
+    size_t n = size_t(pi.width) * pi.height;
+    std::vector<float> all(n * size_t(nc));
+    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data()))
+        throw bad(in->geterror());
+    part.rgb.resize(n * 3);
+    part.var.resize(n * 3);
+    part.count.resize(n);
+    const float spp = float(pi.sample_end - pi.sample_begin);
+    for (size_t i = 0; i < n; ++i) {
+        const float* p = &all[i * nc];
+        for (int c = 0; c < 3; ++c) {
+            part.rgb[i * 3 + c] = p[idx[c]];
+            part.var[i * 3 + c] = p[idx[4 + c]];
+        }
+        part.count[i] = p[idx[3]];
+        bool ok = part.count[i] == spp;
+        for (int c = 0; c < 3; ++c)
+            ok = ok && std::isfinite(part.rgb[i * 3 + c]) && part.rgb[i * 3 + c] >= 0.f &&
+                 std::isfinite(part.var[i * 3 + c]) && part.var[i * 3 + c] >= 0.f;
+        if (!ok)
+            throw bad("pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
+                      std::to_string(pi.y0 + int(i / size_t(pi.width))) +
+                      ") has a negative or non-finite value or a sample count other than " +
+                      std::to_string(int(spp)));
+    }
+    return part;
+}
+
+}  // namespace ntraycer

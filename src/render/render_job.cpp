@@ -1,0 +1,73 @@
+#include "ntraycer/render/render_job.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "ntraycer/render/metrics.h"
+
+namespace ntraycer {
+
+int pass_chunk(int width, int height) {
+    double pixels = std::max(1.0, double(width) * double(height));
+    int chunk = 1;
+    while (chunk < 256 && double(chunk) * 2 * pixels <= double(1 << 22)) chunk *= 2;
+    return chunk;
+}
+
+int next_pass_end(int range_begin, int done, int s_end, int chunk) {
+    long d = long(done) - range_begin;
+    long next = d <= 0 ? 1 : d < chunk ? std::min<long>(2 * d, chunk) : (d / chunk + 1) * chunk;
+    return int(std::min<long>(s_end, range_begin + next));
+}
+
+JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
+                      Film& film, const PassPolicy& policy, RenderStats& stats,
+                      const JobControl& control) {
+    JobOutcome out;
+    const int begin = film.sample_begin();
+    const int chunk = pass_chunk(opt.width, opt.height);
+    const double pixels = double(film.width()) * film.height();
+    if (control.progress) {
+        control.progress->total = uint64_t(pixels * std::max(0, policy.s_end - film.sample_end()));
+        control.progress->done = 0;
+    }
+    const double start_seconds = stats.seconds;
+    int rendered = 0;  // samples per pixel rendered in this run
+    while (film.sample_end() < policy.s_end) {
+        const int done = film.sample_end();
+        int next;
+        if (policy.progressive) {
+            int have = done - begin;
+            next = std::min(policy.s_end, begin + (have == 0 ? 2 : 2 * have));
+            if (policy.time_budget > 0 && rendered > 0) {
+                // Fit the pass to what remains of the budget.
+                double spent = stats.seconds - start_seconds;
+                double per_sample = spent / rendered;
+                int fit = int(std::floor((policy.time_budget - spent) / per_sample));
+                if (fit < 1) break;
+                next = std::min(next, done + fit);
+            }
+        } else {
+            next = next_pass_end(begin, done, policy.s_end, chunk);
+        }
+        if (!render_pass(scene, camera, opt, film, next, stats, control.progress,
+                         control.cancel)) {
+            out.cancelled = true;
+            break;
+        }
+        rendered += next - done;
+        if (control.after_pass) control.after_pass(film);
+        if (policy.progressive && film.samples() >= 2) {
+            out.estimate = std::sqrt(half_buffer_rel_mse(film));
+            if (policy.target_error > 0 && out.estimate <= policy.target_error) break;
+        }
+        if (control.cancel && control.cancel->load()) {
+            out.cancelled = true;
+            break;
+        }
+    }
+    if (control.progress) control.progress->total = control.progress->done.load();
+    return out;
+}
+
+}  // namespace ntraycer
