@@ -97,4 +97,7 @@ add_test(NAME schema.scenes_validate
 add_test(NAME cli.exit_codes_and_outputs
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/cli_test.py $<TARGET_FILE:ntraycer>
                  ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.interrupts_resume_parts_limits
+         COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/reliability_test.py $<TARGET_FILE:ntraycer>
+                 ${CMAKE_SOURCE_DIR})
 add_test(NAME bench.smoke COMMAND ntraycer_bench --triangles 20000 --ray-count 20000)

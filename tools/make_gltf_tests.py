@@ -116,6 +116,11 @@ write(bad / "required_extension.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 
       ["extensionsRequired", "KHR_draco_mesh_compression"])
 write(bad / "missing_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
       uri="nothere.bin"), ["missing_buffer.gltf", "nothere.bin"])
+write(bad / "network_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
+      uri="https://example.com/tri.bin"), ["network_buffer.gltf", "points at the network", "https://example.com/tri.bin"])
+data_short = gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}])
+data_short["buffers"][0]["byteLength"] = 3600  # the data URI holds 36 bytes
+write(bad / "data_uri_size.gltf", data_short, ["data_uri_size.gltf", "cannot load glTF"])
 write(bad / "sparse.gltf", gltf(tri, [dict(pos_accessor(3), sparse={"count": 1, "indices": {"bufferView": 0, "componentType": U8},
                                                                        "values": {"bufferView": 0}})],
       [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}]), ["sparse accessors are not supported"])

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 
 #include "ntraycer/render/metrics.h"
 
@@ -33,6 +34,8 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
     }
     const double start_seconds = stats.seconds;
     int rendered = 0;  // samples per pixel rendered in this run
+    std::optional<Film> scratch;
+    if (control.cancel) scratch.emplace(film.width(), film.height(), film.x0(), film.y0());
     while (film.sample_end() < policy.s_end) {
         const int done = film.sample_end();
         int next;
@@ -51,7 +54,7 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
             next = next_pass_end(begin, done, policy.s_end, chunk);
         }
         if (!render_pass(scene, camera, opt, film, next, stats, control.progress,
-                         control.cancel)) {
+                         control.cancel, scratch ? &*scratch : nullptr)) {
             out.cancelled = true;
             break;
         }

@@ -5,6 +5,7 @@
 #include <tbb/task_arena.h>
 
 #include <chrono>
+#include <optional>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/render/path_tracer.h"
@@ -174,7 +175,7 @@ int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOpti
 
 bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                  Film& film, int s_end, RenderStats& stats, RenderProgress* progress,
-                 const std::atomic<bool>* cancel) {
+                 const std::atomic<bool>* cancel, Film* scratch) {
     const int s_begin = film.sample_end();
     NT_CHECK(film.x0() >= 0 && film.y0() >= 0 && film.x0() + film.width() <= opt.width &&
              film.y0() + film.height() <= opt.height && s_end > s_begin);
@@ -187,8 +188,12 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     RenderStats pass_stats;
     if (cancel) {
         // A cancellable pass renders into its own buffer (every pixel written once, so no
-        // clearing) and is added only when complete: the same sums as adding in place.
-        Film pass(film.width(), film.height(), film.x0(), film.y0(), s_begin);
+        // clearing) and is added only when complete: the same sums as adding in place. Reusing
+        // the caller's scratch film avoids faulting in fresh pages every pass (5% measured).
+        std::optional<Film> own;
+        if (!scratch || scratch->width() != film.width() || scratch->height() != film.height())
+            scratch = &own.emplace(film.width(), film.height(), film.x0(), film.y0(), s_begin);
+        Film& pass = *scratch;
         arena.execute([&] {
             dispatch(mode, scene, camera, opt, s_begin, s_end, pass, true, pass_stats, progress,
                      cancel);

@@ -47,10 +47,11 @@ struct RenderStats {
 /// render can grow progressively. The film may cover a region of the opt.width x opt.height
 /// image; each pixel's samples are those of the whole image. Stats accumulate (time, samples,
 /// rays); progress->done grows by the pixel samples finished. If `cancel` becomes true during
-/// the pass, the pass is abandoned: the film is left as it was and false is returned.
+/// the pass, the pass is abandoned: the film is left as it was and false is returned. A
+/// cancellable pass renders into `scratch` (same rectangle; allocated if null) first.
 bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                  Film& film, int s_end, RenderStats& stats, RenderProgress* progress = nullptr,
-                 const std::atomic<bool>* cancel = nullptr);
+                 const std::atomic<bool>* cancel = nullptr, Film* scratch = nullptr);
 
 /// Renders the scene into a new film with opt.spp samples per pixel.
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,

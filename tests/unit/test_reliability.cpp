@@ -1,0 +1,275 @@
+// Interrupts, checkpoints and resume; parts and their merge; memory estimates.
+#include <doctest/doctest.h>
+
+#include <atomic>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "ntraycer/io/checkpoint.h"
+#include "ntraycer/io/part_file.h"
+#include "ntraycer/render/merge.h"
+#include "ntraycer/render/render_job.h"
+#include "test_util.h"
+
+using namespace ntraycer;
+namespace fs = std::filesystem;
+
+namespace {
+
+struct TmpDir {
+    fs::path dir;
+    TmpDir() {
+        dir = fs::temp_directory_path() /
+              ("nt-rel-" + std::to_string(::getpid()) + "-" + std::to_string(counter()++));
+        fs::create_directories(dir);
+    }
+    ~TmpDir() {
+        std::error_code ec;
+        fs::remove_all(dir, ec);
+    }
+    std::string operator/(const std::string& f) const { return (dir / f).string(); }
+    static int& counter() {
+        static int c = 0;
+        return c;
+    }
+};
+
+struct Fixture {
+    SceneDesc desc;
+    RenderScene scene;
+    RenderOptions opt;
+    Camera cam;
+    explicit Fixture(SceneDesc d, int w = 24, int h = 20, int spp = 40)
+        : desc(std::move(d)),
+          scene(RenderScene::build(desc)),
+          opt(nt_test::options(w, h, spp, 6, 11, Integrator::Mis, 2)),
+          cam(desc.camera, w, h) {}
+};
+
+bool same_state(const Film& a, const Film& b) {
+    return a.samples() == b.samples() && a.sample_begin() == b.sample_begin() &&
+           a.sums() == b.sums() && a.sums_sq() == b.sums_sq() && a.sums_even() == b.sums_even();
+}
+
+CheckpointInfo info_for(const RenderOptions& o) {
+    return {"test", "hash", render_settings_key(o), o.width, o.height};
+}
+
+}  // namespace
+
+TEST_CASE("schedule: passes of 1, 1, 2, 4 ... chunk, then chunk; the chunk follows the image size") {
+    CHECK(pass_chunk(512, 512) == 16);
+    CHECK(pass_chunk(16, 16) == 256);
+    CHECK(pass_chunk(8192, 8192) == 1);
+    std::vector<int> ends;
+    for (int d = 0; d < 100; d = next_pass_end(0, d, 100, 16)) ends.push_back(next_pass_end(0, d, 100, 16));
+    CHECK(ends == std::vector<int>{1, 2, 4, 8, 16, 32, 48, 64, 80, 96, 100});
+    CHECK(next_pass_end(256, 256, 300, 16) == 257);  // a sample range starts its own schedule
+}
+
+TEST_CASE("resume: a render stopped and resumed from checkpoints three times equals the "
+          "uninterrupted one bit for bit") {
+    Fixture f(load_scene_file(nt_test::src_path("scenes/cornell.json")));
+    TmpDir tmp;
+    PassPolicy policy;
+    policy.s_end = f.opt.spp;
+    RenderStats st;
+    Film whole(f.opt.width, f.opt.height);
+    run_passes(f.scene, f.cam, f.opt, whole, policy, st, {});
+    REQUIRE(whole.samples() == 40);
+
+    // Stop after 2 passes, then after 1 more, then 2 more, then run to the end; each time the
+    // state goes through a checkpoint file.
+    const std::string ck = tmp / "c.ntckpt";
+    Film film(f.opt.width, f.opt.height);
+    int stops = 0;
+    for (int passes_before_stop : {2, 1, 2, 1000}) {
+        std::atomic<bool> cancel{false};
+        int passes = 0;
+        JobControl control;
+        control.cancel = &cancel;
+        control.after_pass = [&](const Film&) {
+            if (++passes == passes_before_stop) cancel = true;
+        };
+        RenderStats s2;
+        JobOutcome out = run_passes(f.scene, f.cam, f.opt, film, policy, s2, control);
+        write_checkpoint(ck, film, info_for(f.opt));
+        CheckpointInfo back;
+        film = read_checkpoint(ck, back);
+        CHECK(back.settings == render_settings_key(f.opt));
+        if (out.cancelled) ++stops;
+    }
+    CHECK(stops == 3);
+    CHECK(same_state(film, whole));
+    CHECK(film.pixels() == whole.pixels());
+
+    SUBCASE("extending a finished render to more samples equals rendering them at once") {
+        Fixture g(load_scene_file(nt_test::src_path("scenes/cornell.json")));
+        PassPolicy more;
+        more.s_end = 80;
+        Film direct(f.opt.width, f.opt.height);
+        RenderStats s3;
+        run_passes(f.scene, f.cam, f.opt, direct, more, s3, {});
+        Film extended = film;  // 40 samples; 40 is not on the schedule of 80 (chunk 256)
+        run_passes(f.scene, f.cam, f.opt, extended, more, s3, {});
+        // Different pass boundaries: the double sums may differ in the last bits only.
+        for (size_t i = 0; i < direct.sums().size(); ++i)
+            CHECK(extended.sums()[i] == doctest::Approx(direct.sums()[i]).epsilon(1e-12));
+    }
+}
+
+TEST_CASE("cancel: a pass cancelled before it starts leaves the film as it was") {
+    Fixture f(load_scene_file(nt_test::src_path("scenes/cornell.json")));
+    Film film(f.opt.width, f.opt.height);
+    RenderStats st;
+    REQUIRE(render_pass(f.scene, f.cam, f.opt, film, 4, st));
+    std::vector<double> before = film.sums();
+    std::atomic<bool> cancel{true};
+    CHECK_FALSE(render_pass(f.scene, f.cam, f.opt, film, 8, st, nullptr, &cancel));
+    CHECK(film.samples() == 4);
+    CHECK(film.sums() == before);
+}
+
+TEST_CASE("checkpoint: truncated, corrupted and foreign files are refused with the reason") {
+    Fixture f(load_scene_file(nt_test::src_path("scenes/cornell.json")), 8, 6, 4);
+    TmpDir tmp;
+    Film film(8, 6);
+    RenderStats st;
+    render_pass(f.scene, f.cam, f.opt, film, 4, st);
+    const std::string ck = tmp / "c.ntckpt";
+    write_checkpoint(ck, film, info_for(f.opt));
+    std::ifstream in(ck, std::ios::binary);
+    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto message_for = [&](const std::string& content) {
+        const std::string p = tmp / "bad.ntckpt";
+        std::ofstream(p, std::ios::binary) << content;
+        CheckpointInfo ci;
+        try {
+            read_checkpoint(p, ci);
+        } catch (const IoError& e) {
+            return std::string(e.what());
+        }
+        return std::string();
+    };
+    CHECK(message_for(bytes.substr(0, bytes.size() - 100)).find("truncated") != std::string::npos);
+    std::string flipped = bytes;
+    flipped[flipped.size() / 2] ^= 0x10;
+    CHECK(message_for(flipped).find("checksum") != std::string::npos);
+    CHECK(message_for("PNG\n" + bytes).find("signature") != std::string::npos);
+    std::string huge = bytes;
+    size_t at = huge.find("\"width\":8");
+    REQUIRE(at != std::string::npos);
+    huge.replace(at, 9, "\"width\":99999999");
+    CHECK(message_for(huge).find("\"width\" missing or outside") != std::string::npos);
+    CHECK(message_for("").find("signature") != std::string::npos);
+    CheckpointInfo ci;
+    CHECK_THROWS_AS(read_checkpoint(tmp / "none.ntckpt", ci), IoError);
+}
+
+TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts agree within "
+          "3 float roundings") {
+    Fixture f(nt_test::diffuse_cornell(), 20, 16, 16);
+    TmpDir tmp;
+    PassPolicy policy;
+    policy.s_end = 16;
+    RenderStats st;
+    Film whole(20, 16);
+    run_passes(f.scene, f.cam, f.opt, whole, policy, st, {});
+    const std::vector<float> ref = whole.pixels();
+    PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 20, 16};
+    auto part = [&](int x0, int y0, int x1, int y1, int s0, int s1, const std::string& name) {
+        Film film(x1 - x0, y1 - y0, x0, y0, s0);
+        PassPolicy p;
+        p.s_end = s1;
+        RenderStats s;
+        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
+        write_part(tmp / name, film, pi);
+        return read_part(tmp / name);
+    };
+    // Regions: an L-shaped split of uneven rectangles.
+    std::vector<Part> regions = {part(0, 0, 7, 16, 0, 16, "a.exr"), part(7, 0, 20, 5, 0, 16, "b.exr"),
+                                 part(7, 5, 20, 16, 0, 16, "c.exr")};
+    MergeResult m = merge_parts(regions);
+    CHECK(m.rgb == ref);
+    CHECK(m.warnings.empty());
+    // Samples: [0, 5), [5, 16). The merge weights the float means by sample counts; each
+    // mean and the merged value are rounded to float once (relative 2^-24 each) and the single
+    // render's mean once: all samples are >= 0, so |merged - whole| <= 3 * 2^-24 * value.
+    std::vector<Part> ranges = {part(0, 0, 20, 16, 0, 5, "s0.exr"), part(0, 0, 20, 16, 5, 16, "s1.exr")};
+    MergeResult ms = merge_parts(ranges);
+    int differ = 0;
+    double worst = 0;
+    for (size_t i = 0; i < ref.size(); ++i) {
+        double bound = 3.0 * std::ldexp(1.0, -24) * std::max(ref[i], ms.rgb[i]) + 1e-38;
+        double d = std::abs(double(ms.rgb[i]) - ref[i]);
+        differ += d > 0;
+        worst = std::max(worst, d / std::max(1e-30, double(ref[i])));
+        CHECK(d <= bound);
+    }
+    INFO(differ << " of " << ref.size() << " values differ; worst relative " << worst);
+    CHECK(ms.min_spp == 16);
+    CHECK(ms.outliers.empty());
+
+    SUBCASE("overlap, holes, mismatched provenance and a tampered part") {
+        CHECK_THROWS_WITH_AS(merge_parts({ranges[0], ranges[0]}),
+                             doctest::Contains("both hold samples [0, 5)"), IoError);
+        CHECK_THROWS_WITH_AS(merge_parts({regions[0], regions[1]}),
+                             doctest::Contains("pixels have no samples"), IoError);
+        Part other = ranges[1];
+        other.info.scene_hash = "different";
+        CHECK_THROWS_WITH_AS(merge_parts({ranges[0], other}), doctest::Contains("different scene"),
+                             IoError);
+        other = ranges[1];
+        other.info.version = "0.0";
+        CHECK_THROWS_WITH_AS(merge_parts({ranges[0], other}),
+                             doctest::Contains("different ntraycer version"), IoError);
+        Part late = part(0, 0, 20, 16, 20, 30, "late.exr");
+        MergeResult gap = merge_parts({ranges[0], late});
+        REQUIRE(gap.warnings.size() == 1);
+        CHECK(gap.warnings[0].find("samples [5, 20)") != std::string::npos);
+    }
+}
+
+TEST_CASE("parts: a part 50% too bright is flagged beyond 5 sigma; honest parts are not") {
+    // A node with a broken build: its part of 64x48 pixels x 16 samples is scaled by 1.5.
+    // Under the null hypothesis z is at most standard normal (the channel bound overstates the
+    // standard error), so P(|z| > 5) < 6e-7 per part for the honest pair.
+    Fixture f(nt_test::diffuse_cornell(), 64, 48, 32);
+    TmpDir tmp;
+    PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 64, 48};
+    std::vector<Part> parts;
+    for (int k = 0; k < 2; ++k) {
+        Film film(64, 48, 0, 0, 16 * k);
+        PassPolicy p;
+        p.s_end = 16 * k + 16;
+        RenderStats s;
+        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
+        write_part(tmp / ("p" + std::to_string(k) + ".exr"), film, pi);
+        parts.push_back(read_part(tmp / ("p" + std::to_string(k) + ".exr")));
+    }
+    MergeResult honest = merge_parts(parts);
+    for (const auto& c : honest.checked) MESSAGE(c);
+    CHECK(honest.checked.size() == 2);
+    CHECK(honest.outliers.empty());
+    for (float& v : parts[1].rgb) v *= 1.5f;
+    MergeResult bad = merge_parts(parts);
+    for (const auto& c : bad.checked) MESSAGE(c);
+    REQUIRE(bad.outliers.size() == 2);  // each side differs from the other
+    CHECK(bad.outliers[1].z > 5);
+    CHECK(bad.outliers[1].mean > bad.outliers[1].others);
+}
+
+TEST_CASE("memory: the build estimate bounds what the build uses and grows with instancing") {
+    SceneDesc d = load_scene_file(nt_test::src_path("scenes/imported.json"));
+    RenderScene s = RenderScene::build(d);
+    size_t prims = 0;
+    double est = RenderScene::estimate_build_bytes(d, &prims);
+    CHECK(prims == s.primitive_count());
+    CHECK(est >= double(s.memory_bytes()));
+    CHECK(est < 4.0 * double(s.memory_bytes()));
+    SceneDesc many = d;
+    for (int k = 0; k < 9; ++k)
+        for (const auto& o : d.objects) many.objects.push_back(o);
+    CHECK(RenderScene::estimate_build_bytes(many) == doctest::Approx(10 * est).epsilon(0.01));
+}
