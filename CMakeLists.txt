@@ -15,6 +15,7 @@ endif()
 option(NT_NATIVE "Compile for this machine's CPU (-march=native) instead of portable x86-64-v2" OFF)
 option(NT_WERROR "Treat warnings as errors" OFF)
 set(NT_SANITIZE "" CACHE STRING "Sanitizers to enable, e.g. address,undefined")
+option(NT_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
@@ -53,9 +54,18 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64")
 endif()
 if(NT_SANITIZE)
   # GCC 12 reports false maybe-uninitialized warnings on std::variant moves under -fsanitize.
-  target_compile_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE} -fno-omit-frame-pointer
-                         -Wno-maybe-uninitialized)
+  target_compile_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE} -fno-omit-frame-pointer)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    target_compile_options(nt_options INTERFACE -Wno-maybe-uninitialized)
+  endif()
   target_link_options(nt_options INTERFACE -fsanitize=${NT_SANITIZE})
+endif()
+if(NT_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "NT_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  # Coverage instrumentation everywhere; only the fuzz executables link libFuzzer's main.
+  target_compile_options(nt_options INTERFACE -fsanitize=fuzzer-no-link)
 endif()
 string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELEASE "${CMAKE_CXX_FLAGS_RELEASE}")
 string(REPLACE "-O2" "-O3" CMAKE_CXX_FLAGS_RELWITHDEBINFO "${CMAKE_CXX_FLAGS_RELWITHDEBINFO}")
@@ -80,6 +90,14 @@ target_link_libraries(ntraycer PRIVATE ntraycer_lib CLI11::CLI11)
 add_executable(ntraycer_bench bench/bench.cpp)
 target_link_libraries(ntraycer_bench PRIVATE ntraycer_lib CLI11::CLI11)
 
+if(NT_FUZZ)
+  foreach(target scene_json gltf glb obj)
+    add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
+    target_link_libraries(fuzz_${target} PRIVATE ntraycer_lib)
+    target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+  endforeach()
+endif()
+
 enable_testing()
 file(GLOB NT_TEST_SOURCES CONFIGURE_DEPENDS tests/unit/*.cpp)
 add_executable(ntraycer_tests ${NT_TEST_SOURCES})
@@ -100,4 +118,16 @@ add_test(NAME cli.exit_codes_and_outputs
 add_test(NAME cli.interrupts_resume_parts_limits
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/reliability_test.py $<TARGET_FILE:ntraycer>
                  ${CMAKE_SOURCE_DIR})
+if(NT_FUZZ)
+  # Replay the fuzzers' regression files (every crash found) and seed folders once each.
+  set(NT_FUZZ_DIRS_scene_json tests/data/fuzz/scene_json scenes scenes/hard tests/data/good tests/data/bad)
+  set(NT_FUZZ_DIRS_gltf tests/data/fuzz/gltf assets/blender tests/data/gltf tests/data/bad_models)
+  set(NT_FUZZ_DIRS_glb tests/data/fuzz/glb assets/blender tests/data/bad_models)
+  set(NT_FUZZ_DIRS_obj tests/data/fuzz/obj assets/blender tests/data/gltf tests/data/bad_models)
+  foreach(target scene_json gltf glb obj)
+    add_test(NAME fuzz.${target}.regressions
+             COMMAND fuzz_${target} -runs=0 ${NT_FUZZ_DIRS_${target}}
+             WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  endforeach()
+endif()
 add_test(NAME bench.smoke COMMAND ntraycer_bench --triangles 20000 --ray-count 20000)

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages ntraycer builds and tests with (nothing else is downloaded).
 set -euo pipefail
 packages=(
-  cmake g++ make pkg-config
+  cmake g++ make pkg-config clang libclang-rt-14-dev
   nlohmann-json3-dev libglm-dev libopenimageio-dev libtbb-dev libcli11-dev doctest-dev
   libtinygltf-dev libtinyobjloader-dev
   python3 python3-jsonschema python3-imath

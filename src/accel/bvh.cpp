@@ -13,6 +13,9 @@ namespace {
 
 constexpr int kBins = 32;
 
+/// Bin of a scaled centroid offset, clamped to [0, kBins) (NaN goes to bin 0, never to UB).
+inline int bin_index(float f) { return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0; }
+
 struct Bin {
     Aabb box;
     uint32_t count = 0;
@@ -70,12 +73,12 @@ private:
             float best_cost = kInfinity;
             int best_axis = -1, best_bin = -1;
             for (int axis = 0; axis < 3; ++axis) {
-                if (!(ext[axis] > 0.f)) continue;
-                Bin bins[kBins];
                 float scale = float(kBins) / ext[axis];
+                // A denormal extent makes the scale infinite (found by fuzzing): skip the axis.
+                if (!(ext[axis] > 0.f) || !std::isfinite(scale)) continue;
+                Bin bins[kBins];
                 for (uint32_t i = begin; i < end; ++i) {
-                    int b = std::min(kBins - 1,
-                                     int((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale));
+                    int b = bin_index((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale);
                     bins[b].count++;
                     bins[b].box.extend(boxes_[ord[i]]);
                 }
@@ -113,7 +116,7 @@ private:
                 float scale = float(kBins) / ext[best_axis];
                 float lo = cbox.lo[best_axis];
                 uint32_t* p = std::partition(ord + begin, ord + end, [&](uint32_t i) {
-                    return std::min(kBins - 1, int((centroids_[i][best_axis] - lo) * scale)) <=
+                    return bin_index((centroids_[i][best_axis] - lo) * scale) <=
                            best_bin;
                 });
                 mid = uint32_t(p - ord);

@@ -61,8 +61,10 @@ TEST_CASE("hard: the Cornell box scaled by 1e-4 and 1e4 and moved by 1e5 and 1e6
         Result r = render_hard(name, 256, Integrator::Mis, uint64_t(seed++), 24, 24);
         CHECK(r.stats.bad_samples == 0);
         for (int c = 0; c < 3; ++c) {
-            auto [m0, s0] = image_mean(base.film, c);
-            auto [m1, s1] = image_mean(r.film, c);
+            const auto m0_s0 = image_mean(base.film, c);
+            const auto m0 = m0_s0.first, s0 = m0_s0.second;  // clang 14: no lambda capture of bindings
+            const auto m1_s1 = image_mean(r.film, c);
+            const auto m1 = m1_s1.first, s1 = m1_s1.second;  // clang 14: no lambda capture of bindings
             INFO(std::string(name) << " channel " << c << ": " << m1 << " vs " << m0 << " (se " << std::hypot(s0, s1) << ")");
             CHECK(std::abs(m1 - m0) < 4.5 * std::hypot(s0, s1));
         }
@@ -71,7 +73,7 @@ TEST_CASE("hard: the Cornell box scaled by 1e-4 and 1e4 and moved by 1e5 and 1e6
 
 TEST_CASE("hard: no light leaks into a closed mesh under a bright sky") {
     Result r = render_hard("leak_inside_mesh");
-    auto [lo, hi] = pixel_range(r.film);
+    const float hi = pixel_range(r.film).second;
     CHECK(hi == 0.f);  // every pixel exactly black
     CHECK(r.stats.bad_samples == 0);
 }
@@ -83,7 +85,8 @@ TEST_CASE("hard: bent shading normals neither leak light nor make black facets")
     // A 32-triangle sphere with smooth normals under a uniform sky (albedo 0.5): every pixel on it
     // keeps most of the sky's light; the geometric-normal fallback leaves no black facet.
     Result t = render_hard("terminator_smooth_mesh");
-    auto [lo, hi] = pixel_range(t.film);
+    const auto lo_hi = pixel_range(t.film);
+    const auto lo = lo_hi.first, hi = lo_hi.second;  // clang 14: no lambda capture of bindings
     INFO("pixels in [" << lo << ", " << hi << "]");
     CHECK(lo > 0.3f);
     CHECK(hi <= 1.f + 1e-5f);
@@ -95,7 +98,8 @@ TEST_CASE("hard: no acne: Lambertian surfaces under a uniform sky return exactly
     // Sky pixels are 1, and pixels on the horizon or silhouette mix the two.
     for (const char* name : {"acne_plane_grazing", "acne_plane_far", "acne_sphere_large", "planet_ground"}) {
         Result r = render_hard(name);
-        auto [lo, hi] = pixel_range(r.film);
+        const auto lo_hi = pixel_range(r.film);
+        const auto lo = lo_hi.first, hi = lo_hi.second;  // clang 14: no lambda capture of bindings
         INFO(std::string(name) << ": pixels in [" << lo << ", " << hi << "]");
         CHECK(lo >= 0.5f - 1e-5f);
         CHECK(hi <= 1.f + 1e-5f);
@@ -115,7 +119,8 @@ TEST_CASE("hard: glass conserves energy in a white furnace (sphere with an air b
         for (Integrator mode : {Integrator::Bsdf, Integrator::Mis}) {
             Result r = render_hard(name, 0, mode);
             CHECK(r.stats.bad_samples == 0);
-            auto [m, se] = image_mean(r.film, 1);
+            const auto m_se = image_mean(r.film, 1);
+            const auto m = m_se.first, se = m_se.second;  // clang 14: no lambda capture of bindings
             INFO(std::string(name) << " " << std::string(integrator_name(mode)) << ": " << m << " +- " << se);
             CHECK(std::abs(m - 1.0) < 4.5 * se + 1e-4);
             CHECK(se < 0.02);
@@ -157,7 +162,8 @@ TEST_CASE("hard: a mesh of zero-area triangles, slivers and duplicate vertices r
     CHECK(r.stats.bad_samples == 0);
     REQUIRE(!r.warnings.empty());
     CHECK(r.warnings[0].find("3 zero-area mesh triangles skipped") != std::string::npos);
-    auto [lo, hi] = pixel_range(r.film);
+    const auto lo_hi = pixel_range(r.film);
+    const auto lo = lo_hi.first, hi = lo_hi.second;  // clang 14: no lambda capture of bindings
     CHECK(std::isfinite(lo));
     CHECK(std::isfinite(hi));
 }

@@ -87,8 +87,10 @@ TEST_CASE("material: sampling matches pdf (chi-square, significance 1% over all 
     const int tests = int(mats.size()) * 4;
     const double alpha = 0.01 / tests;  // Bonferroni
     uint64_t seed = 1;
-    for (auto& [name, m] : mats)
+    for (auto& entry : mats)
         for (float a : angles) {
+            const auto& name = entry.first;  // (clang 14 cannot capture structured bindings)
+            auto& m = entry.second;
             int bad = 0;
             double p = chi2_test(m, wo_at(a), 200000, seed++, bad);
             INFO(name << " at " << a << " degrees: p = " << p);
@@ -125,7 +127,7 @@ TEST_CASE("material: albedo-1 Lambertian reflects exactly all energy; metals nev
     Rng rng(5);
     const int n = 100000;
     for (float a : {0.f, 60.f, 89.f}) {
-        double lam = 0, metal = 0, metal2 = 0;
+        double lam = 0, metal = 0;
         for (int i = 0; i < n; ++i) {
             Vec2 u(rng.next_float(), rng.next_float());
             BsdfSample bs;
@@ -134,7 +136,6 @@ TEST_CASE("material: albedo-1 Lambertian reflects exactly all energy; metals nev
                 CHECK(bs.weight.x <= 1.0001f);
                 CHECK(std::isfinite(bs.weight.x));
                 metal += bs.weight.x;
-                metal2 += double(bs.weight.x) * bs.weight.x;
             }
         }
         CHECK(lam / n == doctest::Approx(1.0).epsilon(1e-6));

@@ -1,0 +1,9 @@
+// libFuzzer target: arbitrary bytes as a .obj file, through the CLI's load path.
+#include "fuzz_common.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+    static const std::string path = nt_fuzz::temp_file(".obj");
+    nt_fuzz::write_file(path, data, size);
+    nt_fuzz::load_and_build(path);
+    return 0;
+}
