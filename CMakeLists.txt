@@ -118,6 +118,9 @@ add_test(NAME cli.exit_codes_and_outputs
 add_test(NAME cli.interrupts_resume_parts_limits
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/reliability_test.py $<TARGET_FILE:ntraycer>
                  ${CMAKE_SOURCE_DIR})
+add_test(NAME cli.corrupted_files
+         COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/corrupt_test.py $<TARGET_FILE:ntraycer>
+                 ${CMAKE_SOURCE_DIR})
 if(NT_FUZZ)
   # Replay the fuzzers' regression files (every crash found) and seed folders once each.
   set(NT_FUZZ_DIRS_scene_json tests/data/fuzz/scene_json scenes scenes/hard tests/data/good tests/data/bad)

@@ -58,6 +58,34 @@ struct RenderArgs {
     std::optional<std::string> samples, region, tile, max_memory;
 };
 
+/// A message that quotes bytes from a file, made safe for a terminal: bytes that are not valid
+/// UTF-8 and control characters other than newline and tab are shown as \xNN.
+std::string printable(const std::string& s) {
+    std::string out;
+    auto hex = [&](unsigned char c) {
+        char b[5];
+        std::snprintf(b, sizeof b, "\\x%02X", c);
+        out += b;
+    };
+    for (size_t i = 0; i < s.size();) {
+        unsigned char c = (unsigned char)s[i];
+        size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+        bool ok = len > 0 && i + len <= s.size() && !(len == 2 && c < 0xC2);
+        for (size_t k = 1; ok && k < len; ++k) ok = ((unsigned char)s[i + k] >> 6) == 0x2;
+        if (!ok) {
+            hex(c);
+            ++i;
+        } else if (len == 1 && c < 0x20 && c != '\n' && c != '\t') {
+            hex(c);
+            ++i;
+        } else {
+            out.append(s, i, len);
+            i += len;
+        }
+    }
+    return out;
+}
+
 /// Usage errors (exit code 2) found after CLI11's own checks.
 struct UsageError : std::runtime_error {
     using std::runtime_error::runtime_error;
@@ -735,13 +763,13 @@ int main(int argc, char** argv) {
         std::cerr << "ntraycer: error: " << e.what() << "\n";
         return 2;
     } catch (const SceneError& e) {
-        std::cerr << e.what() << "\n";
+        std::cerr << printable(e.what()) << "\n";
         return 1;
     } catch (const IoError& e) {
-        std::cerr << "ntraycer: error: " << e.what() << "\n";
+        std::cerr << "ntraycer: error: " << printable(e.what()) << "\n";
         return 1;
     } catch (const std::exception& e) {
-        std::cerr << "ntraycer: internal error: " << e.what() << "\n";
+        std::cerr << "ntraycer: internal error: " << printable(e.what()) << "\n";
         return 3;
     }
     return 2;
