@@ -6,6 +6,7 @@ packages=(
   nlohmann-json3-dev libglm-dev libopenimageio-dev libtbb-dev libcli11-dev doctest-dev
   libtinygltf-dev libtinyobjloader-dev
   python3 python3-jsonschema python3-imath
+  slurm-wlm munge
 )
 missing=()
 for p in "${packages[@]}"; do

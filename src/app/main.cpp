@@ -192,15 +192,21 @@ bool same_file(const std::string& a, const std::string& b) {
     return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
 }
 
-/// Parses "a:b" (sample indices [a, b)).
-std::pair<int, int> parse_sample_range(const std::string& t) {
+/// Parses "a:b" (sample indices [a, b)) or "i/N" (the i-th of N equal shares of spp samples).
+std::pair<int, int> parse_sample_range(const std::string& t, int spp) {
     int a = -1, b = -1;
-    char colon = 0, extra = 0;
+    char sep = 0, extra = 0;
     std::istringstream ss(t);
-    if (!(ss >> a >> colon >> b) || colon != ':' || (ss >> extra) || a < 0 || b <= a ||
-        b > (1 << 24))
-        throw UsageError("--samples expects BEGIN:END with 0 <= BEGIN < END <= 16777216, found \"" +
-                         t + "\"");
+    bool ok = bool(ss >> a >> sep >> b) && !(ss >> extra);
+    if (ok && sep == '/') {
+        if (b < 1 || a < 0 || a >= b || b > spp)
+            throw UsageError("--samples I/N expects 0 <= I < N <= spp (" + std::to_string(spp) +
+                             "), found \"" + t + "\"");
+        return {int(int64_t(spp) * a / b), int(int64_t(spp) * (a + 1) / b)};
+    }
+    if (!ok || sep != ':' || a < 0 || b <= a || b > (1 << 24))
+        throw UsageError("--samples expects BEGIN:END with 0 <= BEGIN < END <= 16777216, or I/N, "
+                         "found \"" + t + "\"");
     return {a, b};
 }
 
@@ -246,9 +252,11 @@ int run_render(const RenderArgs& a) {
     if (part_mode && lower_extension(a.output) != ".exr")
         throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
                          "which is OpenEXR: name the output .exr");
-    if (a.samples && (a.spp || a.time_budget || a.target_error))
-        throw UsageError("--samples gives the sample range itself; it cannot be combined with "
-                         "--spp, --time or --target-error");
+    if (a.samples && a.samples->find(':') != std::string::npos && a.spp)
+        throw UsageError("--samples BEGIN:END gives the sample range itself; it cannot be "
+                         "combined with --spp (I/N shares can)");
+    if (a.samples && (a.time_budget || a.target_error))
+        throw UsageError("--samples cannot be combined with --time or --target-error");
     if (a.region && a.tile) throw UsageError("give either --region or --tile, not both");
     if (a.resume && (a.time_budget)) throw UsageError("--resume cannot be combined with --time");
     double checkpoint_every = 0;
@@ -325,7 +333,7 @@ int run_render(const RenderArgs& a) {
     if (a.region) rect = parse_region(*a.region, opt.width, opt.height);
     if (a.tile) rect = parse_tile(*a.tile, opt.width, opt.height);
     int s_begin = 0, s_end = opt.spp;
-    if (a.samples) std::tie(s_begin, s_end) = parse_sample_range(*a.samples);
+    if (a.samples) std::tie(s_begin, s_end) = parse_sample_range(*a.samples, opt.spp);
     const bool progressive = budget > 0 || a.target_error.has_value();
     if (progressive) s_end = a.spp.value_or(65536);
 
@@ -636,7 +644,8 @@ int main(int argc, char** argv) {
     render_cmd->add_flag("--resume", ra.resume,
                          "Continue from the checkpoint (same scene and settings; --spp may grow)");
     render_cmd->add_option("--samples", ra.samples,
-                           "Render only sample indices BEGIN:END of every pixel (a part for merge)");
+                           "Render only sample indices BEGIN:END of every pixel, or share I/N of the spp (a part "
+                           "for merge)");
     render_cmd->add_option("--region", ra.region,
                            "Render only pixels X0,Y0,X1,Y1 (exclusive ends; a part for merge)");
     render_cmd->add_option("--tile", ra.tile,
