@@ -9,7 +9,7 @@ jobs="$(nproc)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNT_WERROR=ON >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
-# A one-node Slurm cluster renders a frame as array-job parts plus a merge job (root only; CI
+# A one-node Slurm cluster renders a frame as array-job parts plus a merge job (as root).
 # sets NT_REQUIRE_SLURM=1 so that it cannot be skipped there).
 bash tests/slurm/cluster_test.sh build/ntraycer
 if [ "${NT_NO_SANITIZE:-0}" != "1" ]; then

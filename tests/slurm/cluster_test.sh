@@ -3,8 +3,8 @@
 # state in a temporary folder; the node is this machine with its CPUs), renders a scene through
 # tools/slurm/submit.sh as a 4-task array plus the dependent merge job, compares the result with a
 # single-process render, and stops the daemons by their pid files.
-# Usage: tests/slurm/cluster_test.sh path/to/ntraycer   (skips with exit 0 when not root or
-# the packages are missing, unless NT_REQUIRE_SLURM=1)
+# Usage: tests/slurm/cluster_test.sh path/to/ntraycer   (skips with exit 0 when not root, unless
+# NT_REQUIRE_SLURM=1; as root the packages must be there: scripts/install-deps.sh installs them)
 set -euo pipefail
 src="$(cd "$(dirname "$0")/../.." && pwd)"
 exe="$(cd "$(dirname "$1")" && pwd)/$(basename "$1")"
@@ -14,7 +14,7 @@ skip() {
 }
 [ "$(id -u)" = 0 ] || skip "needs root to run slurmd"
 for b in munged slurmctld slurmd sbatch squeue scontrol; do
-  command -v "$b" >/dev/null || skip "$b not installed (apt-get install slurm-wlm munge)"
+  command -v "$b" >/dev/null || { echo "slurm test: $b not installed (scripts/install-deps.sh installs slurm-wlm and munge)" >&2; exit 1; }
 done
 t="$(mktemp -d /tmp/nt-slurm.XXXXXX)"
 chmod 700 "$t"
