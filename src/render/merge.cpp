@@ -52,6 +52,8 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
     const size_t npx = size_t(r.width) * r.height;
     // Per pixel: N = sum n, S = sum n m (per channel), W = sum n^2 var(m) (per channel).
     std::vector<double> N(npx, 0.0), S(npx * 3, 0.0), W(npx * 3, 0.0);
+    // Parts with fewer than 2 samples of a pixel have no variance estimate there.
+    std::vector<int> unknown(npx, 0);
     for (const Part& p : parts) {
         const PartInfo& pi = p.info;
         r.render_seconds += pi.render_seconds;
@@ -61,6 +63,7 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 size_t gi = size_t(pi.y0 + y) * r.width + size_t(pi.x0 + x);
                 double n = p.count[li];
                 N[gi] += n;
+                unknown[gi] += n < 2;
                 for (int c = 0; c < 3; ++c) {
                     S[gi * 3 + c] += n * double(p.rgb[li * 3 + c]);
                     W[gi * 3 + c] += n * n * double(p.var[li * 3 + c]);
@@ -121,7 +124,8 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 size_t li = size_t(y) * pi.width + x;
                 size_t gi = size_t(pi.y0 + y) * r.width + size_t(pi.x0 + x);
                 double n = p.count[li], no = N[gi] - n;
-                if (no <= 0) continue;
+                // only where both sides have samples and variance estimates
+                if (no <= 0 || n < 2 || unknown[gi] > 0) continue;
                 double yp = 0, yo = 0, sdp = 0, sdo = 0;
                 for (int c = 0; c < 3; ++c) {
                     double m = p.rgb[li * 3 + c];
@@ -138,7 +142,11 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 mo += yo;
                 ++k;
             }
-        if (k == 0) continue;
+        if (k == 0) {
+            r.checked.push_back(p.file + ": not checked (no other part shares its pixels, or a "
+                                "part there has fewer than 2 samples per pixel)");
+            continue;
+        }
         double z = vsum > 0 ? dsum / std::sqrt(vsum) : (dsum == 0 ? 0.0 : INFINITY);
         r.checked.push_back(p.file + ": mean luminance " + std::to_string(mp / double(k)) +
                             " vs " + std::to_string(mo / double(k)) + " in the others over " +

@@ -224,6 +224,11 @@ TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts 
         other.info.version = "0.0";
         CHECK_THROWS_WITH_AS(merge_parts({ranges[0], other}),
                              doctest::Contains("different ntraycer version"), IoError);
+        // One-sample parts have no variance estimate: not checked, never flagged.
+        MergeResult ones = merge_parts({part(0, 0, 20, 16, 0, 1, "o0.exr"), part(0, 0, 20, 16, 1, 2, "o1.exr")});
+        CHECK(ones.outliers.empty());
+        REQUIRE(ones.checked.size() == 2);
+        CHECK(ones.checked[0].find("not checked") != std::string::npos);
         Part late = part(0, 0, 20, 16, 20, 30, "late.exr");
         MergeResult gap = merge_parts({ranges[0], late});
         REQUIRE(gap.warnings.size() == 1);
