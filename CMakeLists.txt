@@ -89,6 +89,14 @@ target_link_libraries(ntraycer PRIVATE ntraycer_lib CLI11::CLI11)
 
 add_executable(ntraycer_bench bench/bench.cpp)
 target_link_libraries(ntraycer_bench PRIVATE ntraycer_lib CLI11::CLI11)
+# Optional reference tracer for the benchmark only (never for the renderer): Debian's libembree-dev.
+find_package(embree 3 CONFIG QUIET)
+if(embree_FOUND)
+  target_sources(ntraycer_bench PRIVATE bench/embree_backend.cpp)
+  target_compile_definitions(ntraycer_bench PRIVATE NT_HAVE_EMBREE)
+  target_link_libraries(ntraycer_bench PRIVATE embree)
+  message(STATUS "ntraycer_bench: Embree ${embree_VERSION} comparison enabled")
+endif()
 
 if(NT_FUZZ)
   foreach(target scene_json gltf glb obj)
@@ -134,3 +142,9 @@ if(NT_FUZZ)
   endforeach()
 endif()
 add_test(NAME bench.smoke COMMAND ntraycer_bench --triangles 20000 --ray-count 20000)
+if(embree_FOUND)
+  # Ray-by-ray agreement with Embree (fails if more than 1 in 10,000 rays differ other than ties).
+  add_test(NAME bench.embree_agreement
+           COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
+                   --ray-count 50000 --embree)
+endif()

@@ -13,8 +13,13 @@
 #include <cstdio>
 
 #include "ntformats.h"
+#ifdef NT_HAVE_EMBREE
+#include "embree_backend.h"
+#endif
 #include "ntraycer/accel/bvh.h"
+#include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
+#include "ntraycer/core/sampling.h"
 #include "ntraycer/geometry/triangle.h"
 #include "ntraycer/io/scene_load.h"
 #include "ntraycer/render/renderer.h"
@@ -67,9 +72,27 @@ std::vector<ntbench::RayRec> procedural_rays(uint64_t n, uint64_t seed) {
     return rays;
 }
 
+/// Random small triangles ("foliage") inside the ball of radius 1.1: edges about 0.02.
+void add_foliage(ntbench::Mesh& m, uint64_t n, uint64_t seed) {
+    Rng rng(seed * 7919 + 3);
+    auto u = [&] { return 2.f * rng.next_float() - 1.f; };
+    for (uint64_t k = 0; k < n; ++k) {
+        Vec3 c;
+        do c = Vec3(u(), u(), u()) * 1.1f;
+        while (glm::length(c) > 1.1f);
+        uint32_t base = uint32_t(m.positions.size());
+        for (int v = 0; v < 3; ++v) {
+            Vec3 p = c + 0.02f * Vec3(u(), u(), u());
+            m.positions.push_back({p.x, p.y, p.z});
+        }
+        m.triangles.push_back({base, base + 1, base + 2});
+    }
+}
+
 struct Tracer {
     std::vector<Triangle> tris;  // in BVH leaf order
     std::vector<uint32_t> ids;   // leaf slot -> original primID
+    std::vector<Triangle> by_id; // original order (for ray generation)
     Bvh bvh;
 
     static Ray to_ray(const ntbench::RayRec& r) {
@@ -81,10 +104,11 @@ struct Tracer {
         Ray ray = to_ray(rec);
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
+        const ShearedRay sr(ray);
         bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             bool any = false;
             for (uint32_t i = b; i < e; ++i)
-                if (tris[i].intersect(r, h)) {
+                if (tris[i].intersect(sr, r, h)) {
                     r.tmax = h.t;
                     slot = i;
                     any = true;
@@ -98,14 +122,36 @@ struct Tracer {
     void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         Hit h;
+        const ShearedRay sr(ray);
         bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             for (uint32_t i = b; i < e; ++i)
-                if (tris[i].intersect(r, h)) return true;
+                if (tris[i].intersect(sr, r, h)) return true;
             return false;
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
     }
 };
+
+/// Primary rays of a pinhole camera at (0, 0, 3.2) looking at the origin, 45 degree field of view,
+/// one jittered ray per cell of a square grid.
+std::vector<ntbench::RayRec> primary_rays(uint64_t n, uint64_t seed) {
+    Rng rng(seed);
+    int side = std::max(1, int(std::ceil(std::sqrt(double(n)))));
+    float tan_half = std::tan(0.5f * 45.f * kPi / 180.f);
+    std::vector<ntbench::RayRec> rays;
+    rays.reserve(n);
+    for (uint64_t i = 0; i < n; ++i) {
+        int x = int(i % uint64_t(side)), y = int(i / uint64_t(side));
+        float sx = (2.f * (float(x) + rng.next_float()) / float(side) - 1.f) * tan_half;
+        float sy = (1.f - 2.f * (float(y) + rng.next_float()) / float(side)) * tan_half;
+        rays.push_back({{0.f, 0.f, 3.2f}, {sx, sy, -1.f}, 0.f, kInfinity});
+    }
+    return rays;
+}
+
+/// Incoherent rays: cosine-distributed bounce rays leaving the surface points that primary rays
+/// hit (on the side the primary ray came from), as a path tracer's second bounce sees them.
+std::vector<ntbench::RayRec> bounce_rays(const struct Tracer& tr, uint64_t n, uint64_t seed);
 
 /// Import benchmark: load a model or scene file, flatten it, build the BVH; print the phases.
 int bench_model(const std::string& path, int threads) {
@@ -161,6 +207,31 @@ int bench_kernels(const std::vector<std::string>& scenes, int spp, int reps, int
     return 0;
 }
 
+std::vector<ntbench::RayRec> bounce_rays(const Tracer& tr, uint64_t n, uint64_t seed) {
+    Rng rng(seed + 101);
+    std::vector<ntbench::RayRec> out;
+    out.reserve(n);
+    for (uint64_t round = 0; out.size() < n && round < 64; ++round) {
+        std::vector<ntbench::RayRec> prim = primary_rays(n, seed + round);
+        for (const auto& r : prim) {
+            ntbench::HitRec h{0, kInfinity, 0xFFFFFFFFu};
+            tr.closest(r, h);
+            if (!(h.flags & 1u)) continue;
+            const Triangle* tri = &tr.by_id[h.prim];
+            Vec3 o(r.o[0], r.o[1], r.o[2]), d(r.d[0], r.d[1], r.d[2]);
+            Vec3 p = o + h.t * d;
+            Vec3 ng = glm::normalize(glm::cross(tri->p1 - tri->p0, tri->p2 - tri->p0));
+            if (glm::dot(ng, d) > 0.f) ng = -ng;
+            Frame f = Frame::from_z(ng);
+            Vec3 w = f.to_world(sample_cosine_hemisphere(Vec2(rng.next_float(), rng.next_float())));
+            Vec3 q = p + 1e-4f * ng;
+            out.push_back({{q.x, q.y, q.z}, {w.x, w.y, w.z}, 0.f, kInfinity});
+            if (out.size() == n) break;
+        }
+    }
+    return out;
+}
+
 template <typename F>
 double timed(int threads, size_t n, F&& f) {
     auto t0 = Clock::now();
@@ -190,6 +261,21 @@ int main(int argc, char** argv) {
     app.add_option("--seed", seed, "Procedural ray seed");
     app.add_option("--threads", threads, "Threads for the parallel runs")
         ->check(CLI::Range(1, 4096));
+    std::string ray_kind = "shell", embree_quality = "medium";
+    double foliage = 0.0;
+    bool embree = false;
+    app.add_option("--ray-kind", ray_kind,
+                   "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
+                   "incoherent (cosine bounce rays from the surface points primary rays hit)")
+        ->check(CLI::IsMember({"shell", "primary", "incoherent"}));
+    app.add_option("--foliage", foliage,
+                   "Fraction of the procedural triangles that are random small triangles ('foliage')")
+        ->check(CLI::Range(0.0, 1.0));
+    app.add_flag("--embree", embree,
+                 "Also trace the same rays with Embree (when built with libembree-dev) and print "
+                 "ratios and a ray-by-ray agreement count");
+    app.add_option("--embree-quality", embree_quality, "Embree build quality")
+        ->check(CLI::IsMember({"low", "medium", "high"}));
     app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
     app.add_option("--save-rays", save_rays, "Also write the rays used as NTRAYS1");
     std::string model;
@@ -203,14 +289,22 @@ int main(int argc, char** argv) {
     try {
         if (!model.empty()) return bench_model(model, threads);
         if (!kernel_scenes.empty()) return bench_kernels(kernel_scenes, kernel_spp, kernel_reps, threads);
-        ntbench::Mesh mesh =
-            mesh_path.empty() ? procedural_mesh(ntri) : ntbench::read_mesh(mesh_path);
-        std::vector<ntbench::RayRec> rays =
-            rays_path.empty() ? procedural_rays(nrays, seed) : ntbench::read_rays(rays_path);
+#ifndef NT_HAVE_EMBREE
+        if (embree) {
+            std::fprintf(stderr, "ntraycer_bench: built without Embree (install libembree-dev "
+                                 "and reconfigure)\n");
+            return 2;
+        }
+#endif
+        ntbench::Mesh mesh;
+        if (mesh_path.empty()) {
+            uint64_t nfol = uint64_t(double(ntri) * foliage);
+            mesh = procedural_mesh(ntri - nfol);
+            add_foliage(mesh, nfol, seed);
+        } else {
+            mesh = ntbench::read_mesh(mesh_path);
+        }
         if (!save_mesh.empty()) ntbench::write_mesh(save_mesh, mesh);
-        if (!save_rays.empty()) ntbench::write_rays(save_rays, rays);
-        std::printf("mesh: %zu vertices, %zu triangles; rays: %zu\n", mesh.positions.size(),
-                    mesh.triangles.size(), rays.size());
 
         // Build (timed on all threads): boxes -> BVH -> triangles permuted into leaf order.
         Tracer tr;
@@ -233,19 +327,85 @@ int main(int argc, char** argv) {
         tr.ids = tr.bvh.order;
         for (size_t i = 0; i < tris.size(); ++i) tr.tris[i] = tris[tr.bvh.order[i]];
         double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
-        std::printf("bvh build: %.1f ms on %d threads (%zu nodes, depth %d, %.1f MiB)\n", build_ms,
-                    threads, tr.bvh.nodes.size(), tr.bvh.depth(),
-                    double(tr.bvh.memory_bytes()) / (1 << 20));
+        tr.by_id = std::move(tris);
+        std::vector<ntbench::RayRec> rays = !rays_path.empty()        ? ntbench::read_rays(rays_path)
+                                            : ray_kind == "primary"    ? primary_rays(nrays, seed)
+                                            : ray_kind == "incoherent" ? bounce_rays(tr, nrays, seed)
+                                                                       : procedural_rays(nrays, seed);
+        if (!save_rays.empty()) ntbench::write_rays(save_rays, rays);
+        std::printf("mesh: %zu vertices, %zu triangles; rays: %zu (%s)\n", mesh.positions.size(),
+                    mesh.triangles.size(), rays.size(),
+                    rays_path.empty() ? ray_kind.c_str() : rays_path.c_str());
+        const double our_bytes = double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) +
+                                        tr.ids.size() * sizeof(uint32_t));
+        std::printf("bvh build: %.1f ms on %d threads (%zu 4-wide nodes, depth %d, %.1f MiB; %.1f bytes "
+                    "per triangle with the triangles)\n",
+                    build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
+                    double(tr.bvh.memory_bytes()) / (1 << 20),
+                    our_bytes / double(std::max<size_t>(1, tr.tris.size())));
 
         std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
         const double mr = double(rays.size()) / 1e6;
+        size_t embree_other = 0;  // disagreements with Embree that are not ties
+#ifdef NT_HAVE_EMBREE
+        std::unique_ptr<ntbench::EmbreeTracer> em;
+        std::vector<ntbench::HitRec> ehits;
+        if (embree) {
+            em = std::make_unique<ntbench::EmbreeTracer>(mesh, threads, embree_quality);
+            ehits.assign(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
+            std::printf("embree build (%s): %.1f ms on %d threads, %.1f MiB (%.1f bytes per "
+                        "triangle); ours / embree build time %.2f\n",
+                        embree_quality.c_str(), em->build_ms(), threads,
+                        em->memory_bytes() / (1 << 20),
+                        em->memory_bytes() / double(std::max<size_t>(1, mesh.triangles.size())),
+                        build_ms / em->build_ms());
+        }
+#endif
         for (int th : {1, threads}) {
             double tc = timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); });
             double ta = timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); });
             std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s\n", th, mr / tc,
                         mr / ta);
+#ifdef NT_HAVE_EMBREE
+            if (em) {
+                double ec = timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); });
+                double ea = timed(th, rays.size(), [&](size_t i) { em->any(rays[i], ehits[i]); });
+                std::printf("threads %d: embree closest %.2f Mrays/s, any %.2f Mrays/s; "
+                            "ours / embree: closest %.2f, any %.2f\n",
+                            th, mr / ec, mr / ea, ec / tc, ea / ta);
+            }
+#endif
             if (th == threads) break;
         }
+#ifdef NT_HAVE_EMBREE
+        if (em) {
+            // Ray by ray: same hit/miss, same primitive, t within 1e-4 relative; a different
+            // primitive at the same t (within 1e-4) is an edge or vertex tie, counted apart.
+            size_t agree = 0, ties = 0, occl_agree = 0;
+            std::vector<size_t> bad;
+            for (size_t i = 0; i < rays.size(); ++i) {
+                const auto &a = hits[i], &b = ehits[i];
+                bool ha = a.flags & 1u, hb = b.flags & 1u;
+                occl_agree += ((a.flags & 2u) != 0) == ((b.flags & 2u) != 0);
+                bool same_t = ha && hb && std::abs(a.t - b.t) <= 1e-4f * std::max(std::abs(b.t), 1e-3f);
+                if (ha == hb && (!ha || (a.prim == b.prim && same_t)))
+                    ++agree;
+                else if (same_t)
+                    ++ties;
+                else if (bad.size() < 5)
+                    bad.push_back(i);
+            }
+            size_t other = rays.size() - agree - ties;
+            embree_other = other;
+            std::printf("agreement with embree: %zu of %zu rays identical, %zu ties (other "
+                        "primitive at the same t), %zu other; any hit agrees on %zu\n",
+                        agree, rays.size(), ties, other, occl_agree);
+            for (size_t i : bad)
+                std::printf("  ray %zu: ours hit=%u t=%.9g prim=%u, embree hit=%u t=%.9g prim=%u\n", i,
+                            hits[i].flags & 1u, hits[i].t, hits[i].prim, ehits[i].flags & 1u,
+                            ehits[i].t, ehits[i].prim);
+        }
+#endif
         size_t nhit = 0, inconsistent = 0;
         for (const auto& h : hits) {
             nhit += h.flags & 1u;
@@ -254,7 +414,7 @@ int main(int argc, char** argv) {
         std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit,
                     rays.size(), 100.0 * double(nhit) / double(rays.size()), inconsistent);
         if (!out_path.empty()) ntbench::write_hits(out_path, hits);
-        return inconsistent == 0 ? 0 : 1;
+        return inconsistent == 0 && embree_other * 10000 <= rays.size() ? 0 : 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "ntraycer_bench: error: %s\n", e.what());
         return 1;

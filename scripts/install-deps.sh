@@ -7,6 +7,7 @@ packages=(
   libtinygltf-dev libtinyobjloader-dev
   python3 python3-jsonschema python3-imath
   slurm-wlm munge
+  libembree-dev
 )
 missing=()
 for p in "${packages[@]}"; do

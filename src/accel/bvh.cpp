@@ -154,20 +154,98 @@ private:
 
 }  // namespace
 
+namespace {
+
+/// Collapses the binary tree into 4-wide nodes: each wide node takes a binary node's children
+/// and repeatedly opens the inner child with the largest surface area until it has four.
+class Collapser {
+public:
+    Collapser(const std::vector<BvhNode>& bin, std::vector<Bvh4Node>& wide) : bin_(bin), wide_(wide) {}
+
+    void run() {
+        wide_.clear();
+        wide_.reserve(bin_.size() / 2 + 1);
+        if (bin_.empty()) return;
+        std::vector<uint32_t> root = {0};
+        if (bin_[0].count == 0) root = {bin_[0].first, bin_[0].first + 1};
+        emit(root);
+    }
+
+private:
+    static float area(const BvhNode& n) {
+        Vec3 e = n.hi - n.lo;
+        return e.x * e.y + e.y * e.z + e.z * e.x;
+    }
+    uint32_t emit(std::vector<uint32_t> kids) {
+        while (kids.size() < 4) {
+            int best = -1;
+            float best_area = -1.f;
+            for (size_t i = 0; i < kids.size(); ++i)
+                if (bin_[kids[i]].count == 0 && area(bin_[kids[i]]) > best_area) {
+                    best = int(i);
+                    best_area = area(bin_[kids[i]]);
+                }
+            if (best < 0) break;
+            uint32_t open = kids[size_t(best)];
+            kids[size_t(best)] = bin_[open].first;
+            kids.push_back(bin_[open].first + 1);
+        }
+        uint32_t idx = uint32_t(wide_.size());
+        wide_.emplace_back();
+        for (int c = 0; c < 4; ++c) {
+            Bvh4Node& w = wide_[idx];
+            if (size_t(c) >= kids.size()) {
+                w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = 0.f;
+                w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = 0.f;
+                w.child[c] = 0;
+                w.count[c] = Bvh4Node::kEmpty;
+                continue;
+            }
+            const BvhNode& b = bin_[kids[size_t(c)]];
+            w.lo_x[c] = b.lo.x;
+            w.lo_y[c] = b.lo.y;
+            w.lo_z[c] = b.lo.z;
+            w.hi_x[c] = b.hi.x;
+            w.hi_y[c] = b.hi.y;
+            w.hi_z[c] = b.hi.z;
+            if (b.count > 0) {
+                w.child[c] = b.first;
+                w.count[c] = b.count;
+            } else {
+                uint32_t child = emit({b.first, b.first + 1});  // may reallocate wide_
+                wide_[idx].child[c] = child;
+                wide_[idx].count[c] = 0;
+            }
+        }
+        return idx;
+    }
+    const std::vector<BvhNode>& bin_;
+    std::vector<Bvh4Node>& wide_;
+};
+
+}  // namespace
+
 Bvh Bvh::build(std::span<const Aabb> boxes, const BvhBuildOptions& opt) {
     NT_CHECK(boxes.size() < (1ull << 31));
     Bvh bvh;
     Builder(boxes, opt, bvh).run();
+    bvh.binary_nodes = bvh.nodes.size();
+    if (!boxes.empty()) Collapser(bvh.nodes, bvh.wide).run();
+    if (!opt.keep_binary) {
+        bvh.nodes.clear();
+        bvh.nodes.shrink_to_fit();
+    }
     return bvh;
 }
 
 int Bvh::depth() const {
     std::function<int(uint32_t)> rec = [&](uint32_t i) -> int {
-        const BvhNode& n = nodes[i];
-        if (n.count > 0 || nodes.size() == 1) return 1;
-        return 1 + std::max(rec(n.first), rec(n.first + 1));
+        int d = 0;
+        for (int c = 0; c < 4; ++c)
+            if (wide[i].count[c] == 0) d = std::max(d, rec(wide[i].child[c]));
+        return 1 + d;
     };
-    return nodes.empty() ? 0 : rec(0);
+    return wide.empty() ? 0 : rec(0);
 }
 
 }  // namespace ntraycer

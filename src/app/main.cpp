@@ -468,7 +468,7 @@ int run_render(const RenderArgs& a) {
             "wrote %s (%dx%d, %d spp, %s, %s sampler, max depth %d, seed %llu)\n"
             "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
             "materials\n"
-            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu nodes, depth %d), "
+            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 4-wide nodes, depth %d), "
             "render "
             "%.3fs, write %.3fs\n"
             "kernel: %s\n"
@@ -479,7 +479,7 @@ int run_render(const RenderArgs& a) {
             (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(),
             scene.quads.size(), scene.spheres.size(), scene.lights.size(), scene.materials.size(),
             parse_s, load_s, build_s - scene.bvh_build_seconds, scene.bvh_build_seconds,
-            scene.bvh.nodes.size(), scene.bvh.depth(), stats.seconds, write_s,
+            scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds, write_s,
             kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
             double(stats.samples) / std::max(stats.seconds, 1e-9),
             double(stats.rays) / std::max(stats.seconds, 1e-9), stats.threads,

@@ -2,6 +2,8 @@
 /// Bounding volume hierarchy: binned-SAH build (parallel), compact 32-byte nodes, and
 /// closest-hit / any-hit traversal in front-to-back order. Geometry-agnostic: boxes go in,
 /// the caller's leaf callback tests the primitives.
+#include <immintrin.h>
+
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -20,11 +22,24 @@ struct BvhNode {
 };
 static_assert(sizeof(BvhNode) == 32, "BvhNode must stay compact");
 
+/// A node of the 4-wide BVH that traversal uses: four child boxes in SoA layout for one SSE
+/// slab test, and per child either an inner node index (count 0), a leaf range (count > 0), or
+/// nothing (count == kEmpty).
+struct alignas(64) Bvh4Node {
+    float lo_x[4], lo_y[4], lo_z[4];  ///< child box minima
+    float hi_x[4], hi_y[4], hi_z[4];  ///< child box maxima
+    uint32_t child[4];                ///< inner node index, or first primitive slot of a leaf
+    uint32_t count[4];                ///< 0 inner, > 0 leaf size, kEmpty unused slot
+    static constexpr uint32_t kEmpty = 0xFFFFFFFFu;
+};
+static_assert(sizeof(Bvh4Node) == 128, "Bvh4Node is two cache lines");
+
 /// Build settings.
 struct BvhBuildOptions {
     uint32_t max_leaf_size = 8;   ///< a leaf never holds more
     float traversal_cost = 1.0f;  ///< SAH cost of an inner node relative to one primitive test
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
+    bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
 };
 
 /// Precomputed per-ray data for box tests.
@@ -48,69 +63,99 @@ struct RayBoxData {
     return enter <= exit ? enter : kInfinity;
 }
 
-/// The hierarchy: nodes (root at 0) and the primitive order the leaves index into.
+/// The hierarchy: a binned-SAH binary tree is built, then collapsed into a 4-wide tree whose
+/// nodes are tested four boxes at a time; the primitive order the leaves index into.
 class Bvh {
 public:
-    std::vector<BvhNode> nodes;   ///< node array, root first
+    std::vector<Bvh4Node> wide;   ///< 4-wide nodes, root first (what traversal uses)
     std::vector<uint32_t> order;  ///< leaf slot -> primitive index given at build
+    std::vector<BvhNode> nodes;   ///< the binary tree (kept only with keep_binary; else empty)
+    size_t binary_nodes = 0;      ///< nodes of the binary tree before collapsing
 
     /// Builds over the given primitive boxes (any order; index i is primitive i).
     static Bvh build(std::span<const Aabb> boxes, const BvhBuildOptions& opt = {});
 
-    /// Depth of the deepest leaf (root = 1).
+    /// Depth of the deepest leaf of the 4-wide tree (root = 1).
     int depth() const;
     /// Bytes of memory used by nodes and order.
-    size_t memory_bytes() const { return nodes.size() * sizeof(BvhNode) + order.size() * 4; }
+    size_t memory_bytes() const {
+        return wide.size() * sizeof(Bvh4Node) + nodes.size() * sizeof(BvhNode) + order.size() * 4;
+    }
 
     /// Traversal. `leaf(begin, end, ray)` tests primitives order[begin..end) against ray, shrinks
     /// ray.tmax on a closer hit and returns true if it found one. With AnyHit, traversal stops
     /// at the first leaf reporting a hit. Returns whether anything was hit.
     template <bool AnyHit, typename LeafFn>
     bool traverse(Ray& ray, LeafFn&& leaf) const {
-        if (nodes.empty() || order.empty()) return false;
+        if (wide.empty() || order.empty()) return false;
         RayBoxData rb(ray);
-        uint32_t stack[kStackSize];
+        const __m128 idx = _mm_set1_ps(rb.inv_d.x), idy = _mm_set1_ps(rb.inv_d.y),
+                     idz = _mm_set1_ps(rb.inv_d.z);
+        const __m128 oix = _mm_set1_ps(rb.o_inv.x), oiy = _mm_set1_ps(rb.o_inv.y),
+                     oiz = _mm_set1_ps(rb.o_inv.z);
+        const __m128 tmin = _mm_set1_ps(ray.tmin);
+        const __m128 widen = _mm_set1_ps(1.00000024f);  // 1 + 2 gamma(3) (Ize 2013)
+        struct Entry {
+            uint32_t child, count;
+            float dist;
+        };
+        Entry stack[kStackSize];
         int sp = 0;
         bool found = false;
-        uint32_t cur = 0;
-        if (intersect_node(nodes[0], rb, ray.tmin, ray.tmax) == kInfinity) return false;
-        for (;;) {
-            const BvhNode& n = nodes[cur];
-            if (n.count > 0) {
-                if (leaf(n.first, n.first + n.count, ray)) {
+        stack[sp++] = {0, 0, ray.tmin};
+        while (sp > 0) {
+            const Entry e = stack[--sp];
+            if (e.dist > ray.tmax) continue;  // farther than the closest hit so far
+            if (e.count > 0) {
+                if (leaf(e.child, e.child + e.count, ray)) {
                     found = true;
                     if constexpr (AnyHit) return true;
                 }
-            } else {
-                uint32_t l = n.first, r = n.first + 1;
-                float tl = intersect_node(nodes[l], rb, ray.tmin, ray.tmax);
-                float tr = intersect_node(nodes[r], rb, ray.tmin, ray.tmax);
-                if (tl != kInfinity && tr != kInfinity) {
-                    if (tr < tl) std::swap(l, r);
-                    stack[sp++] = r;  // far child later
-                    cur = l;
-                    continue;
-                }
-                if (tl != kInfinity) {
-                    cur = l;
-                    continue;
-                }
-                if (tr != kInfinity) {
-                    cur = r;
-                    continue;
-                }
+                continue;
             }
-            // Pop, skipping nodes now farther than the closest hit.
-            for (;;) {
-                if (sp == 0) return found;
-                cur = stack[--sp];
-                if (!found || intersect_node(nodes[cur], rb, ray.tmin, ray.tmax) != kInfinity)
-                    break;
+            const Bvh4Node& n = wide[e.child];
+            const __m128 tmax = _mm_set1_ps(ray.tmax);
+            // Slabs; min/max operand order keeps a NaN (0 * inf on a slab plane) from
+            // spreading: _mm_max_ps / _mm_min_ps return the second operand on NaN.
+            __m128 x0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_x), idx), oix);
+            __m128 x1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_x), idx), oix);
+            __m128 y0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_y), idy), oiy);
+            __m128 y1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_y), idy), oiy);
+            __m128 z0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_z), idz), oiz);
+            __m128 z1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_z), idz), oiz);
+            __m128 enter = _mm_max_ps(_mm_min_ps(z0, z1),
+                                      _mm_max_ps(_mm_min_ps(y0, y1),
+                                                 _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
+            __m128 exit = _mm_min_ps(_mm_max_ps(z0, z1),
+                                     _mm_min_ps(_mm_max_ps(y0, y1),
+                                                _mm_min_ps(_mm_max_ps(x0, x1), tmax)));
+            int mask = _mm_movemask_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen)));
+            if (!mask) continue;
+            alignas(16) float d[4];
+            _mm_store_ps(d, enter);
+            // Push the hit children farthest first, so the nearest is popped next.
+            Entry hits[4];
+            int k = 0;
+            for (int c = 0; c < 4; ++c)
+                if ((mask >> c) & 1 && n.count[c] != Bvh4Node::kEmpty)
+                    hits[k++] = {n.child[c], n.count[c], d[c]};
+            for (int a = 1; a < k; ++a)  // insertion sort, descending distance
+                for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
+                    std::swap(hits[b], hits[b - 1]);
+            for (int c = 0; c < k; ++c) {
+                // Start loading the inner children now: traversal waits on memory (perf).
+                if (hits[c].count == 0) {
+                    const char* p = reinterpret_cast<const char*>(&wide[hits[c].child]);
+                    _mm_prefetch(p, _MM_HINT_T0);
+                    _mm_prefetch(p + 64, _MM_HINT_T0);
+                }
+                stack[sp++] = hits[c];
             }
         }
+        return found;
     }
 
-    static constexpr int kStackSize = 128;   ///< traversal stack; build keeps depth below it
+    static constexpr int kStackSize = 384;   ///< traversal stack: at most 3 per wide level + 1
     static constexpr int kMaxSahDepth = 64;  ///< below this depth splits are median splits
 };
 

@@ -31,8 +31,9 @@ struct Quad {
     /// edge functions of Woop et al. are evaluated for the four edges (each edge is computed from
     /// its two corners only, so neighbouring quads agree), then t and (s, t) come from the half
     /// (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point.
-    bool intersect(const Ray& ray, Hit& hit) const {
-        const ShearedRay sr(ray);
+    bool intersect(const Ray& ray, Hit& hit) const { return intersect(ShearedRay(ray), ray, hit); }
+    /// The same with the ray's shear computed once per ray (traversal).
+    [[gnu::always_inline]] bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         if (!sr.valid) return false;
         const Vec3 a = sr.project(origin), b = sr.project(origin + u), c = sr.project(origin + u + v),
                    d = sr.project(origin + v);

@@ -34,9 +34,11 @@ struct Triangle {
 
     /// Ray parameter and barycentrics (u = b1, v = b2) of a hit in (ray.tmin, ray.tmax];
     /// watertight along shared edges and vertices.
-    bool intersect(const Ray& ray, Hit& hit) const {
+    bool intersect(const Ray& ray, Hit& hit) const { return intersect(ShearedRay(ray), ray, hit); }
+    /// The same with the ray's shear computed once per ray (traversal).
+    [[gnu::always_inline]] bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         float t, b1, b2;
-        if (!intersect_watertight(p0, p1, p2, ray, t, b1, b2)) return false;
+        if (!intersect_watertight(p0, p1, p2, sr, ray, t, b1, b2)) return false;
         hit.t = t;
         hit.u = b1;
         hit.v = b2;

@@ -15,10 +15,10 @@ namespace ntraycer {
 struct ShearedRay {
     int kx = 0, ky = 1, kz = 2;  ///< axis permutation
     float sx = 0.f, sy = 0.f, sz = 0.f;  ///< shear constants
-    Vec3 o;  ///< ray origin
+    float o[3] = {0.f, 0.f, 0.f};  ///< ray origin
     bool valid = false;  ///< false for a zero direction
 
-    explicit ShearedRay(const Ray& ray) : o(ray.o) {
+    explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
         const Vec3& d = ray.d;
         Vec3 ad = glm::abs(d);
         kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
@@ -33,8 +33,10 @@ struct ShearedRay {
     }
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     Vec3 project(const Vec3& p) const {
-        Vec3 a = p - o;
-        return Vec3(a[kx] - sx * a[kz], a[ky] - sy * a[kz], a[kz]);
+        // Raw component access: glm's operator[] with a run-time index is slow (measured).
+        const float* q = &p.x;
+        const float ax = q[kx] - o[kx], ay = q[ky] - o[ky], az = q[kz] - o[kz];
+        return Vec3(ax - sx * az, ay - sy * az, az);
     }
 };
 
@@ -46,9 +48,8 @@ inline float edge_function(const Vec3& p, const Vec3& q) {
 
 /// Hit of ray with triangle (p0, p1, p2) in (ray.tmin, ray.tmax]: t and barycentrics of p1, p2.
 [[gnu::always_inline]] inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
-                                                       const Ray& ray, float& t_out, float& b1_out,
-                                                       float& b2_out) {
-    const ShearedRay sr(ray);
+                                                       const ShearedRay& sr, const Ray& ray,
+                                                       float& t_out, float& b1_out, float& b2_out) {
     if (!sr.valid) return false;
     const Vec3 a = sr.project(p0), b = sr.project(p1), c = sr.project(p2);
     const float u = edge_function(c, b), v = edge_function(a, c), w = edge_function(b, a);

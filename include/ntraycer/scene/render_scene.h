@@ -50,10 +50,11 @@ public:
 
     /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
     bool intersect(Ray& ray, Hit& hit) const {
+        const ShearedRay sr(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             bool any = false;
             for (uint32_t i = b; i < e; ++i) {
-                if (intersect_prim(prims[i], r, hit)) {
+                if (intersect_prim(prims[i], sr, r, hit)) {
                     hit.prim = prims[i];
                     r.tmax = hit.t;
                     any = true;
@@ -66,18 +67,20 @@ public:
     bool occluded(const Ray& ray) const {
         Ray r = ray;
         Hit h;
+        const ShearedRay sr(ray);
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) {
             for (uint32_t i = b; i < e; ++i)
-                if (intersect_prim(prims[i], rr, h)) return true;
+                if (intersect_prim(prims[i], sr, rr, h)) return true;
             return false;
         });
     }
     /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
     /// measured 0.90-1.00x the speed of this switch and removed; see README.)
-    [[gnu::always_inline]] bool intersect_prim(PrimRef p, const Ray& r, Hit& h) const {
+    [[gnu::always_inline]] bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
+                                               Hit& h) const {
         switch (p.kind()) {
-            case PrimKind::Triangle: return triangles[p.index()].intersect(r, h);
-            case PrimKind::Quad: return quads[p.index()].intersect(r, h);
+            case PrimKind::Triangle: return triangles[p.index()].intersect(sr, r, h);
+            case PrimKind::Quad: return quads[p.index()].intersect(sr, r, h);
             default: return spheres[p.index()].intersect(r, h);
         }
     }
