@@ -69,10 +69,11 @@ for name, scene, args in (("Cornell box 256x256, 32 spp", cornell, ["--width", 2
     print(f"| {name} | {t1:.2f} s | {t2:.2f} s | {t1 / t2:.2f} |")
 
 big = mesh(1_300_000)
-walls = [render(big, "--width", 1, "--height", 1, "--spp", 1)[0] for _ in range(3)]
-wall, ph, rss = render(big, "--width", 1, "--height", 1, "--spp", 1)
-startup = min(walls) - ph["load"] - ph["flatten"] - ph["bvh build"] - ph["parse"] - ph["render"] - ph["write"]
+runs = [render(big, "--width", 1, "--height", 1, "--spp", 1) for _ in range(3)]
+wall, ph, rss = min(runs, key=lambda r: r[0])
+rest = wall - sum(ph[k] for k in ("parse", "load", "flatten", "bvh build", "render", "write"))
 print(f"\n### Time to first sample (1.3M-triangle .glb, best of 3 processes)\n")
-print(f"{min(walls):.2f} s from process start to exit of a 1x1, 1-spp render: load {ph['load']:.3f} s, "
-      f"flatten {ph['flatten']:.3f} s, BVH {ph['bvh build']:.3f} s, and {startup:.2f} s of process "
-      f"start-up and the rest (dynamic loading of OpenImageIO's libraries, scene analysis).")
+print(f"{wall:.2f} s from process start to exit of a 1x1, 1-spp render: load {ph['load']:.3f} s, "
+      f"flatten {ph['flatten']:.3f} s, BVH {ph['bvh build']:.3f} s, and {rest:.2f} s of process "
+      f"start-up and the rest (dynamic loading of OpenImageIO's libraries, hashing the inputs, "
+      f"scene analysis, exit).")
