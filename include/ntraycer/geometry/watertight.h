@@ -32,7 +32,7 @@ struct ShearedRay {
         sz = 1.f / d[kz];
     }
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
-    Vec3 project(const Vec3& p) const {
+    [[gnu::always_inline]] Vec3 project(const Vec3& p) const {
         // Raw component access: glm's operator[] with a run-time index is slow (measured).
         const float* q = &p.x;
         const float ax = q[kx] - o[kx], ay = q[ky] - o[ky], az = q[kz] - o[kz];
@@ -41,7 +41,7 @@ struct ShearedRay {
 };
 
 /// 2D edge function P x Q of sheared points, recomputed in double when the float result is 0.
-inline float edge_function(const Vec3& p, const Vec3& q) {
+[[gnu::always_inline]] inline float edge_function(const Vec3& p, const Vec3& q) {
     float e = p.x * q.y - p.y * q.x;
     return e != 0.f ? e : float(double(p.x) * double(q.y) - double(p.y) * double(q.x));
 }
