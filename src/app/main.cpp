@@ -165,9 +165,11 @@ std::string hex64(uint64_t h) {
 // (the completed samples are written); a second one removes temporary files and quits at once.
 std::atomic<bool> g_cancel{false};
 std::atomic<int> g_signal{0};
+std::atomic<bool> g_cancellable{false};  // a render that stops at the next pass boundary
 
 extern "C" void on_signal(int sig) {
-    if (g_signal.exchange(sig) != 0) {
+    // Commands that cannot stop early (merge, study, ...) quit at once, leaving no temp files.
+    if (g_signal.exchange(sig) != 0 || !g_cancellable.load()) {
         remove_pending_temp_files();
         _exit(128 + sig);
     }
@@ -242,7 +244,7 @@ Rect parse_tile(const std::string& t, int w, int h) {
 
 int run_render(const RenderArgs& a) {
     using clock = std::chrono::steady_clock;
-    install_signal_handlers();
+    g_cancellable = true;
     const bool part_mode = a.samples || a.region || a.tile;
     std::string problem = output_problem(a.output);
     if (!problem.empty()) {
@@ -699,6 +701,7 @@ int main(int argc, char** argv) {
     inspect_cmd->add_option("file", inspect_path, "Scene (.json) or model (.gltf, .glb, .obj)")
         ->required();
 
+    install_signal_handlers();
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
