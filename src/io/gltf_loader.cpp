@@ -473,10 +473,15 @@ private:
             e.emission = emission;
             e.albedo = base;
             e.texture = base_tex;
+            // A doubleSided material renders its back faces like its front ones, so it emits
+            // from both sides (as Blender's emission shaders do; Blender exports doubleSided
+            // unless backface culling is on).
+            e.two_sided = m.doubleSided;
             out = e;
             desc = "emissive (emission " + format_number(emission.x) + " " +
                    format_number(emission.y) + " " + format_number(emission.z) +
                    " = emissiveFactor x strength " + format_number(strength) +
+                   (m.doubleSided ? ", two-sided (doubleSided)" : ", front side only") +
                    "; reflects diffusely with baseColor";
             if (metallic >= 0.5 || transmission > 0.5)
                 desc += "; metal/transmission ignored on an emitter";

@@ -61,6 +61,7 @@ TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the fi
         CHECK(dir.z == doctest::Approx(-1.f).epsilon(1e-4));
         const auto& light = std::get<Emissive>(material_named(m, "light"));
         CHECK(light.emission == Color(15.f));  // emission shader strength 15 via KHR_materials_emissive_strength
+        CHECK(light.two_sided);  // doubleSided, like Cycles' emission (both sides)
         CHECK(std::get<Lambertian>(material_named(m, "red")).albedo.x == doctest::Approx(0.65f));
     }
     SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/cornell.glb"));

@@ -8,10 +8,13 @@ times, the ratio, and each image's error against its own high-spp reference. Run
 The scene is a Cornell box built here: Diffuse BSDF walls, an Emission light plane, a Glass BSDF
 sphere (IOR 1.5) and a sharp Glossy BSDF mirror sphere. Cycles renders those pure shaders (CPU,
 Standard view transform, no denoising, adaptive sampling off, box filter of width 1, no clamping,
-no glossy filter, caustics on, max bounces = depth - 1 in every category). For ntraycer the
+no glossy filter, caustics on, max bounces = depth - 2 in every category). For ntraycer the
 materials are swapped for their Principled equivalents (what Blender's glTF exporter writes:
 base colour, metallic 1 roughness 0, transmission 1 roughness 0, emission), the scene exported
-as .glb with its camera, and rendered with --max-depth depth (path segments = bounces + 1).
+as .glb with its camera, and rendered with --max-depth depth. ntraycer's depth counts path
+segments including the last one to a light, Cycles counts bounces: with 0 bounces Cycles still
+shades the first hit with direct light (2 segments), so depth = bounces + 2 (checked: the means of
+the two references agree within their noise only with this mapping).
 Times are wall clock of the whole render: Cycles' bpy.ops.render.render (scene sync, BVH, render)
 and ntraycer's process (start-up, load, BVH, render, write). Errors are relMSE (eps 0.01) against
 each renderer's own render at --ref-spp; the two references are also compared with each other.
@@ -137,7 +140,7 @@ c.use_adaptive_sampling = False
 c.use_denoising = False
 c.pixel_filter_type = "BOX"
 c.filter_width = 1.0
-bounces = a.depth - 1
+bounces = a.depth - 2
 c.max_bounces = bounces
 c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = c.transparent_max_bounces = bounces
 c.volume_bounces = 0
