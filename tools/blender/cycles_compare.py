@@ -17,7 +17,9 @@ shades the first hit with direct light (2 segments), so depth = bounces + 2 (che
 the two references agree within their noise only with this mapping).
 Times are wall clock of the whole render: Cycles' bpy.ops.render.render (scene sync, BVH, render)
 and ntraycer's process (start-up, load, BVH, render, write). Errors are relMSE (eps 0.01) against
-each renderer's own render at --ref-spp; the two references are also compared with each other.
+each renderer's own render at --ref-spp with another seed; the two references are also compared
+with each other. Cycles' sampling pattern is its default (stratified); pass
+--ntraycer-args --sampler sobol to give ntraycer its stratified sampler too.
 """
 import argparse
 import math
@@ -39,6 +41,7 @@ ap.add_argument("--spp", type=int, default=64)
 ap.add_argument("--ref-spp", type=int, default=1024)
 ap.add_argument("--depth", type=int, default=8)
 ap.add_argument("--threads", type=int, default=2)
+ap.add_argument("--ntraycer-args", nargs="*", default=[], help="extra ntraycer render flags")
 a = ap.parse_args(argv)
 out = os.path.abspath(a.out)
 os.makedirs(out, exist_ok=True)
@@ -148,15 +151,15 @@ c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
 c.blur_glossy = 0.0
 c.caustics_reflective = c.caustics_refractive = True
 c.light_sampling_threshold = 0.0
-c.seed = 1
 scene.view_settings.view_transform = "Standard"
 scene.view_settings.look = "None"
 scene.view_settings.exposure = 0.0
 scene.view_settings.gamma = 1.0
 
 
-def cycles(spp, name):
+def cycles(spp, name, seed):
     c.samples = spp
+    c.seed = seed
     r.filepath = os.path.join(out, name)
     t = time.perf_counter()
     bpy.ops.render.render(write_still=True)
@@ -174,8 +177,10 @@ def rel_mse(img, ref):
     return float(np.mean((img - ref) ** 2 / (ref ** 2 + 0.01)))
 
 
-t_cy, cy_path = cycles(a.spp, "cycles.exr")
-t_cy_ref, cy_ref_path = cycles(a.ref_spp, "cycles_ref.exr")
+# Different seeds for the image and its reference: with one seed the reference would repeat the
+# image's first samples and understate its error.
+t_cy, cy_path = cycles(a.spp, "cycles.exr", 1)
+t_cy_ref, cy_ref_path = cycles(a.ref_spp, "cycles_ref.exr", 2)
 for o, mat in objects:
     o.data.materials[0] = export_mats[mat]
 glb = os.path.join(out, "scene.glb")
@@ -183,21 +188,22 @@ bpy.ops.export_scene.gltf(filepath=glb, export_format="GLB", export_cameras=True
                           export_yup=True)
 
 
-def ntraycer(spp, name):
+def ntraycer(spp, name, seed):
     path = os.path.join(out, name)
     t = time.perf_counter()
     subprocess.run([exe, "render", glb, "-o", path, "--width", str(a.size), "--height", str(a.size),
-                    "--spp", str(spp), "--max-depth", str(a.depth), "--threads", str(a.threads), "-q"],
-                   check=True)
+                    "--spp", str(spp), "--max-depth", str(a.depth), "--threads", str(a.threads),
+                    "--seed", str(seed), "-q", *a.ntraycer_args], check=True)
     return time.perf_counter() - t, path
 
 
-t_nt, nt_path = ntraycer(a.spp, "ntraycer.exr")
-t_nt_ref, nt_ref_path = ntraycer(a.ref_spp, "ntraycer_ref.exr")
+t_nt, nt_path = ntraycer(a.spp, "ntraycer.exr", 1)
+t_nt_ref, nt_ref_path = ntraycer(a.ref_spp, "ntraycer_ref.exr", 2)
 cy, cy_ref, nt, nt_ref = load(cy_path), load(cy_ref_path), load(nt_path), load(nt_ref_path)
 e_cy, e_nt = rel_mse(cy, cy_ref), rel_mse(nt, nt_ref)
 print("cycles_compare: Cornell box (diffuse walls, glass and mirror spheres), "
       f"{a.size}x{a.size}, {a.spp} spp, depth {a.depth} ({bounces} bounces), {a.threads} threads")
+print(f"cycles_compare: Cycles sampling pattern {c.sampling_pattern}; ntraycer flags {' '.join(a.ntraycer_args) or '(none)'}")
 print(f"cycles_compare: Cycles   {t_cy:7.2f} s  {a.size * a.size * a.spp / t_cy:10.4g} samples/s  relMSE {e_cy:.4g}")
 print(f"cycles_compare: ntraycer {t_nt:7.2f} s  {a.size * a.size * a.spp / t_nt:10.4g} samples/s  relMSE {e_nt:.4g}")
 print(f"cycles_compare: ntraycer / Cycles samples per second: {t_cy / t_nt:.2f}; "
