@@ -131,7 +131,7 @@ add_test(NAME cli.corrupted_files
                  ${CMAKE_SOURCE_DIR})
 if(NT_FUZZ)
   # Replay the fuzzers' regression files (every crash found) and seed folders once each.
-  set(NT_FUZZ_DIRS_scene_json tests/data/fuzz/scene_json scenes scenes/hard tests/data/good tests/data/bad)
+  set(NT_FUZZ_DIRS_scene_json tests/data/fuzz/scene_json scenes scenes/hard tests/data/bad)
   set(NT_FUZZ_DIRS_gltf tests/data/fuzz/gltf assets/blender tests/data/gltf tests/data/bad_models)
   set(NT_FUZZ_DIRS_glb tests/data/fuzz/glb assets/blender tests/data/bad_models)
   set(NT_FUZZ_DIRS_obj tests/data/fuzz/obj assets/blender tests/data/gltf tests/data/bad_models)

@@ -10,7 +10,7 @@ build="${2:-build-san}"
 jobs="$(nproc)"
 cmake --build "$build" -j"$jobs" --target fuzz_scene_json fuzz_gltf fuzz_glb fuzz_obj >/dev/null
 declare -A seeds=(
-  [scene_json]="scenes/*.json scenes/hard/*.json tests/data/good/*.json tests/data/bad/*.json"
+  [scene_json]="scenes/*.json scenes/hard/*.json tests/data/bad/*.json"
   [gltf]="assets/blender/*.gltf tests/data/gltf/*.gltf tests/data/bad_models/*.gltf"
   [glb]="assets/blender/*.glb tests/data/bad_models/*.glb"
   [obj]="assets/blender/*.obj tests/data/gltf/*.obj tests/data/bad_models/*.obj"

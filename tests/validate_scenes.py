@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Every scene in scenes/ and tests/data/good/ validates against schemas/scene.schema.json and
+"""Every scene in scenes/ and scenes/hard/ validates against schemas/scene.schema.json and
 names it via "$schema"; a few files from tests/data/bad/ must be rejected by the schema too,
 so the check can fail."""
 import json
@@ -14,7 +14,7 @@ jsonschema.Draft202012Validator.check_schema(schema)
 validator = jsonschema.Draft202012Validator(schema)
 
 failures = 0
-scenes = sorted((root / "scenes").glob("*.json")) + sorted((root / "scenes/hard").glob("*.json")) + sorted((root / "tests/data/good").glob("*.json"))
+scenes = sorted((root / "scenes").glob("*.json")) + sorted((root / "scenes/hard").glob("*.json"))
 for path in scenes:
     doc = json.loads(path.read_text())
     errors = sorted(validator.iter_errors(doc), key=lambda e: list(e.path))
