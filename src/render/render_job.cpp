@@ -46,9 +46,15 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
                 // Fit the pass to what remains of the budget.
                 double spent = stats.seconds - start_seconds;
                 double per_sample = spent / rendered;
-                int fit = int(std::floor((policy.time_budget - spent) / per_sample));
-                if (fit < 1) break;
+                double fit_d = per_sample > 0 ? std::floor((policy.time_budget - spent) / per_sample)
+                                              : 1e9;
+                if (!(fit_d >= 1)) break;
+                int fit = int(std::min(fit_d, 1e9));
                 next = std::min(next, done + fit);
+            }
+            if (control.progress) {  // the bar shows the pass: the total is not known
+                control.progress->total = uint64_t(pixels * (next - done));
+                control.progress->done = 0;
             }
         } else {
             next = next_pass_end(begin, done, policy.s_end, chunk);
