@@ -9,9 +9,9 @@ jobs="$(nproc)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNT_WERROR=ON >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
-# A one-node Slurm cluster renders a frame as array-job parts plus a merge job (as root).
-# sets NT_REQUIRE_SLURM=1 so that it cannot be skipped there).
-bash tests/slurm/cluster_test.sh build/ntraycer
+# A one-node Slurm cluster renders a frame as array-job parts plus a merge job (as root; it skips
+# when not root, except under CI=true, where a skip would hide a broken setup and fails instead).
+NT_REQUIRE_SLURM="${NT_REQUIRE_SLURM:-${CI:+1}}" bash tests/slurm/cluster_test.sh build/ntraycer
 if [ "${NT_NO_SANITIZE:-0}" != "1" ]; then
   # -O1 -g1: sanitizer builds compile faster and still run the statistical tests quickly.
   cmake -S . -B build-san -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
