@@ -84,6 +84,12 @@ target_link_libraries(ntraycer_lib PUBLIC glm::glm nlohmann_json::nlohmann_json 
                       OpenImageIO::OpenImageIO nt_options
                       PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader)
 
+# Large allocations on transparent huge pages (see the file); compiled into every executable,
+# except where sanitizers or libFuzzer bring their own allocator.
+if(NOT NT_SANITIZE AND NOT NT_FUZZ)
+  target_sources(ntraycer_lib INTERFACE ${CMAKE_SOURCE_DIR}/src/alloc/huge_pages.cpp)
+endif()
+
 add_executable(ntraycer src/app/main.cpp)
 target_link_libraries(ntraycer PRIVATE ntraycer_lib CLI11::CLI11)
 

@@ -1,10 +1,14 @@
 #include "ntraycer/accel/bvh.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/task_group.h>
 
 #include <algorithm>
 #include <atomic>
 #include <functional>
+#include <memory>
 
 #include "ntraycer/core/error.h"
 
@@ -16,50 +20,110 @@ constexpr int kBins = 32;
 /// Bin of a scaled centroid offset, clamped to [0, kBins) (NaN goes to bin 0, never to UB).
 inline int bin_index(float f) { return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0; }
 
-struct Bin {
-    Aabb box;
-    uint32_t count = 0;
+/// A primitive's box for the builder: two SSE registers (lane 3 unused), so a box is two
+/// aligned loads and its centroid one add and one multiply.
+struct alignas(32) BuildBox {
+    __m128 lo, hi;
 };
 
+/// Box and centroid bounds of a set of primitives, in SSE registers.
+struct Bounds {
+    __m128 lo = _mm_set1_ps(kInfinity), hi = _mm_set1_ps(-kInfinity);
+    __m128 clo = _mm_set1_ps(kInfinity), chi = _mm_set1_ps(-kInfinity);
+    // Operand order as glm::min(lo, p) / glm::max(hi, p): the same bits as Aabb::extend.
+    [[gnu::always_inline]] void add(const BuildBox& b, __m128 c) {
+        lo = _mm_min_ps(b.lo, lo);
+        hi = _mm_max_ps(b.hi, hi);
+        clo = _mm_min_ps(c, clo);
+        chi = _mm_max_ps(c, chi);
+    }
+};
+
+inline Vec3 to_vec3(__m128 v) {
+    alignas(16) float f[4];
+    _mm_store_ps(f, v);
+    return Vec3(f[0], f[1], f[2]);
+}
+/// Aabb::half_area of (lo, hi) with the same operations in the same order (so the same bits):
+/// the SAH sweep runs on SSE registers (in scalar Aabb form it took 2/3 of the build: rdtsc).
+[[gnu::always_inline]] inline float half_area(__m128 lo, __m128 hi) {
+    // max(0, d) as glm::max(d, 0): returns d unless d < 0.
+    const __m128 e = _mm_max_ps(_mm_setzero_ps(), _mm_sub_ps(hi, lo));
+    const float ex = _mm_cvtss_f32(e), ey = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 0x55)),
+                ez = _mm_cvtss_f32(_mm_shuffle_ps(e, e, 0xAA));
+    return ex * ey + ey * ez + ez * ex;
+}
+/// Centroid as Aabb::center computes it: 0.5 * (lo + hi).
+[[gnu::always_inline]] inline __m128 centroid(const BuildBox& b) {
+    return _mm_mul_ps(_mm_set1_ps(0.5f), _mm_add_ps(b.lo, b.hi));
+}
+
+/// Top-down binned-SAH builder. Per node it makes two passes over its primitives: one bins them
+/// on all three axes at once, one partitions them and gathers both children's box and centroid
+/// bounds on the way (so a child never rescans its range for bounds). The split decisions, and
+/// so the tree, are those of the earlier builder that made five passes (bounds, three binning
+/// passes, std::partition); measured 1M triangles: see README, Performance.
 class Builder {
 public:
     Builder(std::span<const Aabb> boxes, const BvhBuildOptions& opt, Bvh& out)
-        : boxes_(boxes), opt_(opt), out_(out) {
-        centroids_.resize(boxes.size());
-        for (size_t i = 0; i < boxes.size(); ++i) centroids_[i] = boxes[i].center();
+        : n_(boxes.size()), opt_(opt), out_(out) {
+        pb_.reset(new BuildBox[n_]);
+        out_.order.resize(n_);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n_, 1 << 14), [&](const auto& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const Aabb& b = boxes[i];
+                pb_[i].lo = _mm_setr_ps(b.lo.x, b.lo.y, b.lo.z, 0.f);
+                pb_[i].hi = _mm_setr_ps(b.hi.x, b.hi.y, b.hi.z, 0.f);
+                out_.order[i] = uint32_t(i);
+            }
+        });
     }
 
-    void run() {
-        size_t n = boxes_.size();
-        out_.order.resize(n);
-        for (size_t i = 0; i < n; ++i) out_.order[i] = uint32_t(i);
-        out_.nodes.resize(n > 0 ? 2 * n - 1 : 1);
+    /// Builds; returns the binary nodes (root first) and their count.
+    std::unique_ptr<BvhNode[]> run(size_t& count) {
+        // 2n - 1 nodes at most, allocated without initialising: only the pages of the nodes
+        // actually made (about n / 2 with SAH leaves) are ever touched.
+        nodes_.reset(new BvhNode[n_ > 0 ? 2 * n_ - 1 : 1]);
+        cap_ = n_ > 0 ? 2 * n_ - 1 : 1;
         next_node_.store(1);
-        if (n == 0) {
-            out_.nodes[0] = BvhNode{Vec3(0.f), 0, Vec3(0.f), 0};
-            out_.nodes.resize(1);
-            return;
+        if (n_ == 0) {
+            nodes_[0] = BvhNode{Vec3(0.f), 0, Vec3(0.f), 0};
+            count = 1;
+            return std::move(nodes_);
         }
+        Bounds root = tbb::parallel_reduce(
+            tbb::blocked_range<size_t>(0, n_, 1 << 14), Bounds(),
+            [&](const auto& r, Bounds acc) {
+                for (size_t i = r.begin(); i < r.end(); ++i) acc.add(pb_[i], centroid(pb_[i]));
+                return acc;
+            },
+            [](Bounds a, const Bounds& b) {
+                a.lo = _mm_min_ps(b.lo, a.lo);
+                a.hi = _mm_max_ps(b.hi, a.hi);
+                a.clo = _mm_min_ps(b.clo, a.clo);
+                a.chi = _mm_max_ps(b.chi, a.chi);
+                return a;
+            });
         tbb::task_group tg;
-        build(0, 0, uint32_t(n), 1, tg);
+        build(0, 0, uint32_t(n_), root, 1, tg);
         tg.wait();
-        out_.nodes.resize(next_node_.load());
+        count = next_node_.load();
+        return std::move(nodes_);
     }
 
 private:
-    void make_leaf(BvhNode& node, uint32_t begin, uint32_t end) {
+    static void make_leaf(BvhNode& node, uint32_t begin, uint32_t end) {
         node.first = begin;
         node.count = end - begin;
     }
 
-    void build(uint32_t idx, uint32_t begin, uint32_t end, int depth, tbb::task_group& tg) {
+    void build(uint32_t idx, uint32_t begin, uint32_t end, const Bounds& bd, int depth,
+               tbb::task_group& tg) {
         uint32_t* ord = out_.order.data();
-        Aabb box, cbox;
-        for (uint32_t i = begin; i < end; ++i) {
-            box.extend(boxes_[ord[i]]);
-            cbox.extend(centroids_[ord[i]]);
-        }
-        BvhNode& node = out_.nodes[idx];
+        const BuildBox* pb = pb_.get();
+        BvhNode& node = nodes_[idx];
+        Aabb box{to_vec3(bd.lo), to_vec3(bd.hi)};
+        const Vec3 clo = to_vec3(bd.clo), ext = to_vec3(bd.chi) - clo;
         node.lo = box.lo;
         node.hi = box.hi;
         uint32_t n = end - begin;
@@ -67,39 +131,75 @@ private:
 
         uint32_t mid = begin;
         bool split_found = false;
-        Vec3 ext = cbox.diagonal();
+        Bounds left, right;
         if (depth < Bvh::kMaxSahDepth && max_component(ext) > 0.f) {
-            // Binned SAH over the three axes.
+            // Binned SAH over the three axes, binned in one pass. A denormal extent makes the
+            // scale infinite (found by fuzzing): such an axis is binned (bin_index is safe for
+            // inf and NaN) but never chosen.
+            bool axis_ok[3];
+            alignas(16) float scale_f[4] = {0.f, 0.f, 0.f, 0.f};
+            for (int a = 0; a < 3; ++a) {
+                scale_f[a] = float(kBins) / ext[a];
+                axis_ok[a] = ext[a] > 0.f && std::isfinite(scale_f[a]);
+                if (!axis_ok[a]) scale_f[a] = 0.f;
+            }
+            const __m128 scale = _mm_load_ps(scale_f);
+            const __m128 vclo = _mm_setr_ps(clo.x, clo.y, clo.z, 0.f);
+            __m128 bin_lo[3][kBins], bin_hi[3][kBins];
+            uint32_t bin_count[3][kBins] = {};
+            for (int a = 0; a < 3; ++a)
+                for (int b = 0; b < kBins; ++b) {
+                    bin_lo[a][b] = _mm_set1_ps(kInfinity);
+                    bin_hi[a][b] = _mm_set1_ps(-kInfinity);
+                }
+            const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(float(kBins - 1));
+            for (uint32_t i = begin; i < end; ++i) {
+                const BuildBox& b = pb[ord[i]];
+                // Same arithmetic as bin_index((c[axis] - lo) * scale): max(f, 0) maps NaN and
+                // negatives to 0, min(., 31) clamps, truncation matches int(f).
+                __m128 f = _mm_mul_ps(_mm_sub_ps(centroid(b), vclo), scale);
+                alignas(16) int k[4];
+                _mm_store_si128(reinterpret_cast<__m128i*>(k),
+                                _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, zero), top)));
+                for (int a = 0; a < 3; ++a) {
+                    bin_count[a][k[a]]++;
+                    bin_lo[a][k[a]] = _mm_min_ps(b.lo, bin_lo[a][k[a]]);
+                    bin_hi[a][k[a]] = _mm_max_ps(b.hi, bin_hi[a][k[a]]);
+                }
+            }
             float best_cost = kInfinity;
             int best_axis = -1, best_bin = -1;
+            // The sweep visits only the non-empty bins: a candidate split after an empty bin
+            // has the same sides, so the same cost, as the one after the last non-empty bin
+            // before it, which comes first and wins the tie (cost < best_cost): the same
+            // choice as a sweep over all bins, at a fraction of the work in small nodes.
             for (int axis = 0; axis < 3; ++axis) {
-                float scale = float(kBins) / ext[axis];
-                // A denormal extent makes the scale infinite (found by fuzzing): skip the axis.
-                if (!(ext[axis] > 0.f) || !std::isfinite(scale)) continue;
-                Bin bins[kBins];
-                for (uint32_t i = begin; i < end; ++i) {
-                    int b = bin_index((centroids_[ord[i]][axis] - cbox.lo[axis]) * scale);
-                    bins[b].count++;
-                    bins[b].box.extend(boxes_[ord[i]]);
-                }
+                if (!axis_ok[axis]) continue;
+                int used[kBins], m = 0;
+                for (int b = 0; b < kBins; ++b)
+                    if (bin_count[axis][b]) used[m++] = b;
                 float right_area[kBins];
                 uint32_t right_count[kBins];
-                Aabb acc;
+                __m128 alo = _mm_set1_ps(kInfinity), ahi = _mm_set1_ps(-kInfinity);
                 uint32_t cnt = 0;
-                for (int b = kBins - 1; b > 0; --b) {
-                    acc.extend(bins[b].box);
-                    cnt += bins[b].count;
-                    right_area[b] = acc.half_area();
-                    right_count[b] = cnt;
+                for (int j = m - 1; j > 0; --j) {
+                    const int b = used[j];
+                    alo = _mm_min_ps(bin_lo[axis][b], alo);
+                    ahi = _mm_max_ps(bin_hi[axis][b], ahi);
+                    cnt += bin_count[axis][b];
+                    right_area[j] = half_area(alo, ahi);
+                    right_count[j] = cnt;
                 }
-                acc = Aabb();
+                alo = _mm_set1_ps(kInfinity);
+                ahi = _mm_set1_ps(-kInfinity);
                 cnt = 0;
-                for (int b = 0; b < kBins - 1; ++b) {
-                    acc.extend(bins[b].box);
-                    cnt += bins[b].count;
-                    if (cnt == 0 || right_count[b + 1] == 0) continue;
-                    float cost = acc.half_area() * float(cnt) +
-                                 right_area[b + 1] * float(right_count[b + 1]);
+                for (int j = 0; j + 1 < m; ++j) {
+                    const int b = used[j];
+                    alo = _mm_min_ps(bin_lo[axis][b], alo);
+                    ahi = _mm_max_ps(bin_hi[axis][b], ahi);
+                    cnt += bin_count[axis][b];
+                    float cost = half_area(alo, ahi) * float(cnt) +
+                                 right_area[j + 1] * float(right_count[j + 1]);
                     if (cost < best_cost) {
                         best_cost = cost;
                         best_axis = axis;
@@ -113,42 +213,83 @@ private:
                     opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : float(n));
                 if (n <= opt_.max_leaf_size && float(n) <= split_cost)
                     return make_leaf(node, begin, end);
-                float scale = float(kBins) / ext[best_axis];
-                float lo = cbox.lo[best_axis];
-                uint32_t* p = std::partition(ord + begin, ord + end, [&](uint32_t i) {
-                    return bin_index((centroids_[i][best_axis] - lo) * scale) <=
-                           best_bin;
-                });
-                mid = uint32_t(p - ord);
+                const float sc = scale_f[best_axis], lo = clo[best_axis];
+                const int ax = best_axis;
+                auto goes_left = [&](const BuildBox& b) {
+                    alignas(16) float c[4];
+                    _mm_store_ps(c, centroid(b));
+                    return bin_index((c[ax] - lo) * sc) <= best_bin;
+                };
+                // std::partition's algorithm (libstdc++, bidirectional), so the leaf order is
+                // the earlier builder's; each primitive is classified once and added to its
+                // side's bounds.
+                uint32_t* first = ord + begin;
+                uint32_t* last = ord + end;
+                for (;;) {
+                    for (;;) {
+                        if (first == last) goto done;
+                        const BuildBox& b = pb[*first];
+                        if (!goes_left(b)) {
+                            right.add(b, centroid(b));
+                            break;
+                        }
+                        left.add(b, centroid(b));
+                        ++first;
+                    }
+                    --last;
+                    for (;;) {
+                        if (first == last) goto done;
+                        const BuildBox& b = pb[*last];
+                        if (goes_left(b)) {
+                            left.add(b, centroid(b));
+                            break;
+                        }
+                        right.add(b, centroid(b));
+                        --last;
+                    }
+                    std::iter_swap(first, last);
+                    ++first;
+                }
+            done:
+                mid = uint32_t(first - ord);
                 split_found = mid > begin && mid < end;
             }
         }
         if (!split_found) {
             if (n <= opt_.max_leaf_size) return make_leaf(node, begin, end);
             // Median split along the largest centroid axis (or by index if all coincide).
-            int axis = cbox.largest_axis();
+            int axis = Aabb{clo, clo + ext}.largest_axis();
             mid = begin + n / 2;
-            std::nth_element(ord + begin, ord + mid, ord + end, [&](uint32_t a, uint32_t b) {
-                return centroids_[a][axis] < centroids_[b][axis];
-            });
+            auto cen = [&](uint32_t i) {
+                alignas(16) float c[4];
+                _mm_store_ps(c, centroid(pb[i]));
+                return c[axis];
+            };
+            std::nth_element(ord + begin, ord + mid, ord + end,
+                             [&](uint32_t a, uint32_t b) { return cen(a) < cen(b); });
+            left = right = Bounds();
+            for (uint32_t i = begin; i < mid; ++i) left.add(pb[ord[i]], centroid(pb[ord[i]]));
+            for (uint32_t i = mid; i < end; ++i) right.add(pb[ord[i]], centroid(pb[ord[i]]));
         }
-        uint32_t left = next_node_.fetch_add(2);
-        NT_CHECK(left + 1 < out_.nodes.size());
-        node.first = left;
+        uint32_t child = next_node_.fetch_add(2);
+        NT_CHECK(child + 1 < cap_);
+        node.first = child;
         node.count = 0;
         if (n > opt_.parallel_threshold) {
-            tg.run([=, this, &tg] { build(left, begin, mid, depth + 1, tg); });
-            build(left + 1, mid, end, depth + 1, tg);
+            tg.run([=, this, &tg] { build(child, begin, mid, left, depth + 1, tg); });
+            build(child + 1, mid, end, right, depth + 1, tg);
         } else {
-            build(left, begin, mid, depth + 1, tg);
-            build(left + 1, mid, end, depth + 1, tg);
+            build(child, begin, mid, left, depth + 1, tg);
+            build(child + 1, mid, end, right, depth + 1, tg);
         }
     }
 
-    std::span<const Aabb> boxes_;
+    size_t n_;
     const BvhBuildOptions& opt_;
     Bvh& out_;
-    std::vector<Vec3> centroids_;
+    std::unique_ptr<BuildBox[]> pb_;
+    std::unique_ptr<BvhNode[]> nodes_;
+    size_t cap_ = 0;
     std::atomic<uint32_t> next_node_{1};
 };
 
@@ -160,15 +301,19 @@ namespace {
 /// and repeatedly opens the inner child with the largest surface area until it has four.
 class Collapser {
 public:
-    Collapser(const std::vector<BvhNode>& bin, std::vector<Bvh4Node>& wide) : bin_(bin), wide_(wide) {}
+    Collapser(const BvhNode* bin, size_t count, std::vector<Bvh4Node>& wide)
+        : bin_(bin), count_(count), wide_(wide) {}
 
     void run() {
         wide_.clear();
-        wide_.reserve(bin_.size() / 2 + 1);
-        if (bin_.empty()) return;
-        std::vector<uint32_t> root = {0};
-        if (bin_[0].count == 0) root = {bin_[0].first, bin_[0].first + 1};
-        emit(root);
+        wide_.reserve(count_ / 2 + 1);
+        if (count_ == 0) return;
+        if (bin_[0].count == 0) {
+            emit(bin_[0].first);
+        } else {  // the root is a leaf: one wide node with one child
+            uint32_t kids[4] = {0};
+            emit_kids(kids, 1);
+        }
     }
 
 private:
@@ -176,32 +321,37 @@ private:
         Vec3 e = n.hi - n.lo;
         return e.x * e.y + e.y * e.z + e.z * e.x;
     }
-    uint32_t emit(std::vector<uint32_t> kids) {
-        while (kids.size() < 4) {
+    /// Wide node for the two children first, first + 1 of an inner binary node.
+    uint32_t emit(uint32_t first) {
+        uint32_t kids[4] = {first, first + 1};
+        return emit_kids(kids, 2);
+    }
+    uint32_t emit_kids(uint32_t (&kids)[4], int k) {
+        while (k < 4) {
             int best = -1;
             float best_area = -1.f;
-            for (size_t i = 0; i < kids.size(); ++i)
+            for (int i = 0; i < k; ++i)
                 if (bin_[kids[i]].count == 0 && area(bin_[kids[i]]) > best_area) {
-                    best = int(i);
+                    best = i;
                     best_area = area(bin_[kids[i]]);
                 }
             if (best < 0) break;
-            uint32_t open = kids[size_t(best)];
-            kids[size_t(best)] = bin_[open].first;
-            kids.push_back(bin_[open].first + 1);
+            uint32_t open = kids[best];
+            kids[best] = bin_[open].first;
+            kids[k++] = bin_[open].first + 1;
         }
         uint32_t idx = uint32_t(wide_.size());
         wide_.emplace_back();
         for (int c = 0; c < 4; ++c) {
             Bvh4Node& w = wide_[idx];
-            if (size_t(c) >= kids.size()) {
+            if (c >= k) {
                 w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = 0.f;
                 w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = 0.f;
                 w.child[c] = 0;
                 w.count[c] = Bvh4Node::kEmpty;
                 continue;
             }
-            const BvhNode& b = bin_[kids[size_t(c)]];
+            const BvhNode& b = bin_[kids[c]];
             w.lo_x[c] = b.lo.x;
             w.lo_y[c] = b.lo.y;
             w.lo_z[c] = b.lo.z;
@@ -212,14 +362,15 @@ private:
                 w.child[c] = b.first;
                 w.count[c] = b.count;
             } else {
-                uint32_t child = emit({b.first, b.first + 1});  // may reallocate wide_
+                uint32_t child = emit(b.first);  // may reallocate wide_
                 wide_[idx].child[c] = child;
                 wide_[idx].count[c] = 0;
             }
         }
         return idx;
     }
-    const std::vector<BvhNode>& bin_;
+    const BvhNode* bin_;
+    size_t count_;
     std::vector<Bvh4Node>& wide_;
 };
 
@@ -228,13 +379,11 @@ private:
 Bvh Bvh::build(std::span<const Aabb> boxes, const BvhBuildOptions& opt) {
     NT_CHECK(boxes.size() < (1ull << 31));
     Bvh bvh;
-    Builder(boxes, opt, bvh).run();
-    bvh.binary_nodes = bvh.nodes.size();
-    if (!boxes.empty()) Collapser(bvh.nodes, bvh.wide).run();
-    if (!opt.keep_binary) {
-        bvh.nodes.clear();
-        bvh.nodes.shrink_to_fit();
-    }
+    size_t count = 0;
+    std::unique_ptr<BvhNode[]> bin = Builder(boxes, opt, bvh).run(count);
+    bvh.binary_nodes = count;
+    if (!boxes.empty()) Collapser(bin.get(), count, bvh.wide).run();
+    if (opt.keep_binary) bvh.nodes.assign(bin.get(), bin.get() + count);
     return bvh;
 }
 
