@@ -80,9 +80,19 @@ file(GLOB_RECURSE NT_LIB_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*
 add_library(ntraycer_lib STATIC ${NT_LIB_SOURCES})
 target_include_directories(ntraycer_lib PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_compile_definitions(ntraycer_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
+find_package(Threads REQUIRED)
 target_link_libraries(ntraycer_lib PUBLIC glm::glm nlohmann_json::nlohmann_json TBB::tbb
-                      OpenImageIO::OpenImageIO nt_options
+                      Threads::Threads ${CMAKE_DL_LIBS} nt_options
                       PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader)
+
+# OpenImageIO lives in a module loaded on demand (include/ntraycer/io/image_module.h): linking it
+# into the executables made every process start 0.4 s slower. It is built next to them.
+add_library(ntraycer_oiio MODULE src/oiio/oiio_module.cpp)
+target_include_directories(ntraycer_oiio PRIVATE include)
+target_link_libraries(ntraycer_oiio PRIVATE OpenImageIO::OpenImageIO nt_options)
+set_target_properties(ntraycer_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                      PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
+add_dependencies(ntraycer_lib ntraycer_oiio)
 
 # Large allocations on transparent huge pages (see the file); compiled into every executable,
 # except where sanitizers or libFuzzer bring their own allocator.

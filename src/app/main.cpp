@@ -20,6 +20,7 @@
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/checkpoint.h"
 #include "ntraycer/io/file_ext.h"
+#include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/part_file.h"
 #include "ntraycer/io/scene_json.h"
@@ -251,6 +252,8 @@ int run_render(const RenderArgs& a) {
         std::cerr << "ntraycer: error: " << a.output << ": " << problem << "\n";
         return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
     }
+    // OpenImageIO loads in the background while the scene loads (PFM is written without it).
+    if (lower_extension(a.output) != ".pfm") preload_image_module();
     if (part_mode && lower_extension(a.output) != ".exr")
         throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
                          "which is OpenEXR: name the output .exr");
@@ -518,6 +521,7 @@ int run_render(const RenderArgs& a) {
 
 int run_merge(const std::vector<std::string>& inputs, const std::string& output, bool keep,
               bool quiet) {
+    preload_image_module();
     std::string problem = output_problem(output);
     if (!problem.empty()) {
         std::cerr << "ntraycer: error: " << output << ": " << problem << "\n";
@@ -765,6 +769,7 @@ int main(int argc, char** argv) {
                 return 2;
             }
             SceneDesc desc = load_scene_file(study_scene);
+            preload_image_module();
             run_study(desc, study);
             if (!study.quiet)
                 std::cerr << "study: wrote " << study.out_dir

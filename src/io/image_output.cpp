@@ -1,6 +1,5 @@
 #include "ntraycer/io/image_output.h"
 
-#include <OpenImageIO/imageio.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -13,6 +12,7 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
+#include "ntraycer/io/image_module.h"
 
 namespace ntraycer {
 
@@ -75,57 +75,47 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
         write_pfm(tmp, rgb, width, height);
         return file.commit();
     }
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) throw IoError(path + ": no image writer for this format: " + OIIO::geterror());
-    OIIO::ImageSpec spec(width, height, 3, display ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT);
-    spec.attribute("Software", "ntraycer");
-    spec.attribute("ntraycer:spp", meta.spp);
-    spec.attribute("ntraycer:seed", std::to_string(meta.seed));
-    spec.attribute("ntraycer:integrator", meta.integrator);
-    spec.attribute("ntraycer:render_seconds", float(meta.render_seconds));
-    spec.attribute("ntraycer:scene_hash", meta.scene_hash);
-    spec.attribute("ntraycer:scene_file", meta.scene_file);
-    if (meta.interrupted) spec.attribute("ntraycer:interrupted", 1);
-    if (!meta.settings.empty()) spec.attribute("ntraycer:settings", meta.settings);
-    if (display)
-        spec.attribute("oiio:ColorSpace", "sRGB");
-    else
-        spec.attribute("oiio:ColorSpace", "Linear");
-
-    bool ok = out->open(tmp.string(), spec);
-    if (ok) {
-        if (display) {
-            float scale = std::exp2(exposure_stops);
-            std::vector<unsigned char> px(rgb.size());
-            for (size_t i = 0; i < rgb.size(); ++i)
-                px[i] = (unsigned char)std::lround(255.f * srgb_encode(rgb[i] * scale));
-            ok = out->write_image(OIIO::TypeDesc::UINT8, px.data());
-        } else {
-            ok = out->write_image(OIIO::TypeDesc::FLOAT, rgb.data());
-        }
-        ok = out->close() && ok;
+    ImageData img;
+    img.width = width;
+    img.height = height;
+    img.channels = 3;
+    img.uint8 = display;
+    img.set("Software", std::string("ntraycer"));
+    img.set("ntraycer:spp", meta.spp);
+    img.set("ntraycer:seed", std::to_string(meta.seed));
+    img.set("ntraycer:integrator", meta.integrator);
+    img.set("ntraycer:render_seconds", float(meta.render_seconds));
+    img.set("ntraycer:scene_hash", meta.scene_hash);
+    img.set("ntraycer:scene_file", meta.scene_file);
+    if (meta.interrupted) img.set("ntraycer:interrupted", 1);
+    if (!meta.settings.empty()) img.set("ntraycer:settings", meta.settings);
+    img.set("oiio:ColorSpace", std::string(display ? "sRGB" : "Linear"));
+    if (display) {
+        float scale = std::exp2(exposure_stops);
+        img.u8.resize(rgb.size());
+        for (size_t i = 0; i < rgb.size(); ++i)
+            img.u8[i] = (unsigned char)std::lround(255.f * srgb_encode(rgb[i] * scale));
+    } else {
+        img.f32 = rgb;
     }
-    if (!ok) {
-        throw IoError(path + ": cannot write image: " + out->geterror());
-    }
+    std::string err = image_module().write(tmp.string(), path, img);
+    if (!err.empty()) throw IoError(path + ": " + err);
     file.commit();
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw IoError(path + ": cannot read image: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    width = spec.width;
-    height = spec.height;
-    int nc = spec.nchannels;
-    std::vector<float> all(size_t(width) * height * nc);
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data()))
-        throw IoError(path + ": " + in->geterror());
-    bool srgb = spec.format == OIIO::TypeDesc::UINT8;
+    ImageData img;
+    std::string err = image_module().read(path, false, double(1 << 28), img);
+    if (!err.empty()) throw IoError(path + ": cannot read image: " + err);
+    if (img.depth != 1) throw IoError(path + ": cannot read image: a volume image");
+    width = img.width;
+    height = img.height;
+    const int nc = img.channels;
+    const bool srgb = img.file_uint8;
     std::vector<float> rgb(size_t(width) * height * 3);
     for (size_t i = 0; i < size_t(width) * height; ++i)
         for (int c = 0; c < 3; ++c) {
-            float v = all[i * nc + std::min(c, nc - 1)];
+            float v = img.f32[i * nc + std::min(c, nc - 1)];
             if (srgb) v = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
             rgb[i * 3 + c] = v;
         }

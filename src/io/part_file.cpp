@@ -1,13 +1,12 @@
 #include "ntraycer/io/part_file.h"
 
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <cstdlib>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
+#include "ntraycer/io/image_module.h"
 
 namespace ntraycer {
 
@@ -20,26 +19,28 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
     if (lower_extension(path) != ".exr")
         throw IoError(path + ": a part file must be OpenEXR (.exr)");
     const int w = film.width(), h = film.height(), nc = int(kChannels.size());
-    OIIO::ImageSpec spec(w, h, nc, OIIO::TypeDesc::FLOAT);
-    spec.channelnames = kChannels;
-    spec.x = film.x0();
-    spec.y = film.y0();
-    spec.full_x = 0;
-    spec.full_y = 0;
-    spec.full_width = info.image_width;
-    spec.full_height = info.image_height;
-    spec.attribute("compression", "zip");
-    spec.attribute("Software", "ntraycer");
-    spec.attribute("ntraycer:part", 1);
-    spec.attribute("ntraycer:version", info.version);
-    spec.attribute("ntraycer:scene_hash", info.scene_hash);
-    spec.attribute("ntraycer:scene_file", info.scene_file);
-    spec.attribute("ntraycer:settings", info.settings);
-    spec.attribute("ntraycer:sample_begin", film.sample_begin());
-    spec.attribute("ntraycer:sample_end", film.sample_end());
-    spec.attribute("ntraycer:spp", film.samples());
-    spec.attribute("ntraycer:render_seconds", float(info.render_seconds));
-    std::vector<float> px(size_t(w) * h * nc);
+    ImageData img;
+    img.width = w;
+    img.height = h;
+    img.channels = nc;
+    img.channel_names = kChannels;
+    img.x = film.x0();
+    img.y = film.y0();
+    img.full_width = info.image_width;
+    img.full_height = info.image_height;
+    img.set("compression", std::string("zip"));
+    img.set("Software", std::string("ntraycer"));
+    img.set("ntraycer:part", 1);
+    img.set("ntraycer:version", info.version);
+    img.set("ntraycer:scene_hash", info.scene_hash);
+    img.set("ntraycer:scene_file", info.scene_file);
+    img.set("ntraycer:settings", info.settings);
+    img.set("ntraycer:sample_begin", film.sample_begin());
+    img.set("ntraycer:sample_end", film.sample_end());
+    img.set("ntraycer:spp", film.samples());
+    img.set("ntraycer:render_seconds", float(info.render_seconds));
+    std::vector<float>& px = img.f32;
+    px.resize(size_t(w) * h * nc);
     for (int y = 0; y < h; ++y)
         for (int x = 0; x < w; ++x) {
             float* p = &px[(size_t(y) * w + x) * nc];
@@ -51,32 +52,28 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
             for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
         }
     AtomicFile file(path);
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) throw IoError(path + ": no OpenEXR writer: " + OIIO::geterror());
-    bool ok = out->open(file.temp_path(), spec) &&
-              out->write_image(OIIO::TypeDesc::FLOAT, px.data());
-    ok = out->close() && ok;
-    if (!ok) throw IoError(path + ": cannot write part file: " + out->geterror());
+    std::string err = image_module().write(file.temp_path(), path, img);
+    if (!err.empty()) throw IoError(path + ": cannot write part file: " + err);
     file.commit();
 }
 
 Part read_part(const std::string& path) {
     auto bad = [&](const std::string& what) { return IoError(path + ": not a usable part file: " + what); };
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw IoError(path + ": cannot read: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.get_int_attribute("ntraycer:part", 0) != 1)
+    ImageData spec;
+    std::string err = image_module().read(path, false, double(1 << 28), spec);
+    if (!err.empty()) throw IoError(path + ": cannot read: " + err);
+    if (spec.get_int("ntraycer:part", 0) != 1)
         throw bad("it has no ntraycer:part metadata (write parts with render --samples/--region)");
     Part part;
     part.file = path;
     PartInfo& pi = part.info;
-    pi.version = spec.get_string_attribute("ntraycer:version");
-    pi.scene_hash = spec.get_string_attribute("ntraycer:scene_hash");
-    pi.scene_file = spec.get_string_attribute("ntraycer:scene_file");
-    pi.settings = spec.get_string_attribute("ntraycer:settings");
-    pi.sample_begin = spec.get_int_attribute("ntraycer:sample_begin", -1);
-    pi.sample_end = spec.get_int_attribute("ntraycer:sample_end", -1);
-    pi.render_seconds = spec.get_float_attribute("ntraycer:render_seconds", 0.f);
+    pi.version = spec.get_string("ntraycer:version");
+    pi.scene_hash = spec.get_string("ntraycer:scene_hash");
+    pi.scene_file = spec.get_string("ntraycer:scene_file");
+    pi.settings = spec.get_string("ntraycer:settings");
+    pi.sample_begin = spec.get_int("ntraycer:sample_begin", -1);
+    pi.sample_end = spec.get_int("ntraycer:sample_end", -1);
+    pi.render_seconds = spec.get_float("ntraycer:render_seconds", 0.f);
     pi.image_width = spec.full_width;
     pi.image_height = spec.full_height;
     pi.x0 = spec.x;
@@ -97,14 +94,12 @@ Part read_part(const std::string& path) {
         throw bad("its data window is not inside its display window");
     int idx[7];
     for (size_t k = 0; k < kChannels.size(); ++k) {
-        idx[k] = spec.channelindex(kChannels[k]);
+        idx[k] = spec.channel_index(kChannels[k]);
         if (idx[k] < 0) throw bad("channel \"" + kChannels[k] + "\" is missing");
     }
-    const int nc = spec.nchannels;
+    const int nc = spec.channels;
     size_t n = size_t(pi.width) * pi.height;
-    std::vector<float> all(n * size_t(nc));
-    if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data()))
-        throw bad(in->geterror());
+    const std::vector<float>& all = spec.f32;
     part.rgb.resize(n * 3);
     part.var.resize(n * 3);
     part.count.resize(n);

@@ -1,10 +1,10 @@
 #include "ntraycer/material/texture.h"
 
-#include <OpenImageIO/imageio.h>
-
+#include <algorithm>
 #include <cmath>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/image_module.h"
 
 namespace ntraycer {
 
@@ -70,30 +70,25 @@ Texture texture_from_8bit(const unsigned char* px, int width, int height, int ch
 }
 
 Texture load_texture_file(const std::string& path, bool srgb) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw IoError(path + ": cannot read texture: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0 || spec.width > 65536 || spec.height > 65536)
-        throw IoError(path + ": unsupported texture size " + std::to_string(spec.width) + "x" + std::to_string(spec.height));
-    int nc = std::min(spec.nchannels, 4);
-    bool is8bit = spec.format == OIIO::TypeDesc::UINT8;
+    ImageData img;
+    std::string err = image_module().read(path, true, double(1 << 28), img);
+    if (!err.empty()) throw IoError(path + ": cannot read texture: " + err);
+    if (img.width > 65536 || img.height > 65536 || img.depth != 1)
+        throw IoError(path + ": unsupported texture size " + std::to_string(img.width) + "x" +
+                      std::to_string(img.height));
+    const int nc = img.channels;  // the stride; at most the first 3 channels are used
     Texture t;
-    if (is8bit) {
-        std::vector<unsigned char> px(size_t(spec.width) * spec.height * nc);
-        if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::UINT8, px.data())) throw IoError(path + ": " + in->geterror());
-        t = texture_from_8bit(px.data(), spec.width, spec.height, nc, srgb, path);
+    if (img.uint8) {
+        t = texture_from_8bit(img.u8.data(), img.width, img.height, nc, srgb, path);
     } else {
-        std::vector<float> px(size_t(spec.width) * spec.height * nc);
-        if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, px.data())) throw IoError(path + ": " + in->geterror());
-        bool float_data = spec.format.is_floating_point();
         t.name = path;
-        t.width = spec.width;
-        t.height = spec.height;
-        t.texels.resize(size_t(spec.width) * spec.height);
+        t.width = img.width;
+        t.height = img.height;
+        t.texels.resize(size_t(img.width) * img.height);
         for (size_t i = 0; i < t.texels.size(); ++i) {
             for (int k = 0; k < 3; ++k) {
-                float v = px[i * nc + std::min(k, nc - 1)];
-                t.texels[i][k] = (srgb && !float_data) ? srgb_to_linear(v) : v;
+                float v = img.f32[i * nc + std::min(k, std::min(nc, 4) - 1)];
+                t.texels[i][k] = (srgb && !img.file_float) ? srgb_to_linear(v) : v;
             }
         }
         t.update_mean();

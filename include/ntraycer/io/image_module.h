@@ -1,0 +1,89 @@
+#pragma once
+/// Image files through OpenImageIO, loaded on demand.
+///
+/// Debian's OpenImageIO brings 264 shared libraries (OpenCV, FFmpeg, LibRaw, ...) whose loading
+/// and symbol binding took 0.4 s of every process start (`ntraycer --version`: 470 ms, perf: 53 %
+/// in ld.so). So the renderer does not link OpenImageIO: the few calls it makes live in a small
+/// module, libntraycer_oiio.so, next to the executable, loaded by dlopen the first time an image
+/// is read or written, or in the background (preload) as soon as a command knows it will need
+/// one, while it parses, loads and builds the scene. Commands that write no image (plan,
+/// inspect, renders to .pfm) never load it. Only plain data crosses the boundary; the module
+/// reports errors as strings and throws nothing.
+#include <string>
+#include <vector>
+
+namespace ntraycer {
+
+/// A scalar metadata attribute.
+struct ImageAttr {
+    enum Kind { Int, Float, String };
+    std::string name;
+    Kind kind = String;
+    int i = 0;
+    float f = 0.f;
+    std::string s;
+};
+
+/// An image with its windows, channels and metadata; pixels interleaved, rows from the top.
+struct ImageData {
+    int width = 0, height = 0, channels = 0, depth = 1;
+    int x = 0, y = 0;                                   ///< data window origin
+    int full_x = 0, full_y = 0, full_width = 0, full_height = 0;  ///< display window (0: = data)
+    bool file_uint8 = false;      ///< read: the file stores 8-bit values
+    bool file_float = true;       ///< read: the file stores floating-point values
+    bool uint8 = false;           ///< pixels are in u8 (else in f32)
+    std::vector<std::string> channel_names;  ///< empty: the writer's default names
+    std::vector<float> f32;
+    std::vector<unsigned char> u8;
+    std::vector<ImageAttr> attrs;  ///< metadata (read: the int, float and string ones)
+
+    void set(const std::string& name, int v) { attrs.push_back({name, ImageAttr::Int, v, 0.f, {}}); }
+    void set(const std::string& name, float v) { attrs.push_back({name, ImageAttr::Float, 0, v, {}}); }
+    void set(const std::string& name, const std::string& v) {
+        attrs.push_back({name, ImageAttr::String, 0, 0.f, v});
+    }
+    const ImageAttr* find(const std::string& name) const {
+        for (const auto& a : attrs)
+            if (a.name == name) return &a;
+        return nullptr;
+    }
+    int get_int(const std::string& name, int def) const {
+        const ImageAttr* a = find(name);
+        return a && a->kind == ImageAttr::Int ? a->i : def;
+    }
+    float get_float(const std::string& name, float def) const {
+        const ImageAttr* a = find(name);
+        return !a ? def : a->kind == ImageAttr::Float ? a->f : a->kind == ImageAttr::Int ? float(a->i) : def;
+    }
+    std::string get_string(const std::string& name) const {
+        const ImageAttr* a = find(name);
+        return a && a->kind == ImageAttr::String ? a->s : std::string();
+    }
+    /// Index of a named channel, or -1.
+    int channel_index(const std::string& name) const {
+        for (size_t k = 0; k < channel_names.size(); ++k)
+            if (channel_names[k] == name) return int(k);
+        return -1;
+    }
+};
+
+/// The module's entry points. Each returns "" on success, else the reason.
+struct ImageModule {
+    int abi = 0;  ///< kImageModuleAbi of the module
+    /// Writes img to file `file` in the format that `format_path`'s extension names.
+    std::string (*write)(const std::string& file, const std::string& format_path, const ImageData& img);
+    /// Reads path into out: windows, channels, metadata, and pixels (as u8 when the file is
+    /// 8-bit and want_u8 is set, else as f32). Refuses images with more than max_pixels pixels
+    /// or more than 64 channels before reading them.
+    std::string (*read)(const std::string& path, bool want_u8, double max_pixels, ImageData& out);
+};
+inline constexpr int kImageModuleAbi = 1;
+
+/// Starts loading the module on a background thread (no effect once started). If it is not
+/// beside the executable, loads it now and throws IoError if that fails, so a command that
+/// will need it fails before it does any work.
+void preload_image_module();
+/// The loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
+const ImageModule& image_module();
+
+}  // namespace ntraycer

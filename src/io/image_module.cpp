@@ -1,0 +1,91 @@
+#include "ntraycer/io/image_module.h"
+
+#include <dlfcn.h>
+#include <tbb/parallel_for.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <future>
+#include <mutex>
+#include <thread>
+
+#include "ntraycer/core/error.h"
+
+namespace ntraycer {
+namespace {
+
+constexpr const char* kModuleFile = "libntraycer_oiio.so";
+
+struct Loaded {
+    const ImageModule* module = nullptr;
+    std::string error;
+};
+
+/// dlopen next to the executable first, then the loader's search path (LD_LIBRARY_PATH).
+Loaded load() {
+    Loaded r;
+    std::string tried;
+    std::error_code ec;
+    std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    void* h = nullptr;
+    if (!ec) {
+        std::string beside = (exe.parent_path() / kModuleFile).string();
+        // RTLD_NOW: all of OpenImageIO's binding happens here (off the main thread when preloaded).
+        h = dlopen(beside.c_str(), RTLD_NOW | RTLD_LOCAL);
+        if (!h) tried = dlerror();
+    }
+    if (!h) {
+        h = dlopen(kModuleFile, RTLD_NOW | RTLD_LOCAL);
+        if (!h) {
+            const char* e = dlerror();
+            r.error = std::string("cannot load the image module ") + kModuleFile +
+                      " (it is built next to the ntraycer executable and must stay beside it): " +
+                      (tried.empty() ? std::string(e ? e : "not found") : tried);
+            return r;
+        }
+    }
+    using Entry = const ImageModule* (*)();
+    auto entry = reinterpret_cast<Entry>(dlsym(h, "ntraycer_image_module"));
+    const ImageModule* m = entry ? entry() : nullptr;
+    if (!m || m->abi != kImageModuleAbi) {
+        r.error = std::string(kModuleFile) + " is not this ntraycer's image module (rebuild both)";
+        return r;
+    }
+    r.module = m;
+    return r;
+}
+
+std::once_flag g_once;
+std::shared_future<Loaded> g_loaded;
+
+void start() {
+    std::call_once(g_once, [] {
+        // dlopen holds the dynamic loader's lock for all of its 0.4 s, and oneTBB dlopens its
+        // allocator and thread pool libraries on first use: start TBB first, or the main
+        // thread's first parallel loop waits for the whole preload (seen with strace).
+        tbb::parallel_for(0, 1, [](int) {});
+        std::promise<Loaded> p;
+        g_loaded = p.get_future().share();
+        // Detached: a process that ends before the module is needed does not wait for it
+        // (exit itself waits only while dlopen holds the loader's lock).
+        std::thread([p = std::move(p)]() mutable { p.set_value(load()); }).detach();
+    });
+}
+
+}  // namespace
+
+void preload_image_module() {
+    std::error_code ec;
+    std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    if (!ec && std::filesystem::exists(exe.parent_path() / kModuleFile, ec)) return start();
+    image_module();  // not beside the executable: load now, so a missing module fails up front
+}
+
+const ImageModule& image_module() {
+    start();
+    const Loaded& l = g_loaded.get();
+    if (!l.module) throw IoError(l.error);
+    return *l.module;
+}
+
+}  // namespace ntraycer
