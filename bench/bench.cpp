@@ -21,6 +21,7 @@
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/geometry/triangle.h"
+#include "ntraycer/geometry/triangle4.h"
 #include "ntraycer/io/scene_load.h"
 #include "ntraycer/render/renderer.h"
 #include "ntraycer/scene/features.h"
@@ -107,12 +108,17 @@ struct Tracer {
         const ShearedRay sr(ray);
         bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             bool any = false;
-            for (uint32_t i = b; i < e; ++i)
-                if (tris[i].intersect(sr, r, h)) {
-                    r.tmax = h.t;
-                    slot = i;
+            for (uint32_t i = b; i < e; i += 4) {
+                const Triangle* g[4];
+                const int n = int(std::min<uint32_t>(4, e - i));
+                for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
+                const Hit4 h4 = intersect_triangles4(g, n, sr, r);
+                if (h4.lane >= 0) {
+                    r.tmax = h.t = h4.t;
+                    slot = i + uint32_t(h4.lane);
                     any = true;
                 }
+            }
             return any;
         });
         out.flags = (out.flags & ~1u) | (hit ? 1u : 0u);
@@ -124,8 +130,12 @@ struct Tracer {
         Hit h;
         const ShearedRay sr(ray);
         bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
-            for (uint32_t i = b; i < e; ++i)
-                if (tris[i].intersect(sr, r, h)) return true;
+            for (uint32_t i = b; i < e; i += 4) {
+                const Triangle* g[4];
+                const int n = int(std::min<uint32_t>(4, e - i));
+                for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
+                if (intersect_triangles4<true>(g, n, sr, r).lane >= 0) return true;
+            }
             return false;
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);

@@ -102,18 +102,12 @@ public:
         Entry stack[kStackSize];
         int sp = 0;
         bool found = false;
-        stack[sp++] = {0, 0, ray.tmin};
-        while (sp > 0) {
-            const Entry e = stack[--sp];
-            if (e.dist > ray.tmax) continue;  // farther than the closest hit so far
-            if (e.count > 0) {
-                if (leaf(e.child, e.child + e.count, ray)) {
-                    found = true;
-                    if constexpr (AnyHit) return true;
-                }
-                continue;
-            }
-            const Bvh4Node& n = wide[e.child];
+        // The nearest hit child is visited next without going through the stack; the others
+        // are pushed farthest first. The visit order is that of pushing all hit children and
+        // popping the top (ties: the later child first), so results are unchanged by this loop.
+        uint32_t cur = 0;
+        for (;;) {
+            const Bvh4Node& n = wide[cur];
             const __m128 tmax = _mm_set1_ps(ray.tmax);
             // Slabs; min/max operand order keeps a NaN (0 * inf on a slab plane) from
             // spreading: _mm_max_ps / _mm_min_ps return the second operand on NaN.
@@ -129,28 +123,51 @@ public:
             __m128 exit = _mm_min_ps(_mm_max_ps(z0, z1),
                                      _mm_min_ps(_mm_max_ps(y0, y1),
                                                 _mm_min_ps(_mm_max_ps(x0, x1), tmax)));
-            int mask = _mm_movemask_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen)));
-            if (!mask) continue;
-            alignas(16) float d[4];
-            _mm_store_ps(d, enter);
-            // Push the hit children farthest first, so the nearest is popped next.
-            Entry hits[4];
-            int k = 0;
-            for (int c = 0; c < 4; ++c)
-                if ((mask >> c) & 1 && n.count[c] != Bvh4Node::kEmpty)
+            const __m128i counts = _mm_load_si128(reinterpret_cast<const __m128i*>(n.count));
+            const __m128 used = _mm_castsi128_ps(
+                _mm_xor_si128(_mm_cmpeq_epi32(counts, _mm_set1_epi32(-1)), _mm_set1_epi32(-1)));
+            int mask = _mm_movemask_ps(_mm_and_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen)), used));
+            Entry next;
+            if (mask) {
+                alignas(16) float d[4];
+                _mm_store_ps(d, enter);
+                Entry hits[4];
+                int k = 0;
+                for (int m = mask; m; m &= m - 1) {
+                    const int c = __builtin_ctz(unsigned(m));
                     hits[k++] = {n.child[c], n.count[c], d[c]};
-            for (int a = 1; a < k; ++a)  // insertion sort, descending distance
-                for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
-                    std::swap(hits[b], hits[b - 1]);
-            for (int c = 0; c < k; ++c) {
-                // Start loading the inner children now: traversal waits on memory (perf).
-                if (hits[c].count == 0) {
-                    const char* p = reinterpret_cast<const char*>(&wide[hits[c].child]);
-                    _mm_prefetch(p, _MM_HINT_T0);
-                    _mm_prefetch(p + 64, _MM_HINT_T0);
                 }
-                stack[sp++] = hits[c];
+                for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
+                    for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
+                        std::swap(hits[b], hits[b - 1]);
+                for (int c = 0; c + 1 < k; ++c) {
+                    // Start loading the inner children now: traversal waits on memory (perf).
+                    if (hits[c].count == 0) {
+                        const char* p = reinterpret_cast<const char*>(&wide[hits[c].child]);
+                        _mm_prefetch(p, _MM_HINT_T0);
+                        _mm_prefetch(p + 64, _MM_HINT_T0);
+                    }
+                    stack[sp++] = hits[c];
+                }
+                next = hits[k - 1];
+            } else {
+                next.count = Bvh4Node::kEmpty;  // nothing hit here: pop
             }
+            // Leaves are tested as they come; the loop continues at the next inner node.
+            for (;;) {
+                if (next.count == 0) break;
+                if (next.count != Bvh4Node::kEmpty) {
+                    if (leaf(next.child, next.child + next.count, ray)) {
+                        found = true;
+                        if constexpr (AnyHit) return true;
+                    }
+                }
+                do {
+                    if (sp == 0) return found;
+                    next = stack[--sp];
+                } while (next.dist > ray.tmax);  // farther than the closest hit so far
+            }
+            cur = next.child;
         }
         return found;
     }

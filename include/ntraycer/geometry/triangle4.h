@@ -1,0 +1,107 @@
+#pragma once
+/// Four triangles against one ray in SSE: the watertight test of watertight.h with the same
+/// operations in the same order on four lanes, so every lane computes the bits the scalar test
+/// computes (builds without FMA contraction, the default x86-64-v2 target). Where a lane's edge
+/// function comes out exactly 0 (the scalar test then recomputes it in double), the whole group
+/// goes to the scalar test instead, so results stay those of the scalar loop in every case.
+#include <immintrin.h>
+
+#include "ntraycer/geometry/triangle.h"
+
+namespace ntraycer {
+
+/// Result of a group test.
+struct Hit4 {
+    int lane = -1;  ///< the hit's lane, -1 for none
+    float t = 0.f, b1 = 0.f, b2 = 0.f;
+};
+
+/// Closest hit among tri[0..n) (1 <= n <= 4) in (ray.tmin, ray.tmax], with the scalar loop's
+/// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
+/// AnyHit, any hit is returned.
+template <bool AnyHit = false>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
+                                                        const ShearedRay& sr, const Ray& ray) {
+    Hit4 out;
+    if (!sr.valid) return out;
+    // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing lanes
+    // repeat the last triangle and are masked off.
+    __m128 v[3][4];
+    for (int l = 0; l < 4; ++l) {
+        const Triangle& t = *tri[l < n ? l : n - 1];
+        v[0][l] = _mm_loadu_ps(&t.p0.x);
+        v[1][l] = _mm_loadu_ps(&t.p1.x);
+        v[2][l] = _mm_loadu_ps(&t.p2.x);
+    }
+    __m128 P[3][4];  // P[vertex][axis]
+    for (int k = 0; k < 3; ++k) {
+        __m128 r0 = v[k][0], r1 = v[k][1], r2 = v[k][2], r3 = v[k][3];
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        P[k][0] = r0;
+        P[k][1] = r1;
+        P[k][2] = r2;
+    }
+    const __m128 ox = _mm_set1_ps(sr.o[sr.kx]), oy = _mm_set1_ps(sr.o[sr.ky]),
+                 oz = _mm_set1_ps(sr.o[sr.kz]);
+    const __m128 sx = _mm_set1_ps(sr.sx), sy = _mm_set1_ps(sr.sy);
+    __m128 X[3], Y[3], Z[3];
+    for (int k = 0; k < 3; ++k) {
+        // ShearedRay::project: ax - sx * az, ay - sy * az, az.
+        const __m128 ax = _mm_sub_ps(P[k][sr.kx], ox), ay = _mm_sub_ps(P[k][sr.ky], oy),
+                     az = _mm_sub_ps(P[k][sr.kz], oz);
+        X[k] = _mm_sub_ps(ax, _mm_mul_ps(sx, az));
+        Y[k] = _mm_sub_ps(ay, _mm_mul_ps(sy, az));
+        Z[k] = az;
+    }
+    // edge_function(p, q) = p.x * q.y - p.y * q.x; u = e(c, b), v = e(a, c), w = e(b, a).
+    auto edge = [](__m128 px, __m128 py, __m128 qx, __m128 qy) {
+        return _mm_sub_ps(_mm_mul_ps(px, qy), _mm_mul_ps(py, qx));
+    };
+    const __m128 u = edge(X[2], Y[2], X[1], Y[1]);
+    const __m128 vv = edge(X[0], Y[0], X[2], Y[2]);
+    const __m128 w = edge(X[1], Y[1], X[0], Y[0]);
+    const __m128 zero = _mm_setzero_ps();
+    const int live = (1 << n) - 1;
+    const int zero_edge = _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(vv, zero)),
+                                                    _mm_cmpeq_ps(w, zero))) & live;
+    if (zero_edge) {  // rare: exactly on an edge's line; the scalar test decides in double
+        for (int l = 0; l < n; ++l) {
+            float t, b1, b2;
+            if (intersect_watertight(tri[l]->p0, tri[l]->p1, tri[l]->p2, sr, ray, t, b1, b2) &&
+                (out.lane < 0 || t <= out.t)) {
+                out = {l, t, b1, b2};
+                if constexpr (AnyHit) return out;
+            }
+        }
+        return out;
+    }
+    const __m128 any_neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(vv, zero)), _mm_cmplt_ps(w, zero));
+    const __m128 any_pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(vv, zero)), _mm_cmpgt_ps(w, zero));
+    int mask = ~_mm_movemask_ps(_mm_and_ps(any_neg, any_pos)) & live;
+    if (!mask) return out;
+    const __m128 det = _mm_add_ps(_mm_add_ps(u, vv), w);
+    // det != 0 and finite: |det| < inf (false for NaN).
+    const __m128 absdet = _mm_andnot_ps(_mm_set1_ps(-0.f), det);
+    mask &= _mm_movemask_ps(_mm_and_ps(_mm_cmpneq_ps(det, zero), _mm_cmplt_ps(absdet, _mm_set1_ps(kInfinity))));
+    if (!mask) return out;
+    const __m128 tt = _mm_mul_ps(_mm_set1_ps(sr.sz),
+                                 _mm_add_ps(_mm_add_ps(_mm_mul_ps(u, Z[0]), _mm_mul_ps(vv, Z[1])),
+                                            _mm_mul_ps(w, Z[2])));
+    const __m128 inv = _mm_div_ps(_mm_set1_ps(1.f), det);
+    const __m128 t = _mm_mul_ps(tt, inv);
+    mask &= _mm_movemask_ps(_mm_and_ps(_mm_cmpgt_ps(t, _mm_set1_ps(ray.tmin)),
+                                       _mm_cmple_ps(t, _mm_set1_ps(ray.tmax))));
+    if (!mask) return out;
+    alignas(16) float ts[4], b1s[4], b2s[4];
+    _mm_store_ps(ts, t);
+    _mm_store_ps(b1s, _mm_mul_ps(vv, inv));
+    _mm_store_ps(b2s, _mm_mul_ps(w, inv));
+    for (int l = 0; l < n; ++l) {
+        if (!((mask >> l) & 1)) continue;
+        if (out.lane < 0 || ts[l] <= out.t) out = {l, ts[l], b1s[l], b2s[l]};
+        if constexpr (AnyHit) return out;
+    }
+    return out;
+}
+
+}  // namespace ntraycer
