@@ -151,8 +151,28 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     s.bvh = Bvh::build(boxes);
     s.bvh_build_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    boxes = {};
+    // Primitives in leaf order, and the triangles too: a leaf's triangles then sit together in
+    // memory and the four-wide leaf test reads them in sequence (lights are renumbered).
     s.prims.resize(refs.size());
-    for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
+    std::vector<uint32_t> tri_slot(s.triangles.size());
+    {
+        std::vector<Triangle> sorted;
+        sorted.reserve(s.triangles.size());
+        for (size_t i = 0; i < refs.size(); ++i) {
+            PrimRef r = refs[s.bvh.order[i]];
+            if (r.kind() == PrimKind::Triangle) {
+                tri_slot[r.index()] = uint32_t(sorted.size());
+                r = PrimRef::make(PrimKind::Triangle, uint32_t(sorted.size()));
+                sorted.push_back(s.triangles[refs[s.bvh.order[i]].index()]);
+            }
+            s.prims[i] = r;
+        }
+        s.triangles = std::move(sorted);
+    }
+    for (Light& l : s.lights)
+        if (l.prim.kind() == PrimKind::Triangle)
+            l.prim = PrimRef::make(PrimKind::Triangle, tri_slot[l.prim.index()]);
     return s;
 }
 
@@ -286,8 +306,9 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     }
     if (primitives) primitives[0] = size_t(tris + quads + spheres);
     // Per primitive: its record and PrimRef, at most two BVH nodes (leaves hold >= 1), and
-    // the builder's temporaries (bounds, centroids and index arrays, about 64 bytes).
-    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 64.0;
+    // the builder's temporaries (boxes, 32-byte build records, index arrays: about 72 bytes;
+    // the copy that puts the triangles in leaf order comes after they are freed).
+    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 72.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
            double(desc.textures.size()) * 64.0;

@@ -8,6 +8,7 @@
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/spawn.h"
+#include "ntraycer/geometry/triangle4.h"
 #include "test_util.h"
 
 using namespace ntraycer;
@@ -232,4 +233,48 @@ TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed
         }
     }
     CHECK(box_misses == 0);
+}
+
+TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, bit for bit") {
+    // Random groups of 1-4 triangles of a closed mesh, rays at random points and exactly at
+    // shared vertices and edges (where edge functions come out 0 and the scalar test recomputes
+    // them in double), and groups that repeat one triangle (equal distances: the later wins).
+    std::vector<Triangle> mesh = closed_sphere_mesh(3);
+    Rng rng(5);
+    int compared = 0, hits = 0, zero_edge_rays = 0;
+    for (int i = 0; i < 40000; ++i) {
+        const int n = 1 + int(rng.next_u32() % 4);
+        const Triangle* g[4];
+        for (int l = 0; l < n; ++l) g[l] = &mesh[rng.next_u32() % mesh.size()];
+        if (i % 7 == 0 && n > 1) g[n - 1] = g[0];
+        const Triangle& aim = *g[rng.next_u32() % uint32_t(n)];
+        float b1 = rng.next_float(), b2 = rng.next_float() * (1.f - b1);
+        Vec3 target = i % 3 == 0 ? aim.p1 : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p2) : aim.point(b1, b2);
+        if (i % 3 != 2) ++zero_edge_rays;
+        Vec3 o = i % 2 ? Vec3(0.3f) : target * 3.f + 0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+        Ray ray{o, target - o, 0.f, i % 5 == 0 ? 0.5f : kInfinity};
+        const ShearedRay sr(ray);
+        // Scalar loop, as the leaves ran it before: t <= tmax, so the later of equal hits wins.
+        Ray r = ray;
+        int lane = -1;
+        Hit h, best;
+        for (int l = 0; l < n; ++l)
+            if (g[l]->intersect(sr, r, h)) {
+                r.tmax = h.t;
+                best = h;
+                lane = l;
+            }
+        Hit4 h4 = intersect_triangles4(g, n, sr, ray);
+        ++compared;
+        REQUIRE(h4.lane == lane);
+        if (lane >= 0) {
+            ++hits;
+            CHECK(h4.t == best.t);
+            CHECK(h4.b1 == best.u);
+            CHECK(h4.b2 == best.v);
+        }
+        CHECK((intersect_triangles4<true>(g, n, sr, ray).lane >= 0) == (lane >= 0));
+    }
+    INFO(compared << " groups, " << hits << " hits, " << zero_edge_rays << " rays at vertices or edges");
+    CHECK(hits > compared / 4);
 }

@@ -7,6 +7,7 @@
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/sphere.h"
 #include "ntraycer/geometry/triangle.h"
+#include "ntraycer/geometry/triangle4.h"
 #include "ntraycer/scene/scene_desc.h"
 
 namespace ntraycer {
@@ -53,12 +54,32 @@ public:
         const ShearedRay sr(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
             bool any = false;
-            for (uint32_t i = b; i < e; ++i) {
+            for (uint32_t i = b; i < e;) {
+                if (prims[i].kind() == PrimKind::Triangle) {
+                    // Up to four triangles in a row, tested together (same results as one by one).
+                    const Triangle* g[4];
+                    uint32_t slot[4];
+                    int n = 0;
+                    do {
+                        g[n] = &triangles[prims[i].index()];
+                        slot[n++] = i++;
+                    } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+                    const Hit4 h4 = intersect_triangles4(g, n, sr, r);
+                    if (h4.lane >= 0) {
+                        r.tmax = hit.t = h4.t;
+                        hit.u = h4.b1;
+                        hit.v = h4.b2;
+                        hit.prim = prims[slot[h4.lane]];
+                        any = true;
+                    }
+                    continue;
+                }
                 if (intersect_prim(prims[i], sr, r, hit)) {
                     hit.prim = prims[i];
                     r.tmax = hit.t;
                     any = true;
                 }
+                ++i;
             }
             return any;
         });
@@ -69,8 +90,19 @@ public:
         Hit h;
         const ShearedRay sr(ray);
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) {
-            for (uint32_t i = b; i < e; ++i)
+            for (uint32_t i = b; i < e;) {
+                if (prims[i].kind() == PrimKind::Triangle) {
+                    const Triangle* g[4];
+                    int n = 0;
+                    do {
+                        g[n++] = &triangles[prims[i++].index()];
+                    } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+                    if (intersect_triangles4<true>(g, n, sr, rr).lane >= 0) return true;
+                    continue;
+                }
                 if (intersect_prim(prims[i], sr, rr, h)) return true;
+                ++i;
+            }
             return false;
         });
     }
