@@ -252,8 +252,9 @@ int run_render(const RenderArgs& a) {
         std::cerr << "ntraycer: error: " << a.output << ": " << problem << "\n";
         return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
     }
-    // OpenImageIO loads in the background while the scene loads (PFM is written without it).
-    if (lower_extension(a.output) != ".pfm") preload_image_module();
+    // PFM is written without OpenImageIO; for other outputs the module must be there.
+    const bool needs_image_module = lower_extension(a.output) != ".pfm";
+    if (needs_image_module) check_image_module();
     if (part_mode && lower_extension(a.output) != ".exr")
         throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
                          "which is OpenEXR: name the output .exr");
@@ -361,6 +362,10 @@ int run_render(const RenderArgs& a) {
     RenderScene scene;
     tbb::task_arena(threads).execute([&] { scene = RenderScene::build(desc); });
     double build_s = seconds_since(t_build);
+    // OpenImageIO loads in the background while the render runs. Started during the scene
+    // build, its 0.4 s of mmap-heavy loading slowed the build's page faults and parallel loops
+    // by about as much (1.3M triangles: flatten 0.06-0.10 s -> 0.31-0.62 s).
+    if (needs_image_module) preload_image_module();
     Camera camera(desc.camera, opt.width, opt.height);
     if (g_cancel.load()) {
         std::cerr << "ntraycer: interrupted before rendering; nothing written\n";

@@ -72,13 +72,21 @@ void start() {
     });
 }
 
-}  // namespace
-
-void preload_image_module() {
+bool image_module_beside_executable() {
     std::error_code ec;
     std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    if (!ec && std::filesystem::exists(exe.parent_path() / kModuleFile, ec)) return start();
-    image_module();  // not beside the executable: load now, so a missing module fails up front
+    return !ec && std::filesystem::exists(exe.parent_path() / kModuleFile, ec);
+}
+
+}  // namespace
+
+void check_image_module() {
+    if (!image_module_beside_executable()) image_module();  // load now: a failure shows up front
+}
+
+void preload_image_module() {
+    if (image_module_beside_executable()) return start();
+    image_module();
 }
 
 const ImageModule& image_module() {

@@ -1,5 +1,6 @@
 #include "ntraycer/scene/render_scene.h"
 
+#include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <atomic>
@@ -24,46 +25,68 @@ bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
 }
 
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
-/// parallel: degenerate faces are found first, then the kept faces are written in order.
+/// parallel: vertices (and normals) are transformed once each, degenerate faces are found, then
+/// the kept faces are written in order.
 void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material, size_t& degenerate,
               std::atomic<size_t>& bad_normals) {
     const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
     const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
     const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
-    const size_t nf = m.indices.size() / 3;
+    const size_t nf = m.indices.size() / 3, nv = m.positions.size();
+    std::vector<Vec3> wp(nv), wn(has_n ? nv : 0);
+    std::vector<uint8_t> n_ok(has_n ? nv : 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 13), [&](const auto& r) {
+        for (size_t v = r.begin(); v < r.end(); ++v) {
+            wp[v] = xform_point(x, m.positions[v]);
+            if (has_n) {
+                Vec3 n = nx * m.normals[v];
+                float len = glm::length(n);
+                n_ok[v] = len > 0.f && std::isfinite(len);
+                wn[v] = n_ok[v] ? n / len : Vec3(0.f);
+            }
+        }
+    });
     auto make = [&](size_t f) {
-        return Triangle{xform_point(x, m.positions[m.indices[3 * f]]), xform_point(x, m.positions[m.indices[3 * f + 1]]),
-                        xform_point(x, m.positions[m.indices[3 * f + 2]]), material, -1};
+        return Triangle{wp[m.indices[3 * f]], wp[m.indices[3 * f + 1]], wp[m.indices[3 * f + 2]],
+                        material, -1};
     };
-    std::vector<uint32_t> keep(nf);
-    tbb::parallel_for(size_t(0), nf, [&](size_t f) { keep[f] = glm::length(make(f).cross_normal()) > 0.f; });
-    std::vector<size_t> slot(nf + 1, 0);
-    for (size_t f = 0; f < nf; ++f) slot[f + 1] = slot[f] + keep[f];  // skip degenerate faces
-    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size(), kept = slot[nf];
+    // Kept faces counted per block, then written at their block's offset.
+    constexpr size_t kBlock = 1 << 14;
+    const size_t nblocks = (nf + kBlock - 1) / kBlock;
+    std::vector<size_t> block_start(nblocks + 1, 0);
+    std::vector<uint8_t> keep(nf);
+    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+        size_t c = 0;
+        for (size_t f = b * kBlock; f < std::min(nf, (b + 1) * kBlock); ++f)
+            c += keep[f] = glm::length(make(f).cross_normal()) > 0.f;  // skip degenerate faces
+        block_start[b + 1] = c;
+    });
+    for (size_t b = 0; b < nblocks; ++b) block_start[b + 1] += block_start[b];
+    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size(), kept = block_start[nblocks];
     degenerate += nf - kept;
     s.triangles.resize(t0 + kept);
     if (has_n || has_uv) s.tri_shading.resize(s0 + kept);
-    tbb::parallel_for(size_t(0), nf, [&](size_t f) {
-        if (!keep[f]) return;
-        Triangle tri = make(f);
-        if (has_n || has_uv) {
-            TriangleShading& sh = s.tri_shading[s0 + slot[f]];
-            for (int k = 0; k < 3; ++k) {
-                uint32_t v = m.indices[3 * f + size_t(k)];
-                if (has_n) {
-                    Vec3 n = nx * m.normals[v];
-                    float len = glm::length(n);
-                    bool good = len > 0.f && std::isfinite(len);
-                    if (!good) bad_normals.fetch_add(1, std::memory_order_relaxed);
-                    sh.n[k] = good ? n / len : tri.normal();
+    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+        size_t slot = block_start[b];
+        for (size_t f = b * kBlock; f < std::min(nf, (b + 1) * kBlock); ++f) {
+            if (!keep[f]) continue;
+            Triangle tri = make(f);
+            if (has_n || has_uv) {
+                TriangleShading& sh = s.tri_shading[s0 + slot];
+                for (int k = 0; k < 3; ++k) {
+                    uint32_t v = m.indices[3 * f + size_t(k)];
+                    if (has_n) {
+                        if (!n_ok[v]) bad_normals.fetch_add(1, std::memory_order_relaxed);
+                        sh.n[k] = n_ok[v] ? wn[v] : tri.normal();
+                    }
+                    if (has_uv) sh.uv[k] = m.uvs[v];
                 }
-                if (has_uv) sh.uv[k] = m.uvs[v];
+                sh.has_normals = has_n;
+                sh.has_uvs = has_uv;
+                tri.shading = int32_t(s0 + slot);
             }
-            sh.has_normals = has_n;
-            sh.has_uvs = has_uv;
-            tri.shading = int32_t(s0 + slot[f]);
+            s.triangles[t0 + slot++] = tri;
         }
-        s.triangles[t0 + slot[f]] = tri;
     });
 }
 
@@ -157,17 +180,31 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     s.prims.resize(refs.size());
     std::vector<uint32_t> tri_slot(s.triangles.size());
     {
-        std::vector<Triangle> sorted;
-        sorted.reserve(s.triangles.size());
-        for (size_t i = 0; i < refs.size(); ++i) {
-            PrimRef r = refs[s.bvh.order[i]];
-            if (r.kind() == PrimKind::Triangle) {
-                tri_slot[r.index()] = uint32_t(sorted.size());
-                r = PrimRef::make(PrimKind::Triangle, uint32_t(sorted.size()));
-                sorted.push_back(s.triangles[refs[s.bvh.order[i]].index()]);
+        // In parallel: triangles counted per block of leaf slots, then each block writes its
+        // triangles from its offset.
+        constexpr size_t kBlock = 1 << 14;
+        const size_t n = refs.size(), nblocks = (n + kBlock - 1) / kBlock;
+        std::vector<uint32_t> first(nblocks + 1, 0);
+        tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+            uint32_t c = 0;
+            for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i)
+                c += refs[s.bvh.order[i]].kind() == PrimKind::Triangle;
+            first[b + 1] = c;
+        });
+        for (size_t b = 0; b < nblocks; ++b) first[b + 1] += first[b];
+        std::vector<Triangle> sorted(s.triangles.size());
+        tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+            uint32_t slot = first[b];
+            for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+                PrimRef r = refs[s.bvh.order[i]];
+                if (r.kind() == PrimKind::Triangle) {
+                    tri_slot[r.index()] = slot;
+                    sorted[slot] = s.triangles[r.index()];
+                    r = PrimRef::make(PrimKind::Triangle, slot++);
+                }
+                s.prims[i] = r;
             }
-            s.prims[i] = r;
-        }
+        });
         s.triangles = std::move(sorted);
     }
     for (Light& l : s.lights)

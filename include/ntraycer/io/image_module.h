@@ -80,9 +80,11 @@ struct ImageModule {
 inline constexpr int kImageModuleAbi = 1;
 
 /// Starts loading the module on a background thread (no effect once started). If it is not
-/// beside the executable, loads it now and throws IoError if that fails, so a command that
-/// will need it fails before it does any work.
+/// beside the executable, loads it now and throws IoError if that fails.
 void preload_image_module();
+/// Throws IoError now if the module cannot be loaded (cheap when it is beside the executable),
+/// so a command that will need it fails before it does any work.
+void check_image_module();
 /// The loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
 const ImageModule& image_module();
 
