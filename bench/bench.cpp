@@ -334,8 +334,9 @@ int main(int argc, char** argv) {
             tr.bvh = Bvh::build(boxes);
         });
         tr.tris.resize(tris.size());
-        tr.ids = tr.bvh.order;
         for (size_t i = 0; i < tris.size(); ++i) tr.tris[i] = tris[tr.bvh.order[i]];
+        tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
+        tr.bvh.order = {};
         double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
         tr.by_id = std::move(tris);
         std::vector<ntbench::RayRec> rays = !rays_path.empty()        ? ntbench::read_rays(rays_path)

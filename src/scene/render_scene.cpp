@@ -207,6 +207,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         });
         s.triangles = std::move(sorted);
     }
+    s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
     for (Light& l : s.lights)
         if (l.prim.kind() == PrimKind::Triangle)
             l.prim = PrimRef::make(PrimKind::Triangle, tri_slot[l.prim.index()]);

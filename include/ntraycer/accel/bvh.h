@@ -68,7 +68,7 @@ struct RayBoxData {
 class Bvh {
 public:
     std::vector<Bvh4Node> wide;   ///< 4-wide nodes, root first (what traversal uses)
-    std::vector<uint32_t> order;  ///< leaf slot -> primitive index given at build
+    std::vector<uint32_t> order;  ///< leaf slot -> primitive index given at build (owners may free it)
     std::vector<BvhNode> nodes;   ///< the binary tree (kept only with keep_binary; else empty)
     size_t binary_nodes = 0;      ///< nodes of the binary tree before collapsing
 
@@ -87,7 +87,7 @@ public:
     /// at the first leaf reporting a hit. Returns whether anything was hit.
     template <bool AnyHit, typename LeafFn>
     bool traverse(Ray& ray, LeafFn&& leaf) const {
-        if (wide.empty() || order.empty()) return false;
+        if (wide.empty()) return false;
         RayBoxData rb(ray);
         const __m128 idx = _mm_set1_ps(rb.inv_d.x), idy = _mm_set1_ps(rb.inv_d.y),
                      idz = _mm_set1_ps(rb.inv_d.z);
