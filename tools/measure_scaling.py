@@ -2,7 +2,10 @@
 """Scaling of `ntraycer render`: time and memory against triangle count (generated .glb meshes
 from scripts/gen_big_mesh.py, 10k to 4M triangles), against resolution and spp (the Cornell box),
 threads 1 -> 2, and the time to first sample (process start to the first pass: start-up, parse,
-load, flatten, BVH) of a 1.3M-triangle .glb. Prints Markdown tables.
+load, flatten, BVH) of a 1.3M-triangle .glb. Prints Markdown tables. Images are written as PFM
+(ntraycer's own writer), so the OpenImageIO module, which other formats load in the background
+while the render runs, does not share the cores with the phases measured; the time to first
+sample is given for .pfm and .exr.
 Usage: measure_scaling.py path/to/ntraycer [work folder, default build/scaling]"""
 import pathlib
 import re
@@ -16,15 +19,17 @@ src = pathlib.Path(__file__).resolve().parent.parent
 work.mkdir(parents=True, exist_ok=True)
 
 
-def render(scene, *args):
+def render(scene, *args, out="out.pfm"):
     t = time.perf_counter()
-    p = subprocess.run([exe, "render", str(scene), "-o", str(work / "out.exr"), *map(str, args)],
+    p = subprocess.run([exe, "render", str(scene), "-o", str(work / out), *map(str, args)],
                        capture_output=True, text=True, check=True)
     wall = time.perf_counter() - t
     err = p.stderr
-    phases = dict(re.findall(r"(parse|load|flatten|bvh build|render|write) ([0-9.]+)s", err))
+    phases = {k: float(v) for k, v in
+              re.findall(r"(parse|load|flatten|bvh build|render|write) ([0-9.]+)s", err)}
+    phases["first sample"] = float(re.search(r"first sample ([0-9.]+)s after start", err).group(1))
     rss = float(re.search(r"peak resident ([0-9.]+) MiB", err).group(1))
-    return wall, {k: float(v) for k, v in phases.items()}, rss
+    return wall, phases, rss
 
 
 def mesh(tris):
@@ -36,11 +41,13 @@ def mesh(tris):
     return f
 
 
-print("### Triangle count (a .glb rendered directly, 256x256, 16 spp, 2 threads)\n")
+print("### Triangle count (a .glb rendered directly, 256x256, 16 spp, 2 threads, best of 2)\n")
 print("| triangles | load | flatten | BVH build | render | peak resident memory |")
 print("|---|---|---|---|---|---|")
 for tris in (10_000, 100_000, 1_000_000, 4_000_000):
-    wall, ph, rss = render(mesh(tris), "--width", 256, "--height", 256, "--spp", 16)
+    # Best of 2 processes: the first touch of a freshly written mesh file is noisy here.
+    wall, ph, rss = min((render(mesh(tris), "--width", 256, "--height", 256, "--spp", 16)
+                         for _ in range(2)), key=lambda r: r[0])
     print(f"| {tris:,} | {ph['load']:.3f} s | {ph['flatten']:.3f} s | {ph['bvh build']:.3f} s | "
           f"{ph['render']:.2f} s | {rss:.0f} MiB |")
 
@@ -69,11 +76,11 @@ for name, scene, args in (("Cornell box 256x256, 32 spp", cornell, ["--width", 2
     print(f"| {name} | {t1:.2f} s | {t2:.2f} s | {t1 / t2:.2f} |")
 
 big = mesh(1_300_000)
-runs = [render(big, "--width", 1, "--height", 1, "--spp", 1) for _ in range(3)]
-wall, ph, rss = min(runs, key=lambda r: r[0])
-rest = wall - sum(ph[k] for k in ("parse", "load", "flatten", "bvh build", "render", "write"))
 print(f"\n### Time to first sample (1.3M-triangle .glb, best of 3 processes)\n")
-print(f"{wall:.2f} s from process start to exit of a 1x1, 1-spp render: load {ph['load']:.3f} s, "
-      f"flatten {ph['flatten']:.3f} s, BVH {ph['bvh build']:.3f} s, and {rest:.2f} s of process "
-      f"start-up and the rest (dynamic loading of OpenImageIO's libraries, hashing the inputs, "
-      f"scene analysis, exit).")
+print("| output | first sample after | load | flatten | BVH | write | process start to exit |")
+print("|---|---|---|---|---|---|---|")
+for ext in ("pfm", "exr"):
+    runs = [render(big, "--width", 1, "--height", 1, "--spp", 1, out=f"out.{ext}") for _ in range(3)]
+    wall, ph, rss = min(runs, key=lambda r: r[1]["first sample"])
+    print(f"| .{ext} | **{ph['first sample']:.2f} s** | {ph['load']:.3f} s | {ph['flatten']:.3f} s | "
+          f"{ph['bvh build']:.3f} s | {ph['write']:.3f} s | {wall:.2f} s |")

@@ -243,6 +243,10 @@ Rect parse_tile(const std::string& t, int w, int h) {
     return Rect{0, int(int64_t(h) * i / n), w, int(int64_t(h) * (i + 1) / n)};
 }
 
+/// When main() began: the time to the first sample is measured from here (the dynamic loader's
+/// work before main is a few milliseconds now that OpenImageIO is a module).
+std::chrono::steady_clock::time_point g_main_start;
+
 int run_render(const RenderArgs& a) {
     using clock = std::chrono::steady_clock;
     g_cancellable = true;
@@ -440,6 +444,7 @@ int run_render(const RenderArgs& a) {
             }
         };
     JobOutcome outcome;
+    const double first_sample_s = seconds_since(g_main_start);
     {
         ProgressDisplay display(progress, a.quiet);
         outcome = run_passes(scene, camera, opt, film, policy, stats, control);
@@ -480,7 +485,7 @@ int run_render(const RenderArgs& a) {
             "materials\n"
             "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 4-wide nodes, depth %d), "
             "render "
-            "%.3fs, write %.3fs\n"
+            "%.3fs, write %.3fs; first sample %.3fs after start\n"
             "kernel: %s\n"
             "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
@@ -489,7 +494,7 @@ int run_render(const RenderArgs& a) {
             (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(),
             scene.quads.size(), scene.spheres.size(), scene.lights.size(), scene.materials.size(),
             parse_s, load_s, build_s - scene.bvh_build_seconds, scene.bvh_build_seconds,
-            scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds, write_s,
+            scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds, write_s, first_sample_s,
             kernel_description(opt.integrator, !scene.lights.empty(), opt.generic).c_str(),
             double(stats.samples) / std::max(stats.seconds, 1e-9),
             double(stats.rays) / std::max(stats.seconds, 1e-9), stats.threads,
@@ -591,7 +596,7 @@ int run_inspect(const std::string& path) {
     return 0;
 }
 
-int main(int argc, char** argv) {
+int run_main(int argc, char** argv) {
     CLI::App app{"ntraycer: a physically based Monte Carlo path tracer", "ntraycer"};
     app.set_version_flag("--version", std::string("ntraycer ") + NTRAYCER_VERSION);
     app.require_subcommand(1);
@@ -795,4 +800,18 @@ int main(int argc, char** argv) {
         return 3;
     }
     return 2;
+}
+
+int main(int argc, char** argv) {
+    g_main_start = std::chrono::steady_clock::now();
+    const int code = run_main(argc, argv);
+#ifndef NT_SANITIZED
+    // Static destructors are skipped: once the OpenImageIO module is loaded, running those of its
+    // 264 libraries took 0.4 s at exit (1x1 .exr render: 1.34 s to exit, first sample 0.75 s).
+    // Every output is committed (written, fsync'd, renamed) before run_main returns, and its
+    // own objects are destroyed by then. Sanitizer builds end normally (leak checks run at exit).
+    std::fflush(nullptr);
+    std::_Exit(code);
+#endif
+    return code;
 }

@@ -83,8 +83,18 @@ uint64_t scene_inputs_hash(const SceneDesc& d) {
         std::string key = fs::weakly_canonical(fs::path(f)).string();
         if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
         seen.push_back(key);
-        std::ifstream in(f, std::ios::binary);
-        std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+        // Read in one call (an istreambuf_iterator copy took ~0.1 s for a 24 MB .glb).
+        std::ifstream in(f, std::ios::binary | std::ios::ate);
+        std::string bytes;
+        if (in) {
+            const std::streamoff size = in.tellg();
+            in.seekg(0);
+            if (size > 0) {
+                bytes.resize(size_t(size));
+                in.read(bytes.data(), size);
+                bytes.resize(size_t(std::max<std::streamsize>(0, in.gcount())));
+            }
+        }
         // the file's name within its folder and its size delimit the bytes
         all += fs::path(f).filename().string() + ":" + std::to_string(bytes.size()) + ":";
         all += std::to_string(fnv1a64(bytes)) + ";";
