@@ -105,7 +105,7 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {
     ImageData img;
-    std::string err = image_module().read(path, false, double(1 << 28), img);
+    std::string err = image_module().read(path, false, double(1 << 30), img);
     if (!err.empty()) throw IoError(path + ": cannot read image: " + err);
     if (img.depth != 1) throw IoError(path + ": cannot read image: a volume image");
     width = img.width;

@@ -36,7 +36,7 @@ std::string write(const std::string& file, const std::string& format_path, const
     return ok ? std::string() : "cannot write image: " + out->geterror();
 }
 
-std::string read(const std::string& path, bool want_u8, double max_pixels, ImageData& out) {
+std::string read(const std::string& path, bool want_u8, double max_values, ImageData& out) {
     auto in = OIIO::ImageInput::open(path);
     if (!in) {
         std::string e = OIIO::geterror();
@@ -64,7 +64,8 @@ std::string read(const std::string& path, bool want_u8, double max_pixels, Image
         else if (p.type() == OIIO::TypeDesc::STRING) out.set(p.name().string(), p.get_string());
     }
     if (spec.width <= 0 || spec.height <= 0 || spec.depth <= 0 || spec.nchannels <= 0 ||
-        spec.nchannels > 64 || double(spec.width) * spec.height * spec.depth > max_pixels)
+        spec.nchannels > 64 ||
+        double(spec.width) * spec.height * spec.depth * spec.nchannels > max_values)
     {
         char msg[160];
         std::snprintf(msg, sizeof msg, "unsupported image size %dx%dx%d with %d channels",

@@ -73,9 +73,9 @@ struct ImageModule {
     /// Writes img to file `file` in the format that `format_path`'s extension names.
     std::string (*write)(const std::string& file, const std::string& format_path, const ImageData& img);
     /// Reads path into out: windows, channels, metadata, and pixels (as u8 when the file is
-    /// 8-bit and want_u8 is set, else as f32). Refuses images with more than max_pixels pixels
-    /// or more than 64 channels before reading them.
-    std::string (*read)(const std::string& path, bool want_u8, double max_pixels, ImageData& out);
+    /// 8-bit and want_u8 is set, else as f32). Refuses, before allocating, images of more than
+    /// max_values values (pixels x channels) or more than 64 channels.
+    std::string (*read)(const std::string& path, bool want_u8, double max_values, ImageData& out);
 };
 inline constexpr int kImageModuleAbi = 1;
 
