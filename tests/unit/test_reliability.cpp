@@ -7,6 +7,8 @@
 #include <fstream>
 
 #include "ntraycer/io/checkpoint.h"
+#include "ntraycer/io/image_output.h"
+#include "ntraycer/material/texture.h"
 #include "ntraycer/io/part_file.h"
 #include "ntraycer/render/merge.h"
 #include "ntraycer/render/render_job.h"
@@ -277,4 +279,34 @@ TEST_CASE("memory: the build estimate bounds what the build uses and grows with 
     for (int k = 0; k < 9; ++k)
         for (const auto& o : d.objects) many.objects.push_back(o);
     CHECK(RenderScene::estimate_build_bytes(many) == doctest::Approx(10 * est).epsilon(0.01));
+}
+
+TEST_CASE("images: a file that declares more values than the limit is refused before allocation") {
+    // A PFM header claiming 100000 x 100000 RGB pixels (3e10 floats, 120 GB) and no data.
+    const auto dir = std::filesystem::temp_directory_path();
+    const std::string huge = (dir / "nt_test_huge_header.pfm").string();
+    {
+        std::ofstream f(huge, std::ios::binary);
+        f << "PF\n100000 100000\n-1.0\n";
+    }
+    int w = 0, h = 0;
+    std::string msg;
+    try {
+        read_image(huge, w, h);
+    } catch (const IoError& e) {
+        msg = e.what();
+    }
+    INFO(msg);
+    CHECK(msg.find(huge) != std::string::npos);
+    CHECK(msg.find("unsupported image size 100000x100000") != std::string::npos);
+    CHECK_THROWS_AS(load_texture_file(huge, false), IoError);
+    // A small image of the same format still reads.
+    const std::string small = (dir / "nt_test_small.pfm").string();
+    write_image(small, std::vector<float>(2 * 3 * 3, 0.5f), 2, 3, ImageMetadata{});
+    std::vector<float> px = read_image(small, w, h);
+    CHECK(w == 2);
+    CHECK(h == 3);
+    CHECK(px[0] == 0.5f);
+    std::filesystem::remove(huge);
+    std::filesystem::remove(small);
 }
