@@ -334,7 +334,9 @@ int main(int argc, char** argv) {
             tr.bvh = Bvh::build(boxes);
         });
         tr.tris.resize(tris.size());
-        for (size_t i = 0; i < tris.size(); ++i) tr.tris[i] = tris[tr.bvh.order[i]];
+        tbb::task_arena(threads).execute([&] {
+            tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
+        });
         tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
         tr.bvh.order = {};
         double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
