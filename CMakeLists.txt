@@ -42,6 +42,11 @@ find_package(tinyobjloader CONFIG REQUIRED)
 
 add_library(nt_options INTERFACE)
 target_compile_options(nt_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
+# No contraction of a*b+c into fused multiply-adds: the watertight triangle test needs its edge
+# functions rounded the same way for both triangles that share an edge, and the four-wide SSE
+# test must compute the scalar test's bits. With -DNT_NATIVE=ON (FMA available) GCC's default
+# (-ffp-contract=fast) broke both: 11 misses at shared vertices, BVH != brute force (tests).
+target_compile_options(nt_options INTERFACE -ffp-contract=off)
 if(NT_WERROR)
   target_compile_options(nt_options INTERFACE -Werror)
 endif()
