@@ -804,14 +804,5 @@ int run_main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
     g_main_start = std::chrono::steady_clock::now();
-    const int code = run_main(argc, argv);
-#ifndef NT_SANITIZED
-    // Static destructors are skipped: once the OpenImageIO module is loaded, running those of its
-    // 264 libraries took 0.4 s at exit (1x1 .exr render: 1.34 s to exit, first sample 0.75 s).
-    // Every output is committed (written, fsync'd, renamed) before run_main returns, and its
-    // own objects are destroyed by then. Sanitizer builds end normally (leak checks run at exit).
-    std::fflush(nullptr);
-    std::_Exit(code);
-#endif
-    return code;
+    return run_main(argc, argv);
 }
