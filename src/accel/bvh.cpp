@@ -147,11 +147,15 @@ private:
             const __m128 vclo = _mm_setr_ps(clo.x, clo.y, clo.z, 0.f);
             __m128 bin_lo[3][kBins], bin_hi[3][kBins];
             uint32_t bin_count[3][kBins] = {};
-            for (int a = 0; a < 3; ++a)
-                for (int b = 0; b < kBins; ++b) {
-                    bin_lo[a][b] = _mm_set1_ps(kInfinity);
-                    bin_hi[a][b] = _mm_set1_ps(-kInfinity);
-                }
+            // Small nodes (most nodes) set a bin's box on its first primitive instead of
+            // initialising all 96 boxes first: the same boxes, a fraction of the stores.
+            const bool lazy = n <= 2 * kBins;
+            if (!lazy)
+                for (int a = 0; a < 3; ++a)
+                    for (int b = 0; b < kBins; ++b) {
+                        bin_lo[a][b] = _mm_set1_ps(kInfinity);
+                        bin_hi[a][b] = _mm_set1_ps(-kInfinity);
+                    }
             const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(float(kBins - 1));
             for (uint32_t i = begin; i < end; ++i) {
                 const BuildBox& b = pb[ord[i]];
@@ -162,9 +166,15 @@ private:
                 _mm_store_si128(reinterpret_cast<__m128i*>(k),
                                 _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, zero), top)));
                 for (int a = 0; a < 3; ++a) {
+                    if (lazy && bin_count[a][k[a]] == 0) {
+                        // min(b.lo, +inf) and max(b.hi, -inf) are b.lo and b.hi themselves
+                        bin_lo[a][k[a]] = b.lo;
+                        bin_hi[a][k[a]] = b.hi;
+                    } else {
+                        bin_lo[a][k[a]] = _mm_min_ps(b.lo, bin_lo[a][k[a]]);
+                        bin_hi[a][k[a]] = _mm_max_ps(b.hi, bin_hi[a][k[a]]);
+                    }
                     bin_count[a][k[a]]++;
-                    bin_lo[a][k[a]] = _mm_min_ps(b.lo, bin_lo[a][k[a]]);
-                    bin_hi[a][k[a]] = _mm_max_ps(b.hi, bin_hi[a][k[a]]);
                 }
             }
             float best_cost = kInfinity;
