@@ -137,9 +137,10 @@ public:
                     const int c = __builtin_ctz(unsigned(m));
                     hits[k++] = {n.child[c], n.count[c], d[c]};
                 }
-                for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
-                    for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
-                        std::swap(hits[b], hits[b - 1]);
+                if constexpr (!AnyHit)  // any-hit rays take the children in any order
+                    for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
+                        for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
+                            std::swap(hits[b], hits[b - 1]);
                 for (int c = 0; c + 1 < k; ++c) {
                     // Start loading the inner children now: traversal waits on memory (perf).
                     if (hits[c].count == 0) {
