@@ -135,6 +135,22 @@ target_compile_definitions(ntraycer_tests PRIVATE NT_SOURCE_DIR="${CMAKE_SOURCE_
 include(doctest)
 doctest_discover_tests(ntraycer_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
+# The geometry and BVH tests once more with FMA instructions enabled (-mavx2 -mfma win over the
+# -march=x86-64-v2 default), where this CPU has FMA: they fail if multiply-add contraction
+# creeps back into the watertight or four-wide triangle tests (it did with -DNT_NATIVE=ON before
+# -ffp-contract=off). The code under test is inlined into these translation units.
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND EXISTS /proc/cpuinfo AND NOT NT_NATIVE)
+  file(STRINGS /proc/cpuinfo nt_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
+  if(nt_cpu_flags MATCHES " fma( |$)" AND nt_cpu_flags MATCHES " avx2( |$)")
+    add_executable(ntraycer_fma_tests tests/unit/test_main.cpp tests/unit/test_geometry.cpp
+                                      tests/unit/test_accel.cpp)
+    target_compile_options(ntraycer_fma_tests PRIVATE -mavx2 -mfma)
+    target_link_libraries(ntraycer_fma_tests PRIVATE ntraycer_lib doctest::doctest)
+    target_compile_definitions(ntraycer_fma_tests PRIVATE NT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    add_test(NAME geometry.fma_build COMMAND ntraycer_fma_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+  endif()
+endif()
+
 find_program(NT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT NT_PYTHON)
   find_program(NT_PYTHON NAMES python3 REQUIRED)

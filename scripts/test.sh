@@ -1,6 +1,5 @@
 #!/usr/bin/env bash
-# Command 2 of the README: build and run the whole test suite — the Release build (GCC), the
-# geometry and BVH unit tests built with -march=native, then
+# Command 2 of the README: build and run the whole test suite — the Release build (GCC), then
 # everything again built by clang under AddressSanitizer + UndefinedBehaviorSanitizer with the
 # libFuzzer targets, their regression files, and a short fuzzing run of every target
 # (NT_FUZZ_SECONDS per target, default 15; skip the sanitizer half with NT_NO_SANITIZE=1).
@@ -10,13 +9,6 @@ jobs="$(nproc)"
 cmake -S . -B build -DCMAKE_BUILD_TYPE=Release -DNT_WERROR=ON >/dev/null
 cmake --build build -j"$jobs"
 ctest --test-dir build --output-on-failure -j"$jobs"
-# -DNT_NATIVE=ON (-march=native) unit tests where the CPU has FMA: they check that no
-# multiply-add contraction breaks the watertight and four-wide triangle tests.
-if grep -qw fma /proc/cpuinfo; then
-  cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DNT_NATIVE=ON -DNT_WERROR=ON >/dev/null
-  cmake --build build-native -j"$jobs" --target ntraycer_tests
-  ./build-native/ntraycer_tests -tc="geometry:*,accel:*"
-fi
 # A one-node Slurm cluster renders a frame as array-job parts plus a merge job (as root; it skips
 # when not root, except under CI=true, where a skip would hide a broken setup and fails instead).
 NT_REQUIRE_SLURM="${NT_REQUIRE_SLURM:-${CI:+1}}" bash tests/slurm/cluster_test.sh build/ntraycer
