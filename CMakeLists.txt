@@ -136,10 +136,11 @@ include(doctest)
 doctest_discover_tests(ntraycer_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
 
 # The geometry and BVH tests once more with FMA instructions enabled (-mavx2 -mfma win over the
-# -march=x86-64-v2 default), where this CPU has FMA: they fail if multiply-add contraction
+# -march=x86-64-v2 default), where this CPU has FMA (Release builds; the sanitizer build skips it): they fail if multiply-add contraction
 # creeps back into the watertight or four-wide triangle tests (it did with -DNT_NATIVE=ON before
 # -ffp-contract=off). The code under test is inlined into these translation units.
-if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND EXISTS /proc/cpuinfo AND NOT NT_NATIVE)
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64" AND EXISTS /proc/cpuinfo AND NOT NT_NATIVE AND NOT NT_SANITIZE
+   AND NOT NT_FUZZ)
   file(STRINGS /proc/cpuinfo nt_cpu_flags REGEX "^flags" LIMIT_COUNT 1)
   if(nt_cpu_flags MATCHES " fma( |$)" AND nt_cpu_flags MATCHES " avx2( |$)")
     add_executable(ntraycer_fma_tests tests/unit/test_main.cpp tests/unit/test_geometry.cpp
