@@ -21,15 +21,20 @@ struct Loaded {
     std::string error;
 };
 
+/// The module's path beside this executable ("" if /proc/self/exe cannot be read).
+std::string beside_executable() {
+    std::error_code ec;
+    std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    return ec ? std::string() : (exe.parent_path() / kModuleFile).string();
+}
+
 /// dlopen next to the executable first, then the loader's search path (LD_LIBRARY_PATH).
 Loaded load() {
     Loaded r;
     std::string tried;
-    std::error_code ec;
-    std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
+    const std::string beside = beside_executable();
     void* h = nullptr;
-    if (!ec) {
-        std::string beside = (exe.parent_path() / kModuleFile).string();
+    if (!beside.empty()) {
         // RTLD_NOW: all of OpenImageIO's binding happens here (off the main thread when preloaded).
         h = dlopen(beside.c_str(), RTLD_NOW | RTLD_LOCAL);
         if (!h) tried = dlerror();
@@ -73,9 +78,9 @@ void start() {
 }
 
 bool image_module_beside_executable() {
+    const std::string beside = beside_executable();
     std::error_code ec;
-    std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    return !ec && std::filesystem::exists(exe.parent_path() / kModuleFile, ec);
+    return !beside.empty() && std::filesystem::exists(beside, ec);
 }
 
 }  // namespace

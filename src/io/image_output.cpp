@@ -13,6 +13,7 @@
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/image_module.h"
+#include "ntraycer/material/texture.h"
 
 namespace ntraycer {
 
@@ -116,7 +117,7 @@ std::vector<float> read_image(const std::string& path, int& width, int& height) 
     for (size_t i = 0; i < size_t(width) * height; ++i)
         for (int c = 0; c < 3; ++c) {
             float v = img.f32[i * nc + std::min(c, nc - 1)];
-            if (srgb) v = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+            if (srgb) v = srgb_to_linear(v);
             rgb[i * 3 + c] = v;
         }
     return rgb;

@@ -87,7 +87,7 @@ Texture load_texture_file(const std::string& path, bool srgb) {
         t.texels.resize(size_t(img.width) * img.height);
         for (size_t i = 0; i < t.texels.size(); ++i) {
             for (int k = 0; k < 3; ++k) {
-                float v = img.f32[i * nc + std::min(k, std::min(nc, 4) - 1)];
+                float v = img.f32[i * nc + std::min(k, nc - 1)];
                 t.texels[i][k] = (srgb && !img.file_float) ? srgb_to_linear(v) : v;
             }
         }

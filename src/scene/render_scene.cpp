@@ -24,6 +24,33 @@ bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
     return false;
 }
 
+/// Stable compaction in parallel: `keep(i)` is asked once for each i in [0, n) (in blocks, in
+/// parallel), `sized(kept)` is told how many were kept, then `put(i, slot, kept_i)` sees every i
+/// with the slot it takes among the kept ones in order (slot is meaningless when not kept).
+/// Returns the number kept.
+template <typename Keep, typename Sized, typename Put>
+size_t compact_in_order(size_t n, Keep&& keep, Sized&& sized, Put&& put) {
+    constexpr size_t kBlock = 1 << 14;
+    const size_t nblocks = (n + kBlock - 1) / kBlock;
+    std::vector<size_t> start(nblocks + 1, 0);
+    std::vector<uint8_t> kept(n);
+    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+        size_t c = 0;
+        for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) c += kept[i] = keep(i);
+        start[b + 1] = c;
+    });
+    for (size_t b = 0; b < nblocks; ++b) start[b + 1] += start[b];
+    sized(start[nblocks]);
+    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
+        size_t slot = start[b];
+        for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
+            put(i, slot, kept[i] != 0);
+            slot += kept[i];
+        }
+    });
+    return start[nblocks];
+}
+
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
 /// parallel: vertices (and normals) are transformed once each, degenerate faces are found, then
 /// the kept faces are written in order.
@@ -50,26 +77,15 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
         return Triangle{wp[m.indices[3 * f]], wp[m.indices[3 * f + 1]], wp[m.indices[3 * f + 2]],
                         material, -1};
     };
-    // Kept faces counted per block, then written at their block's offset.
-    constexpr size_t kBlock = 1 << 14;
-    const size_t nblocks = (nf + kBlock - 1) / kBlock;
-    std::vector<size_t> block_start(nblocks + 1, 0);
-    std::vector<uint8_t> keep(nf);
-    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-        size_t c = 0;
-        for (size_t f = b * kBlock; f < std::min(nf, (b + 1) * kBlock); ++f)
-            c += keep[f] = glm::length(make(f).cross_normal()) > 0.f;  // skip degenerate faces
-        block_start[b + 1] = c;
-    });
-    for (size_t b = 0; b < nblocks; ++b) block_start[b + 1] += block_start[b];
-    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size(), kept = block_start[nblocks];
-    degenerate += nf - kept;
-    s.triangles.resize(t0 + kept);
-    if (has_n || has_uv) s.tri_shading.resize(s0 + kept);
-    tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-        size_t slot = block_start[b];
-        for (size_t f = b * kBlock; f < std::min(nf, (b + 1) * kBlock); ++f) {
-            if (!keep[f]) continue;
+    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size();
+    const size_t kept = compact_in_order(
+        nf, [&](size_t f) { return glm::length(make(f).cross_normal()) > 0.f; },  // skip degenerate faces
+        [&](size_t count) {
+            s.triangles.resize(t0 + count);
+            if (has_n || has_uv) s.tri_shading.resize(s0 + count);
+        },
+        [&](size_t f, size_t slot, bool keep) {
+            if (!keep) return;
             Triangle tri = make(f);
             if (has_n || has_uv) {
                 TriangleShading& sh = s.tri_shading[s0 + slot];
@@ -85,9 +101,9 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
                 sh.has_uvs = has_uv;
                 tri.shading = int32_t(s0 + slot);
             }
-            s.triangles[t0 + slot++] = tri;
-        }
-    });
+            s.triangles[t0 + slot] = tri;
+        });
+    degenerate += nf - kept;
 }
 
 }  // namespace
@@ -179,34 +195,20 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // memory and the four-wide leaf test reads them in sequence (lights are renumbered).
     s.prims.resize(refs.size());
     std::vector<uint32_t> tri_slot(s.triangles.size());
-    {
-        // In parallel: triangles counted per block of leaf slots, then each block writes its
-        // triangles from its offset.
-        constexpr size_t kBlock = 1 << 14;
-        const size_t n = refs.size(), nblocks = (n + kBlock - 1) / kBlock;
-        std::vector<uint32_t> first(nblocks + 1, 0);
-        tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-            uint32_t c = 0;
-            for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i)
-                c += refs[s.bvh.order[i]].kind() == PrimKind::Triangle;
-            first[b + 1] = c;
-        });
-        for (size_t b = 0; b < nblocks; ++b) first[b + 1] += first[b];
-        std::vector<Triangle> sorted(s.triangles.size());
-        tbb::parallel_for(size_t(0), nblocks, [&](size_t b) {
-            uint32_t slot = first[b];
-            for (size_t i = b * kBlock; i < std::min(n, (b + 1) * kBlock); ++i) {
-                PrimRef r = refs[s.bvh.order[i]];
-                if (r.kind() == PrimKind::Triangle) {
-                    tri_slot[r.index()] = slot;
-                    sorted[slot] = s.triangles[r.index()];
-                    r = PrimRef::make(PrimKind::Triangle, slot++);
-                }
-                s.prims[i] = r;
+    std::vector<Triangle> sorted;
+    compact_in_order(
+        refs.size(), [&](size_t i) { return refs[s.bvh.order[i]].kind() == PrimKind::Triangle; },
+        [&](size_t count) { sorted.resize(count); },
+        [&](size_t i, size_t slot, bool is_triangle) {
+            PrimRef r = refs[s.bvh.order[i]];
+            if (is_triangle) {
+                tri_slot[r.index()] = uint32_t(slot);
+                sorted[slot] = s.triangles[r.index()];
+                r = PrimRef::make(PrimKind::Triangle, uint32_t(slot));
             }
+            s.prims[i] = r;
         });
-        s.triangles = std::move(sorted);
-    }
+    s.triangles = std::move(sorted);
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
     for (Light& l : s.lights)
         if (l.prim.kind() == PrimKind::Triangle)

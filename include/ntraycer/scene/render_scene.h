@@ -59,11 +59,7 @@ public:
                     // Up to four triangles in a row, tested together (same results as one by one).
                     const Triangle* g[4];
                     uint32_t slot[4];
-                    int n = 0;
-                    do {
-                        g[n] = &triangles[prims[i].index()];
-                        slot[n++] = i++;
-                    } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+                    const int n = triangle_run(i, e, g, slot);
                     const Hit4 h4 = intersect_triangles4(g, n, sr, r);
                     if (h4.lane >= 0) {
                         r.tmax = hit.t = h4.t;
@@ -93,10 +89,8 @@ public:
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     const Triangle* g[4];
-                    int n = 0;
-                    do {
-                        g[n++] = &triangles[prims[i++].index()];
-                    } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+                    uint32_t slot[4];
+                    const int n = triangle_run(i, e, g, slot);
                     if (intersect_triangles4<true>(g, n, sr, rr).lane >= 0) return true;
                     continue;
                 }
@@ -105,6 +99,17 @@ public:
             }
             return false;
         });
+    }
+    /// The triangles of leaf slots i, i+1, ... (at most four, stopping at e or at another kind;
+    /// prims[i] must be a triangle): pointers and slots; advances i, returns how many.
+    [[gnu::always_inline]] int triangle_run(uint32_t& i, uint32_t e, const Triangle* (&g)[4],
+                                            uint32_t (&slot)[4]) const {
+        int n = 0;
+        do {
+            g[n] = &triangles[prims[i].index()];
+            slot[n++] = i++;
+        } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+        return n;
     }
     /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
     /// measured 0.90-1.00x the speed of this switch and removed; see README.)
