@@ -82,6 +82,41 @@ TEST_CASE("geometry: rays spawned from a hit point do not hit their own surface"
     CHECK(self_hits == 0);
 }
 
+TEST_CASE("geometry: rays leaving a large axis-aligned floor near its middle never hit it") {
+    // The spawn offset covers the hit point's error, which is 0 across an axis-aligned plane; the
+    // intersection tests round over the whole primitive (vertices 50 units away), so without the
+    // conservative t bound of watertight_t_error this ray, 1.5e-6 above the floor of the
+    // light_tiny scene going up, was reported hitting the floor at t = 7.8e-7.
+    const Quad q{Vec3(-50, 0, -50), Vec3(0, 0, 100), Vec3(100, 0, 0)};
+    const Triangle t0{Vec3(-50, 0, -50), Vec3(-50, 0, 50), Vec3(50, 0, 50)};
+    const Triangle t1{Vec3(-50, 0, -50), Vec3(50, 0, 50), Vec3(50, 0, -50)};
+    Hit h;
+    const Ray known{Vec3(-0.936264038f, 1.4760052e-06f, 3.09540558f),
+                    Vec3(0.936278462f, 1.9999975f, -3.09540534f), 0.f, 0.999899983f};
+    CHECK_FALSE(q.intersect(known, h));
+    CHECK_FALSE(t0.intersect(known, h));
+    Rng rng(11);
+    int self_hits = 0, group_self_hits = 0;
+    for (float scale : {1e-2f, 1.f, 1e3f}) {
+        for (int i = 0; i < 20000; ++i) {
+            // A point on the floor within 5 % of its size from the middle, and an upward direction.
+            const Vec3 p = scale * Vec3(5.f * (2.f * rng.next_float() - 1.f), 0.f,
+                                        5.f * (2.f * rng.next_float() - 1.f));
+            Vec3 d = sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+            d.y = std::abs(d.y);
+            const Ray r = spawn_ray(p, Vec3(0.f), Vec3(0, 1, 0), d);
+            const Quad qs{scale * q.origin, scale * q.u, scale * q.v};
+            const Triangle a{scale * t0.p0, scale * t0.p1, scale * t0.p2};
+            const Triangle b{scale * t1.p0, scale * t1.p1, scale * t1.p2};
+            self_hits += qs.intersect(r, h) + a.intersect(r, h) + b.intersect(r, h);
+            const Triangle* g[4] = {&a, &b, &a, &b};
+            group_self_hits += intersect_triangles4(g, 4, ShearedRay(r), r).lane >= 0;
+        }
+    }
+    CHECK(self_hits == 0);
+    CHECK(group_self_hits == 0);
+}
+
 TEST_CASE("geometry: no acne on ground spheres whose centre is far from the shading point") {
     // The "Ray Tracing in One Weekend" ground (r = 1000 at y = -1000) and a planet: points near
     // the top have small coordinates but carry the rounding error of the centre's magnitude.

@@ -43,7 +43,8 @@ struct Quad {
         if ((e1 < 0.f || e2 < 0.f || e3 < 0.f || e4 < 0.f) && (e1 > 0.f || e2 > 0.f || e3 > 0.f || e4 > 0.f))
             return false;
         const bool pos = e1 > 0.f || e2 > 0.f || e3 > 0.f || e4 > 0.f;
-        float t, s_out, t_out;
+        float t, s_out, t_out, t_err;
+        const float sz = std::abs(sr.sz);
         if (pos ? diag >= 0.f : diag <= 0.f) {  // half A, B, C: weights e2 (A), diag (B), e1 (C)
             float det = e1 + e2 + diag;
             if (det == 0.f || !std::isfinite(det)) return false;
@@ -51,6 +52,8 @@ struct Quad {
             t = sr.sz * (e2 * a.z + diag * b.z + e1 * c.z) * inv;
             s_out = (diag + e1) * inv;
             t_out = e1 * inv;
+            t_err = watertight_t_error(max_abs3(a.x, b.x, c.x), max_abs3(a.y, b.y, c.y),
+                                       max_abs3(a.z, b.z, c.z) * sz, max_abs3(e2, diag, e1), inv);
         } else {  // half A, C, D: weights e3 (A), e4 (C), -diag (D)
             float det = e3 + e4 - diag;
             if (det == 0.f || !std::isfinite(det)) return false;
@@ -58,8 +61,11 @@ struct Quad {
             t = sr.sz * (e3 * a.z + e4 * c.z - diag * d.z) * inv;
             s_out = e4 * inv;
             t_out = (e4 - diag) * inv;
+            t_err = watertight_t_error(max_abs3(a.x, c.x, d.x), max_abs3(a.y, c.y, d.y),
+                                       max_abs3(a.z, c.z, d.z) * sz, max_abs3(e3, e4, diag), inv);
         }
-        if (!(t > ray.tmin && t <= ray.tmax)) return false;
+        // t_err: a t this close to 0 may be the surface the ray starts on (watertight.h).
+        if (!(t > ray.tmin && t <= ray.tmax) || t <= t_err) return false;
         hit.t = t;
         hit.u = std::clamp(s_out, 0.f, 1.f);
         hit.v = std::clamp(t_out, 0.f, 1.f);

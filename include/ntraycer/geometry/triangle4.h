@@ -92,6 +92,32 @@ template <bool AnyHit = false>
     mask &= _mm_movemask_ps(_mm_and_ps(_mm_cmpgt_ps(t, _mm_set1_ps(ray.tmin)),
                                        _mm_cmple_ps(t, _mm_set1_ps(ray.tmax))));
     if (!mask) return out;
+    {  // watertight_t_error, the same operations in the same order per lane
+        const __m128 sign = _mm_set1_ps(-0.f);
+        auto abs = [&](__m128 x) { return _mm_andnot_ps(sign, x); };
+        auto max3 = [&](__m128 a, __m128 b, __m128 c) {
+            return _mm_max_ps(_mm_max_ps(abs(a), abs(b)), abs(c));
+        };
+        const __m128 g2 = _mm_set1_ps(2.f * 0x1p-24f / (1.f - 2.f * 0x1p-24f));
+        const __m128 g3 = _mm_set1_ps(3.f * 0x1p-24f / (1.f - 3.f * 0x1p-24f));
+        const __m128 g5 = _mm_set1_ps(5.f * 0x1p-24f / (1.f - 5.f * 0x1p-24f));
+        const __m128 mx = max3(X[0], X[1], X[2]), my = max3(Y[0], Y[1], Y[2]);
+        const __m128 mz = _mm_mul_ps(max3(Z[0], Z[1], Z[2]), abs(_mm_set1_ps(sr.sz)));
+        const __m128 me = max3(u, vv, w);
+        const __m128 dz = _mm_mul_ps(g3, mz);
+        const __m128 dx = _mm_mul_ps(g5, _mm_add_ps(mx, mz)), dy = _mm_mul_ps(g5, _mm_add_ps(my, mz));
+        const __m128 de = _mm_mul_ps(
+            _mm_set1_ps(2.f),
+            _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(g2, mx), my), _mm_mul_ps(dy, mx)),
+                       _mm_mul_ps(dx, my)));
+        const __m128 err = _mm_mul_ps(
+            _mm_mul_ps(_mm_set1_ps(3.f),
+                       _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(g3, me), mz), _mm_mul_ps(de, mz)),
+                                  _mm_mul_ps(dz, me))),
+            abs(inv));
+        mask &= _mm_movemask_ps(_mm_cmpgt_ps(t, err));
+        if (!mask) return out;
+    }
     alignas(16) float ts[4], b1s[4], b2s[4];
     _mm_store_ps(ts, t);
     _mm_store_ps(b1s, _mm_mul_ps(vv, inv));

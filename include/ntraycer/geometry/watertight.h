@@ -4,6 +4,7 @@
 /// are evaluated in a way that two triangles sharing an edge always agree about it, so a ray
 /// aimed exactly at a shared edge or vertex of a closed mesh hits one of the triangles. Edge
 /// functions that come out exactly 0 are recomputed in double (as in the paper).
+#include <algorithm>
 #include <cmath>
 
 #include "ntraycer/core/ray.h"
@@ -46,6 +47,29 @@ struct ShearedRay {
     return e != 0.f ? e : float(double(p.x) * double(q.y) - double(p.y) * double(q.x));
 }
 
+/// Conservative bound on the rounding error of the t that the sheared test computes from
+/// projected vertices whose largest |x|, |y| and |z| (z scaled by |sz|) are max_x, max_y, max_z,
+/// edge functions of largest magnitude max_e, and inv = 1 / det (pbrt-v4, section 6.8.4). A t
+/// below it may be the surface the ray starts on: a ray leaving a 100-unit axis-aligned floor
+/// 1.5e-6 above it was reported hitting it at t = 7.8e-7 (the spawn offset covers the point's
+/// error, not the test's rounding over the whole primitive). Written with the four-wide test's
+/// operations in the same order.
+[[gnu::always_inline]] inline float watertight_t_error(float max_x, float max_y, float max_z,
+                                                       float max_e, float inv) {
+    constexpr float g2 = 2.f * 0x1p-24f / (1.f - 2.f * 0x1p-24f);
+    constexpr float g3 = 3.f * 0x1p-24f / (1.f - 3.f * 0x1p-24f);
+    constexpr float g5 = 5.f * 0x1p-24f / (1.f - 5.f * 0x1p-24f);
+    const float dz = g3 * max_z;
+    const float dx = g5 * (max_x + max_z), dy = g5 * (max_y + max_z);
+    const float de = 2.f * ((g2 * max_x * max_y + dy * max_x) + dx * max_y);
+    return 3.f * ((g3 * max_e * max_z + de * max_z) + dz * max_e) * std::abs(inv);
+}
+
+/// Largest magnitude of three floats.
+[[gnu::always_inline]] inline float max_abs3(float a, float b, float c) {
+    return std::max(std::max(std::abs(a), std::abs(b)), std::abs(c));
+}
+
 /// Hit of ray with triangle (p0, p1, p2) in (ray.tmin, ray.tmax]: t and barycentrics of p1, p2.
 [[gnu::always_inline]] inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
                                                        const ShearedRay& sr, const Ray& ray,
@@ -60,6 +84,9 @@ struct ShearedRay {
     const float inv = 1.f / det;
     const float t = tt * inv;
     if (!(t > ray.tmin && t <= ray.tmax)) return false;
+    if (t <= watertight_t_error(max_abs3(a.x, b.x, c.x), max_abs3(a.y, b.y, c.y),
+                                max_abs3(a.z, b.z, c.z) * std::abs(sr.sz), max_abs3(u, v, w), inv))
+        return false;
     t_out = t;
     b1_out = v * inv;
     b2_out = w * inv;
