@@ -331,7 +331,7 @@ int main(int argc, char** argv) {
                 tris[i] = Triangle{P(t[0]), P(t[1]), P(t[2])};
                 boxes[i] = tris[i].bounds();
             });
-            tr.bvh = Bvh::build(boxes);
+            tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
         });
         tr.tris.resize(tris.size());
         tbb::task_arena(threads).execute([&] {
@@ -351,7 +351,7 @@ int main(int argc, char** argv) {
                     rays_path.empty() ? ray_kind.c_str() : rays_path.c_str());
         const double our_bytes = double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) +
                                         tr.ids.size() * sizeof(uint32_t));
-        std::printf("bvh build: %.1f ms on %d threads (%zu 4-wide nodes, depth %d, %.1f MiB; %.1f bytes "
+        std::printf("bvh build: %.1f ms on %d threads (%zu 8-wide nodes, depth %d, %.1f MiB; %.1f bytes "
                     "per triangle with the triangles)\n",
                     build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
                     double(tr.bvh.memory_bytes()) / (1 << 20),

@@ -307,21 +307,21 @@ private:
 
 namespace {
 
-/// Collapses the binary tree into 4-wide nodes: each wide node takes a binary node's children
-/// and repeatedly opens the inner child with the largest surface area until it has four.
+/// Collapses the binary tree into 8-wide nodes: each wide node takes a binary node's children
+/// and repeatedly opens the inner child with the largest surface area until it has eight.
 class Collapser {
 public:
-    Collapser(const BvhNode* bin, size_t count, std::vector<Bvh4Node>& wide)
+    Collapser(const BvhNode* bin, size_t count, std::vector<BvhWideNode>& wide)
         : bin_(bin), count_(count), wide_(wide) {}
 
     void run() {
         wide_.clear();
-        wide_.reserve(count_ / 2 + 1);
+        wide_.reserve(count_ / 8 + 1);  // about one wide node per 7 binary inner nodes; grows if not
         if (count_ == 0) return;
         if (bin_[0].count == 0) {
             emit(bin_[0].first);
         } else {  // the root is a leaf: one wide node with one child
-            uint32_t kids[4] = {0};
+            uint32_t kids[kBvhWidth] = {0};
             emit_kids(kids, 1);
         }
     }
@@ -333,11 +333,11 @@ private:
     }
     /// Wide node for the two children first, first + 1 of an inner binary node.
     uint32_t emit(uint32_t first) {
-        uint32_t kids[4] = {first, first + 1};
+        uint32_t kids[kBvhWidth] = {first, first + 1};
         return emit_kids(kids, 2);
     }
-    uint32_t emit_kids(uint32_t (&kids)[4], int k) {
-        while (k < 4) {
+    uint32_t emit_kids(uint32_t (&kids)[kBvhWidth], int k) {
+        while (k < kBvhWidth) {
             int best = -1;
             float best_area = -1.f;
             for (int i = 0; i < k; ++i)
@@ -352,13 +352,13 @@ private:
         }
         uint32_t idx = uint32_t(wide_.size());
         wide_.emplace_back();
-        for (int c = 0; c < 4; ++c) {
-            Bvh4Node& w = wide_[idx];
+        for (int c = 0; c < kBvhWidth; ++c) {
+            BvhWideNode& w = wide_[idx];
             if (c >= k) {
                 w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = 0.f;
                 w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = 0.f;
                 w.child[c] = 0;
-                w.count[c] = Bvh4Node::kEmpty;
+                w.count[c] = BvhWideNode::kEmpty;
                 continue;
             }
             const BvhNode& b = bin_[kids[c]];
@@ -381,7 +381,7 @@ private:
     }
     const BvhNode* bin_;
     size_t count_;
-    std::vector<Bvh4Node>& wide_;
+    std::vector<BvhWideNode>& wide_;
 };
 
 }  // namespace
@@ -400,7 +400,7 @@ Bvh Bvh::build(std::span<const Aabb> boxes, const BvhBuildOptions& opt) {
 int Bvh::depth() const {
     std::function<int(uint32_t)> rec = [&](uint32_t i) -> int {
         int d = 0;
-        for (int c = 0; c < 4; ++c)
+        for (int c = 0; c < kBvhWidth; ++c)
             if (wide[i].count[c] == 0) d = std::max(d, rec(wide[i].child[c]));
         return 1 + d;
     };

@@ -483,7 +483,7 @@ int run_render(const RenderArgs& a) {
             "wrote %s (%dx%d, %d spp, %s, %s sampler, max depth %d, seed %llu)\n"
             "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
             "materials\n"
-            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 4-wide nodes, depth %d), "
+            "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 8-wide nodes, depth %d), "
             "render "
             "%.3fs, write %.3fs; first sample %.3fs after start\n"
             "kernel: %s\n"

@@ -187,7 +187,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     });
     for (const auto& b : boxes) s.bounds.extend(b);
     auto t0 = std::chrono::steady_clock::now();
-    s.bvh = Bvh::build(boxes);
+    s.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
     s.bvh_build_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     boxes = {};

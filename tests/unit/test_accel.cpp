@@ -80,12 +80,12 @@ TEST_CASE("accel: empty input and all-identical boxes build valid trees") {
     CHECK_FALSE(empty.traverse<false>(r, [](uint32_t, uint32_t, Ray&) { return true; }));
     std::vector<Aabb> same(1000, Aabb{Vec3(0.f), Vec3(1.f)});
     Bvh b = Bvh::build(same);
-    // Every primitive must be reachable exactly once through the 4-wide tree.
+    // Every primitive must be reachable exactly once through the wide tree.
     std::vector<int> seen(same.size(), 0);
     for (const auto& n : b.wide)
-        for (int c = 0; c < 4; ++c)
-            if (n.count[c] != Bvh4Node::kEmpty && n.count[c] > 0)
+        for (int c = 0; c < kBvhWidth; ++c)
+            if (n.count[c] != BvhWideNode::kEmpty && n.count[c] > 0)
                 for (uint32_t i = n.child[c]; i < n.child[c] + n.count[c]; ++i) seen[b.order[i]]++;
     for (int c : seen) CHECK(c == 1);
-    CHECK(3 * b.depth() + 1 < Bvh::kStackSize);
+    CHECK((kBvhWidth - 1) * b.depth() + 1 < Bvh::kStackSize);
 }
