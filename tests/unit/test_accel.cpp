@@ -89,3 +89,47 @@ TEST_CASE("accel: empty input and all-identical boxes build valid trees") {
     for (int c : seen) CHECK(c == 1);
     CHECK((kBvhWidth - 1) * b.depth() + 1 < Bvh::kStackSize);
 }
+
+TEST_CASE("accel: the AVX2 traversal returns the SSE traversal's hits, bit for bit") {
+    if (!__builtin_cpu_supports("avx2")) {
+        MESSAGE("this CPU has no AVX2: only the SSE traversal exists here");
+        return;
+    }
+    Rng rng(99);
+    RenderScene s = random_scene(rng, 6000, false);
+    int compared = 0, hits = 0, mismatches = 0;
+    for (int i = 0; i < 20000; ++i) {
+        Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+        Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
+        const Ray ray{o, target - o, 0.f, i % 4 == 0 ? 0.5f : kInfinity};
+        const ShearedRay sr(ray);
+        Hit ha, hb;
+        auto leaf = [&](Hit& best) {
+            return [&](uint32_t b, uint32_t e, Ray& r) {
+                bool any = false;
+                for (uint32_t k = b; k < e; ++k) {
+                    Hit h;
+                    if (s.intersect_prim(s.prims[k], sr, r, h)) {
+                        best = h;
+                        best.prim = s.prims[k];
+                        r.tmax = h.t;
+                        any = true;
+                    }
+                }
+                return any;
+            };
+        };
+        Ray ra = ray, rb = ray;
+        const bool a = s.bvh.traverse_sse<false>(ra, leaf(ha));
+        const bool b = s.bvh.traverse_avx2<false>(rb, leaf(hb));
+        ++compared;
+        hits += a;
+        if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.prim.bits != hb.prim.bits))) ++mismatches;
+        Ray oa = ray, ob = ray;
+        Hit ia, ib;
+        if (s.bvh.traverse_sse<true>(oa, leaf(ia)) != s.bvh.traverse_avx2<true>(ob, leaf(ib))) ++mismatches;
+    }
+    INFO(compared << " rays, " << hits << " hits");
+    CHECK(hits > 1000);
+    CHECK(mismatches == 0);
+}

@@ -1,0 +1,140 @@
+// The body of Bvh's traversal, included twice inside class Bvh (bvh.h): once for the baseline
+// (x86-64-v2: the eight boxes as two SSE halves) and once as an AVX2 function (one 256-bit slab
+// test) that Bvh::traverse picks at run time on CPUs that have it. The two compute the same bits:
+// the same IEEE operations per lane, no contraction (-ffp-contract=off). Parameters (undefined at
+// the end): NT_TRAVERSE_FN (name), NT_TRAVERSE_ATTR (function attribute), NT_TRAVERSE_AVX (0, 1).
+    template <bool AnyHit, typename LeafFn>
+    NT_TRAVERSE_ATTR bool NT_TRAVERSE_FN(Ray& ray, LeafFn&& leaf) const {
+        if (wide.empty()) return false;
+        RayBoxData rb(ray);
+        // widen = 1 + 2 gamma(3): the far distance is widened so rounding never drops a hit (Ize 2013).
+#if NT_TRAVERSE_AVX
+        const __m256 idx8 = _mm256_set1_ps(rb.inv_d.x), idy8 = _mm256_set1_ps(rb.inv_d.y),
+                     idz8 = _mm256_set1_ps(rb.inv_d.z);
+        const __m256 oix8 = _mm256_set1_ps(rb.o_inv.x), oiy8 = _mm256_set1_ps(rb.o_inv.y),
+                     oiz8 = _mm256_set1_ps(rb.o_inv.z);
+        const __m256 tmin8 = _mm256_set1_ps(ray.tmin), widen8 = _mm256_set1_ps(1.00000024f);
+#else
+        const __m128 idx = _mm_set1_ps(rb.inv_d.x), idy = _mm_set1_ps(rb.inv_d.y),
+                     idz = _mm_set1_ps(rb.inv_d.z);
+        const __m128 oix = _mm_set1_ps(rb.o_inv.x), oiy = _mm_set1_ps(rb.o_inv.y),
+                     oiz = _mm_set1_ps(rb.o_inv.z);
+        const __m128 tmin = _mm_set1_ps(ray.tmin);
+        const __m128 widen = _mm_set1_ps(1.00000024f);
+        const __m128i empty = _mm_set1_epi32(-1);
+#endif
+        struct Entry {
+            uint32_t child, count;
+            float dist;
+        };
+        Entry stack[kStackSize];
+        int sp = 0;
+        bool found = false;
+        // The nearest hit child is visited next without going through the stack; the others
+        // are pushed farthest first. The visit order is that of pushing all hit children and
+        // popping the top (ties: the later child first).
+        uint32_t cur = 0;
+        for (;;) {
+            const BvhWideNode& n = wide[cur];
+            alignas(32) float d[kBvhWidth];
+            int mask;
+#if NT_TRAVERSE_AVX
+            {
+                const __m256 tmax8 = _mm256_set1_ps(ray.tmax);
+                const __m256 x0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_x), idx8), oix8);
+                const __m256 x1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_x), idx8), oix8);
+                const __m256 y0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_y), idy8), oiy8);
+                const __m256 y1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_y), idy8), oiy8);
+                const __m256 z0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_z), idz8), oiz8);
+                const __m256 z1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_z), idz8), oiz8);
+                const __m256 enter = _mm256_max_ps(_mm256_min_ps(z0, z1),
+                                          _mm256_max_ps(_mm256_min_ps(y0, y1),
+                                                     _mm256_max_ps(_mm256_min_ps(x0, x1), tmin8)));
+                const __m256 exit = _mm256_min_ps(_mm256_max_ps(z0, z1),
+                                         _mm256_min_ps(_mm256_max_ps(y0, y1),
+                                                    _mm256_min_ps(_mm256_max_ps(x0, x1), tmax8)));
+                const __m256 used = _mm256_castsi256_ps(_mm256_xor_si256(
+                    _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.count)),
+                                       _mm256_set1_epi32(-1)),
+                    _mm256_set1_epi32(-1)));
+                mask = _mm256_movemask_ps(_mm256_and_ps(
+                    _mm256_cmp_ps(enter, _mm256_mul_ps(exit, widen8), _CMP_LE_OQ), used));
+                _mm256_store_ps(d, enter);
+            }
+#else
+            const __m128 tmax = _mm_set1_ps(ray.tmax);
+            mask = 0;
+            for (int h = 0; h < kBvhWidth; h += 4) {  // two SSE halves
+                // Slabs; min/max operand order keeps a NaN (0 * inf on a slab plane) from
+                // spreading: _mm_max_ps / _mm_min_ps return the second operand on NaN.
+                __m128 x0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_x + h), idx), oix);
+                __m128 x1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_x + h), idx), oix);
+                __m128 y0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_y + h), idy), oiy);
+                __m128 y1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_y + h), idy), oiy);
+                __m128 z0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_z + h), idz), oiz);
+                __m128 z1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_z + h), idz), oiz);
+                __m128 enter = _mm_max_ps(_mm_min_ps(z0, z1),
+                                          _mm_max_ps(_mm_min_ps(y0, y1),
+                                                     _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
+                __m128 exit = _mm_min_ps(_mm_max_ps(z0, z1),
+                                         _mm_min_ps(_mm_max_ps(y0, y1),
+                                                    _mm_min_ps(_mm_max_ps(x0, x1), tmax)));
+                const __m128i counts =
+                    _mm_load_si128(reinterpret_cast<const __m128i*>(n.count + h));
+                const __m128 used = _mm_castsi128_ps(
+                    _mm_xor_si128(_mm_cmpeq_epi32(counts, empty), empty));
+                mask |= _mm_movemask_ps(_mm_and_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen)),
+                                                   used))
+                        << h;
+                _mm_store_ps(d + h, enter);
+            }
+#endif
+            Entry next;
+            if (mask) {
+                Entry hits[kBvhWidth];
+                int k = 0;
+                for (int m = mask; m; m &= m - 1) {
+                    const int c = __builtin_ctz(unsigned(m));
+                    hits[k++] = {n.child[c], n.count[c], d[c]};
+                }
+                if constexpr (!AnyHit)  // any-hit rays take the children in any order
+                    for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
+                        for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
+                            std::swap(hits[b], hits[b - 1]);
+                for (int c = 0; c + 1 < k; ++c) {
+                    // Start loading the inner children now: traversal waits on memory (perf).
+                    if (hits[c].count == 0) {
+                        const char* p = reinterpret_cast<const char*>(&wide[hits[c].child]);
+                        _mm_prefetch(p, _MM_HINT_T0);
+                        _mm_prefetch(p + 64, _MM_HINT_T0);
+                        _mm_prefetch(p + 128, _MM_HINT_T0);
+                        _mm_prefetch(p + 192, _MM_HINT_T0);
+                    }
+                    stack[sp++] = hits[c];
+                }
+                next = hits[k - 1];
+            } else {
+                next.count = BvhWideNode::kEmpty;  // nothing hit here: pop
+            }
+            // Leaves are tested as they come; the loop continues at the next inner node.
+            for (;;) {
+                if (next.count == 0) break;
+                if (next.count != BvhWideNode::kEmpty) {
+                    if (leaf(next.child, next.child + next.count, ray)) {
+                        found = true;
+                        if constexpr (AnyHit) return true;
+                    }
+                }
+                do {
+                    if (sp == 0) return found;
+                    next = stack[--sp];
+                } while (next.dist > ray.tmax);  // farther than the closest hit so far
+            }
+            cur = next.child;
+        }
+        return found;
+    }
+
+#undef NT_TRAVERSE_FN
+#undef NT_TRAVERSE_ATTR
+#undef NT_TRAVERSE_AVX
