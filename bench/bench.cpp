@@ -106,7 +106,7 @@ struct Tracer {
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
         const ShearedRay sr(ray);
-        bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+        bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             bool any = false;
             for (uint32_t i = b; i < e; i += 4) {
                 const Triangle* g[4];
@@ -129,7 +129,7 @@ struct Tracer {
         Ray ray = to_ray(rec);
         Hit h;
         const ShearedRay sr(ray);
-        bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+        bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             for (uint32_t i = b; i < e; i += 4) {
                 const Triangle* g[4];
                 const int n = int(std::min<uint32_t>(4, e - i));

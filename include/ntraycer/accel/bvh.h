@@ -24,6 +24,10 @@ struct BvhNode {
 };
 static_assert(sizeof(BvhNode) == 32, "BvhNode must stay compact");
 
+/// Put after a leaf lambda's parameter list: the lambda is inlined into both traversal variants
+/// (with two callers GCC stopped inlining it: 12 % of the bench's time went to the call).
+#define NT_LEAF_INLINE __attribute__((always_inline))
+
 /// Children per node of the wide BVH that traversal uses.
 inline constexpr int kBvhWidth = 8;
 

@@ -52,7 +52,7 @@ public:
     /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
     bool intersect(Ray& ray, Hit& hit) const {
         const ShearedRay sr(ray);  // o and d stay fixed during traversal
-        return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) {
+        return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             bool any = false;
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
@@ -85,7 +85,7 @@ public:
         Ray r = ray;
         Hit h;
         const ShearedRay sr(ray);
-        return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) {
+        return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     const Triangle* g[4];
