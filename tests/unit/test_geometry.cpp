@@ -3,6 +3,8 @@
 #include <doctest/doctest.h>
 
 #include <array>
+#include <bit>
+#include <limits>
 #include <functional>
 
 #include "ntraycer/core/frame.h"
@@ -312,4 +314,21 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
     }
     INFO(compared << " groups, " << hits << " hits, " << zero_edge_rays << " rays at vertices or edges");
     CHECK(hits > compared / 4);
+}
+
+TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of float") {
+    std::vector<float> vals = {0.f, -0.f, 1.f, -1.f, 0x1p-149f, -0x1p-149f, 0x1p-126f, -0x1p-126f,
+                               std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
+                               kInfinity, -kInfinity};
+    Rng rng(5);
+    while (vals.size() < 200000) {
+        const float v = std::bit_cast<float>(rng.next_u32());
+        if (!std::isnan(v)) vals.push_back(v);
+    }
+    int wrong = 0;
+    for (float v : vals) {
+        wrong += std::bit_cast<uint32_t>(next_float_up(v)) != std::bit_cast<uint32_t>(std::nextafter(v, kInfinity));
+        wrong += std::bit_cast<uint32_t>(next_float_down(v)) != std::bit_cast<uint32_t>(std::nextafter(v, -kInfinity));
+    }
+    CHECK(wrong == 0);
 }

@@ -4,7 +4,9 @@
 /// are pushed off the surface by that bound projected on the normal, then rounded one ULP
 /// further away (pbrt-v4's OffsetRayOrigin; Pharr, Jakob, Humphreys, PBR 4th ed., 6.8.6).
 /// No fixed epsilon is tuned to the scene size.
+#include <bit>
 #include <cmath>
+#include <cstdint>
 
 #include "ntraycer/core/ray.h"
 
@@ -14,6 +16,24 @@ namespace ntraycer {
 inline constexpr float gamma_bound(int n) {
     constexpr float eps = 0x1p-24f;
     return float(n) * eps / (1.f - float(n) * eps);
+}
+
+/// The next float above v (std::nextafter(v, +inf) for every non-NaN v, as a bit increment:
+/// the libm call took 1.9 % of a render's time in perf, with offset_ray_origin around it 4.9 %).
+[[gnu::always_inline]] inline float next_float_up(float v) {
+    if (std::isinf(v) && v > 0.f) return v;
+    if (v == 0.f) v = 0.f;  // -0 -> +0, whose successor is the smallest denormal
+    uint32_t b = std::bit_cast<uint32_t>(v);
+    b = v >= 0.f ? b + 1 : b - 1;
+    return std::bit_cast<float>(b);
+}
+/// The next float below v (std::nextafter(v, -inf) for every non-NaN v).
+[[gnu::always_inline]] inline float next_float_down(float v) {
+    if (std::isinf(v) && v < 0.f) return v;
+    if (v == 0.f) v = -0.f;
+    uint32_t b = std::bit_cast<uint32_t>(v);
+    b = v > 0.f ? b - 1 : b + 1;
+    return std::bit_cast<float>(b);
 }
 
 /// p (with per-axis absolute error bound err) moved off its surface (unit normal n) to the side
@@ -28,9 +48,9 @@ inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, con
     Vec3 po = p + off;
     for (int i = 0; i < 3; ++i) {
         if (off[i] > 0.f)
-            po[i] = std::nextafter(po[i], kInfinity);
+            po[i] = next_float_up(po[i]);
         else if (off[i] < 0.f)
-            po[i] = std::nextafter(po[i], -kInfinity);
+            po[i] = next_float_down(po[i]);
     }
     return po;
 }
