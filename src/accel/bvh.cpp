@@ -117,6 +117,9 @@ private:
         node.count = end - begin;
     }
 
+    /// SAH cost of a leaf of n primitives: the number of leaf-test groups.
+    float blocks(uint32_t n) const { return float((n + opt_.cost_block - 1) / opt_.cost_block); }
+
     void build(uint32_t idx, uint32_t begin, uint32_t end, const Bounds& bd, int depth,
                tbb::task_group& tg) {
         uint32_t* ord = out_.order.data();
@@ -208,8 +211,8 @@ private:
                     alo = _mm_min_ps(bin_lo[axis][b], alo);
                     ahi = _mm_max_ps(bin_hi[axis][b], ahi);
                     cnt += bin_count[axis][b];
-                    float cost = half_area(alo, ahi) * float(cnt) +
-                                 right_area[j + 1] * float(right_count[j + 1]);
+                    float cost = half_area(alo, ahi) * blocks(cnt) +
+                                 right_area[j + 1] * blocks(right_count[j + 1]);
                     if (cost < best_cost) {
                         best_cost = cost;
                         best_axis = axis;
@@ -220,8 +223,8 @@ private:
             if (best_axis >= 0) {
                 float parent_area = box.half_area();
                 float split_cost =
-                    opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : float(n));
-                if (n <= opt_.max_leaf_size && float(n) <= split_cost)
+                    opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : blocks(n));
+                if (n <= opt_.max_leaf_size && blocks(n) <= split_cost)
                     return make_leaf(node, begin, end);
                 const float sc = scale_f[best_axis], lo = clo[best_axis];
                 const int ax = best_axis;

@@ -49,15 +49,18 @@ struct BvhBuildOptions {
     float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one primitive test
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
+    uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
 
-    /// The settings for n primitives. From 65,536 primitives on, a node visit counts as 3
-    /// primitive tests: the tree no longer fits in cache, so fewer, fuller nodes pay (1M
-    /// triangles: 99 -> 70 bytes per triangle, build 1.5x faster, rendering 5 % faster, bench
-    /// 0.55 -> 0.60 of Embree); in smaller scenes 1 renders faster (the Cornell box 20 %, the
-    /// 4,003-primitive imported scene 10-20 %; 30k triangles: equal). README, Performance.
+    /// The settings for n primitives. From 65,536 primitives on, leaves are costed in groups of
+    /// four (the four-wide triangle test), a node visit as one group test: the tree no longer
+    /// fits in cache, so fewer, fuller nodes pay (1M triangles: 99 -> 67 bytes per triangle,
+    /// build 1.5x faster, rendering 5 % faster, bench 0.55 -> 0.60 of Embree with the 4-wide
+    /// tree's settings); in smaller scenes one node visit = one primitive test renders faster
+    /// (the Cornell box 20 %, the 4,003-primitive imported scene 10-20 %; 30k triangles:
+    /// equal). README, Performance.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
-        if (n >= 65536) o.traversal_cost = 3.0f;
+        if (n >= 65536) o.cost_block = 4;
         return o;
     }
 };

@@ -90,7 +90,26 @@
             }
 #endif
             Entry next;
-            if (mask) {
+            const int rest = mask & (mask - 1);
+            if (mask && !(rest & (rest - 1))) {
+                // One or two hit children (the common cases), without the general loop: the
+                // same order as sorting them (stable, descending) and popping the nearest.
+                const int c0 = __builtin_ctz(unsigned(mask));
+                next = {n.child[c0], n.count[c0], d[c0]};
+                if (rest) {
+                    const int c1 = __builtin_ctz(unsigned(rest));
+                    Entry other{n.child[c1], n.count[c1], d[c1]};
+                    if (AnyHit || d[c1] <= d[c0]) std::swap(next, other);  // visit c1, push c0
+                    if (other.count == 0) {
+                        const char* p = reinterpret_cast<const char*>(&wide[other.child]);
+                        _mm_prefetch(p, _MM_HINT_T0);
+                        _mm_prefetch(p + 64, _MM_HINT_T0);
+                        _mm_prefetch(p + 128, _MM_HINT_T0);
+                        _mm_prefetch(p + 192, _MM_HINT_T0);
+                    }
+                    stack[sp++] = other;
+                }
+            } else if (mask) {
                 Entry hits[kBvhWidth];
                 int k = 0;
                 for (int m = mask; m; m &= m - 1) {
