@@ -20,6 +20,7 @@ option(NT_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
 find_package(glm CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_package(OpenImageIO CONFIG REQUIRED)
+find_package(OpenEXR CONFIG REQUIRED)
 # Debian 12's OpenImageIO config lists /usr/include/opencv4 among its include folders even when
 # OpenCV is not installed; drop include folders that do not exist instead of pulling in OpenCV.
 foreach(prop INTERFACE_INCLUDE_DIRECTORIES INTERFACE_SYSTEM_INCLUDE_DIRECTORIES)
@@ -98,6 +99,14 @@ target_link_libraries(ntraycer_oiio PRIVATE OpenImageIO::OpenImageIO nt_options)
 set_target_properties(ntraycer_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
                       PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
 add_dependencies(ntraycer_lib ntraycer_oiio)
+# .exr files go through the OpenEXR library in a module of their own: its 10 shared libraries load
+# in milliseconds, where OpenImageIO's 261 cost 0.36 s of CPU beside every .exr render.
+add_library(ntraycer_exr MODULE src/exr/exr_module.cpp)
+target_include_directories(ntraycer_exr PRIVATE include)
+target_link_libraries(ntraycer_exr PRIVATE OpenEXR::OpenEXR nt_options)
+set_target_properties(ntraycer_exr PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                      PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
+add_dependencies(ntraycer_lib ntraycer_exr)
 
 # Large allocations on transparent huge pages (see the file); compiled into every executable,
 # except where sanitizers or libFuzzer bring their own allocator.

@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(
   cmake g++ make pkg-config clang libclang-rt-14-dev
-  nlohmann-json3-dev libglm-dev libopenimageio-dev libtbb-dev libcli11-dev doctest-dev
+  nlohmann-json3-dev libglm-dev libopenimageio-dev libopenexr-dev libtbb-dev libcli11-dev doctest-dev
   libtinygltf-dev libtinyobjloader-dev
   openimageio-tools  # OpenImageIO's CMake config refuses to load without /usr/bin/iconvert (Debian 12)
   python3 python3-jsonschema python3-imath

@@ -258,7 +258,7 @@ int run_render(const RenderArgs& a) {
     }
     // PFM is written without OpenImageIO; for other outputs the module must be there.
     const bool needs_image_module = lower_extension(a.output) != ".pfm";
-    if (needs_image_module) check_image_module();
+    if (needs_image_module) check_image_module(a.output);
     if (part_mode && lower_extension(a.output) != ".exr")
         throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
                          "which is OpenEXR: name the output .exr");
@@ -369,7 +369,7 @@ int run_render(const RenderArgs& a) {
     // OpenImageIO loads in the background while the render runs. Started during the scene
     // build, its 0.4 s of mmap-heavy loading slowed the build's page faults and parallel loops
     // by about as much (1.3M triangles: flatten 0.06-0.10 s -> 0.31-0.62 s).
-    if (needs_image_module) preload_image_module();
+    if (needs_image_module) preload_image_module(a.output);
     Camera camera(desc.camera, opt.width, opt.height);
     if (g_cancel.load()) {
         std::cerr << "ntraycer: interrupted before rendering; nothing written\n";
@@ -531,7 +531,8 @@ int run_render(const RenderArgs& a) {
 
 int run_merge(const std::vector<std::string>& inputs, const std::string& output, bool keep,
               bool quiet) {
-    preload_image_module();
+    preload_image_module("part.exr");  // the parts
+    preload_image_module(output);
     std::string problem = output_problem(output);
     if (!problem.empty()) {
         std::cerr << "ntraycer: error: " << output << ": " << problem << "\n";
@@ -779,7 +780,8 @@ int run_main(int argc, char** argv) {
                 return 2;
             }
             SceneDesc desc = load_scene_file(study_scene);
-            preload_image_module();
+            preload_image_module("reference.exr");  // the cached reference
+            preload_image_module("equal_time.png");  // the equal-time images
             run_study(desc, study);
             if (!study.quiet)
                 std::cerr << "study: wrote " << study.out_dir

@@ -10,29 +10,35 @@
 #include <thread>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/file_ext.h"
 
 namespace ntraycer {
 namespace {
 
-constexpr const char* kModuleFile = "libntraycer_oiio.so";
+/// The modules: OpenImageIO for every format, OpenEXR for .exr (loaded in milliseconds).
+constexpr const char* kModuleFiles[] = {"libntraycer_oiio.so", "libntraycer_exr.so"};
+constexpr int kOiio = 0, kExr = 1;
+
+int module_for(const std::string& path) { return lower_extension(path) == ".exr" ? kExr : kOiio; }
 
 struct Loaded {
     const ImageModule* module = nullptr;
     std::string error;
 };
 
-/// The module's path beside this executable ("" if /proc/self/exe cannot be read).
-std::string beside_executable() {
+/// Module m's path beside this executable ("" if /proc/self/exe cannot be read).
+std::string beside_executable(int m) {
     std::error_code ec;
     std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
-    return ec ? std::string() : (exe.parent_path() / kModuleFile).string();
+    return ec ? std::string() : (exe.parent_path() / kModuleFiles[m]).string();
 }
 
 /// dlopen next to the executable first, then the loader's search path (LD_LIBRARY_PATH).
-Loaded load() {
+Loaded load(int mi) {
+    const char* kModuleFile = kModuleFiles[mi];
     Loaded r;
     std::string tried;
-    const std::string beside = beside_executable();
+    const std::string beside = beside_executable(mi);
     void* h = nullptr;
     if (!beside.empty()) {
         // RTLD_NOW: all of OpenImageIO's binding happens here (off the main thread when preloaded).
@@ -60,45 +66,49 @@ Loaded load() {
     return r;
 }
 
-std::once_flag g_once;
-std::shared_future<Loaded> g_loaded;
+std::once_flag g_once[2];
+std::shared_future<Loaded> g_loaded[2];
 
-void start() {
-    std::call_once(g_once, [] {
+void start(int m) {
+    std::call_once(g_once[m], [m] {
         // dlopen holds the dynamic loader's lock for all of its 0.4 s, and oneTBB dlopens its
         // allocator and thread pool libraries on first use: start TBB first, or the main
         // thread's first parallel loop waits for the whole preload (seen with strace).
         tbb::parallel_for(0, 1, [](int) {});
         std::promise<Loaded> p;
-        g_loaded = p.get_future().share();
+        g_loaded[m] = p.get_future().share();
         // Detached: a process that ends before the module is needed does not wait for it
         // (exit itself waits only while dlopen holds the loader's lock).
-        std::thread([p = std::move(p)]() mutable { p.set_value(load()); }).detach();
+        std::thread([p = std::move(p), m]() mutable { p.set_value(load(m)); }).detach();
     });
 }
 
-bool image_module_beside_executable() {
-    const std::string beside = beside_executable();
+bool image_module_beside_executable(int m) {
+    const std::string beside = beside_executable(m);
     std::error_code ec;
     return !beside.empty() && std::filesystem::exists(beside, ec);
 }
 
-}  // namespace
-
-void check_image_module() {
-    if (!image_module_beside_executable()) image_module();  // load now: a failure shows up front
-}
-
-void preload_image_module() {
-    if (image_module_beside_executable()) return start();
-    image_module();
-}
-
-const ImageModule& image_module() {
-    start();
-    const Loaded& l = g_loaded.get();
+const ImageModule& get(int m) {
+    start(m);
+    const Loaded& l = g_loaded[m].get();
     if (!l.module) throw IoError(l.error);
     return *l.module;
 }
+
+}  // namespace
+
+void check_image_module(const std::string& path) {
+    const int m = module_for(path);
+    if (!image_module_beside_executable(m)) get(m);  // load now: a failure shows up front
+}
+
+void preload_image_module(const std::string& path) {
+    const int m = module_for(path);
+    if (image_module_beside_executable(m)) return start(m);
+    get(m);
+}
+
+const ImageModule& image_module(const std::string& path) { return get(module_for(path)); }
 
 }  // namespace ntraycer

@@ -99,14 +99,14 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     } else {
         img.f32 = rgb;
     }
-    std::string err = image_module().write(tmp.string(), path, img);
+    std::string err = image_module(path).write(tmp.string(), path, img);
     if (!err.empty()) throw IoError(path + ": " + err);
     file.commit();
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {
     ImageData img;
-    std::string err = image_module().read(path, false, double(1 << 30), img);
+    std::string err = image_module(path).read(path, false, double(1 << 30), img);
     if (!err.empty()) throw IoError(path + ": cannot read image: " + err);
     if (img.depth != 1) throw IoError(path + ": cannot read image: a volume image");
     width = img.width;

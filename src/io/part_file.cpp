@@ -52,7 +52,7 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
             for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
         }
     AtomicFile file(path);
-    std::string err = image_module().write(file.temp_path(), path, img);
+    std::string err = image_module(path).write(file.temp_path(), path, img);
     if (!err.empty()) throw IoError(path + ": cannot write part file: " + err);
     file.commit();
 }
@@ -60,7 +60,7 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
 Part read_part(const std::string& path) {
     auto bad = [&](const std::string& what) { return IoError(path + ": not a usable part file: " + what); };
     ImageData spec;
-    std::string err = image_module().read(path, false, double(1 << 30), spec);
+    std::string err = image_module(path).read(path, false, double(1 << 30), spec);
     if (!err.empty()) throw IoError(path + ": cannot read: " + err);
     if (spec.get_int("ntraycer:part", 0) != 1)
         throw bad("it has no ntraycer:part metadata (write parts with render --samples/--region)");

@@ -71,7 +71,7 @@ Texture texture_from_8bit(const unsigned char* px, int width, int height, int ch
 
 Texture load_texture_file(const std::string& path, bool srgb) {
     ImageData img;
-    std::string err = image_module().read(path, true, double(1 << 28), img);
+    std::string err = image_module(path).read(path, true, double(1 << 28), img);
     if (!err.empty()) throw IoError(path + ": cannot read texture: " + err);
     if (img.width > 65536 || img.height > 65536 || img.depth != 1)
         throw IoError(path + ": unsupported texture size " + std::to_string(img.width) + "x" +

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "ntraycer/io/checkpoint.h"
+#include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/material/texture.h"
 #include "ntraycer/io/part_file.h"
@@ -309,4 +310,53 @@ TEST_CASE("images: a file that declares more values than the limit is refused be
     CHECK(px[0] == 0.5f);
     std::filesystem::remove(huge);
     std::filesystem::remove(small);
+}
+
+TEST_CASE("images: .exr through the OpenEXR module keeps windows, channels, metadata and pixels, "
+          "as OpenImageIO reads them") {
+    const std::string path = (std::filesystem::temp_directory_path() / "nt_test_module.exr").string();
+    ImageData img;
+    img.width = 4;
+    img.height = 2;
+    img.channels = 5;
+    img.x = 3;
+    img.y = 5;
+    img.full_width = 10;
+    img.full_height = 8;
+    img.channel_names = {"R", "G", "B", "samples", "variance.R"};
+    for (int i = 0; i < 4 * 2 * 5; ++i) img.f32.push_back(0.25f * float(i) - 1.f);
+    img.set("ntraycer:part", 1);
+    img.set("ntraycer:render_seconds", 1.5f);
+    img.set("ntraycer:settings", std::string("width=10 height=8"));
+    img.set("oiio:ColorSpace", std::string("Linear"));  // a hint, not written
+    REQUIRE(image_module(path).write(path, path, img) == "");
+    for (const char* reader : {"any.exr", "any.png"}) {  // the OpenEXR module, then OpenImageIO
+        INFO("read through the module for " << reader);
+        ImageData back;
+        REQUIRE(image_module(reader).read(path, false, 1e9, back) == "");
+        CHECK(back.width == 4);
+        CHECK(back.height == 2);
+        CHECK(back.x == 3);
+        CHECK(back.y == 5);
+        CHECK(back.full_width == 10);
+        CHECK(back.full_height == 8);
+        REQUIRE(back.channels == 5);
+        CHECK(back.channel_names[0] == "R");
+        CHECK(back.channel_names[1] == "G");
+        CHECK(back.channel_names[2] == "B");
+        int mismatches = 0;
+        for (int c = 0; c < 5; ++c) {
+            const int k = back.channel_index(img.channel_names[size_t(c)]);
+            REQUIRE(k >= 0);
+            for (int p = 0; p < 8; ++p) mismatches += back.f32[size_t(p * 5 + k)] != img.f32[size_t(p * 5 + c)];
+        }
+        CHECK(mismatches == 0);
+        CHECK(back.get_int("ntraycer:part", 0) == 1);
+        CHECK(back.get_float("ntraycer:render_seconds", 0.f) == 1.5f);
+        CHECK(back.get_string("ntraycer:settings") == "width=10 height=8");
+        ImageData small;
+        CHECK(image_module(reader).read(path, false, 39, small).find("unsupported image size") !=
+              std::string::npos);
+    }
+    std::filesystem::remove(path);
 }

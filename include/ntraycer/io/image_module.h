@@ -1,5 +1,5 @@
 #pragma once
-/// Image files through OpenImageIO, loaded on demand.
+/// Image files through OpenImageIO (and .exr through OpenEXR), loaded on demand.
 ///
 /// Debian's OpenImageIO brings 264 shared libraries (OpenCV, FFmpeg, LibRaw, ...) whose loading
 /// and symbol binding took 0.4 s of every process start (`ntraycer --version`: 470 ms, perf: 53 %
@@ -79,13 +79,15 @@ struct ImageModule {
 };
 inline constexpr int kImageModuleAbi = 1;
 
-/// Starts loading the module on a background thread (no effect once started). If it is not
-/// beside the executable, loads it now and throws IoError if that fails.
-void preload_image_module();
-/// Throws IoError now if the module cannot be loaded (cheap when it is beside the executable),
-/// so a command that will need it fails before it does any work.
-void check_image_module();
-/// The loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
-const ImageModule& image_module();
+/// The module that reads and writes `path` (by its extension: "x.exr", not ".exr"): libntraycer_exr.so (the OpenEXR
+/// library, 10 shared libraries) for .exr, libntraycer_oiio.so (OpenImageIO) for the rest.
+/// Starts loading it on a background thread (no effect once started). If it is not beside the
+/// executable, loads it now and throws IoError if that fails.
+void preload_image_module(const std::string& path);
+/// Throws IoError now if path's module cannot be loaded (cheap when it is beside the
+/// executable), so a command that will need it fails before it does any work.
+void check_image_module(const std::string& path);
+/// Path's loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
+const ImageModule& image_module(const std::string& path);
 
 }  // namespace ntraycer
