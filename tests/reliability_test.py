@@ -175,6 +175,11 @@ with tempfile.TemporaryDirectory() as tmp:
     run("render", cornell, "-o", tmp / "seed.exr", "--samples", "3:8", "--seed", 5, *small, "-q")
     rc, _, err = run("merge", tmp / "s0.exr", tmp / "seed.exr", "-o", tmp / "x.png")
     check("parts of other settings refused", rc == 1 and "different render settings" in err, err)
+    # Refused while the OpenImageIO module (for the .png) was still loading in the background:
+    # such exits crashed in 3 of 30 runs before main waited for the load (24 runs catch that
+    # rate with 92 % probability).
+    codes = [run("merge", tmp / "s0.exr", tmp / "seed.exr", "-o", tmp / "x.png")[0] for _ in range(24)]
+    check("refused merges exit cleanly while a module loads (24 runs)", codes == [1] * 24, str(codes))
     rc, _, err = run("merge", tmp / "whole.pfm", "-o", tmp / "x.png")
     check("a non-part refused", rc == 1 and "not a usable part file" in err or "cannot read" in err, err)
     rc, _, err = run("render", cornell, "-o", tmp / "p.png", "--samples", "0:4")

@@ -532,7 +532,7 @@ int run_render(const RenderArgs& a) {
 int run_merge(const std::vector<std::string>& inputs, const std::string& output, bool keep,
               bool quiet) {
     preload_image_module("part.exr");  // the parts
-    preload_image_module(output);
+    if (lower_extension(output) != ".pfm") preload_image_module(output);  // PFM: written here
     std::string problem = output_problem(output);
     if (!problem.empty()) {
         std::cerr << "ntraycer: error: " << output << ": " << problem << "\n";
@@ -806,5 +806,7 @@ int run_main(int argc, char** argv) {
 
 int main(int argc, char** argv) {
     g_main_start = std::chrono::steady_clock::now();
-    return run_main(argc, argv);
+    const int rc = run_main(argc, argv);
+    finish_image_module_loads();
+    return rc;
 }

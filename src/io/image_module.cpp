@@ -77,8 +77,7 @@ void start(int m) {
         tbb::parallel_for(0, 1, [](int) {});
         std::promise<Loaded> p;
         g_loaded[m] = p.get_future().share();
-        // Detached: a process that ends before the module is needed does not wait for it
-        // (exit itself waits only while dlopen holds the loader's lock).
+        // Detached; main waits for it before returning (finish_image_module_loads).
         std::thread([p = std::move(p), m]() mutable { p.set_value(load(m)); }).detach();
     });
 }
@@ -110,5 +109,14 @@ void preload_image_module(const std::string& path) {
 }
 
 const ImageModule& image_module(const std::string& path) { return get(module_for(path)); }
+
+void finish_image_module_loads() {
+    for (int m = 0; m < 2; ++m) {
+        // Reading the future under the once flag's guarantee: start(m) set it before returning.
+        bool started = true;
+        std::call_once(g_once[m], [&] { started = false; });  // never started: now never will
+        if (started && g_loaded[m].valid()) g_loaded[m].wait();
+    }
+}
 
 }  // namespace ntraycer
