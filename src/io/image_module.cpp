@@ -68,6 +68,7 @@ Loaded load(int mi) {
 
 std::once_flag g_once[2];
 std::shared_future<Loaded> g_loaded[2];
+std::thread* g_thread[2] = {nullptr, nullptr};  ///< joined by finish_image_module_loads, never freed
 
 void start(int m) {
     std::call_once(g_once[m], [m] {
@@ -77,8 +78,9 @@ void start(int m) {
         tbb::parallel_for(0, 1, [](int) {});
         std::promise<Loaded> p;
         g_loaded[m] = p.get_future().share();
-        // Detached; main waits for it before returning (finish_image_module_loads).
-        std::thread([p = std::move(p), m]() mutable { p.set_value(load(m)); }).detach();
+        // main joins it before returning (finish_image_module_loads). Never destroyed, so a
+        // process that ends another way (no such path today) is not terminated for it.
+        g_thread[m] = new std::thread([p = std::move(p), m]() mutable { p.set_value(load(m)); });
     });
 }
 
@@ -115,7 +117,10 @@ void finish_image_module_loads() {
         // Reading the future under the once flag's guarantee: start(m) set it before returning.
         bool started = true;
         std::call_once(g_once[m], [&] { started = false; });  // never started: now never will
-        if (started && g_loaded[m].valid()) g_loaded[m].wait();
+        // Joined, not only waited for: the thread's own exit (its thread-local storage, which
+        // holds allocations of OpenImageIO's libraries) must be over before the process's, or
+        // LeakSanitizer reports them as leaks.
+        if (started && g_thread[m] && g_thread[m]->joinable()) g_thread[m]->join();
     }
 }
 

@@ -46,7 +46,7 @@ static_assert(sizeof(BvhWideNode) == 256, "BvhWideNode is four cache lines");
 /// Build settings.
 struct BvhBuildOptions {
     uint32_t max_leaf_size = 8;   ///< a leaf never holds more
-    float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one primitive test
+    float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one leaf test (of cost_block primitives)
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
     uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)

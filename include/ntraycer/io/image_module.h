@@ -89,7 +89,7 @@ void preload_image_module(const std::string& path);
 void check_image_module(const std::string& path);
 /// Path's loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
 const ImageModule& image_module(const std::string& path);
-/// Waits for loads still in progress; main calls it before returning. A process that ended while
+/// Waits for loads still in progress (joins their threads); main calls it before returning. A process that ended while
 /// a preload was still in dlopen crashed in the libraries' constructors as exit tore the process
 /// down (a merge to .png refused early: 3 of 30 runs ended in SIGSEGV or SIGABRT).
 void finish_image_module_loads();
