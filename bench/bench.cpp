@@ -127,7 +127,6 @@ struct Tracer {
     }
     void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
-        Hit h;
         const ShearedRay sr(ray);
         bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             for (uint32_t i = b; i < e; i += 4) {
