@@ -91,22 +91,21 @@ target_link_libraries(ntraycer_lib PUBLIC glm::glm nlohmann_json::nlohmann_json 
                       Threads::Threads ${CMAKE_DL_LIBS} nt_options
                       PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader)
 
-# OpenImageIO lives in a module loaded on demand (include/ntraycer/io/image_module.h): linking it
-# into the executables made every process start 0.4 s slower. It is built next to them.
-add_library(ntraycer_oiio MODULE src/oiio/oiio_module.cpp)
-target_include_directories(ntraycer_oiio PRIVATE include)
-target_link_libraries(ntraycer_oiio PRIVATE OpenImageIO::OpenImageIO nt_options)
-set_target_properties(ntraycer_oiio PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
-                      PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
-add_dependencies(ntraycer_lib ntraycer_oiio)
-# .exr files go through the OpenEXR library in a module of their own: its 10 shared libraries load
-# in milliseconds, where OpenImageIO's 261 cost 0.36 s of CPU beside every .exr render.
-add_library(ntraycer_exr MODULE src/exr/exr_module.cpp)
-target_include_directories(ntraycer_exr PRIVATE include)
-target_link_libraries(ntraycer_exr PRIVATE OpenEXR::OpenEXR nt_options)
-set_target_properties(ntraycer_exr PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
-                      PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
-add_dependencies(ntraycer_lib ntraycer_exr)
+# Image modules, loaded on demand (include/ntraycer/io/image_module.h) and built next to the
+# executables: lib<name>.so from <source>, linked to <library>.
+function(nt_image_module name source library)
+  add_library(${name} MODULE ${source})
+  target_include_directories(${name} PRIVATE include)
+  target_link_libraries(${name} PRIVATE ${library} nt_options)
+  set_target_properties(${name} PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}
+                        PREFIX "lib" CXX_VISIBILITY_PRESET hidden)
+  add_dependencies(ntraycer_lib ${name})
+endfunction()
+# OpenImageIO: linking it into the executables made every process start 0.4 s slower.
+nt_image_module(ntraycer_oiio src/oiio/oiio_module.cpp OpenImageIO::OpenImageIO)
+# .exr through the OpenEXR library: its 10 shared libraries load in milliseconds, where
+# OpenImageIO's 261 cost 0.36 s of CPU beside every .exr render.
+nt_image_module(ntraycer_exr src/exr/exr_module.cpp OpenEXR::OpenEXR)
 
 # Large allocations on transparent huge pages (see the file); compiled into every executable,
 # except where sanitizers or libFuzzer bring their own allocator.
