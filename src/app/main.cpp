@@ -256,8 +256,7 @@ int run_render(const RenderArgs& a) {
         std::cerr << "ntraycer: error: " << a.output << ": " << problem << "\n";
         return problem.rfind("unsupported", 0) == 0 ? 2 : 1;
     }
-    // PFM is written without OpenImageIO; for other outputs the module must be there.
-    const bool needs_image_module = lower_extension(a.output) != ".pfm";
+    const bool needs_image_module = write_needs_image_module(a.output);
     if (needs_image_module) check_image_module(a.output);
     if (part_mode && lower_extension(a.output) != ".exr")
         throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
@@ -532,7 +531,7 @@ int run_render(const RenderArgs& a) {
 int run_merge(const std::vector<std::string>& inputs, const std::string& output, bool keep,
               bool quiet) {
     preload_image_module("part.exr");  // the parts
-    if (lower_extension(output) != ".pfm") preload_image_module(output);  // PFM: written here
+    if (write_needs_image_module(output)) preload_image_module(output);
     std::string problem = output_problem(output);
     if (!problem.empty()) {
         std::cerr << "ntraycer: error: " << output << ": " << problem << "\n";

@@ -17,7 +17,7 @@ namespace {
 
 /// The modules: OpenImageIO for every format, OpenEXR for .exr (loaded in milliseconds).
 constexpr const char* kModuleFiles[] = {"libntraycer_oiio.so", "libntraycer_exr.so"};
-constexpr int kOiio = 0, kExr = 1;
+constexpr int kOiio = 0, kExr = 1, kModules = 2;
 
 int module_for(const std::string& path) { return lower_extension(path) == ".exr" ? kExr : kOiio; }
 
@@ -66,9 +66,9 @@ Loaded load(int mi) {
     return r;
 }
 
-std::once_flag g_once[2];
-std::shared_future<Loaded> g_loaded[2];
-std::thread* g_thread[2] = {nullptr, nullptr};  ///< joined by finish_image_module_loads, never freed
+std::once_flag g_once[kModules];
+std::shared_future<Loaded> g_loaded[kModules];
+std::thread* g_thread[kModules] = {};  ///< joined by finish_image_module_loads, never freed
 
 void start(int m) {
     std::call_once(g_once[m], [m] {
@@ -113,7 +113,7 @@ void preload_image_module(const std::string& path) {
 const ImageModule& image_module(const std::string& path) { return get(module_for(path)); }
 
 void finish_image_module_loads() {
-    for (int m = 0; m < 2; ++m) {
+    for (int m = 0; m < kModules; ++m) {
         // Reading the future under the once flag's guarantee: start(m) set it before returning.
         bool started = true;
         std::call_once(g_once[m], [&] { started = false; });  // never started: now never will

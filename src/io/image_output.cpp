@@ -44,6 +44,8 @@ bool is_display_format(const std::string& path) {
     return e == ".png" || e == ".jpg" || e == ".jpeg" || e == ".tif" || e == ".tiff";
 }
 
+bool write_needs_image_module(const std::string& path) { return lower_extension(path) != ".pfm"; }
+
 std::string output_problem(const std::string& path) {
     std::string e = lower_extension(path);
     if (!is_display_format(path) && e != ".exr" && e != ".hdr" && e != ".pfm")
@@ -71,8 +73,7 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     const bool display = is_display_format(path);
     AtomicFile file(path);
     const fs::path tmp(file.temp_path());
-    if (lower_extension(path) == ".pfm") {
-        // Debian 12's OpenImageIO (2.4) reads PFM but has no PFM writer, so write it here.
+    if (!write_needs_image_module(path)) {
         write_pfm(tmp, rgb, width, height);
         return file.commit();
     }

@@ -33,6 +33,12 @@
         // The nearest hit child is visited next without going through the stack; the others
         // are pushed farthest first. The visit order is that of pushing all hit children and
         // popping the top (ties: the later child first).
+        // Starts loading a node's four cache lines: traversal waits on memory (perf).
+        auto prefetch = [this](uint32_t node) __attribute__((always_inline)) {
+            const char* p = reinterpret_cast<const char*>(&wide[node]);
+            for (int line = 0; line < int(sizeof(BvhWideNode)); line += 64)
+                _mm_prefetch(p + line, _MM_HINT_T0);
+        };
         uint32_t cur = 0;
         for (;;) {
             const BvhWideNode& n = wide[cur];
@@ -100,13 +106,7 @@
                     const int c1 = __builtin_ctz(unsigned(rest));
                     Entry other{n.child[c1], n.count[c1], d[c1]};
                     if (AnyHit || d[c1] <= d[c0]) std::swap(next, other);  // visit c1, push c0
-                    if (other.count == 0) {
-                        const char* p = reinterpret_cast<const char*>(&wide[other.child]);
-                        _mm_prefetch(p, _MM_HINT_T0);
-                        _mm_prefetch(p + 64, _MM_HINT_T0);
-                        _mm_prefetch(p + 128, _MM_HINT_T0);
-                        _mm_prefetch(p + 192, _MM_HINT_T0);
-                    }
+                    if (other.count == 0) prefetch(other.child);
                     stack[sp++] = other;
                 }
             } else if (mask) {
@@ -121,14 +121,7 @@
                         for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
                             std::swap(hits[b], hits[b - 1]);
                 for (int c = 0; c + 1 < k; ++c) {
-                    // Start loading the inner children now: traversal waits on memory (perf).
-                    if (hits[c].count == 0) {
-                        const char* p = reinterpret_cast<const char*>(&wide[hits[c].child]);
-                        _mm_prefetch(p, _MM_HINT_T0);
-                        _mm_prefetch(p + 64, _MM_HINT_T0);
-                        _mm_prefetch(p + 128, _MM_HINT_T0);
-                        _mm_prefetch(p + 192, _MM_HINT_T0);
-                    }
+                    if (hits[c].count == 0) prefetch(hits[c].child);
                     stack[sp++] = hits[c];
                 }
                 next = hits[k - 1];

@@ -98,9 +98,8 @@ template <bool AnyHit = false>
         auto max3 = [&](__m128 a, __m128 b, __m128 c) {
             return _mm_max_ps(_mm_max_ps(abs(a), abs(b)), abs(c));
         };
-        const __m128 g2 = _mm_set1_ps(2.f * 0x1p-24f / (1.f - 2.f * 0x1p-24f));
-        const __m128 g3 = _mm_set1_ps(3.f * 0x1p-24f / (1.f - 3.f * 0x1p-24f));
-        const __m128 g5 = _mm_set1_ps(5.f * 0x1p-24f / (1.f - 5.f * 0x1p-24f));
+        const __m128 g2 = _mm_set1_ps(gamma_bound(2)), g3 = _mm_set1_ps(gamma_bound(3)),
+                     g5 = _mm_set1_ps(gamma_bound(5));
         const __m128 mx = max3(X[0], X[1], X[2]), my = max3(Y[0], Y[1], Y[2]);
         const __m128 mz = _mm_mul_ps(max3(Z[0], Z[1], Z[2]), abs(_mm_set1_ps(sr.sz)));
         const __m128 me = max3(u, vv, w);

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "ntraycer/core/ray.h"
+#include "ntraycer/core/spawn.h"
 
 namespace ntraycer {
 
@@ -56,9 +57,7 @@ struct ShearedRay {
 /// operations in the same order.
 [[gnu::always_inline]] inline float watertight_t_error(float max_x, float max_y, float max_z,
                                                        float max_e, float inv) {
-    constexpr float g2 = 2.f * 0x1p-24f / (1.f - 2.f * 0x1p-24f);
-    constexpr float g3 = 3.f * 0x1p-24f / (1.f - 3.f * 0x1p-24f);
-    constexpr float g5 = 5.f * 0x1p-24f / (1.f - 5.f * 0x1p-24f);
+    constexpr float g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
     const float dz = g3 * max_z;
     const float dx = g5 * (max_x + max_z), dy = g5 * (max_y + max_z);
     const float de = 2.f * ((g2 * max_x * max_y + dy * max_x) + dx * max_y);

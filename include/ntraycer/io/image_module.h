@@ -79,8 +79,9 @@ struct ImageModule {
 };
 inline constexpr int kImageModuleAbi = 1;
 
-/// The module that reads and writes `path` (by its extension: "x.exr", not ".exr"): libntraycer_exr.so (the OpenEXR
-/// library, 10 shared libraries) for .exr, libntraycer_oiio.so (OpenImageIO) for the rest.
+/// The module that reads and writes `path`, by its extension ("x.exr", not ".exr"):
+/// libntraycer_exr.so (the OpenEXR library, 10 shared libraries) for .exr, libntraycer_oiio.so
+/// (OpenImageIO) for the rest.
 /// Starts loading it on a background thread (no effect once started). If it is not beside the
 /// executable, loads it now and throws IoError if that fails.
 void preload_image_module(const std::string& path);
@@ -89,9 +90,10 @@ void preload_image_module(const std::string& path);
 void check_image_module(const std::string& path);
 /// Path's loaded module (waits for a preload in progress). Throws IoError if it cannot be loaded.
 const ImageModule& image_module(const std::string& path);
-/// Waits for loads still in progress (joins their threads); main calls it before returning. A process that ended while
-/// a preload was still in dlopen crashed in the libraries' constructors as exit tore the process
-/// down (a merge to .png refused early: 3 of 30 runs ended in SIGSEGV or SIGABRT).
+/// Waits for loads still in progress (joins their threads); main calls it before returning. A
+/// process that ended while a preload was still in dlopen crashed in the libraries' constructors
+/// as exit tore the process down (a merge to .png refused early: 3 of 30 runs ended in SIGSEGV
+/// or SIGABRT).
 void finish_image_module_loads();
 
 }  // namespace ntraycer

@@ -23,6 +23,9 @@ struct ImageMetadata {
 std::string output_problem(const std::string& path);
 /// True if the extension is one of the 8-bit display formats.
 bool is_display_format(const std::string& path);
+/// True if write_image needs an image module for path (all but .pfm, which ntraycer writes
+/// itself: Debian 12's OpenImageIO 2.4 reads PFM but has no PFM writer).
+bool write_needs_image_module(const std::string& path);
 /// Writes interleaved linear RGB floats (row-major from the top). Throws IoError.
 void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
                  const ImageMetadata& meta, float exposure_stops = 0.f);
