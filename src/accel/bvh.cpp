@@ -310,56 +310,141 @@ private:
 
 namespace {
 
-/// Collapses the binary tree into 8-wide nodes: each wide node takes a binary node's children
-/// and repeatedly opens the inner child with the largest surface area until it has eight.
+/// Collapses the binary tree into 8-wide nodes by the SAH-optimal collapse of Ylitie, Karras
+/// and Laine (HPG 2017, "Efficient incoherent ray traversal on GPUs through compressed wide
+/// BVHs"): dynamic programming over the binary tree finds, for every binary node and every
+/// number j <= 8 of child slots it may fill in its wide parent, the cheapest way to fill them
+/// with the build's SAH costs (a node visit traversal_cost, a leaf blocks(n), each times its
+/// box's area): the node in one slot (a leaf stays a leaf, an inner node becomes a wide node),
+/// or its two children sharing the j slots. The leaves are the builder's: merging a binary
+/// subtree into one leaf never wins with the same costs, since the builder split it only where
+/// the split was cheaper by a node visit. The greedy collapse this replaces (open the largest
+/// inner child until eight) left 47 % of the slots empty on 1M triangles; the optimal one
+/// needs 35 % fewer nodes (README, Performance).
 class Collapser {
 public:
-    Collapser(const BvhNode* bin, size_t count, std::vector<BvhWideNode>& wide)
-        : bin_(bin), count_(count), wide_(wide) {}
+    Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)
+        : bin_(bin), count_(count), opt_(opt), wide_(wide) {}
 
     void run() {
         wide_.clear();
-        wide_.reserve(count_ / 8 + 1);  // about one wide node per 7 binary inner nodes; grows if not
         if (count_ == 0) return;
+        plan();
+        wide_.reserve(bin_[0].count == 0 ? count_wide(0) : 1);
         if (bin_[0].count == 0) {
-            emit(bin_[0].first);
+            emit(0);
         } else {  // the root is a leaf: one wide node with one child
             uint32_t kids[kBvhWidth] = {0};
-            emit_kids(kids, 1);
+            write(kids, 1);
         }
     }
 
 private:
+    /// Per binary node: cost[j - 1], the cheapest way to fill at most j slots (j = 1..7), and
+    /// how: split[j - 1] = k > 0 gives k slots to the left child and j - k to the right, 0 puts
+    /// the node in one slot. split8 divides a wide node's eight slots between the children.
+    struct Plan {
+        float cost[kBvhWidth - 1];
+        uint8_t split[kBvhWidth - 1];
+        uint8_t split8;
+    };
+
     static float area(const BvhNode& n) {
         Vec3 e = n.hi - n.lo;
         return e.x * e.y + e.y * e.z + e.z * e.x;
     }
-    /// Wide node for the two children first, first + 1 of an inner binary node.
-    uint32_t emit(uint32_t first) {
-        uint32_t kids[kBvhWidth] = {first, first + 1};
-        return emit_kids(kids, 2);
-    }
-    uint32_t emit_kids(uint32_t (&kids)[kBvhWidth], int k) {
-        while (k < kBvhWidth) {
-            int best = -1;
-            float best_area = -1.f;
-            for (int i = 0; i < k; ++i)
-                if (bin_[kids[i]].count == 0 && area(bin_[kids[i]]) > best_area) {
-                    best = i;
-                    best_area = area(bin_[kids[i]]);
-                }
-            if (best < 0) break;
-            uint32_t open = kids[best];
-            kids[best] = bin_[open].first;
-            kids[k++] = bin_[open].first + 1;
+    float blocks(uint32_t n) const { return float((n + opt_.cost_block - 1) / opt_.cost_block); }
+
+    /// Best division of j slots (2 <= j <= 8) between the children of inner node n.
+    std::pair<float, int> divide(uint32_t n, int j) const {
+        const Plan& l = plan_[bin_[n].first];
+        const Plan& r = plan_[bin_[n].first + 1];
+        float best = kInfinity;
+        int best_k = 1;
+        for (int k = 1; k < j; ++k) {
+            const float c = l.cost[k - 1] + r.cost[j - k - 1];
+            if (c < best) {
+                best = c;
+                best_k = k;
+            }
         }
+        return {best, best_k};
+    }
+
+    /// The dynamic programme, children before parents: the builder numbers a node's children
+    /// after the node itself.
+    void plan() {
+        plan_.reset(new Plan[count_]);
+        for (size_t i = count_; i-- > 0;) {
+            const BvhNode& b = bin_[i];
+            Plan& p = plan_[i];
+            const float a = area(b);
+            if (b.count > 0) {
+                p.split8 = 0;
+                for (int j = 0; j < kBvhWidth - 1; ++j) {
+                    p.cost[j] = a * blocks(b.count);
+                    p.split[j] = 0;
+                }
+                continue;
+            }
+            const auto [div8, k8] = divide(uint32_t(i), kBvhWidth);
+            p.split8 = uint8_t(k8);
+            p.cost[0] = a * opt_.traversal_cost + div8;
+            p.split[0] = 0;
+            for (int j = 2; j < kBvhWidth; ++j) {
+                const auto [c, k] = divide(uint32_t(i), j);
+                const bool use_split = c < p.cost[j - 2];
+                p.cost[j - 1] = use_split ? c : p.cost[j - 2];
+                p.split[j - 1] = use_split ? uint8_t(k) : 0;
+            }
+        }
+    }
+
+    /// Appends the slots binary node n fills when given j slots.
+    void gather(uint32_t n, int j, uint32_t* out, int& k) const {
+        const Plan& p = plan_[n];
+        while (j > 1 && p.split[j - 1] == 0) --j;
+        if (j == 1) {
+            out[k++] = n;
+            return;
+        }
+        const int left = p.split[j - 1];
+        gather(bin_[n].first, left, out, k);
+        gather(bin_[n].first + 1, j - left, out, k);
+    }
+
+    /// The slots of the wide node for inner binary node n (its eight divided as planned).
+    int slots(uint32_t n, uint32_t (&kids)[kBvhWidth]) const {
+        int k = 0;
+        const int left = plan_[n].split8;
+        gather(bin_[n].first, left, kids, k);
+        gather(bin_[n].first + 1, kBvhWidth - left, kids, k);
+        return k;
+    }
+    /// Number of wide nodes emit(n) makes (so their array is allocated once).
+    size_t count_wide(uint32_t n) const {
+        uint32_t kids[kBvhWidth];
+        const int k = slots(n, kids);
+        size_t total = 1;
+        for (int c = 0; c < k; ++c)
+            if (bin_[kids[c]].count == 0) total += count_wide(kids[c]);
+        return total;
+    }
+    /// Wide node for inner binary node n.
+    uint32_t emit(uint32_t n) {
+        uint32_t kids[kBvhWidth];
+        const int k = slots(n, kids);
+        return write(kids, k);
+    }
+
+    uint32_t write(const uint32_t (&kids)[kBvhWidth], int k) {
         uint32_t idx = uint32_t(wide_.size());
         wide_.emplace_back();
         for (int c = 0; c < kBvhWidth; ++c) {
             BvhWideNode& w = wide_[idx];
             if (c >= k) {
-                w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = 0.f;
-                w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = 0.f;
+                w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = kInfinity;
+                w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = kInfinity;
                 w.child[c] = 0;
                 w.count[c] = BvhWideNode::kEmpty;
                 continue;
@@ -375,7 +460,7 @@ private:
                 w.child[c] = b.first;
                 w.count[c] = b.count;
             } else {
-                uint32_t child = emit(b.first);  // may reallocate wide_
+                uint32_t child = emit(kids[c]);  // may reallocate wide_
                 wide_[idx].child[c] = child;
                 wide_[idx].count[c] = 0;
             }
@@ -384,7 +469,9 @@ private:
     }
     const BvhNode* bin_;
     size_t count_;
+    const BvhBuildOptions& opt_;
     std::vector<BvhWideNode>& wide_;
+    std::unique_ptr<Plan[]> plan_;
 };
 
 }  // namespace
@@ -395,7 +482,7 @@ Bvh Bvh::build(std::span<const Aabb> boxes, const BvhBuildOptions& opt) {
     size_t count = 0;
     std::unique_ptr<BvhNode[]> bin = Builder(boxes, opt, bvh).run(count);
     bvh.binary_nodes = count;
-    if (!boxes.empty()) Collapser(bin.get(), count, bvh.wide).run();
+    if (!boxes.empty()) Collapser(bin.get(), count, opt, bvh.wide).run();
     if (opt.keep_binary) bvh.nodes.assign(bin.get(), bin.get() + count);
     return bvh;
 }

@@ -1,6 +1,8 @@
 // BVH: closest and any hit agree with brute force on random rays over random scenes.
 #include <doctest/doctest.h>
 
+#include <limits>
+
 #include "ntraycer/core/rng.h"
 #include "test_util.h"
 
@@ -132,4 +134,117 @@ TEST_CASE("accel: the AVX2 traversal returns the SSE traversal's hits, bit for b
     INFO(compared << " rays, " << hits << " hits");
     CHECK(hits > 1000);
     CHECK(mismatches == 0);
+}
+
+namespace {
+
+/// Unnormalised half area, as the collapse computes it.
+double half_area_of(const Vec3& lo, const Vec3& hi) {
+    const Vec3 e = hi - lo;
+    return double(e.x * e.y + e.y * e.z + e.z * e.x);
+}
+
+/// SAH cost of a wide tree (a node visit costs c_node, a leaf its blocks, each times its box's
+/// half area); the root's box is the union of its children's.
+double wide_cost(const Bvh& b, const BvhBuildOptions& opt, uint32_t i, const Vec3& lo, const Vec3& hi,
+                 size_t& leaf_prims, uint32_t& largest_leaf) {
+    const BvhWideNode& n = b.wide[i];
+    double cost = opt.traversal_cost * half_area_of(lo, hi);
+    for (int c = 0; c < kBvhWidth; ++c) {
+        if (n.count[c] == BvhWideNode::kEmpty) continue;
+        const Vec3 clo(n.lo_x[c], n.lo_y[c], n.lo_z[c]), chi(n.hi_x[c], n.hi_y[c], n.hi_z[c]);
+        if (n.count[c] > 0) {
+            cost += half_area_of(clo, chi) * double((n.count[c] + opt.cost_block - 1) / opt.cost_block);
+            leaf_prims += n.count[c];
+            largest_leaf = std::max(largest_leaf, n.count[c]);
+        } else {
+            cost += wide_cost(b, opt, n.child[c], clo, chi, leaf_prims, largest_leaf);
+        }
+    }
+    return cost;
+}
+
+/// The cheapest collapse of the binary tree, by enumerating every set of at most eight nodes
+/// that can fill a wide node's slots (independent of the dynamic programme it checks).
+struct BruteCollapse {
+    const std::vector<BvhNode>& bin;
+    const BvhBuildOptions& opt;
+    std::vector<uint32_t> prims;
+
+    uint32_t count_prims(uint32_t n) {
+        return prims[n] = bin[n].count > 0 ? bin[n].count
+                                           : count_prims(bin[n].first) + count_prims(bin[n].first + 1);
+    }
+    double area(uint32_t n) const { return half_area_of(bin[n].lo, bin[n].hi); }
+    /// Every set of at most eight nodes that covers n's subtree exactly: {n} or a set of its
+    /// left child's joined with one of its right child's.
+    std::vector<std::vector<uint32_t>> covers(uint32_t n) const {
+        std::vector<std::vector<uint32_t>> out{{n}};
+        if (bin[n].count > 0) return out;
+        const auto l = covers(bin[n].first), r = covers(bin[n].first + 1);
+        for (const auto& a : l)
+            for (const auto& b : r)
+                if (a.size() + b.size() <= size_t(kBvhWidth)) {
+                    out.push_back(a);
+                    out.back().insert(out.back().end(), b.begin(), b.end());
+                }
+        return out;
+    }
+    /// Cheapest cost of node n filling one slot: a binary leaf stays a leaf, an inner node
+    /// becomes a wide node; or, where its primitives fit one leaf, a leaf (the collapse never
+    /// does that, as merging never pays after the builder's SAH leaves; this checks it).
+    double slot(uint32_t n) const {
+        double best = std::numeric_limits<double>::infinity();
+        if (prims[n] <= opt.max_leaf_size)
+            best = area(n) * double((prims[n] + opt.cost_block - 1) / opt.cost_block);
+        if (bin[n].count == 0) best = std::min(best, wide(n));
+        return best;
+    }
+    /// Cheapest cost of inner node n as a wide node.
+    double wide(uint32_t n) const {
+        double best = std::numeric_limits<double>::infinity();
+        for (const auto& a : covers(bin[n].first))
+            for (const auto& b : covers(bin[n].first + 1)) {
+                if (a.size() + b.size() > size_t(kBvhWidth)) continue;
+                double c = 0.0;
+                for (uint32_t s : a) c += slot(s);
+                for (uint32_t s : b) c += slot(s);
+                best = std::min(best, c);
+            }
+        return opt.traversal_cost * area(n) + best;
+    }
+};
+
+}  // namespace
+
+TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (brute force)") {
+    // Small random scenes, so that every collapse can be enumerated; leaf sizes, costing and
+    // node cost varied. (Fails when the slots are divided evenly instead of optimally.)
+    Rng rng(2017);
+    for (int trial = 0; trial < 24; ++trial) {
+        const int n = 10 + trial;
+        std::vector<Aabb> boxes;
+        for (int i = 0; i < n; ++i) {
+            const Vec3 c(rng.next_float() * 10.f, rng.next_float() * 10.f, rng.next_float() * 10.f);
+            const Vec3 h = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * (0.1f + 2.f * rng.next_float());
+            boxes.push_back(Aabb{c - h, c + h});
+        }
+        BvhBuildOptions opt;
+        opt.keep_binary = true;
+        opt.max_leaf_size = trial % 3 == 0 ? 8 : 3;
+        opt.cost_block = trial % 2 == 0 ? 4 : 1;
+        opt.traversal_cost = trial % 4 == 1 ? 0.3f : 1.f;
+        const Bvh b = Bvh::build(boxes, opt);
+        REQUIRE(b.nodes.size() > 1);
+        BruteCollapse brute{b.nodes, opt, std::vector<uint32_t>(b.nodes.size())};
+        brute.count_prims(0);
+        const double best = brute.wide(0);
+        size_t leaf_prims = 0;
+        uint32_t largest = 0;
+        const double got = wide_cost(b, opt, 0, b.nodes[0].lo, b.nodes[0].hi, leaf_prims, largest);
+        INFO("trial " << trial << ": " << n << " boxes, " << b.nodes.size() << " binary nodes");
+        CHECK(got == doctest::Approx(best).epsilon(1e-5));
+        CHECK(leaf_prims == size_t(n));  // every primitive in exactly one leaf (counts add up)
+        CHECK(largest <= opt.max_leaf_size);
+    }
 }

@@ -21,7 +21,6 @@
                      oiz = _mm_set1_ps(rb.o_inv.z);
         const __m128 tmin = _mm_set1_ps(ray.tmin);
         const __m128 widen = _mm_set1_ps(1.00000024f);
-        const __m128i empty = _mm_set1_epi32(-1);
 #endif
         struct Entry {
             uint32_t child, count;
@@ -59,12 +58,7 @@
                 const __m256 exit = _mm256_min_ps(_mm256_max_ps(z0, z1),
                                          _mm256_min_ps(_mm256_max_ps(y0, y1),
                                                     _mm256_min_ps(_mm256_max_ps(x0, x1), tmax8)));
-                const __m256 used = _mm256_castsi256_ps(_mm256_xor_si256(
-                    _mm256_cmpeq_epi32(_mm256_load_si256(reinterpret_cast<const __m256i*>(n.count)),
-                                       _mm256_set1_epi32(-1)),
-                    _mm256_set1_epi32(-1)));
-                mask = _mm256_movemask_ps(_mm256_and_ps(
-                    _mm256_cmp_ps(enter, _mm256_mul_ps(exit, widen8), _CMP_LE_OQ), used));
+                mask = _mm256_movemask_ps(_mm256_cmp_ps(enter, _mm256_mul_ps(exit, widen8), _CMP_LE_OQ));
                 _mm256_store_ps(d, enter);
             }
 #else
@@ -85,13 +79,7 @@
                 __m128 exit = _mm_min_ps(_mm_max_ps(z0, z1),
                                          _mm_min_ps(_mm_max_ps(y0, y1),
                                                     _mm_min_ps(_mm_max_ps(x0, x1), tmax)));
-                const __m128i counts =
-                    _mm_load_si128(reinterpret_cast<const __m128i*>(n.count + h));
-                const __m128 used = _mm_castsi128_ps(
-                    _mm_xor_si128(_mm_cmpeq_epi32(counts, empty), empty));
-                mask |= _mm_movemask_ps(_mm_and_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen)),
-                                                   used))
-                        << h;
+                mask |= _mm_movemask_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen))) << h;
                 _mm_store_ps(d + h, enter);
             }
 #endif
