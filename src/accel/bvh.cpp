@@ -348,6 +348,7 @@ private:
         uint8_t split[kBvhWidth - 1];
         uint8_t split8;
     };
+    static_assert(sizeof(Plan) == 36, "RenderScene::estimate_build_bytes counts 36 bytes per binary node");
 
     static float area(const BvhNode& n) {
         Vec3 e = n.hi - n.lo;
