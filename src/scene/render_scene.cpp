@@ -143,24 +143,24 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
 
     // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
     std::vector<float> power;
-    auto add_light = [&](PrimRef ref, uint32_t mat, float area, int32_t& light_slot) {
+    auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot) {
         Color e;
         bool two;
         if (!emissive_material(s.materials[mat], e, two) || !(area > 0.f)) return;
         light_slot = int32_t(s.lights.size());
-        s.lights.push_back({ref, e, two, area});
+        s.lights.push_back({ref, e, two, area, normal});
         power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi *
                         (two ? 2.f : 1.f));
     };
     for (uint32_t i = 0; i < s.triangles.size(); ++i)
         add_light(PrimRef::make(PrimKind::Triangle, i), s.triangles[i].material,
-                  s.triangles[i].area(), s.triangles[i].light);
+                  s.triangles[i].area(), s.triangles[i].normal(), s.triangles[i].light);
     for (uint32_t i = 0; i < s.quads.size(); ++i)
         add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(),
-                  s.quads[i].light);
+                  s.quads[i].normal(), s.quads[i].light);
     for (uint32_t i = 0; i < s.spheres.size(); ++i)
         add_light(PrimRef::make(PrimKind::Sphere, i), s.spheres[i].material, s.spheres[i].area(),
-                  s.spheres[i].light);
+                  Vec3(0.f), s.spheres[i].light);
     double total = 0;
     for (float p : power) total += p;
     s.light_cdf.assign(1, 0.f);
@@ -299,12 +299,11 @@ bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSampl
         if (r.kind() == PrimKind::Triangle) {
             const Triangle& t = triangles[r.index()];
             ls.p = t.sample_area(u, &ls.err);
-            ls.n = t.normal();
         } else {
             const Quad& q = quads[r.index()];
             ls.p = q.sample_area(u, &ls.err);
-            ls.n = q.normal();
         }
+        ls.n = l.normal;
         Vec3 d = ls.p - ref;
         float dist2 = glm::dot(d, d);
         ls.dist = std::sqrt(dist2);

@@ -18,6 +18,7 @@ struct Light {
     Color emission;  ///< emitted radiance
     bool two_sided;  ///< emits from both sides
     float area;      ///< surface area
+    Vec3 normal{0.f};  ///< unit normal of a triangle or quad (its normal(), not recomputed per sample)
 };
 
 /// Per-vertex shading data of a mesh triangle (world space).
