@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
 #include <tbb/parallel_reduce.h>
 #include <tbb/task_group.h>
 
@@ -326,29 +327,40 @@ public:
     Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)
         : bin_(bin), count_(count), opt_(opt), wide_(wide) {}
 
+    /// The plan runs bottom-up and the wide nodes are written top-down, both as parallel tasks
+    /// near the root: each wide node's place is known from its subtree's node count, so the
+    /// array is the serial depth-first order whatever the task order.
     void run() {
         wide_.clear();
         if (count_ == 0) return;
-        plan();
-        wide_.reserve(bin_[0].count == 0 ? count_wide(0) : 1);
+        plan_.reset(new Plan[count_]);
+        plan(0, 0);
         if (bin_[0].count == 0) {
-            emit(0);
+            wide_.resize(plan_[0].wide_count);
+            uint32_t kids[kBvhWidth];
+            const int k = slots(0, kids);
+            write(0, kids, k, 0);
         } else {  // the root is a leaf: one wide node with one child
-            uint32_t kids[kBvhWidth] = {0};
-            write(kids, 1);
+            wide_.resize(1);
+            const uint32_t kids[kBvhWidth] = {0};
+            write(0, kids, 1, 0);
         }
     }
 
 private:
     /// Per binary node: cost[j - 1], the cheapest way to fill at most j slots (j = 1..7), and
     /// how: split[j - 1] = k > 0 gives k slots to the left child and j - k to the right, 0 puts
-    /// the node in one slot. split8 divides a wide node's eight slots between the children.
+    /// the node in one slot. split8 divides a wide node's eight slots between the children;
+    /// wide_count is the number of wide nodes the node makes as a wide node (with its subtree).
     struct Plan {
         float cost[kBvhWidth - 1];
         uint8_t split[kBvhWidth - 1];
         uint8_t split8;
+        uint32_t wide_count;
     };
-    static_assert(sizeof(Plan) == 36, "RenderScene::estimate_build_bytes counts 36 bytes per binary node");
+    static_assert(sizeof(Plan) == 40, "RenderScene::estimate_build_bytes counts 40 bytes per binary node");
+    /// Binary (plan) and wide (write) depths above which subtrees run as parallel tasks.
+    static constexpr int kPlanTaskDepth = 8, kWriteTaskDepth = 3;
 
     static float area(const BvhNode& n) {
         Vec3 e = n.hi - n.lo;
@@ -372,33 +384,40 @@ private:
         return {best, best_k};
     }
 
-    /// The dynamic programme, children before parents: the builder numbers a node's children
-    /// after the node itself.
-    void plan() {
-        plan_.reset(new Plan[count_]);
-        for (size_t i = count_; i-- > 0;) {
-            const BvhNode& b = bin_[i];
-            Plan& p = plan_[i];
-            const float a = area(b);
-            if (b.count > 0) {
-                p.split8 = 0;
-                for (int j = 0; j < kBvhWidth - 1; ++j) {
-                    p.cost[j] = a * blocks(b.count);
-                    p.split[j] = 0;
-                }
-                continue;
+    /// The dynamic programme for the subtree of binary node n, children first.
+    void plan(uint32_t n, int depth) {
+        const BvhNode& b = bin_[n];
+        Plan& p = plan_[n];
+        const float a = area(b);
+        if (b.count > 0) {
+            p.split8 = 0;
+            p.wide_count = 0;
+            for (int j = 0; j < kBvhWidth - 1; ++j) {
+                p.cost[j] = a * blocks(b.count);
+                p.split[j] = 0;
             }
-            const auto [div8, k8] = divide(uint32_t(i), kBvhWidth);
-            p.split8 = uint8_t(k8);
-            p.cost[0] = a * opt_.traversal_cost + div8;
-            p.split[0] = 0;
-            for (int j = 2; j < kBvhWidth; ++j) {
-                const auto [c, k] = divide(uint32_t(i), j);
-                const bool use_split = c < p.cost[j - 2];
-                p.cost[j - 1] = use_split ? c : p.cost[j - 2];
-                p.split[j - 1] = use_split ? uint8_t(k) : 0;
-            }
+            return;
         }
+        if (depth < kPlanTaskDepth)
+            tbb::parallel_invoke([&] { plan(b.first, depth + 1); }, [&] { plan(b.first + 1, depth + 1); });
+        else {
+            plan(b.first, depth + 1);
+            plan(b.first + 1, depth + 1);
+        }
+        const auto [div8, k8] = divide(n, kBvhWidth);
+        p.split8 = uint8_t(k8);
+        p.cost[0] = a * opt_.traversal_cost + div8;
+        p.split[0] = 0;
+        for (int j = 2; j < kBvhWidth; ++j) {
+            const auto [c, k] = divide(n, j);
+            const bool use_split = c < p.cost[j - 2];
+            p.cost[j - 1] = use_split ? c : p.cost[j - 2];
+            p.split[j - 1] = use_split ? uint8_t(k) : 0;
+        }
+        uint32_t kids[kBvhWidth];
+        const int k = slots(n, kids);
+        p.wide_count = 1;
+        for (int c = 0; c < k; ++c) p.wide_count += plan_[kids[c]].wide_count;
     }
 
     /// Appends the slots binary node n fills when given j slots.
@@ -422,27 +441,13 @@ private:
         gather(bin_[n].first + 1, kBvhWidth - left, kids, k);
         return k;
     }
-    /// Number of wide nodes emit(n) makes (so their array is allocated once).
-    size_t count_wide(uint32_t n) const {
-        uint32_t kids[kBvhWidth];
-        const int k = slots(n, kids);
-        size_t total = 1;
-        for (int c = 0; c < k; ++c)
-            if (bin_[kids[c]].count == 0) total += count_wide(kids[c]);
-        return total;
-    }
-    /// Wide node for inner binary node n.
-    uint32_t emit(uint32_t n) {
-        uint32_t kids[kBvhWidth];
-        const int k = slots(n, kids);
-        return write(kids, k);
-    }
 
-    uint32_t write(const uint32_t (&kids)[kBvhWidth], int k) {
-        uint32_t idx = uint32_t(wide_.size());
-        wide_.emplace_back();
+    /// Writes wide node `at` with the given slots, then the wide nodes of its inner slots,
+    /// each subtree right after the one before it.
+    void write(uint32_t at, const uint32_t (&kids)[kBvhWidth], int k, int depth) {
+        BvhWideNode& w = wide_[at];
+        uint32_t next = at + 1;
         for (int c = 0; c < kBvhWidth; ++c) {
-            BvhWideNode& w = wide_[idx];
             if (c >= k) {
                 w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = kInfinity;
                 w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = kInfinity;
@@ -457,17 +462,26 @@ private:
             w.hi_x[c] = b.hi.x;
             w.hi_y[c] = b.hi.y;
             w.hi_z[c] = b.hi.z;
-            if (b.count > 0) {
-                w.child[c] = b.first;
-                w.count[c] = b.count;
-            } else {
-                uint32_t child = emit(kids[c]);  // may reallocate wide_
-                wide_[idx].child[c] = child;
-                wide_[idx].count[c] = 0;
-            }
+            w.child[c] = b.count > 0 ? b.first : next;
+            w.count[c] = b.count;
+            if (b.count == 0) next += plan_[kids[c]].wide_count;
         }
-        return idx;
+        auto child = [&](int c) {
+            uint32_t grand[kBvhWidth];
+            const int gk = slots(kids[c], grand);
+            write(w.child[c], grand, gk, depth + 1);
+        };
+        if (depth < kWriteTaskDepth) {
+            tbb::task_group tg;
+            for (int c = 0; c < k; ++c)
+                if (w.count[c] == 0) tg.run([&child, c] { child(c); });
+            tg.wait();
+        } else {
+            for (int c = 0; c < k; ++c)
+                if (w.count[c] == 0) child(c);
+        }
     }
+
     const BvhNode* bin_;
     size_t count_;
     const BvhBuildOptions& opt_;

@@ -346,10 +346,10 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     if (primitives) primitives[0] = size_t(tris + quads + spheres);
     // Per primitive: its record and PrimRef, at most two binary BVH nodes (leaves hold >= 1),
     // and the larger of the builder's temporaries (boxes, 32-byte build records, index arrays:
-    // about 72 bytes) and the collapse's (boxes, index array and a 36-byte plan per binary
-    // node: at most 100 bytes; the builder's records are freed by then). The copy that puts
+    // about 72 bytes) and the collapse's (boxes, index array and a 40-byte plan per binary
+    // node: at most 108 bytes; the builder's records are freed by then). The copy that puts
     // the triangles in leaf order comes after both.
-    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 100.0;
+    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 108.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
            double(desc.textures.size()) * 64.0;
