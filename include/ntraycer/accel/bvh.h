@@ -1,7 +1,7 @@
 #pragma once
-/// Bounding volume hierarchy: binned-SAH build (parallel), compact 32-byte nodes, and
-/// closest-hit / any-hit traversal in front-to-back order. Geometry-agnostic: boxes go in,
-/// the caller's leaf callback tests the primitives.
+/// Bounding volume hierarchy: binned-SAH binary build (parallel), SAH-optimal collapse into
+/// 8-wide nodes, and closest-hit / any-hit traversal in front-to-back order. Geometry-agnostic:
+/// boxes go in, the caller's leaf callback tests the primitives.
 #include <immintrin.h>
 
 #include <cstdint>
@@ -33,7 +33,9 @@ inline constexpr int kBvhWidth = 8;
 
 /// A node of the 8-wide BVH that traversal uses: eight child boxes in SoA layout (tested as two
 /// SSE halves, or one AVX register), and per child either an inner node index (count 0), a leaf
-/// range (count > 0), or nothing (count == kEmpty).
+/// range (count > 0), or nothing (count == kEmpty, with all six planes at +inf: a box every ray
+/// with a finite direction component misses, so no mask of used slots is needed; a slot that
+/// is hit anyway, by a degenerate direction, is skipped by its count).
 struct alignas(64) BvhWideNode {
     float lo_x[kBvhWidth], lo_y[kBvhWidth], lo_z[kBvhWidth];  ///< child box minima
     float hi_x[kBvhWidth], hi_y[kBvhWidth], hi_z[kBvhWidth];  ///< child box maxima

@@ -40,7 +40,8 @@ inline constexpr float gamma_bound(int n) {
 /// that direction w points to. Always inlined, as are the two spawns below: as a call, its Vec3
 /// result came back in two registers, was stored in two pieces into the new Ray, and the Ray
 /// was then read back 16 bytes at a time, which a store cannot forward to (perf put 20 % of
-/// trace_path's samples on the loads after it); inlined, the Cycles scene renders 5-7 % faster.
+/// trace_path's samples on the instructions after those loads); inlined, the Cycles scene
+/// renders 5-7 % faster.
 [[gnu::always_inline]] inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
     // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
     // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a
