@@ -1,6 +1,9 @@
 // BVH: closest and any hit agree with brute force on random rays over random scenes.
 #include <doctest/doctest.h>
 
+#include <tbb/task_arena.h>
+
+#include <cstring>
 #include <limits>
 
 #include "ntraycer/core/rng.h"
@@ -247,4 +250,24 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         CHECK(leaf_prims == size_t(n));  // every primitive in exactly one leaf (counts add up)
         CHECK(largest <= opt.max_leaf_size);
     }
+}
+
+TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on several") {
+    // The build and the collapse run as parallel tasks; where each wide node lands must not
+    // depend on which task runs first (renders must not depend on the thread count).
+    Rng rng(4242);
+    std::vector<Aabb> boxes;
+    for (int i = 0; i < 100000; ++i) {  // above 65,536: the large-scene costing
+        const Vec3 c(rng.next_float() * 100.f, rng.next_float() * 100.f, rng.next_float() * 10.f);
+        const Vec3 h = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 0.3f;
+        boxes.push_back(Aabb{c - h, c + h});
+    }
+    const BvhBuildOptions opt = BvhBuildOptions::for_primitives(boxes.size());
+    Bvh one, many;
+    tbb::task_arena(1).execute([&] { one = Bvh::build(boxes, opt); });
+    tbb::task_arena(2).execute([&] { many = Bvh::build(boxes, opt); });
+    REQUIRE(one.wide.size() == many.wide.size());
+    CHECK(one.wide.size() > 1000);
+    CHECK(std::memcmp(one.wide.data(), many.wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
+    CHECK(one.order == many.order);
 }
