@@ -118,9 +118,6 @@ private:
         node.count = end - begin;
     }
 
-    /// SAH cost of a leaf of n primitives: the number of leaf-test groups.
-    float blocks(uint32_t n) const { return float((n + opt_.cost_block - 1) / opt_.cost_block); }
-
     void build(uint32_t idx, uint32_t begin, uint32_t end, const Bounds& bd, int depth,
                tbb::task_group& tg) {
         uint32_t* ord = out_.order.data();
@@ -212,8 +209,8 @@ private:
                     alo = _mm_min_ps(bin_lo[axis][b], alo);
                     ahi = _mm_max_ps(bin_hi[axis][b], ahi);
                     cnt += bin_count[axis][b];
-                    float cost = half_area(alo, ahi) * blocks(cnt) +
-                                 right_area[j + 1] * blocks(right_count[j + 1]);
+                    float cost = half_area(alo, ahi) * opt_.leaf_cost(cnt) +
+                                 right_area[j + 1] * opt_.leaf_cost(right_count[j + 1]);
                     if (cost < best_cost) {
                         best_cost = cost;
                         best_axis = axis;
@@ -224,8 +221,8 @@ private:
             if (best_axis >= 0) {
                 float parent_area = box.half_area();
                 float split_cost =
-                    opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : blocks(n));
-                if (n <= opt_.max_leaf_size && blocks(n) <= split_cost)
+                    opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : opt_.leaf_cost(n));
+                if (n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= split_cost)
                     return make_leaf(node, begin, end);
                 const float sc = scale_f[best_axis], lo = clo[best_axis];
                 const int ax = best_axis;
@@ -315,8 +312,8 @@ namespace {
 /// and Laine (HPG 2017, "Efficient incoherent ray traversal on GPUs through compressed wide
 /// BVHs"): dynamic programming over the binary tree finds, for every binary node and every
 /// number j <= 8 of child slots it may fill in its wide parent, the cheapest way to fill them
-/// with the build's SAH costs (a node visit traversal_cost, a leaf blocks(n), each times its
-/// box's area): the node in one slot (a leaf stays a leaf, an inner node becomes a wide node),
+/// with the build's SAH costs (a node visit traversal_cost, a leaf leaf_cost(n), each times
+/// its box's area): the node in one slot (a leaf stays a leaf, an inner node becomes a wide node),
 /// or its two children sharing the j slots. The leaves are the builder's: merging a binary
 /// subtree into one leaf never wins with the same costs, since the builder split it only where
 /// the split was cheaper by a node visit. The greedy collapse this replaces (open the largest
@@ -366,7 +363,6 @@ private:
         Vec3 e = n.hi - n.lo;
         return e.x * e.y + e.y * e.z + e.z * e.x;
     }
-    float blocks(uint32_t n) const { return float((n + opt_.cost_block - 1) / opt_.cost_block); }
 
     /// Best division of j slots (2 <= j <= 8) between the children of inner node n.
     std::pair<float, int> divide(uint32_t n, int j) const {
@@ -393,7 +389,7 @@ private:
             p.split8 = 0;
             p.wide_count = 0;
             for (int j = 0; j < kBvhWidth - 1; ++j) {
-                p.cost[j] = a * blocks(b.count);
+                p.cost[j] = a * opt_.leaf_cost(b.count);
                 p.split[j] = 0;
             }
             return;

@@ -157,7 +157,7 @@ double wide_cost(const Bvh& b, const BvhBuildOptions& opt, uint32_t i, const Vec
         if (n.count[c] == BvhWideNode::kEmpty) continue;
         const Vec3 clo(n.lo_x[c], n.lo_y[c], n.lo_z[c]), chi(n.hi_x[c], n.hi_y[c], n.hi_z[c]);
         if (n.count[c] > 0) {
-            cost += half_area_of(clo, chi) * double((n.count[c] + opt.cost_block - 1) / opt.cost_block);
+            cost += half_area_of(clo, chi) * double(opt.leaf_cost(n.count[c]));
             leaf_prims += n.count[c];
             largest_leaf = std::max(largest_leaf, n.count[c]);
         } else {
@@ -199,7 +199,7 @@ struct BruteCollapse {
     double slot(uint32_t n) const {
         double best = std::numeric_limits<double>::infinity();
         if (prims[n] <= opt.max_leaf_size)
-            best = area(n) * double((prims[n] + opt.cost_block - 1) / opt.cost_block);
+            best = area(n) * double(opt.leaf_cost(prims[n]));
         if (bin[n].count == 0) best = std::min(best, wide(n));
         return best;
     }

@@ -53,6 +53,9 @@ struct BvhBuildOptions {
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
     uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
 
+    /// SAH cost of a leaf of n primitives: its number of leaf-test groups, ceil(n / cost_block).
+    float leaf_cost(uint32_t n) const { return float((n + cost_block - 1) / cost_block); }
+
     /// The settings for n primitives. From 65,536 primitives on, leaves are costed in groups of
     /// four (the four-wide triangle test), a node visit as one group test: the tree no longer
     /// fits in cache, so fewer, fuller nodes pay (1M triangles: 99 -> 67 bytes per triangle,
