@@ -45,6 +45,18 @@ bool compression_from_name(const std::string& s, Imf::Compression& c) {
     return false;
 }
 
+/// Float slices for interleaved pixels `data` of a width-wide data window starting at (x, y),
+/// one per name in order. The frame buffer's base is the address of pixel (0, 0), outside the
+/// data when the window does not start at the origin (OpenEXR's convention).
+Imf::FrameBuffer frame_buffer(char* data, int x, int y, int width, const std::vector<std::string>& names) {
+    const size_t xs = sizeof(float) * names.size(), ys = xs * size_t(width);
+    char* base = data - ptrdiff_t(x) * ptrdiff_t(xs) - ptrdiff_t(y) * ptrdiff_t(ys);
+    Imf::FrameBuffer fb;
+    for (size_t c = 0; c < names.size(); ++c)
+        fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + sizeof(float) * c, xs, ys));
+    return fb;
+}
+
 std::string write(const std::string& file, const std::string&, const ImageData& img) {
     if (img.uint8) return "OpenEXR files are written from float pixels";
     if (img.width <= 0 || img.height <= 0 || img.channels <= 0 || img.depth != 1)
@@ -78,21 +90,14 @@ std::string write(const std::string& file, const std::string&, const ImageData& 
         std::vector<std::string> names = img.channel_names;
         for (int c = int(names.size()); c < img.channels; ++c)
             names.push_back(c < 4 && img.channels <= 4 ? rgba[c] : "channel" + std::to_string(c));
-        const size_t xs = sizeof(float) * size_t(img.channels), ys = xs * size_t(img.width);
         if (img.f32.size() < size_t(img.width) * size_t(img.height) * size_t(img.channels))
             return "too few pixel values";
-        // The frame buffer's base is the address of pixel (0, 0), outside the data when the data
-        // window does not start at the origin (OpenEXR's convention).
-        const char* base = reinterpret_cast<const char*>(img.f32.data()) -
-                           ptrdiff_t(img.x) * ptrdiff_t(xs) - ptrdiff_t(img.y) * ptrdiff_t(ys);
-        Imf::FrameBuffer fb;
-        for (int c = 0; c < img.channels; ++c) {
-            h.channels().insert(names[size_t(c)], Imf::Channel(Imf::FLOAT));
-            fb.insert(names[size_t(c)],
-                      Imf::Slice(Imf::FLOAT, const_cast<char*>(base) + sizeof(float) * size_t(c), xs, ys));
-        }
+        names.resize(size_t(img.channels));
+        for (const std::string& n : names) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
         Imf::OutputFile out(file.c_str(), h);
-        out.setFrameBuffer(fb);
+        // OpenEXR only reads through an output frame buffer's slices.
+        out.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(const_cast<float*>(img.f32.data())), img.x,
+                                        img.y, img.width, names));
         out.writePixels(img.height);
         return std::string();
     } catch (const std::exception& e) {
@@ -143,14 +148,8 @@ std::string read(const std::string& path, bool, double max_values, ImageData& ou
             else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a)) out.set(it.name(), f->value());
             else if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&a)) out.set(it.name(), s->value());
         }
-        const size_t xs = sizeof(float) * names.size(), ys = xs * size_t(out.width);
         out.f32.assign(size_t(out.width) * size_t(out.height) * names.size(), 0.f);
-        char* base = reinterpret_cast<char*>(out.f32.data()) - ptrdiff_t(out.x) * ptrdiff_t(xs) -
-                     ptrdiff_t(out.y) * ptrdiff_t(ys);
-        Imf::FrameBuffer fb;
-        for (size_t c = 0; c < names.size(); ++c)
-            fb.insert(names[c], Imf::Slice(Imf::FLOAT, base + sizeof(float) * c, xs, ys));
-        in.setFrameBuffer(fb);
+        in.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(out.f32.data()), out.x, out.y, out.width, names));
         in.readPixels(dw.min.y, dw.max.y);
         return std::string();
     } catch (const std::exception& e) {
