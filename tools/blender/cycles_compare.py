@@ -3,7 +3,7 @@ times, the ratio, and each image's error against its own high-spp reference. Run
 
     blender -b --factory-startup --python tools/blender/cycles_compare.py -- \
         --ntraycer build/ntraycer --out build/cycles [--size 256] [--spp 64] [--ref-spp 1024] \
-        [--depth 8] [--threads 2]
+        [--depth 8] [--threads 2] [--repeats 5]
 
 The scene is a Cornell box built here: Diffuse BSDF walls, an Emission light plane, a Glass BSDF
 sphere (IOR 1.5) and a sharp Glossy BSDF mirror sphere. Cycles renders those pure shaders (CPU,
@@ -15,7 +15,9 @@ as .glb with its camera, and rendered with --max-depth depth. ntraycer's depth c
 segments including the last one to a light, Cycles counts bounces: with 0 bounces Cycles still
 shades the first hit with direct light (2 segments), so depth = bounces + 2 (checked: the means of
 the two references agree within their noise only with this mapping).
-Times are wall clock of the whole render: Cycles' bpy.ops.render.render (scene sync, BVH, render)
+The 64-spp (--spp) renders are timed --repeats times, alternating Cycles and ntraycer, so that a
+disturbance of this shared machine hits both; the ratio printed is the median of the per-pair
+ratios, with their range. Times are wall clock of the whole render: Cycles' bpy.ops.render.render (scene sync, BVH, render)
 and ntraycer's process (start-up, load, BVH, render, write). Errors are relMSE (eps 0.01) against
 each renderer's own render at --ref-spp with another seed; the two references are also compared
 with each other. Cycles' sampling pattern is its default (stratified); pass
@@ -41,6 +43,7 @@ ap.add_argument("--spp", type=int, default=64)
 ap.add_argument("--ref-spp", type=int, default=1024)
 ap.add_argument("--depth", type=int, default=8)
 ap.add_argument("--threads", type=int, default=2)
+ap.add_argument("--repeats", type=int, default=5, help="timed Cycles/ntraycer pairs at --spp, alternating")
 ap.add_argument("--ntraycer-args", nargs="*", default=[], help="extra ntraycer render flags")
 a = ap.parse_args(argv)
 out = os.path.abspath(a.out)
@@ -179,7 +182,6 @@ def rel_mse(img, ref):
 
 # Different seeds for the image and its reference: with one seed the reference would repeat the
 # image's first samples and understate its error.
-t_cy, cy_path = cycles(a.spp, "cycles.exr", 1)
 t_cy_ref, cy_ref_path = cycles(a.ref_spp, "cycles_ref.exr", 2)
 for o, mat in objects:
     o.data.materials[0] = export_mats[mat]
@@ -197,17 +199,31 @@ def ntraycer(spp, name, seed):
     return time.perf_counter() - t, path
 
 
-t_nt, nt_path = ntraycer(a.spp, "ntraycer.exr", 1)
+# The glTF file is written; Cycles renders the pure shaders again.
+for o, mat in objects:
+    o.data.materials[0] = pure[mat]
+t_cys, t_nts = [], []
+for i in range(max(1, a.repeats)):
+    t, cy_path = cycles(a.spp, "cycles.exr", 1)
+    t_cys.append(t)
+    t, nt_path = ntraycer(a.spp, "ntraycer.exr", 1)
+    t_nts.append(t)
 t_nt_ref, nt_ref_path = ntraycer(a.ref_spp, "ntraycer_ref.exr", 2)
 cy, cy_ref, nt, nt_ref = load(cy_path), load(cy_ref_path), load(nt_path), load(nt_ref_path)
 e_cy, e_nt = rel_mse(cy, cy_ref), rel_mse(nt, nt_ref)
+ratios = sorted(c / n for c, n in zip(t_cys, t_nts))
+ratio = float(np.median(ratios))
+t_cy, t_nt = float(np.median(t_cys)), float(np.median(t_nts))
 print("cycles_compare: Cornell box (diffuse walls, glass and mirror spheres), "
       f"{a.size}x{a.size}, {a.spp} spp, depth {a.depth} ({bounces} bounces), {a.threads} threads")
 print(f"cycles_compare: Cycles sampling pattern {c.sampling_pattern}; ntraycer flags {' '.join(a.ntraycer_args) or '(none)'}")
-print(f"cycles_compare: Cycles   {t_cy:7.2f} s  {a.size * a.size * a.spp / t_cy:10.4g} samples/s  relMSE {e_cy:.4g}")
-print(f"cycles_compare: ntraycer {t_nt:7.2f} s  {a.size * a.size * a.spp / t_nt:10.4g} samples/s  relMSE {e_nt:.4g}")
-print(f"cycles_compare: ntraycer / Cycles samples per second: {t_cy / t_nt:.2f}; "
-      f"efficiency 1/(relMSE x time), ntraycer / Cycles: {(e_cy * t_cy) / (e_nt * t_nt):.2f}")
+print(f"cycles_compare: {len(ratios)} alternating pairs at {a.spp} spp; medians below")
+print(f"cycles_compare: Cycles   {t_cy:7.2f} s  {a.size * a.size * a.spp / t_cy:10.4g} samples/s  relMSE {e_cy:.4g}"
+      f"  (times {', '.join(f'{t:.2f}' for t in t_cys)})")
+print(f"cycles_compare: ntraycer {t_nt:7.2f} s  {a.size * a.size * a.spp / t_nt:10.4g} samples/s  relMSE {e_nt:.4g}"
+      f"  (times {', '.join(f'{t:.2f}' for t in t_nts)})")
+print(f"cycles_compare: ntraycer / Cycles samples per second: {ratio:.2f} (pairs {ratios[0]:.2f}-{ratios[-1]:.2f}); "
+      f"efficiency 1/(relMSE x time), ntraycer / Cycles: {ratio * e_cy / e_nt:.2f}")
 print(f"cycles_compare: references ({a.ref_spp} spp): Cycles {t_cy_ref:.1f} s, ntraycer {t_nt_ref:.1f} s; "
       f"relMSE of ntraycer's reference against Cycles': {rel_mse(nt_ref, cy_ref):.4g}, "
       f"mean ratio {float(nt_ref.mean() / cy_ref.mean()):.4f}")
