@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <cmath>
@@ -95,13 +96,44 @@ struct Tracer {
     std::vector<uint32_t> ids;   // leaf slot -> original primID
     std::vector<Triangle> by_id; // original order (for ray generation)
     Bvh bvh;
+    // --leaf-layout blocks: slot i -> tris[i..i+3] pre-transposed (a measurement of that layout,
+    // not a compact one: a block per slot); empty for the renderer's layout.
+    std::vector<TriangleBlock4> blocks;
+    void make_blocks() {
+        blocks.resize(tris.size());
+        for (size_t i = 0; i < tris.size(); ++i)
+            for (int l = 0; l < 4; ++l) {
+                const Triangle& t = tris[std::min(i + size_t(l), tris.size() - 1)];
+                const Vec3* p[3] = {&t.p0, &t.p1, &t.p2};
+                for (int k = 0; k < 3; ++k)
+                    for (int a = 0; a < 3; ++a) blocks[i].v[k][a][l] = (&p[k]->x)[a];
+            }
+    }
 
     static Ray to_ray(const ntbench::RayRec& r) {
         // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax].
         return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]),
                    std::nextafter(r.tnear, -kInfinity), r.tfar};
     }
+    /// The group test of leaf slots i..i+n-1 in the layout chosen.
+    template <bool AnyHit, bool Blocks>
+    [[gnu::always_inline]] Hit4 group(uint32_t i, int n, const ShearedRay& sr, const Ray& r) const {
+        if constexpr (Blocks) {
+            return intersect_triangles4<AnyHit>(blocks[i], &tris[i], n, sr, r);
+        } else {
+            const Triangle* g[4];
+            for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
+            return intersect_triangles4<AnyHit>(g, n, sr, r);
+        }
+    }
     void closest(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
+        blocks.empty() ? closest_in<false>(rec, out) : closest_in<true>(rec, out);
+    }
+    void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
+        blocks.empty() ? any_in<false>(rec, out) : any_in<true>(rec, out);
+    }
+    template <bool Blocks>
+    void closest_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
@@ -109,10 +141,7 @@ struct Tracer {
         bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             bool any = false;
             for (uint32_t i = b; i < e; i += 4) {
-                const Triangle* g[4];
-                const int n = int(std::min<uint32_t>(4, e - i));
-                for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
-                const Hit4 h4 = intersect_triangles4(g, n, sr, r);
+                const Hit4 h4 = group<false, Blocks>(i, int(std::min<uint32_t>(4, e - i)), sr, r);
                 if (h4.lane >= 0) {
                     r.tmax = h.t = h4.t;
                     slot = i + uint32_t(h4.lane);
@@ -125,16 +154,13 @@ struct Tracer {
         out.t = hit ? h.t : kInfinity;
         out.prim = hit ? ids[slot] : 0xFFFFFFFFu;
     }
-    void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
+    template <bool Blocks>
+    void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         const ShearedRay sr(ray);
         bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            for (uint32_t i = b; i < e; i += 4) {
-                const Triangle* g[4];
-                const int n = int(std::min<uint32_t>(4, e - i));
-                for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
-                if (intersect_triangles4<true>(g, n, sr, r).lane >= 0) return true;
-            }
+            for (uint32_t i = b; i < e; i += 4)
+                if (group<true, Blocks>(i, int(std::min<uint32_t>(4, e - i)), sr, r).lane >= 0) return true;
             return false;
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
@@ -283,6 +309,15 @@ int main(int argc, char** argv) {
     app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
+    std::string leaf_layout = "triangles";
+    app.add_option("--leaf-layout", leaf_layout,
+                   "Leaf triangles as the renderer stores them (triangles), or pre-transposed blocks of "
+                   "four (blocks, to measure that layout; same per-ray results)")
+        ->check(CLI::IsMember({"triangles", "blocks"}));
+    int repeats = 1;
+    app.add_option("--repeats", repeats,
+                   "Time each traversal this many times, ours and Embree's alternating, and print medians")
+        ->check(CLI::Range(1, 100));
     app.add_option("--embree-quality", embree_quality, "Embree build quality")
         ->check(CLI::IsMember({"low", "medium", "high"}));
     app.add_option("--save-mesh", save_mesh, "Also write the mesh used as NTMESH1");
@@ -336,6 +371,7 @@ int main(int argc, char** argv) {
         tbb::task_arena(threads).execute([&] {
             tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
         });
+        if (leaf_layout == "blocks") tr.make_blocks();
         tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
         tr.bvh.order = {};
         double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
@@ -373,18 +409,44 @@ int main(int argc, char** argv) {
                         build_ms / em->build_ms());
         }
 #endif
+        // Each timing is repeated `repeats` times, ours and Embree's alternating, and the
+        // medians are printed (with the ratios' median over the rounds): a disturbance of a
+        // shared machine then hits both tracers, not one.
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            const size_t m = v.size() / 2;
+            return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+        };
         for (int th : {1, threads}) {
-            double tc = timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); });
-            double ta = timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); });
-            std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s\n", th, mr / tc,
-                        mr / ta);
+            std::vector<double> tc, ta;
+#ifdef NT_HAVE_EMBREE
+            std::vector<double> ec, ea, rc, ra;
+#endif
+            for (int rep = 0; rep < repeats; ++rep) {
+                tc.push_back(timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); }));
+                ta.push_back(timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); }));
+#ifdef NT_HAVE_EMBREE
+                if (em) {
+                    ec.push_back(timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); }));
+                    ea.push_back(timed(th, rays.size(), [&](size_t i) { em->any(rays[i], ehits[i]); }));
+                    rc.push_back(ec.back() / tc.back());
+                    ra.push_back(ea.back() / ta.back());
+                }
+#endif
+            }
+            const char* of = repeats > 1 ? " (medians of the rounds)" : "";
+            std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s%s\n", th,
+                        mr / median(tc), mr / median(ta), of);
 #ifdef NT_HAVE_EMBREE
             if (em) {
-                double ec = timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); });
-                double ea = timed(th, rays.size(), [&](size_t i) { em->any(rays[i], ehits[i]); });
                 std::printf("threads %d: embree closest %.2f Mrays/s, any %.2f Mrays/s; "
-                            "ours / embree: closest %.2f, any %.2f\n",
-                            th, mr / ec, mr / ea, ec / tc, ea / ta);
+                            "ours / embree: closest %.2f, any %.2f",
+                            th, mr / median(ec), mr / median(ea), median(rc), median(ra));
+                if (repeats > 1)
+                    std::printf(" (%d rounds: closest %.2f-%.2f, any %.2f-%.2f)", repeats,
+                                *std::min_element(rc.begin(), rc.end()), *std::max_element(rc.begin(), rc.end()),
+                                *std::min_element(ra.begin(), ra.end()), *std::max_element(ra.begin(), ra.end()));
+                std::printf("\n");
             }
 #endif
             if (th == threads) break;

@@ -16,39 +16,29 @@ struct Hit4 {
     float t = 0.f, b1 = 0.f, b2 = 0.f;
 };
 
-/// Closest hit among tri[0..n) (1 <= n <= 4) in (ray.tmin, ray.tmax], with the scalar loop's
-/// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
-/// AnyHit, any hit is returned.
-template <bool AnyHit = false>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
-                                                        const ShearedRay& sr, const Ray& ray) {
+#define NT_ROWS_INLINE __attribute__((always_inline))
+
+/// Four triangles stored pre-transposed: v[vertex][axis][lane]. (Used by the benchmark to
+/// measure that layout against the renderer's; see README, Performance.)
+struct alignas(16) TriangleBlock4 {
+    float v[3][3][4];
+};
+
+/// The group test from the transposed vertex coordinates: rows(k, a) is the register of vertex
+/// k's axis-a coordinates of the four lanes; first(l) the triangle of lane l, for the scalar
+/// fallback.
+template <bool AnyHit, typename Rows, typename First>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, First&& first, int n,
+                                                             const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
-    if (!sr.valid) return out;
-    // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing lanes
-    // repeat the last triangle and are masked off.
-    __m128 v[3][4];
-    for (int l = 0; l < 4; ++l) {
-        const Triangle& t = *tri[l < n ? l : n - 1];
-        v[0][l] = _mm_loadu_ps(&t.p0.x);
-        v[1][l] = _mm_loadu_ps(&t.p1.x);
-        v[2][l] = _mm_loadu_ps(&t.p2.x);
-    }
-    __m128 P[3][4];  // P[vertex][axis]
-    for (int k = 0; k < 3; ++k) {
-        __m128 r0 = v[k][0], r1 = v[k][1], r2 = v[k][2], r3 = v[k][3];
-        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-        P[k][0] = r0;
-        P[k][1] = r1;
-        P[k][2] = r2;
-    }
     const __m128 ox = _mm_set1_ps(sr.o[sr.kx]), oy = _mm_set1_ps(sr.o[sr.ky]),
                  oz = _mm_set1_ps(sr.o[sr.kz]);
     const __m128 sx = _mm_set1_ps(sr.sx), sy = _mm_set1_ps(sr.sy);
     __m128 X[3], Y[3], Z[3];
     for (int k = 0; k < 3; ++k) {
         // ShearedRay::project: ax - sx * az, ay - sy * az, az.
-        const __m128 ax = _mm_sub_ps(P[k][sr.kx], ox), ay = _mm_sub_ps(P[k][sr.ky], oy),
-                     az = _mm_sub_ps(P[k][sr.kz], oz);
+        const __m128 ax = _mm_sub_ps(rows(k, sr.kx), ox), ay = _mm_sub_ps(rows(k, sr.ky), oy),
+                     az = _mm_sub_ps(rows(k, sr.kz), oz);
         X[k] = _mm_sub_ps(ax, _mm_mul_ps(sx, az));
         Y[k] = _mm_sub_ps(ay, _mm_mul_ps(sy, az));
         Z[k] = az;
@@ -67,7 +57,8 @@ template <bool AnyHit = false>
     if (zero_edge) {  // rare: exactly on an edge's line; the scalar test decides in double
         for (int l = 0; l < n; ++l) {
             float t, b1, b2;
-            if (intersect_watertight(tri[l]->p0, tri[l]->p1, tri[l]->p2, sr, ray, t, b1, b2) &&
+            const Triangle& tl = first(l);
+            if (intersect_watertight(tl.p0, tl.p1, tl.p2, sr, ray, t, b1, b2) &&
                 (out.lane < 0 || t <= out.t)) {
                 out = {l, t, b1, b2};
                 if constexpr (AnyHit) return out;
@@ -128,5 +119,46 @@ template <bool AnyHit = false>
     }
     return out;
 }
+
+/// Closest hit among tri[0..n) (1 <= n <= 4) in (ray.tmin, ray.tmax], with the scalar loop's
+/// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
+/// AnyHit, any hit is returned.
+template <bool AnyHit = false>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
+                                                        const ShearedRay& sr, const Ray& ray) {
+    if (!sr.valid) return Hit4{};
+    // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing lanes
+    // repeat the last triangle and are masked off.
+    __m128 v[3][4];
+    for (int l = 0; l < 4; ++l) {
+        const Triangle& t = *tri[l < n ? l : n - 1];
+        v[0][l] = _mm_loadu_ps(&t.p0.x);
+        v[1][l] = _mm_loadu_ps(&t.p1.x);
+        v[2][l] = _mm_loadu_ps(&t.p2.x);
+    }
+    __m128 P[3][4];  // P[vertex][axis]
+    for (int k = 0; k < 3; ++k) {
+        __m128 r0 = v[k][0], r1 = v[k][1], r2 = v[k][2], r3 = v[k][3];
+        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+        P[k][0] = r0;
+        P[k][1] = r1;
+        P[k][2] = r2;
+    }
+    return intersect_triangles4_rows<AnyHit>([&](int k, int a) NT_ROWS_INLINE { return P[k][a]; },
+                                             [&](int l) NT_ROWS_INLINE -> const Triangle& { return *tri[l]; },
+                                             n, sr, ray);
+}
+
+/// The same test on a pre-transposed block whose lanes are first[0..n) (lanes n..3 are ignored).
+template <bool AnyHit = false>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4(const TriangleBlock4& b, const Triangle* first, int n,
+                                                        const ShearedRay& sr, const Ray& ray) {
+    if (!sr.valid) return Hit4{};
+    return intersect_triangles4_rows<AnyHit>([&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
+                                             [&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; },
+                                             n, sr, ray);
+}
+
+#undef NT_ROWS_INLINE
 
 }  // namespace ntraycer
