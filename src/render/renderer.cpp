@@ -15,6 +15,74 @@ namespace ntraycer {
 
 namespace {
 
+/// One tile's pixels x in [x0, x1), y in [y0, y1) (full-image coordinates), samples [s_begin,
+/// s_end) each, into the film; returns the samples dropped as non-finite or negative (the first
+/// one's key, (pixel << 24) + sample, kept in first_bad).
+template <Integrator Mode, typename Sampler>
+[[gnu::always_inline]] inline uint64_t tile_pixels(const RenderScene& scene, const Camera& camera,
+                                                   const RenderOptions& opt, int x0, int y0, int x1,
+                                                   int y1, int s_begin, int s_end, Film& film,
+                                                   bool replace, PathStats& st,
+                                                   std::atomic<uint64_t>& first_bad) {
+    const int fx0 = film.x0(), fy0 = film.y0();
+    uint64_t local_bad = 0;
+    for (int y = y0; y < y1; ++y)
+        for (int x = x0; x < x1; ++x) {
+            double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
+            uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
+            for (int s = s_begin; s < s_end; ++s) {
+                Sampler rng(opt.seed, pixel, uint32_t(s));
+                float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
+                Vec2 ul(rng.next_float(), rng.next_float());
+                Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st,
+                                           opt.effects);
+                // NaN/Inf firewall: a bad sample never reaches the film.
+                if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
+                    ++local_bad;
+                    uint64_t key = (pixel << 24) + uint64_t(s);
+                    uint64_t cur = first_bad.load();
+                    while (key < cur && !first_bad.compare_exchange_weak(cur, key)) {
+                    }
+                    continue;
+                }
+                for (int c = 0; c < 3; ++c) {
+                    sum[c] += L[c];
+                    sq[c] += double(L[c]) * L[c];
+                    if (s % 2 == 0) even[c] += L[c];
+                }
+            }
+            if (replace)
+                film.set(x - fx0, y - fy0, sum, sq, even);
+            else
+                film.add(x - fx0, y - fy0, sum, sq, even);
+        }
+    return local_bad;
+}
+
+/// tile_pixels compiled twice: for the baseline (x86-64-v2), and for CPUs with AVX2 with
+/// everything it calls inlined into it (gnu::flatten: path tracing, traversal, surface points,
+/// materials, light sampling, the camera), so that all of it is VEX-encoded three-operand code.
+/// No FMA is enabled and contraction is off, so both run the same IEEE operations and give the
+/// same bits (test: every shipped scene). The AVX2 one runs where Bvh::simd_avx2() does
+/// (NTRAYCER_SIMD=sse forces the baseline); it executes 11 % fewer instructions on the Cycles
+/// comparison scene (callgrind) and renders it about 7 % faster (README, Performance).
+template <Integrator Mode, typename Sampler>
+[[gnu::noinline]] uint64_t tile_pixels_base(const RenderScene& scene, const Camera& camera,
+                                            const RenderOptions& opt, int x0, int y0, int x1, int y1,
+                                            int s_begin, int s_end, Film& film, bool replace,
+                                            PathStats& st, std::atomic<uint64_t>& first_bad) {
+    return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
+                                      replace, st, first_bad);
+}
+template <Integrator Mode, typename Sampler>
+[[gnu::noinline, gnu::flatten, gnu::target("avx2,bmi,bmi2,lzcnt,popcnt,movbe")]] uint64_t tile_pixels_avx2(
+    const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0, int y0,
+    int x1, int y1, int s_begin, int s_end, Film& film, bool replace, PathStats& st,
+    std::atomic<uint64_t>& first_bad) {
+    return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
+                                      replace, st, first_bad);
+}
+
 template <Integrator Mode, typename Sampler>
 void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                   int s_begin, int s_end, Film& film, bool replace, RenderStats& stats,
@@ -23,6 +91,7 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
     const int fx0 = film.x0(), fy0 = film.y0();
     const int tiles_x = (film.width() + kTileSize - 1) / kTileSize;
     const int tiles_y = (film.height() + kTileSize - 1) / kTileSize;
+    const bool avx2 = !opt.baseline_isa && Bvh::simd_avx2();
     std::atomic<uint64_t> rays{0}, bad{0};
     std::atomic<uint64_t> first_bad{~0ull};  // (pixel index << 24) + sample of the first bad sample
     tbb::parallel_for(
@@ -35,37 +104,8 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                     y0 = fy0 + (tile / tiles_x) * kTileSize;
                 int x1 = std::min(x0 + kTileSize, fx0 + film.width()),
                     y1 = std::min(y0 + kTileSize, fy0 + film.height());
-                for (int y = y0; y < y1; ++y)
-                    for (int x = x0; x < x1; ++x) {
-                        double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
-                        uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
-                        for (int s = s_begin; s < s_end; ++s) {
-                            Sampler rng(opt.seed, pixel, uint32_t(s));
-                            float fx = float(x) + rng.next_float(),
-                                  fy = float(y) + rng.next_float();
-                            Vec2 ul(rng.next_float(), rng.next_float());
-                            Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng,
-                                                       opt.max_depth, st, opt.effects);
-                            // NaN/Inf firewall: a bad sample never reaches the film.
-                            if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
-                                ++local_bad;
-                                uint64_t key = (pixel << 24) + uint64_t(s);
-                                uint64_t cur = first_bad.load();
-                                while (key < cur && !first_bad.compare_exchange_weak(cur, key)) {
-                                }
-                                continue;
-                            }
-                            for (int c = 0; c < 3; ++c) {
-                                sum[c] += L[c];
-                                sq[c] += double(L[c]) * L[c];
-                                if (s % 2 == 0) even[c] += L[c];
-                            }
-                        }
-                        if (replace)
-                            film.set(x - fx0, y - fy0, sum, sq, even);
-                        else
-                            film.add(x - fx0, y - fy0, sum, sq, even);
-                    }
+                local_bad += (avx2 ? tile_pixels_avx2<Mode, Sampler> : tile_pixels_base<Mode, Sampler>)(
+                    scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film, replace, st, first_bad);
                 if (progress)
                     progress->done.fetch_add(uint64_t(x1 - x0) * uint64_t(y1 - y0) *
                                                  uint64_t(s_end - s_begin),

@@ -106,6 +106,33 @@ TEST_CASE("features: specialised kernels give bit-identical images to the generi
     CHECK(scenes >= 20);
 }
 
+TEST_CASE("features: the AVX2 tile kernel gives the baseline kernel's bits on every scene") {
+    if (!Bvh::simd_avx2()) {
+        MESSAGE("this CPU (or NTRAYCER_SIMD=sse) runs the baseline kernel only");
+        return;
+    }
+    std::vector<fs::path> files;
+    for (const char* dir : {"scenes", "scenes/hard"})
+        for (const auto& e : fs::directory_iterator(nt_test::src_path(dir)))
+            if (e.path().extension() == ".json") files.push_back(e.path());
+    int compared = 0;
+    for (const fs::path& path : files) {
+        SceneDesc d = load_scene_file(path.string());
+        for (Integrator mode : {Integrator::Bsdf, Integrator::Mis})
+            for (SamplerKind sampler : {SamplerKind::Independent, SamplerKind::Sobol}) {
+                RenderOptions opt = nt_test::options(24, 16, 3, 8, 9, mode, 0);
+                opt.sampler = sampler;
+                const Film avx2 = render_with(d, opt);
+                opt.baseline_isa = true;
+                const Film base = render_with(d, opt);
+                INFO(path.filename().string() << " with " << integrator_name(mode) << ", " << sampler_name(sampler));
+                CHECK(avx2.pixels() == base.pixels());
+                ++compared;
+            }
+    }
+    CHECK(compared >= 80);
+}
+
 TEST_CASE("features: with caustics off, a floor lit only through glass is exactly black") {
     // Light above a closed glass slab; floor and camera below it. Every light path to the floor
     // crosses the glass, so each one is a caustic.

@@ -113,7 +113,7 @@ TEST_CASE("material: dielectric reflects with probability F and refracts otherwi
                     BsdfSample bs;
                     bool ok = sample(Dielectric{ior}, wo, front, Vec2(0.5f), rng.next_float(), bs);
                     bad += !ok || !is_finite(bs.wi) || std::abs(glm::length(bs.wi) - 1.f) > 1e-4f;
-                    reflected += bs.wi.z > 0.f;
+                    reflected += ok && bs.wi.z > 0.f;
                 }
                 CHECK(bad == 0);
                 double sigma = std::sqrt(std::max(f * (1 - f), 1e-12) / n);

@@ -132,11 +132,11 @@ public:
     // traverse_sse and traverse_avx2: the same traversal for each instruction set (public for
     // the test that compares them ray by ray).
 #define NT_TRAVERSE_FN traverse_sse
-#define NT_TRAVERSE_ATTR
+#define NT_TRAVERSE_ATTR [[gnu::noinline]]
 #define NT_TRAVERSE_AVX 0
 #include "ntraycer/accel/bvh_traverse.inc"
 #define NT_TRAVERSE_FN traverse_avx2
-#define NT_TRAVERSE_ATTR [[gnu::target("avx2")]]
+#define NT_TRAVERSE_ATTR [[gnu::noinline, gnu::target("avx2")]]
 #define NT_TRAVERSE_AVX 1
 #include "ntraycer/accel/bvh_traverse.inc"
 

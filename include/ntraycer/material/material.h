@@ -53,26 +53,28 @@ struct BsdfSample {
 };
 
 /// True if every lobe of m is a delta distribution (light sampling cannot help).
-bool is_delta(const Material& m);
+inline bool is_delta(const Material& m);
 /// Samples wi given wo (local, wo.z > 0); `front` says wo is on the primitive's front side.
 /// Returns false when no direction is produced (absorption).
-bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out);
+inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out);
 /// f(wo, wi) * |cos wi| for non-delta lobes.
-Color eval(const Material& m, const Vec3& wo, const Vec3& wi);
+inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi);
 /// Solid-angle density with which sample() produces wi (non-delta lobes only).
-float pdf(const Material& m, const Vec3& wo, const Vec3& wi);
+inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.
-Color emitted(const Material& m, bool front);
+inline Color emitted(const Material& m, bool front);
 
 /// Unpolarised Fresnel reflectance of a dielectric interface, cos_i > 0 on the incident side,
 /// eta = n_transmitted / n_incident; 1 under total internal reflection.
-float fresnel_dielectric(float cos_i, float eta);
+inline float fresnel_dielectric(float cos_i, float eta);
 
 /// GGX distribution and masking (exposed for tests).
 namespace ggx {
-float d(const Vec3& m, float alpha);                              ///< normal distribution D(m)
-float lambda(const Vec3& w, float alpha);                         ///< Smith Lambda
-Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u);  ///< VNDF sample
+inline float d(const Vec3& m, float alpha);                              ///< normal distribution D(m)
+inline float lambda(const Vec3& w, float alpha);                         ///< Smith Lambda
+inline Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u);  ///< VNDF sample
 }  // namespace ggx
 
 }  // namespace ntraycer
+
+#include "ntraycer/material/material_impl.h"

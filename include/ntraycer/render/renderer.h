@@ -25,6 +25,7 @@ struct RenderOptions {
     Effects effects;                          ///< effect switches
     SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
     bool generic = false;                     ///< force the generic kernel instead of the specialised one
+    bool baseline_isa = false;                ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
 };
 
 /// Live counters a progress display may read while rendering.

@@ -157,3 +157,5 @@ public:
 };
 
 }  // namespace ntraycer
+
+#include "ntraycer/scene/render_scene_queries.h"

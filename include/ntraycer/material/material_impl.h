@@ -1,19 +1,22 @@
-#include "ntraycer/material/material.h"
-
+#pragma once
+/// Definitions of material.h's functions, inline so that a kernel compiled for another
+/// instruction set (renderer.cpp's AVX2 tile kernel) inlines them instead of calling the
+/// baseline copies. Included by material.h only.
 #include "ntraycer/core/sampling.h"
 
 namespace ntraycer {
 
+
 namespace ggx {
 
-float d(const Vec3& m, float alpha) {
+inline float d(const Vec3& m, float alpha) {
     if (m.z <= 0.f) return 0.f;
     float a2 = alpha * alpha;
     float t = m.z * m.z * (a2 - 1.f) + 1.f;
     return a2 / (kPi * t * t);
 }
 
-float lambda(const Vec3& w, float alpha) {
+inline float lambda(const Vec3& w, float alpha) {
     float cos2 = w.z * w.z;
     float sin2 = std::max(0.f, 1.f - cos2);
     if (sin2 == 0.f) return 0.f;
@@ -21,7 +24,7 @@ float lambda(const Vec3& w, float alpha) {
     return 0.5f * (std::sqrt(1.f + alpha * alpha * tan2) - 1.f);
 }
 
-Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u) {
+inline Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u) {
     Vec3 vh = glm::normalize(Vec3(alpha * wo.x, alpha * wo.y, wo.z));
     float lensq = vh.x * vh.x + vh.y * vh.y;
     Vec3 t1 = lensq > 0.f ? Vec3(-vh.y, vh.x, 0.f) / std::sqrt(lensq) : Vec3(1.f, 0.f, 0.f);
@@ -38,7 +41,7 @@ Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u) {
 
 }  // namespace ggx
 
-float fresnel_dielectric(float cos_i, float eta) {
+inline float fresnel_dielectric(float cos_i, float eta) {
     cos_i = std::clamp(cos_i, 0.f, 1.f);
     float sin2_t = (1.f - cos_i * cos_i) / (eta * eta);
     if (sin2_t >= 1.f) return 1.f;
@@ -48,15 +51,15 @@ float fresnel_dielectric(float cos_i, float eta) {
     return std::clamp(0.5f * (r_parl * r_parl + r_perp * r_perp), 0.f, 1.f);
 }
 
-namespace {
+namespace material_detail {
 
-Color schlick(const Color& f0, float cos_theta) {
+inline Color schlick(const Color& f0, float cos_theta) {
     float m = std::clamp(1.f - cos_theta, 0.f, 1.f);
     float m5 = (m * m) * (m * m) * m;
     return f0 + (Color(1.f) - f0) * m5;
 }
 
-bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSample& out) {
+inline bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSample& out) {
     if (is_black(albedo) || wo.z <= 0.f) return false;
     out.wi = sample_cosine_hemisphere(u);
     if (out.wi.z <= 0.f) return false;
@@ -117,7 +120,7 @@ struct SampleVisitor {
     }
 };
 
-Color eval_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
+inline Color eval_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
     if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
     Vec3 wm = glm::normalize(wo + wi);
     float g = 1.f / (1.f + ggx::lambda(wo, m.fuzz) + ggx::lambda(wi, m.fuzz));
@@ -125,40 +128,40 @@ Color eval_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
     return schlick(m.albedo, glm::dot(wo, wm)) * (dm * g / (4.f * wo.z));
 }
 
-float pdf_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
+inline float pdf_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
     if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return 0.f;
     Vec3 wm = glm::normalize(wo + wi);
     return ggx::d(wm, m.fuzz) / ((1.f + ggx::lambda(wo, m.fuzz)) * 4.f * wo.z);
 }
 
-}  // namespace
+}  // namespace material_detail
 
-bool is_delta(const Material& m) {
+inline bool is_delta(const Material& m) {
     if (auto* mt = std::get_if<Metal>(&m)) return mt->fuzz < kDeltaFuzz;
     return std::holds_alternative<Dielectric>(m);
 }
 
-bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) {
-    return std::visit(SampleVisitor{wo, front, u, uc, out}, m);
+inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) {
+    return std::visit(material_detail::SampleVisitor{wo, front, u, uc, out}, m);
 }
 
-Color eval(const Material& m, const Vec3& wo, const Vec3& wi) {
+inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi) {
     if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
     if (auto* l = std::get_if<Lambertian>(&m)) return l->albedo * (kInvPi * wi.z);
     if (auto* e = std::get_if<Emissive>(&m)) return e->albedo * (kInvPi * wi.z);
-    if (auto* mt = std::get_if<Metal>(&m)) return eval_metal(*mt, wo, wi);
+    if (auto* mt = std::get_if<Metal>(&m)) return material_detail::eval_metal(*mt, wo, wi);
     return Color(0.f);
 }
 
-float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
+inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
     if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
     if (auto* l = std::get_if<Lambertian>(&m)) return is_black(l->albedo) ? 0.f : wi.z * kInvPi;
     if (auto* e = std::get_if<Emissive>(&m)) return is_black(e->albedo) ? 0.f : wi.z * kInvPi;
-    if (auto* mt = std::get_if<Metal>(&m)) return pdf_metal(*mt, wo, wi);
+    if (auto* mt = std::get_if<Metal>(&m)) return material_detail::pdf_metal(*mt, wo, wi);
     return 0.f;
 }
 
-Color emitted(const Material& m, bool front) {
+inline Color emitted(const Material& m, bool front) {
     if (auto* e = std::get_if<Emissive>(&m))
         return (front || e->two_sided) ? e->emission : Color(0.f);
     return Color(0.f);
