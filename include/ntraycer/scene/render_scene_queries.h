@@ -10,16 +10,20 @@ namespace ntraycer {
 inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
     SurfacePoint sp;
     uint32_t i = hit.prim.index();
+    // Triangles and quads: the point at the hit's (u, v), its error bound, the flat normal.
+    auto planar = [&](const auto& prim) {
+        sp.p = prim.point(hit.u, hit.v);
+        sp.err = prim.point_error(hit.u, hit.v);
+        sp.ng = prim.normal();
+        sp.ns = sp.ng;
+        sp.uv = Vec2(hit.u, hit.v);
+        sp.material = prim.material;
+        sp.light = prim.light;
+    };
     switch (hit.prim.kind()) {
         case PrimKind::Triangle: {
             const Triangle& t = triangles[i];
-            sp.p = t.point(hit.u, hit.v);
-            sp.err = t.point_error(hit.u, hit.v);
-            sp.ng = t.normal();
-            sp.ns = sp.ng;
-            sp.uv = Vec2(hit.u, hit.v);
-            sp.material = t.material;
-            sp.light = t.light;
+            planar(t);
             if (t.shading >= 0) {
                 const TriangleShading& sh = tri_shading[size_t(t.shading)];
                 float b0 = 1.f - hit.u - hit.v;
@@ -34,17 +38,7 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             }
             break;
         }
-        case PrimKind::Quad: {
-            const Quad& q = quads[i];
-            sp.p = q.point(hit.u, hit.v);
-            sp.err = q.point_error(hit.u, hit.v);
-            sp.ng = q.normal();
-            sp.ns = sp.ng;
-            sp.uv = Vec2(hit.u, hit.v);
-            sp.material = q.material;
-            sp.light = q.light;
-            break;
-        }
+        case PrimKind::Quad: planar(quads[i]); break;
         case PrimKind::Sphere: {
             const Sphere& s = spheres[i];
             sp.p = s.surface_point(ray.at(hit.t));
