@@ -59,13 +59,14 @@ template <Integrator Mode, typename Sampler>
     return local_bad;
 }
 
-/// tile_pixels compiled twice: for the baseline (x86-64-v2), and for CPUs with AVX2 with
-/// everything it calls inlined into it (gnu::flatten: path tracing, traversal, surface points,
-/// materials, light sampling, the camera), so that all of it is VEX-encoded three-operand code.
-/// No FMA is enabled and contraction is off, so both run the same IEEE operations and give the
-/// same bits (test: every shipped scene). The AVX2 one runs where Bvh::simd_avx2() does
-/// (NTRAYCER_SIMD=sse forces the baseline); it executes 11 % fewer instructions on the Cycles
-/// comparison scene (callgrind) and renders it about 7 % faster (README, Performance).
+/// tile_pixels compiled twice: for the baseline (x86-64-v2), and for CPUs with AVX2 with what it
+/// calls inlined into it (gnu::flatten: the path tracer, surface points, materials, light
+/// sampling, the camera; not the traversal, which is already compiled per instruction set), so
+/// that all of it is VEX-encoded three-operand code. Only AVX2 is enabled — no FMA, and
+/// contraction is off — so both run the same IEEE operations and give the same bits (test:
+/// every shipped scene). The AVX2 one runs where Bvh::simd_avx2() does (NTRAYCER_SIMD=sse forces
+/// the baseline); on the Cycles comparison scene it executes 16 % fewer instructions (callgrind)
+/// and renders about 1.14x as fast (README, Performance).
 template <Integrator Mode, typename Sampler>
 [[gnu::noinline]] uint64_t tile_pixels_base(const RenderScene& scene, const Camera& camera,
                                             const RenderOptions& opt, int x0, int y0, int x1, int y1,
@@ -75,7 +76,7 @@ template <Integrator Mode, typename Sampler>
                                       replace, st, first_bad);
 }
 template <Integrator Mode, typename Sampler>
-[[gnu::noinline, gnu::flatten, gnu::target("avx2,bmi,bmi2,lzcnt,popcnt,movbe")]] uint64_t tile_pixels_avx2(
+[[gnu::noinline, gnu::flatten, gnu::target("avx2")]] uint64_t tile_pixels_avx2(
     const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0, int y0,
     int x1, int y1, int s_begin, int s_end, Film& film, bool replace, PathStats& st,
     std::atomic<uint64_t>& first_bad) {
