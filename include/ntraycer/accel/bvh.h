@@ -130,7 +130,9 @@ public:
     }
 
     // traverse_sse and traverse_avx2: the same traversal for each instruction set (public for
-    // the test that compares them ray by ray).
+    // the test that compares them ray by ray). Never inlined: each is already compiled for its
+    // instruction set, and inlined into the flattened AVX2 render kernel (renderer.cpp) they made
+    // that file take 43 s instead of 20 s to compile.
 #define NT_TRAVERSE_FN traverse_sse
 #define NT_TRAVERSE_ATTR [[gnu::noinline]]
 #define NT_TRAVERSE_AVX 0
