@@ -351,29 +351,62 @@ int main(int argc, char** argv) {
         if (!save_mesh.empty()) ntbench::write_mesh(save_mesh, mesh);
 
         // Build (timed on all threads): boxes -> BVH -> triangles permuted into leaf order.
-        Tracer tr;
-        std::vector<Triangle> tris(mesh.triangles.size());
         auto P = [&](uint32_t k) {
             auto& p = mesh.positions[k];
             return Vec3(p[0], p[1], p[2]);
         };
-        auto t0 = Clock::now();
-        tbb::task_arena(threads).execute([&] {
-            std::vector<Aabb> boxes(tris.size());
-            tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) {
-                auto& t = mesh.triangles[i];
-                tris[i] = Triangle{P(t[0]), P(t[1]), P(t[2])};
-                boxes[i] = tris[i].bounds();
+        std::vector<Triangle> tris;
+        Tracer tr;
+        auto build_ours = [&] {
+            tr = Tracer();
+            tris.assign(mesh.triangles.size(), Triangle{});
+            auto t0 = Clock::now();
+            tbb::task_arena(threads).execute([&] {
+                std::vector<Aabb> boxes(tris.size());
+                tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) {
+                    auto& t = mesh.triangles[i];
+                    tris[i] = Triangle{P(t[0]), P(t[1]), P(t[2])};
+                    boxes[i] = tris[i].bounds();
+                });
+                tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
             });
-            tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
-        });
-        tr.tris.resize(tris.size());
-        tbb::task_arena(threads).execute([&] {
-            tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
-        });
-        tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
-        tr.bvh.order = {};
-        double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+            tr.tris.resize(tris.size());
+            tbb::task_arena(threads).execute([&] {
+                tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
+            });
+            tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
+            tr.bvh.order = {};
+            return 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
+        };
+        // Builds are timed `repeats` times too, alternating with Embree's and in alternating
+        // order (ours first in even rounds): on this project's VM the first touch of memory the
+        // host has reclaimed costs up to 2 ms per 2 MiB page, so a build that runs right after
+        // another one's memory was freed is faster; alternating gives both the same share.
+        std::vector<double> our_build, em_build, build_ratio;
+#ifdef NT_HAVE_EMBREE
+        std::unique_ptr<ntbench::EmbreeTracer> em;
+        auto build_embree = [&] {
+            em.reset();
+            em = std::make_unique<ntbench::EmbreeTracer>(mesh, threads, embree_quality);
+            em_build.push_back(em->build_ms());
+        };
+#endif
+        for (int rep = 0; rep < (embree ? repeats : 1); ++rep) {
+#ifdef NT_HAVE_EMBREE
+            if (embree && rep % 2 == 1) build_embree();
+#endif
+            our_build.push_back(build_ours());
+#ifdef NT_HAVE_EMBREE
+            if (embree && rep % 2 == 0) build_embree();
+            if (embree) build_ratio.push_back(our_build.back() / em_build.back());
+#endif
+        }
+        auto median = [](std::vector<double> v) {
+            std::sort(v.begin(), v.end());
+            const size_t m = v.size() / 2;
+            return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+        };
+        const double build_ms = median(our_build);
         // Outside the timed build: the blocks are a measurement of the layout's traversal, built
         // serially, one per slot.
         if (leaf_layout == "blocks") tr.make_blocks();
@@ -398,27 +431,25 @@ int main(int argc, char** argv) {
         const double mr = double(rays.size()) / 1e6;
         size_t embree_other = 0;  // disagreements with Embree that are not ties
 #ifdef NT_HAVE_EMBREE
-        std::unique_ptr<ntbench::EmbreeTracer> em;
         std::vector<ntbench::HitRec> ehits;
         if (embree) {
-            em = std::make_unique<ntbench::EmbreeTracer>(mesh, threads, embree_quality);
             ehits.assign(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
             std::printf("embree build (%s): %.1f ms on %d threads, %.1f MiB (%.1f bytes per "
-                        "triangle); ours / embree build time %.2f\n",
-                        embree_quality.c_str(), em->build_ms(), threads,
+                        "triangle); ours / embree build time %.2f",
+                        embree_quality.c_str(), median(em_build), threads,
                         em->memory_bytes() / (1 << 20),
                         em->memory_bytes() / double(std::max<size_t>(1, mesh.triangles.size())),
-                        build_ms / em->build_ms());
+                        median(build_ratio));
+            if (repeats > 1)
+                std::printf(" (medians of %d alternating builds; ratios %.2f-%.2f)", repeats,
+                            *std::min_element(build_ratio.begin(), build_ratio.end()),
+                            *std::max_element(build_ratio.begin(), build_ratio.end()));
+            std::printf("\n");
         }
 #endif
         // Each timing is repeated `repeats` times, ours and Embree's alternating, and the
         // medians are printed (with the ratios' median over the rounds): a disturbance of a
         // shared machine then hits both tracers, not one.
-        auto median = [](std::vector<double> v) {
-            std::sort(v.begin(), v.end());
-            const size_t m = v.size() / 2;
-            return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
-        };
         for (int th : {1, threads}) {
             std::vector<double> tc, ta;
 #ifdef NT_HAVE_EMBREE

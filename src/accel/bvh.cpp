@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstring>
 #include <functional>
 #include <memory>
 
@@ -18,14 +19,21 @@ namespace {
 
 constexpr int kBins = 32;
 
-/// Bin of a scaled centroid offset, clamped to [0, kBins) (NaN goes to bin 0, never to UB).
-inline int bin_index(float f) { return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0; }
+/// A centroid's bin on each axis: (c - lo) x scale, clamped to [0, kBins - 1] by max(f, 0) (which
+/// maps NaN and negatives to 0: _mm_max_ps returns its second operand on NaN) and min(., 31), then
+/// truncated. Used by the binning pass and by the partition, so both agree on every primitive.
+[[gnu::always_inline]] inline __m128i bin_of(__m128 c, __m128 lo, __m128 scale) {
+    const __m128 f = _mm_mul_ps(_mm_sub_ps(c, lo), scale);
+    return _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, _mm_setzero_ps()), _mm_set1_ps(float(kBins - 1))));
+}
 
 /// A primitive's box for the builder: two SSE registers (lane 3 unused), so a box is two
 /// aligned loads and its centroid one add and one multiply.
 struct alignas(32) BuildBox {
     __m128 lo, hi;
 };
+
+#define NT_PART_INLINE __attribute__((always_inline))
 
 /// Box and centroid bounds of a set of primitives, in SSE registers.
 struct Bounds {
@@ -68,6 +76,8 @@ class Builder {
 public:
     Builder(std::span<const Aabb> boxes, const BvhBuildOptions& opt, Bvh& out)
         : n_(boxes.size()), opt_(opt), out_(out) {
+        if (opt.cost_block > 0 && (opt.cost_block & (opt.cost_block - 1)) == 0)
+            cb_shift_ = __builtin_ctz(opt.cost_block);
         pb_.reset(new BuildBox[n_]);
         out_.order.resize(n_);
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n_, 1 << 14), [&](const auto& r) {
@@ -113,6 +123,12 @@ public:
     }
 
 private:
+    /// opt_.leaf_cost(n), with a shift instead of the division when cost_block is a power of
+    /// two (1 and 4 are the defaults): the SAH sweep evaluates it at every candidate split.
+    float leaf_cost(uint32_t n) const {
+        return cb_shift_ >= 0 ? float((n + opt_.cost_block - 1) >> cb_shift_) : opt_.leaf_cost(n);
+    }
+
     static void make_leaf(BvhNode& node, uint32_t begin, uint32_t end) {
         node.first = begin;
         node.count = end - begin;
@@ -128,14 +144,19 @@ private:
         node.lo = box.lo;
         node.hi = box.hi;
         uint32_t n = end - begin;
-        if (n == 1) return make_leaf(node, begin, end);
+        // A node that may be a leaf and whose leaf costs no more than a node visit becomes one
+        // without binning: any split costs at least the visit (the children's SAH term is never
+        // negative), and without a split a node of up to max_leaf_size is a leaf anyway. (With
+        // cost_block 4, every node of 1 to 4 primitives; the same tree as binning it first.)
+        if (n == 1 || (n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= opt_.traversal_cost))
+            return make_leaf(node, begin, end);
 
         uint32_t mid = begin;
         bool split_found = false;
         Bounds left, right;
         if (depth < Bvh::kMaxSahDepth && max_component(ext) > 0.f) {
             // Binned SAH over the three axes, binned in one pass. A denormal extent makes the
-            // scale infinite (found by fuzzing): such an axis is binned (bin_index is safe for
+            // scale infinite (found by fuzzing): such an axis is binned (bin_of is safe for
             // inf and NaN) but never chosen.
             bool axis_ok[3];
             alignas(16) float scale_f[4] = {0.f, 0.f, 0.f, 0.f};
@@ -146,38 +167,38 @@ private:
             }
             const __m128 scale = _mm_load_ps(scale_f);
             const __m128 vclo = _mm_setr_ps(clo.x, clo.y, clo.z, 0.f);
-            __m128 bin_lo[3][kBins], bin_hi[3][kBins];
-            uint32_t bin_count[3][kBins] = {};
-            // Small nodes (most nodes) set a bin's box on its first primitive instead of
-            // initialising all 96 boxes first: the same boxes, a fraction of the stores.
-            const bool lazy = n <= 2 * kBins;
-            if (!lazy)
-                for (int a = 0; a < 3; ++a)
-                    for (int b = 0; b < kBins; ++b) {
-                        bin_lo[a][b] = _mm_set1_ps(kInfinity);
-                        bin_hi[a][b] = _mm_set1_ps(-kInfinity);
-                    }
-            const __m128 zero = _mm_setzero_ps(), top = _mm_set1_ps(float(kBins - 1));
+            // Every bin is initialised, then each primitive updated in its bin on each axis
+            // without a branch. (Setting a bin on its first primitive instead, as small nodes did,
+            // saved the 96 initial stores but cost a test per axis and primitive: 17 % more build
+            // instructions in all, callgrind.) Which bins are used comes from the counts after.
+            struct alignas(32) Bin {
+                __m128 lo, hi;
+            };
+            Bin bins[3 * kBins];
+            alignas(16) uint32_t bin_count[3 * kBins];
+            for (int j = 0; j < 3 * kBins; ++j) {
+                bins[j].lo = _mm_set1_ps(kInfinity);
+                bins[j].hi = _mm_set1_ps(-kInfinity);
+            }
+            std::memset(bin_count, 0, sizeof(bin_count));
+            const __m128i axis_base = _mm_setr_epi32(0, kBins, 2 * kBins, 0);
             for (uint32_t i = begin; i < end; ++i) {
                 const BuildBox& b = pb[ord[i]];
-                // Same arithmetic as bin_index((c[axis] - lo) * scale): max(f, 0) maps NaN and
-                // negatives to 0, min(., 31) clamps, truncation matches int(f).
-                __m128 f = _mm_mul_ps(_mm_sub_ps(centroid(b), vclo), scale);
-                alignas(16) int k[4];
-                _mm_store_si128(reinterpret_cast<__m128i*>(k),
-                                _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(f, zero), top)));
+                const __m128i k = _mm_add_epi32(bin_of(centroid(b), vclo, scale), axis_base);
+                const int j[3] = {_mm_cvtsi128_si32(k), _mm_extract_epi32(k, 1), _mm_extract_epi32(k, 2)};
                 for (int a = 0; a < 3; ++a) {
-                    if (lazy && bin_count[a][k[a]] == 0) {
-                        // min(b.lo, +inf) and max(b.hi, -inf) are b.lo and b.hi themselves
-                        bin_lo[a][k[a]] = b.lo;
-                        bin_hi[a][k[a]] = b.hi;
-                    } else {
-                        bin_lo[a][k[a]] = _mm_min_ps(b.lo, bin_lo[a][k[a]]);
-                        bin_hi[a][k[a]] = _mm_max_ps(b.hi, bin_hi[a][k[a]]);
-                    }
-                    bin_count[a][k[a]]++;
+                    bins[j[a]].lo = _mm_min_ps(b.lo, bins[j[a]].lo);
+                    bins[j[a]].hi = _mm_max_ps(b.hi, bins[j[a]].hi);
+                    bin_count[j[a]]++;
                 }
             }
+            uint32_t bin_used[3] = {0, 0, 0};  // bit b: bin b of the axis is not empty
+            for (int a = 0; a < 3; ++a)
+                for (int q = 0; q < kBins; q += 4) {
+                    const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(bin_count + a * kBins + q));
+                    const int empty = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(c, _mm_setzero_si128())));
+                    bin_used[a] |= uint32_t(~empty & 15) << q;
+                }
             float best_cost = kInfinity;
             int best_axis = -1, best_bin = -1;
             // The sweep visits only the non-empty bins: a candidate split after an empty bin
@@ -187,30 +208,26 @@ private:
             for (int axis = 0; axis < 3; ++axis) {
                 if (!axis_ok[axis]) continue;
                 int used[kBins], m = 0;
-                for (int b = 0; b < kBins; ++b)
-                    if (bin_count[axis][b]) used[m++] = b;
-                float right_area[kBins];
-                uint32_t right_count[kBins];
+                for (uint32_t u = bin_used[axis]; u; u &= u - 1) used[m++] = __builtin_ctz(u);
+                float right_cost[kBins];  // area x leaf cost of the bins from j on
                 __m128 alo = _mm_set1_ps(kInfinity), ahi = _mm_set1_ps(-kInfinity);
                 uint32_t cnt = 0;
                 for (int j = m - 1; j > 0; --j) {
                     const int b = used[j];
-                    alo = _mm_min_ps(bin_lo[axis][b], alo);
-                    ahi = _mm_max_ps(bin_hi[axis][b], ahi);
-                    cnt += bin_count[axis][b];
-                    right_area[j] = half_area(alo, ahi);
-                    right_count[j] = cnt;
+                    alo = _mm_min_ps(bins[axis * kBins + b].lo, alo);
+                    ahi = _mm_max_ps(bins[axis * kBins + b].hi, ahi);
+                    cnt += bin_count[axis * kBins + b];
+                    right_cost[j] = half_area(alo, ahi) * leaf_cost(cnt);
                 }
                 alo = _mm_set1_ps(kInfinity);
                 ahi = _mm_set1_ps(-kInfinity);
                 cnt = 0;
                 for (int j = 0; j + 1 < m; ++j) {
                     const int b = used[j];
-                    alo = _mm_min_ps(bin_lo[axis][b], alo);
-                    ahi = _mm_max_ps(bin_hi[axis][b], ahi);
-                    cnt += bin_count[axis][b];
-                    float cost = half_area(alo, ahi) * opt_.leaf_cost(cnt) +
-                                 right_area[j + 1] * opt_.leaf_cost(right_count[j + 1]);
+                    alo = _mm_min_ps(bins[axis * kBins + b].lo, alo);
+                    ahi = _mm_max_ps(bins[axis * kBins + b].hi, ahi);
+                    cnt += bin_count[axis * kBins + b];
+                    float cost = half_area(alo, ahi) * leaf_cost(cnt) + right_cost[j + 1];
                     if (cost < best_cost) {
                         best_cost = cost;
                         best_axis = axis;
@@ -224,12 +241,13 @@ private:
                     opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : opt_.leaf_cost(n));
                 if (n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= split_cost)
                     return make_leaf(node, begin, end);
-                const float sc = scale_f[best_axis], lo = clo[best_axis];
-                const int ax = best_axis;
-                auto goes_left = [&](const BuildBox& b) {
-                    alignas(16) float c[4];
-                    _mm_store_ps(c, centroid(b));
-                    return bin_index((c[ax] - lo) * sc) <= best_bin;
+                // Left: the centroid's bin on the split axis is best_bin or lower (all three
+                // axes compared at once, the split axis's bit taken).
+                const __m128i best = _mm_set1_epi32(best_bin);
+                const int ax_bit = 1 << best_axis;
+                auto goes_left = [&](const BuildBox& b) NT_PART_INLINE {
+                    const __m128i k = bin_of(centroid(b), vclo, scale);
+                    return !(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(k, best))) & ax_bit);
                 };
                 // std::partition's algorithm (libstdc++, bidirectional), so the leaf order is
                 // the earlier builder's; each primitive is classified once and added to its
@@ -297,6 +315,7 @@ private:
 
     size_t n_;
     const BvhBuildOptions& opt_;
+    int cb_shift_ = -1;  ///< log2(opt_.cost_block) if it is a power of two, else -1
     Bvh& out_;
     std::unique_ptr<BuildBox[]> pb_;
     std::unique_ptr<BvhNode[]> nodes_;
