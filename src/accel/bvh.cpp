@@ -168,9 +168,10 @@ private:
             const __m128 scale = _mm_load_ps(scale_f);
             const __m128 vclo = _mm_setr_ps(clo.x, clo.y, clo.z, 0.f);
             // Every bin is initialised, then each primitive updated in its bin on each axis
-            // without a branch. (Setting a bin on its first primitive instead, as small nodes did,
-            // saved the 96 initial stores but cost a test per axis and primitive: 17 % more build
-            // instructions in all, callgrind.) Which bins are used comes from the counts after.
+            // without a branch. (Small nodes used to set a bin on its first primitive instead,
+            // saving the 96 initial stores for a test per axis and primitive; in nodes of up to
+            // 64 primitives, binning this way takes about 30 % less time than that test did even
+            // branch-free: rdtsc, 1M triangles.) Which bins are used comes from the counts after.
             struct alignas(32) Bin {
                 __m128 lo, hi;
             };
