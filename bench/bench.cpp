@@ -316,7 +316,8 @@ int main(int argc, char** argv) {
         ->check(CLI::IsMember({"triangles", "blocks"}));
     int repeats = 1;
     app.add_option("--repeats", repeats,
-                   "Time each traversal this many times, ours and Embree's alternating, and print medians")
+                   "Time each traversal this many times, ours and Embree's alternating, and print medians; "
+                   "with --embree, build both BVHs this many times too (alternating, in alternating order)")
         ->check(CLI::Range(1, 100));
     app.add_option("--embree-quality", embree_quality, "Embree build quality")
         ->check(CLI::IsMember({"low", "medium", "high"}));
