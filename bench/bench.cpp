@@ -21,6 +21,7 @@
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
+#include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/triangle.h"
 #include "ntraycer/geometry/triangle4.h"
 #include "ntraycer/io/scene_load.h"
@@ -111,9 +112,10 @@ struct Tracer {
     }
 
     static Ray to_ray(const ntbench::RayRec& r) {
-        // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax].
+        // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax]. (The
+        // bit step, not the libm call: std::nextafter took 3.8 % of the bench's samples in perf.)
         return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]),
-                   std::nextafter(r.tnear, -kInfinity), r.tfar};
+                   next_float_down(r.tnear), r.tfar};
     }
     /// The group test of leaf slots i..i+n-1 in the layout chosen.
     template <bool AnyHit, bool Blocks>
