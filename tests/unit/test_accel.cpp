@@ -271,3 +271,147 @@ TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on seve
     CHECK(std::memcmp(one.wide.data(), many.wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
     CHECK(one.order == many.order);
 }
+
+namespace {
+
+/// The binned-SAH build written plainly, one pass per step and without the builder's shortcuts
+/// (no leaf decision before binning, every split position of every axis swept, scalar bins,
+/// std::partition): the specification that Bvh::build's binary tree must match node for node.
+struct ReferenceBuilder {
+    static constexpr int kBins = 32;
+    const std::vector<Aabb>& boxes;
+    const BvhBuildOptions& opt;
+    std::vector<uint32_t> order;
+
+    struct Node {
+        Aabb box;
+        uint32_t begin = 0, end = 0;  // leaf range in order
+        int left = -1, right = -1;    // children (inner nodes)
+    };
+    std::vector<Node> nodes;
+
+    static int bin_index(float f) { return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0; }
+
+    int build(uint32_t begin, uint32_t end, int depth) {
+        Aabb box, cb;
+        for (uint32_t i = begin; i < end; ++i) {
+            box.extend(boxes[order[i]]);
+            cb.extend(boxes[order[i]].center());
+        }
+        const int id = int(nodes.size());
+        nodes.push_back({box, begin, end});
+        const uint32_t n = end - begin;
+        if (n == 1) return id;
+        const Vec3 clo = cb.lo, ext = cb.hi - cb.lo;
+        uint32_t mid = begin;
+        bool split_found = false;
+        if (depth < Bvh::kMaxSahDepth && std::max(ext.x, std::max(ext.y, ext.z)) > 0.f) {
+            float scale[3];
+            bool ok[3];
+            for (int a = 0; a < 3; ++a) {
+                scale[a] = float(kBins) / ext[a];
+                ok[a] = ext[a] > 0.f && std::isfinite(scale[a]);
+                if (!ok[a]) scale[a] = 0.f;
+            }
+            auto bin = [&](uint32_t prim, int a) { return bin_index((boxes[prim].center()[a] - clo[a]) * scale[a]); };
+            float best = kInfinity;
+            int best_axis = -1, best_bin = -1;
+            for (int a = 0; a < 3; ++a) {
+                if (!ok[a]) continue;
+                Aabb bb[kBins];
+                uint32_t cnt[kBins] = {};
+                for (uint32_t i = begin; i < end; ++i) {
+                    bb[bin(order[i], a)].extend(boxes[order[i]]);
+                    cnt[bin(order[i], a)]++;
+                }
+                for (int b = 0; b + 1 < kBins; ++b) {  // split after bin b
+                    Aabb l, r;
+                    uint32_t nl = 0, nr = 0;
+                    for (int k = 0; k <= b; ++k) l.extend(bb[k]), nl += cnt[k];
+                    for (int k = kBins - 1; k > b; --k) r.extend(bb[k]), nr += cnt[k];
+                    if (nl == 0 || nr == 0) continue;
+                    const float c = l.half_area() * opt.leaf_cost(nl) + r.half_area() * opt.leaf_cost(nr);
+                    if (c < best) best = c, best_axis = a, best_bin = b;
+                }
+            }
+            if (best_axis >= 0) {
+                const float pa = box.half_area();
+                const float split_cost = opt.traversal_cost + (pa > 0.f ? best / pa : opt.leaf_cost(n));
+                if (n <= opt.max_leaf_size && opt.leaf_cost(n) <= split_cost) return id;
+                mid = uint32_t(std::partition(order.begin() + begin, order.begin() + end,
+                                              [&](uint32_t p) { return bin(p, best_axis) <= best_bin; }) -
+                               order.begin());
+                split_found = mid > begin && mid < end;
+            }
+        }
+        if (!split_found) {
+            if (n <= opt.max_leaf_size) return id;
+            const int axis = Aabb{clo, clo + ext}.largest_axis();
+            mid = begin + n / 2;
+            std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
+                             [&](uint32_t a, uint32_t b) { return boxes[a].center()[axis] < boxes[b].center()[axis]; });
+        }
+        const int l = build(begin, mid, depth + 1);
+        const int r = build(mid, end, depth + 1);
+        nodes[size_t(id)].left = l;
+        nodes[size_t(id)].right = r;
+        return id;
+    }
+};
+
+/// Number of nodes where Bvh's binary node bn and the reference's node rn differ (box compared
+/// as floats, so -0 == +0: the builder may meet a zero plane's two signs in another order).
+int tree_differences(const Bvh& bvh, uint32_t bn, const ReferenceBuilder& ref, int rn) {
+    const BvhNode& b = bvh.nodes[bn];
+    const ReferenceBuilder::Node& r = ref.nodes[size_t(rn)];
+    const bool same_box = b.lo == r.box.lo && b.hi == r.box.hi;
+    const bool ref_leaf = r.left < 0;
+    if ((b.count > 0) != ref_leaf || !same_box) return 1;
+    if (ref_leaf) return b.first == r.begin && b.first + b.count == r.end ? 0 : 1;
+    return tree_differences(bvh, b.first, ref, r.left) + tree_differences(bvh, b.first + 1, ref, r.right);
+}
+
+}  // namespace
+
+TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's, node for node") {
+    // Guards the builder's shortcuts (a node whose leaf costs no more than a node visit is made
+    // a leaf without binning, only non-empty bins swept, branch-free binning, SIMD classification
+    // with std::partition's order): any change of a split, a leaf or the leaf order fails here.
+    // Fails, for example, when the leaf shortcut tests leaf_cost(n) < 2 * traversal_cost.
+    Rng rng(99);
+    struct Case {
+        int n;
+        int shape;  // 0 random, 1 flat (z = 0), 2 all centroids on a line, 3 all identical, 4 few distinct
+    };
+    const Case cases[] = {{2, 0}, {5, 0}, {9, 0}, {40, 0}, {64, 0}, {65, 0}, {300, 0}, {5000, 0},
+                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {70000, 0}};
+    int trial = 0;
+    for (const Case& c : cases)
+        for (int variant = 0; variant < 4; ++variant, ++trial) {
+            std::vector<Aabb> boxes;
+            for (int i = 0; i < c.n; ++i) {
+                Vec3 p(rng.next_float() * 20.f - 10.f, rng.next_float() * 20.f - 10.f, rng.next_float() * 4.f - 2.f);
+                if (c.shape == 1) p.z = 0.f;
+                if (c.shape == 2) p = Vec3(p.x, 0.f, 0.f);
+                if (c.shape == 3) p = Vec3(1.f, 2.f, 3.f);
+                if (c.shape == 4) p = Vec3(float(rng.next_u32() % 3), 0.f, float(rng.next_u32() % 2));
+                const Vec3 h = Vec3(rng.next_float(), rng.next_float(), c.shape == 1 ? 0.f : rng.next_float()) *
+                               (0.01f + rng.next_float());
+                boxes.push_back(Aabb{p - h, p + h});
+            }
+            BvhBuildOptions opt = BvhBuildOptions::for_primitives(boxes.size());
+            opt.keep_binary = true;
+            if (variant == 1) opt.cost_block = opt.cost_block == 4 ? 1 : 4;
+            if (variant == 2) opt.max_leaf_size = 3;
+            if (variant == 3) opt.traversal_cost = 0.3f;
+            Bvh bvh;
+            tbb::task_arena(2).execute([&] { bvh = Bvh::build(boxes, opt); });
+            ReferenceBuilder ref{boxes, opt, {}, {}};
+            for (uint32_t i = 0; i < uint32_t(c.n); ++i) ref.order.push_back(i);
+            ref.build(0, uint32_t(c.n), 1);
+            INFO("trial " << trial << ": " << c.n << " boxes, shape " << c.shape << ", variant " << variant);
+            REQUIRE(bvh.nodes.size() == ref.nodes.size());
+            CHECK(tree_differences(bvh, 0, ref, 0) == 0);
+            CHECK(bvh.order == ref.order);
+        }
+}
