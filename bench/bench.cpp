@@ -123,9 +123,7 @@ struct Tracer {
         if constexpr (Blocks) {
             return intersect_triangles4<AnyHit>(blocks[i], &tris[i], n, sr, r);
         } else {
-            const Triangle* g[4];
-            for (int l = 0; l < n; ++l) g[l] = &tris[i + uint32_t(l)];
-            return intersect_triangles4<AnyHit>(g, n, sr, r);
+            return intersect_triangles4<AnyHit>(&tris[i], n, sr, r);
         }
     }
     void closest(const ntbench::RayRec& rec, ntbench::HitRec& out) const {

@@ -6,6 +6,8 @@
 /// goes to the scalar test instead, so results stay those of the scalar loop in every case.
 #include <immintrin.h>
 
+#include <type_traits>
+
 #include "ntraycer/geometry/triangle.h"
 
 namespace ntraycer {
@@ -24,21 +26,40 @@ struct alignas(16) TriangleBlock4 {
     float v[3][3][4];
 };
 
+/// Calls fn(KX, KY, KZ) with the ray's axis permutation (sr.kx, sr.ky, sr.kz) as compile-time
+/// constants (std::integral_constant), one of six. With the axes known, a row of a given axis
+/// is a register: picked at run time, the twelve transposed rows went through the stack and
+/// the ray's origin and axes were reloaded at every group (callgrind: about 45 of the group
+/// test's 190 instructions, 1M triangles, incoherent rays).
+template <typename Fn>
+[[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
+    using I0 = std::integral_constant<int, 0>;
+    using I1 = std::integral_constant<int, 1>;
+    using I2 = std::integral_constant<int, 2>;
+    switch (sr.perm) {
+        case 0: return fn(I1{}, I2{}, I0{});
+        case 1: return fn(I2{}, I1{}, I0{});
+        case 2: return fn(I2{}, I0{}, I1{});
+        case 3: return fn(I0{}, I2{}, I1{});
+        case 5: return fn(I1{}, I0{}, I2{});
+        default: return fn(I0{}, I1{}, I2{});  // 4
+    }
+}
+
 /// The group test from the transposed vertex coordinates: rows(k, a) is the register of vertex
 /// k's axis-a coordinates of the four lanes; first(l) the triangle of lane l, for the scalar
-/// fallback.
-template <bool AnyHit, typename Rows, typename First>
+/// fallback. KX, KY, KZ are the ray's sr.kx, sr.ky, sr.kz (with_ray_axes).
+template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
 [[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, First&& first, int n,
                                                              const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
-    const __m128 ox = _mm_set1_ps(sr.o[sr.kx]), oy = _mm_set1_ps(sr.o[sr.ky]),
-                 oz = _mm_set1_ps(sr.o[sr.kz]);
+    const __m128 ox = _mm_set1_ps(sr.o[KX]), oy = _mm_set1_ps(sr.o[KY]), oz = _mm_set1_ps(sr.o[KZ]);
     const __m128 sx = _mm_set1_ps(sr.sx), sy = _mm_set1_ps(sr.sy);
     __m128 X[3], Y[3], Z[3];
     for (int k = 0; k < 3; ++k) {
         // ShearedRay::project: ax - sx * az, ay - sy * az, az.
-        const __m128 ax = _mm_sub_ps(rows(k, sr.kx), ox), ay = _mm_sub_ps(rows(k, sr.ky), oy),
-                     az = _mm_sub_ps(rows(k, sr.kz), oz);
+        const __m128 ax = _mm_sub_ps(rows(k, KX), ox), ay = _mm_sub_ps(rows(k, KY), oy),
+                     az = _mm_sub_ps(rows(k, KZ), oz);
         X[k] = _mm_sub_ps(ax, _mm_mul_ps(sx, az));
         Y[k] = _mm_sub_ps(ay, _mm_mul_ps(sy, az));
         Z[k] = az;
@@ -122,31 +143,49 @@ template <bool AnyHit, typename Rows, typename First>
 
 /// Closest hit among tri[0..n) (1 <= n <= 4) in (ray.tmin, ray.tmax], with the scalar loop's
 /// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
-/// AnyHit, any hit is returned.
+/// AnyHit, any hit is returned. tri(l) gives lane l's triangle.
+template <bool AnyHit, typename Tri>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const ShearedRay& sr, const Ray& ray) {
+    if (!sr.valid) return Hit4{};
+    return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ROWS_INLINE {
+        // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing
+        // lanes repeat the last triangle and are masked off.
+        __m128 v[3][4];
+        for (int l = 0; l < 4; ++l) {
+            const Triangle& t = tri(l < n ? l : n - 1);
+            v[0][l] = _mm_loadu_ps(&t.p0.x);
+            v[1][l] = _mm_loadu_ps(&t.p1.x);
+            v[2][l] = _mm_loadu_ps(&t.p2.x);
+        }
+        __m128 P[3][4];  // P[vertex][axis]
+        for (int k = 0; k < 3; ++k) {
+            __m128 r0 = v[k][0], r1 = v[k][1], r2 = v[k][2], r3 = v[k][3];
+            _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
+            P[k][0] = r0;
+            P[k][1] = r1;
+            P[k][2] = r2;
+        }
+        return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
+            [&](int k, int a) NT_ROWS_INLINE { return P[k][a]; },
+            [&](int l) NT_ROWS_INLINE -> const Triangle& { return tri(l); }, n, sr, ray);
+    });
+}
+
+/// The group test of tri[0..n), any four triangles.
 template <bool AnyHit = false>
 [[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
                                                         const ShearedRay& sr, const Ray& ray) {
-    if (!sr.valid) return Hit4{};
-    // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing lanes
-    // repeat the last triangle and are masked off.
-    __m128 v[3][4];
-    for (int l = 0; l < 4; ++l) {
-        const Triangle& t = *tri[l < n ? l : n - 1];
-        v[0][l] = _mm_loadu_ps(&t.p0.x);
-        v[1][l] = _mm_loadu_ps(&t.p1.x);
-        v[2][l] = _mm_loadu_ps(&t.p2.x);
-    }
-    __m128 P[3][4];  // P[vertex][axis]
-    for (int k = 0; k < 3; ++k) {
-        __m128 r0 = v[k][0], r1 = v[k][1], r2 = v[k][2], r3 = v[k][3];
-        _MM_TRANSPOSE4_PS(r0, r1, r2, r3);
-        P[k][0] = r0;
-        P[k][1] = r1;
-        P[k][2] = r2;
-    }
-    return intersect_triangles4_rows<AnyHit>([&](int k, int a) NT_ROWS_INLINE { return P[k][a]; },
-                                             [&](int l) NT_ROWS_INLINE -> const Triangle& { return *tri[l]; },
-                                             n, sr, ray);
+    return intersect_triangles4_by<AnyHit>([&](int l) NT_ROWS_INLINE -> const Triangle& { return *tri[l]; }, n,
+                                           sr, ray);
+}
+
+/// The group test of the consecutive triangles first[0..n): as above, without a table of
+/// pointers.
+template <bool AnyHit = false>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* first, int n, const ShearedRay& sr,
+                                                        const Ray& ray) {
+    return intersect_triangles4_by<AnyHit>([&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; }, n,
+                                           sr, ray);
 }
 
 /// The same test on a pre-transposed block whose lanes are first[0..n) (lanes n..3 are ignored).
@@ -154,9 +193,11 @@ template <bool AnyHit = false>
 [[gnu::always_inline]] inline Hit4 intersect_triangles4(const TriangleBlock4& b, const Triangle* first, int n,
                                                         const ShearedRay& sr, const Ray& ray) {
     if (!sr.valid) return Hit4{};
-    return intersect_triangles4_rows<AnyHit>([&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
-                                             [&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; },
-                                             n, sr, ray);
+    return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ROWS_INLINE {
+        return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
+            [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
+            [&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; }, n, sr, ray);
+    });
 }
 
 #undef NT_ROWS_INLINE

@@ -19,6 +19,7 @@ struct ShearedRay {
     float sx = 0.f, sy = 0.f, sz = 0.f;  ///< shear constants
     float o[3] = {0.f, 0.f, 0.f};  ///< ray origin
     bool valid = false;  ///< false for a zero direction
+    int perm = 4;        ///< which of the six (kx, ky, kz): kz * 2 + (kx, ky swapped)
 
     explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
         const Vec3& d = ray.d;
@@ -26,7 +27,11 @@ struct ShearedRay {
         kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
         kx = kz == 2 ? 0 : kz + 1;
         ky = kx == 2 ? 0 : kx + 1;
-        if (d[kz] < 0.f) std::swap(kx, ky);
+        perm = kz * 2;
+        if (d[kz] < 0.f) {
+            std::swap(kx, ky);
+            perm += 1;
+        }
         valid = d[kz] != 0.f;
         if (!valid) return;
         sx = d[kx] / d[kz];

@@ -58,15 +58,14 @@ public:
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     // Up to four triangles in a row, tested together (same results as one by one).
-                    const Triangle* g[4];
-                    uint32_t slot[4];
-                    const int n = triangle_run(i, e, g, slot);
-                    const Hit4 h4 = intersect_triangles4(g, n, sr, r);
+                    const uint32_t first = i;
+                    const int n = triangle_run(i, e);
+                    const Hit4 h4 = intersect_triangles4(&triangles[prims[first].index()], n, sr, r);
                     if (h4.lane >= 0) {
                         r.tmax = hit.t = h4.t;
                         hit.u = h4.b1;
                         hit.v = h4.b2;
-                        hit.prim = prims[slot[h4.lane]];
+                        hit.prim = prims[first + uint32_t(h4.lane)];
                         any = true;
                     }
                     continue;
@@ -89,10 +88,9 @@ public:
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
-                    const Triangle* g[4];
-                    uint32_t slot[4];
-                    const int n = triangle_run(i, e, g, slot);
-                    if (intersect_triangles4<true>(g, n, sr, rr).lane >= 0) return true;
+                    const uint32_t first = i;
+                    const int n = triangle_run(i, e);
+                    if (intersect_triangles4<true>(&triangles[prims[first].index()], n, sr, rr).lane >= 0) return true;
                     continue;
                 }
                 if (intersect_prim(prims[i], sr, rr, h)) return true;
@@ -101,15 +99,17 @@ public:
             return false;
         });
     }
-    /// The triangles of leaf slots i, i+1, ... (at most four, stopping at e or at another kind;
-    /// prims[i] must be a triangle): pointers and slots; advances i, returns how many.
-    [[gnu::always_inline]] int triangle_run(uint32_t& i, uint32_t e, const Triangle* (&g)[4],
-                                            uint32_t (&slot)[4]) const {
+    /// The triangles of leaf slots i, i+1, ... (at most four, stopping at e, at another kind or
+    /// where the next triangle does not follow the last one in `triangles`; prims[i] must be a
+    /// triangle): advances i past them and returns how many. build() stores a leaf's triangles
+    /// in its slot order, so a run is usually the whole group of four.
+    [[gnu::always_inline]] int triangle_run(uint32_t& i, uint32_t e) const {
+        const uint32_t t0 = prims[i].index();
         int n = 0;
         do {
-            g[n] = &triangles[prims[i].index()];
-            slot[n++] = i++;
-        } while (n < 4 && i < e && prims[i].kind() == PrimKind::Triangle);
+            ++n;
+            ++i;
+        } while (n < 4 && i < e && prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + uint32_t(n)).bits);
         return n;
     }
     /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
