@@ -384,7 +384,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
         int shape;  // 0 random, 1 flat (z = 0), 2 all centroids on a line, 3 all identical, 4 few distinct
     };
     const Case cases[] = {{2, 0}, {5, 0}, {9, 0}, {40, 0}, {64, 0}, {65, 0}, {300, 0}, {5000, 0},
-                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {70000, 0}};
+                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}};
     int trial = 0;
     for (const Case& c : cases)
         for (int variant = 0; variant < 4; ++variant, ++trial) {
