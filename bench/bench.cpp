@@ -381,7 +381,7 @@ int main(int argc, char** argv) {
         };
         // Builds are timed `repeats` times too, alternating with Embree's and in alternating
         // order (ours first in even rounds): on this project's VM the first touch of memory the
-        // host has reclaimed costs up to 2 ms per 2 MiB page, so a build that runs right after
+        // host has reclaimed costs about 4 ms per 2 MiB page, so a build that runs right after
         // another one's memory was freed is faster; alternating gives both the same share.
         std::vector<double> our_build, em_build, build_ratio;
 #ifdef NT_HAVE_EMBREE

@@ -29,8 +29,8 @@ struct alignas(16) TriangleBlock4 {
 /// Calls fn(KX, KY, KZ) with the ray's axis permutation (sr.kx, sr.ky, sr.kz) as compile-time
 /// constants (std::integral_constant), one of six. With the axes known, a row of a given axis
 /// is a register: picked at run time, the twelve transposed rows went through the stack and
-/// the ray's origin and axes were reloaded at every group (callgrind: about 45 of the group
-/// test's 190 instructions, 1M triangles, incoherent rays).
+/// the ray's origin and axes were reloaded at every group (callgrind, 1M triangles, incoherent
+/// rays: 57 of the group test's 224 instructions, with the table of pointers it read them from).
 template <typename Fn>
 [[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;
