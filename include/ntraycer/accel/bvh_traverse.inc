@@ -83,20 +83,23 @@
                 _mm_store_ps(d + h, enter);
             }
 #endif
-            Entry next;
+            // The child visited next, as two scalars (as an Entry, GCC kept it packed in a
+            // vector register and spent three instructions per node packing and unpacking it).
+            uint32_t next_child = 0, next_count;
             const int rest = mask & (mask - 1);
             if (mask && !(rest & (rest - 1))) {
                 // One or two hit children (the common cases), without the general loop: the
                 // same order as sorting them (stable, descending) and popping the nearest.
-                const int c0 = __builtin_ctz(unsigned(mask));
-                next = {n.child[c0], n.count[c0], d[c0]};
+                int c = __builtin_ctz(unsigned(mask));
                 if (rest) {
-                    const int c1 = __builtin_ctz(unsigned(rest));
-                    Entry other{n.child[c1], n.count[c1], d[c1]};
-                    if (AnyHit || d[c1] <= d[c0]) std::swap(next, other);  // visit c1, push c0
+                    int push = __builtin_ctz(unsigned(rest));
+                    if (AnyHit || d[push] <= d[c]) std::swap(c, push);  // visit c1, push c0
+                    const Entry other{n.child[push], n.count[push], d[push]};
                     if (other.count == 0) prefetch(other.child);
                     stack[sp++] = other;
                 }
+                next_child = n.child[c];
+                next_count = n.count[c];
             } else if (mask) {
                 Entry hits[kBvhWidth];
                 int k = 0;
@@ -112,25 +115,28 @@
                     if (hits[c].count == 0) prefetch(hits[c].child);
                     stack[sp++] = hits[c];
                 }
-                next = hits[k - 1];
+                next_child = hits[k - 1].child;
+                next_count = hits[k - 1].count;
             } else {
-                next.count = BvhWideNode::kEmpty;  // nothing hit here: pop
+                next_count = BvhWideNode::kEmpty;  // nothing hit here: pop
             }
             // Leaves are tested as they come; the loop continues at the next inner node.
             for (;;) {
-                if (next.count == 0) break;
-                if (next.count != BvhWideNode::kEmpty) {
-                    if (leaf(next.child, next.child + next.count, ray)) {
+                if (next_count == 0) break;
+                if (next_count != BvhWideNode::kEmpty) {
+                    if (leaf(next_child, next_child + next_count, ray)) {
                         found = true;
                         if constexpr (AnyHit) return true;
                     }
                 }
                 do {
                     if (sp == 0) return found;
-                    next = stack[--sp];
-                } while (next.dist > ray.tmax);  // farther than the closest hit so far
+                    --sp;
+                } while (stack[sp].dist > ray.tmax);  // farther than the closest hit so far
+                next_child = stack[sp].child;
+                next_count = stack[sp].count;
             }
-            cur = next.child;
+            cur = next_child;
         }
         return found;
     }
