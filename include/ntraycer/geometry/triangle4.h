@@ -26,35 +26,58 @@ struct alignas(16) TriangleBlock4 {
     float v[3][3][4];
 };
 
-/// Calls fn(KX, KY, KZ) with the ray's axis permutation (sr.kx, sr.ky, sr.kz) as compile-time
-/// constants (std::integral_constant), one of six. With the axes known, a row of a given axis
+/// The scalar test of tri[0..n) one by one, with the group test's result: the fallback for a
+/// group with an edge function exactly 0. Out of line: it is rare, and inlined into each of the
+/// group test's copies (three axis orders, closest and any hit, per caller) it made them
+/// compile slowly.
+template <bool AnyHit>
+[[gnu::noinline]] Hit4 intersect_triangles4_scalar(const Triangle* const* tri, int n, const ShearedRay& sr,
+                                                   const Ray& ray) {
+    Hit4 out;
+    for (int l = 0; l < n; ++l) {
+        float t, b1, b2;
+        if (intersect_watertight(tri[l]->p0, tri[l]->p1, tri[l]->p2, sr, ray, t, b1, b2) &&
+            (out.lane < 0 || t <= out.t)) {
+            out = {l, t, b1, b2};
+            if constexpr (AnyHit) return out;
+        }
+    }
+    return out;
+}
+
+/// Calls fn(KX, KY, KZ) with KZ = sr.kz and KX, KY the next two axes in cyclic order, as
+/// compile-time constants (std::integral_constant). With the axes known, a row of a given axis
 /// is a register: picked at run time, the twelve transposed rows went through the stack and
 /// the ray's origin and axes were reloaded at every group (callgrind, 1M triangles, incoherent
 /// rays: 57 of the group test's 224 instructions, with the table of pointers it read them from).
+/// Where the ray's sr.kx and sr.ky are these two swapped (a negative direction along kz), the
+/// test works in the cyclic order all the same, with the matching shears (sx_cyclic,
+/// sy_cyclic): every sheared x becomes the y and back, so each edge function comes out exactly
+/// negated (p.y q.x - p.x q.y = -(p.x q.y - p.y q.x) in IEEE arithmetic), and so does det and
+/// t's numerator; the sign test is symmetric, and t = tt / det and the barycentrics v / det,
+/// w / det are the same bits (the error bound, which is not symmetric, swaps its x and y back). Three cases instead of six keep the compile time down (clang's
+/// sanitizer build of renderer.cpp: 14 s before the dispatch, 42 s with six cases).
 template <typename Fn>
 [[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;
     using I1 = std::integral_constant<int, 1>;
     using I2 = std::integral_constant<int, 2>;
-    switch (sr.perm) {
+    switch (sr.kz) {
         case 0: return fn(I1{}, I2{}, I0{});
-        case 1: return fn(I2{}, I1{}, I0{});
-        case 2: return fn(I2{}, I0{}, I1{});
-        case 3: return fn(I0{}, I2{}, I1{});
-        case 5: return fn(I1{}, I0{}, I2{});
-        default: return fn(I0{}, I1{}, I2{});  // 4
+        case 1: return fn(I2{}, I0{}, I1{});
+        default: return fn(I0{}, I1{}, I2{});
     }
 }
 
 /// The group test from the transposed vertex coordinates: rows(k, a) is the register of vertex
 /// k's axis-a coordinates of the four lanes; first(l) the triangle of lane l, for the scalar
-/// fallback. KX, KY, KZ are the ray's sr.kx, sr.ky, sr.kz (with_ray_axes).
+/// fallback. KX, KY, KZ are the axes with_ray_axes gives.
 template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
 [[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, First&& first, int n,
                                                              const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
     const __m128 ox = _mm_set1_ps(sr.o[KX]), oy = _mm_set1_ps(sr.o[KY]), oz = _mm_set1_ps(sr.o[KZ]);
-    const __m128 sx = _mm_set1_ps(sr.sx), sy = _mm_set1_ps(sr.sy);
+    const __m128 sx = _mm_set1_ps(sr.sx_cyclic), sy = _mm_set1_ps(sr.sy_cyclic);
     __m128 X[3], Y[3], Z[3];
     for (int k = 0; k < 3; ++k) {
         // ShearedRay::project: ax - sx * az, ay - sy * az, az.
@@ -76,16 +99,9 @@ template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
     const int zero_edge = _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(vv, zero)),
                                                     _mm_cmpeq_ps(w, zero))) & live;
     if (zero_edge) {  // rare: exactly on an edge's line; the scalar test decides in double
-        for (int l = 0; l < n; ++l) {
-            float t, b1, b2;
-            const Triangle& tl = first(l);
-            if (intersect_watertight(tl.p0, tl.p1, tl.p2, sr, ray, t, b1, b2) &&
-                (out.lane < 0 || t <= out.t)) {
-                out = {l, t, b1, b2};
-                if constexpr (AnyHit) return out;
-            }
-        }
-        return out;
+        const Triangle* tri[4];
+        for (int l = 0; l < n; ++l) tri[l] = &first(l);
+        return intersect_triangles4_scalar<AnyHit>(tri, n, sr, ray);
     }
     const __m128 any_neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(vv, zero)), _mm_cmplt_ps(w, zero));
     const __m128 any_pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(vv, zero)), _mm_cmpgt_ps(w, zero));
@@ -112,7 +128,10 @@ template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
         };
         const __m128 g2 = _mm_set1_ps(gamma_bound(2)), g3 = _mm_set1_ps(gamma_bound(3)),
                      g5 = _mm_set1_ps(gamma_bound(5));
-        const __m128 mx = max3(X[0], X[1], X[2]), my = max3(Y[0], Y[1], Y[2]);
+        __m128 mx = max3(X[0], X[1], X[2]), my = max3(Y[0], Y[1], Y[2]);
+        // The bound is not symmetric in x and y (its products and sums round in a given
+        // order): computed with the ray's own x and y, as the scalar test does.
+        if (sr.swapped) std::swap(mx, my);
         const __m128 mz = _mm_mul_ps(max3(Z[0], Z[1], Z[2]), abs(_mm_set1_ps(sr.sz)));
         const __m128 me = max3(u, vv, w);
         const __m128 dz = _mm_mul_ps(g3, mz);

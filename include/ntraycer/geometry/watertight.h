@@ -19,7 +19,10 @@ struct ShearedRay {
     float sx = 0.f, sy = 0.f, sz = 0.f;  ///< shear constants
     float o[3] = {0.f, 0.f, 0.f};  ///< ray origin
     bool valid = false;  ///< false for a zero direction
-    int perm = 4;        ///< which of the six (kx, ky, kz): kz * 2 + (kx, ky swapped)
+    /// The shears of the axes kz + 1 and kz + 2 (mod 3), that is of kx and ky before the swap
+    /// (the four-wide test works in that order: see with_ray_axes).
+    float sx_cyclic = 0.f, sy_cyclic = 0.f;
+    bool swapped = false;  ///< kx and ky are the cyclic order's two axes swapped
 
     explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
         const Vec3& d = ray.d;
@@ -27,15 +30,14 @@ struct ShearedRay {
         kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
         kx = kz == 2 ? 0 : kz + 1;
         ky = kx == 2 ? 0 : kx + 1;
-        perm = kz * 2;
-        if (d[kz] < 0.f) {
-            std::swap(kx, ky);
-            perm += 1;
-        }
+        swapped = d[kz] < 0.f;
+        if (swapped) std::swap(kx, ky);
         valid = d[kz] != 0.f;
         if (!valid) return;
         sx = d[kx] / d[kz];
         sy = d[ky] / d[kz];
+        sx_cyclic = swapped ? sy : sx;
+        sy_cyclic = swapped ? sx : sy;
         sz = 1.f / d[kz];
     }
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
