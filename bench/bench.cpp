@@ -407,6 +407,8 @@ int main(int argc, char** argv) {
             const size_t m = v.size() / 2;
             return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
         };
+        [[maybe_unused]] auto low = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
+        [[maybe_unused]] auto high = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
         const double build_ms = median(our_build);
         // Outside the timed build: the blocks are a measurement of the layout's traversal, built
         // serially, one per slot.
@@ -442,9 +444,8 @@ int main(int argc, char** argv) {
                         em->memory_bytes() / double(std::max<size_t>(1, mesh.triangles.size())),
                         median(build_ratio));
             if (repeats > 1)
-                std::printf(" (medians of %d alternating builds; ratios %.2f-%.2f)", repeats,
-                            *std::min_element(build_ratio.begin(), build_ratio.end()),
-                            *std::max_element(build_ratio.begin(), build_ratio.end()));
+                std::printf(" (medians of %d alternating builds; ratios %.2f-%.2f)", repeats, low(build_ratio),
+                            high(build_ratio));
             std::printf("\n");
         }
 #endif
@@ -477,9 +478,8 @@ int main(int argc, char** argv) {
                             "ours / embree: closest %.2f, any %.2f",
                             th, mr / median(ec), mr / median(ea), median(rc), median(ra));
                 if (repeats > 1)
-                    std::printf(" (%d rounds: closest %.2f-%.2f, any %.2f-%.2f)", repeats,
-                                *std::min_element(rc.begin(), rc.end()), *std::max_element(rc.begin(), rc.end()),
-                                *std::min_element(ra.begin(), ra.end()), *std::max_element(ra.begin(), ra.end()));
+                    std::printf(" (%d rounds: closest %.2f-%.2f, any %.2f-%.2f)", repeats, low(rc), high(rc),
+                                low(ra), high(ra));
                 std::printf("\n");
             }
 #endif

@@ -55,8 +55,10 @@ template <bool AnyHit>
 /// sy_cyclic): every sheared x becomes the y and back, so each edge function comes out exactly
 /// negated (p.y q.x - p.x q.y = -(p.x q.y - p.y q.x) in IEEE arithmetic), and so does det and
 /// t's numerator; the sign test is symmetric, and t = tt / det and the barycentrics v / det,
-/// w / det are the same bits (the error bound, which is not symmetric, swaps its x and y back). Three cases instead of six keep the compile time down (clang's
-/// sanitizer build of renderer.cpp: 14 s before the dispatch, 42 s with six cases).
+/// w / det are the same bits (the error bound, which is not symmetric, swaps its x and y back).
+/// Three cases instead of six, with the scalar fallback out of line, keep the compile time down
+/// (clang's sanitizer build of renderer.cpp: 14 s before the dispatch, 42 s with six cases and
+/// the fallback inline, 19 s now).
 template <typename Fn>
 [[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;
