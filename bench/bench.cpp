@@ -97,18 +97,46 @@ struct Tracer {
     std::vector<uint32_t> ids;   // leaf slot -> original primID
     std::vector<Triangle> by_id; // original order (for ray generation)
     Bvh bvh;
-    // --leaf-layout blocks: slot i -> tris[i..i+3] pre-transposed (a measurement of that layout,
-    // not a compact one: a block per slot); empty for the renderer's layout.
-    std::vector<TriangleBlock4> blocks;
+    // --leaf-layout blocks: the triangles in 192-byte blocks of four (TriangleBlock), each leaf
+    // placed at the next free lane unless that would cost it an extra group test, then at the
+    // next block; the leaves' slots in `bvh` renumbered to the padded slots.
+    std::vector<TriangleBlock> blocks;
+    std::vector<uint32_t> block_ids;  // padded slot -> original primID (~0 for padding)
     void make_blocks() {
-        blocks.resize(tris.size());
-        for (size_t i = 0; i < tris.size(); ++i)
-            for (int l = 0; l < 4; ++l) {
-                const Triangle& t = tris[std::min(i + size_t(l), tris.size() - 1)];
-                const Vec3* p[3] = {&t.p0, &t.p1, &t.p2};
-                for (int k = 0; k < 3; ++k)
-                    for (int a = 0; a < 3; ++a) blocks[i].v[k][a][l] = (&p[k]->x)[a];
+        struct Leaf {
+            uint32_t node, c, first, n;
+        };
+        std::vector<Leaf> leaves;
+        for (uint32_t i = 0; i < bvh.wide.size(); ++i)
+            for (uint32_t c = 0; c < uint32_t(kBvhWidth); ++c) {
+                const uint32_t n = bvh.wide[i].count[c];
+                if (n != 0 && n != BvhWideNode::kEmpty) leaves.push_back({i, c, bvh.wide[i].child[c], n});
             }
+        std::sort(leaves.begin(), leaves.end(), [](const Leaf& x, const Leaf& y) { return x.first < y.first; });
+        uint32_t cur = 0;
+        std::vector<uint32_t> at(leaves.size());
+        for (size_t k = 0; k < leaves.size(); ++k) {
+            const uint32_t n = leaves[k].n;
+            if (((cur & 3) + n + 3) / 4 > (n + 3) / 4) cur = (cur + 3) & ~3u;
+            at[k] = cur;
+            cur += n;
+        }
+        blocks.assign((cur + 3) / 4, TriangleBlock{});
+        block_ids.assign(blocks.size() * 4, 0xFFFFFFFFu);
+        for (size_t k = 0; k < leaves.size(); ++k) {
+            bvh.wide[leaves[k].node].child[leaves[k].c] = at[k];
+            for (uint32_t j = 0; j < leaves[k].n; ++j) {
+                const uint32_t s = at[k] + j;
+                blocks[s / 4].set(int(s % 4), tris[leaves[k].first + j]);
+                block_ids[s] = ids[leaves[k].first + j];
+            }
+        }
+        for (size_t b = 0; b < blocks.size(); ++b) {
+            int used = 0;
+            while (block_ids[4 * b + size_t(used)] == 0xFFFFFFFFu) ++used;
+            for (int l = 0; l < 4; ++l)
+                if (block_ids[4 * b + size_t(l)] == 0xFFFFFFFFu) blocks[b].set(l, blocks[b].triangle(used));
+        }
     }
 
     static Ray to_ray(const ntbench::RayRec& r) {
@@ -117,20 +145,38 @@ struct Tracer {
         return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]),
                    next_float_down(r.tnear), r.tfar};
     }
-    /// The group test of leaf slots i..i+n-1 in the layout chosen.
-    template <bool AnyHit, bool Blocks>
-    [[gnu::always_inline]] Hit4 group(uint32_t i, int n, const ShearedRay& sr, const Ray& r) const {
-        if constexpr (Blocks) {
-            return intersect_triangles4<AnyHit>(blocks[i], &tris[i], n, sr, r);
-        } else {
-            return intersect_triangles4<AnyHit>(&tris[i], n, sr, r);
-        }
-    }
     void closest(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         blocks.empty() ? closest_in<false>(rec, out) : closest_in<true>(rec, out);
     }
     void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         blocks.empty() ? any_in<false>(rec, out) : any_in<true>(rec, out);
+    }
+    /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) in
+    /// the layout chosen, until it returns true (AnyHit); returns whether it did.
+    template <bool AnyHit, bool Blocks, typename Group>
+    [[gnu::always_inline]] bool leaf_groups(uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
+                                            Group&& group) const {
+        bool any = false;
+        for (uint32_t i = b; i < e;) {
+            uint32_t next, base;
+            Hit4 h4;
+            if constexpr (Blocks) {
+                base = i & ~3u;
+                next = std::min(e, base + 4);
+                h4 = intersect_triangle_block<AnyHit>(blocks[i / 4], ((1 << (next - i)) - 1) << (i & 3), sr, r);
+            } else {
+                base = i;
+                next = std::min(e, i + 4);
+                h4 = intersect_triangles4<AnyHit>(&tris[i], int(next - i), sr, r);
+            }
+            if (h4.lane >= 0) {
+                group(h4, base);
+                any = true;
+                if constexpr (AnyHit) return true;
+            }
+            i = next;
+        }
+        return any;
     }
     template <bool Blocks>
     void closest_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
@@ -139,29 +185,21 @@ struct Tracer {
         uint32_t slot = 0xFFFFFFFFu;
         const ShearedRay sr(ray);
         bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            bool any = false;
-            for (uint32_t i = b; i < e; i += 4) {
-                const Hit4 h4 = group<false, Blocks>(i, int(std::min<uint32_t>(4, e - i)), sr, r);
-                if (h4.lane >= 0) {
-                    r.tmax = h.t = h4.t;
-                    slot = i + uint32_t(h4.lane);
-                    any = true;
-                }
-            }
-            return any;
+            return leaf_groups<false, Blocks>(b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
+                r.tmax = h.t = h4.t;
+                slot = base + uint32_t(h4.lane);
+            });
         });
         out.flags = (out.flags & ~1u) | (hit ? 1u : 0u);
         out.t = hit ? h.t : kInfinity;
-        out.prim = hit ? ids[slot] : 0xFFFFFFFFu;
+        out.prim = hit ? (Blocks ? block_ids : ids)[slot] : 0xFFFFFFFFu;
     }
     template <bool Blocks>
     void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         const ShearedRay sr(ray);
         bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            for (uint32_t i = b; i < e; i += 4)
-                if (group<true, Blocks>(i, int(std::min<uint32_t>(4, e - i)), sr, r).lane >= 0) return true;
-            return false;
+            return leaf_groups<true, Blocks>(b, e, sr, r, [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
     }
@@ -422,8 +460,11 @@ int main(int argc, char** argv) {
         std::printf("mesh: %zu vertices, %zu triangles; rays: %zu (%s)\n", mesh.positions.size(),
                     mesh.triangles.size(), rays.size(),
                     rays_path.empty() ? ray_kind.c_str() : rays_path.c_str());
-        const double our_bytes = double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) +
-                                        tr.ids.size() * sizeof(uint32_t));
+        const double our_bytes =
+            tr.blocks.empty()
+                ? double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) + tr.ids.size() * sizeof(uint32_t))
+                : double(tr.bvh.memory_bytes() + tr.blocks.size() * sizeof(TriangleBlock) +
+                         tr.block_ids.size() * sizeof(uint32_t));
         std::printf("bvh build: %.1f ms on %d threads (%zu 8-wide nodes, depth %d, %.1f MiB; %.1f bytes "
                     "per triangle with the triangles)\n",
                     build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),

@@ -20,21 +20,49 @@ struct Hit4 {
 
 #define NT_ROWS_INLINE __attribute__((always_inline))
 
-/// Four triangles stored pre-transposed: v[vertex][axis][lane]. (Used by the benchmark to
-/// measure that layout against the renderer's; see README, Performance.)
-struct alignas(16) TriangleBlock4 {
+/// Four triangles in one 192-byte block, three cache lines: the vertex coordinates
+/// pre-transposed, v[vertex][axis][lane], so the group test loads its twelve rows without
+/// shuffles, then the renderer's per-triangle indices (Triangle's material, light, shading).
+/// Lanes a leaf does not use are padding (copies of a used lane, never reported).
+struct alignas(64) TriangleBlock {
     float v[3][3][4];
-};
+    uint32_t material[4];
+    int32_t light[4];
+    int32_t shading[4];
 
-/// The scalar test of tri[0..n) one by one, with the group test's result: the fallback for a
-/// group with an edge function exactly 0. Out of line: it is rare, and inlined into each of the
-/// group test's copies (three axis orders, closest and any hit, per caller) it made them
-/// compile slowly.
+    /// Lane l as a Triangle.
+    Triangle triangle(int l) const {
+        Triangle t;
+        t.p0 = Vec3(v[0][0][l], v[0][1][l], v[0][2][l]);
+        t.p1 = Vec3(v[1][0][l], v[1][1][l], v[1][2][l]);
+        t.p2 = Vec3(v[2][0][l], v[2][1][l], v[2][2][l]);
+        t.material = material[l];
+        t.light = light[l];
+        t.shading = shading[l];
+        return t;
+    }
+    /// Stores t in lane l.
+    void set(int l, const Triangle& t) {
+        const Vec3* p[3] = {&t.p0, &t.p1, &t.p2};
+        for (int k = 0; k < 3; ++k)
+            for (int a = 0; a < 3; ++a) v[k][a][l] = (&p[k]->x)[a];
+        material[l] = t.material;
+        light[l] = t.light;
+        shading[l] = t.shading;
+    }
+};
+static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines");
+
+/// The scalar test of the lanes in `live` of tri[0..4) one by one, with the group test's
+/// result: the fallback for a group with an edge function exactly 0. Out of line: it is rare,
+/// and inlined into each of the group test's copies (three axis orders, closest and any hit,
+/// per caller) it made them compile slowly.
 template <bool AnyHit>
-[[gnu::noinline]] Hit4 intersect_triangles4_scalar(const Triangle* const* tri, int n, const ShearedRay& sr,
+[[gnu::noinline]] Hit4 intersect_triangles4_scalar(const Triangle* const* tri, int live, const ShearedRay& sr,
                                                    const Ray& ray) {
     Hit4 out;
-    for (int l = 0; l < n; ++l) {
+    for (int l = 0; l < 4; ++l) {
+        if (!((live >> l) & 1)) continue;
         float t, b1, b2;
         if (intersect_watertight(tri[l]->p0, tri[l]->p1, tri[l]->p2, sr, ray, t, b1, b2) &&
             (out.lane < 0 || t <= out.t)) {
@@ -43,6 +71,19 @@ template <bool AnyHit>
         }
     }
     return out;
+}
+
+/// The same fallback for the lanes in `live` of a block.
+template <bool AnyHit>
+[[gnu::noinline]] Hit4 intersect_block_scalar(const TriangleBlock& b, int live, const ShearedRay& sr,
+                                              const Ray& ray) {
+    Triangle t[4];
+    const Triangle* p[4];
+    for (int l = 0; l < 4; ++l) {
+        t[l] = b.triangle(l);
+        p[l] = &t[l];
+    }
+    return intersect_triangles4_scalar<AnyHit>(p, live, sr, ray);
 }
 
 /// Calls fn(KX, KY, KZ) with KZ = sr.kz and KX, KY the next two axes in cyclic order, as
@@ -72,10 +113,11 @@ template <typename Fn>
 }
 
 /// The group test from the transposed vertex coordinates: rows(k, a) is the register of vertex
-/// k's axis-a coordinates of the four lanes; first(l) the triangle of lane l, for the scalar
-/// fallback. KX, KY, KZ are the axes with_ray_axes gives.
-template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, First&& first, int n,
+/// k's axis-a coordinates of the four lanes, `live` the mask of lanes to test, and fallback()
+/// the scalar test of those lanes (taken when an edge function is exactly 0). KX, KY, KZ are
+/// the axes with_ray_axes gives.
+template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename Fallback>
+[[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, Fallback&& fallback, int live,
                                                              const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
     const __m128 ox = _mm_set1_ps(sr.o[KX]), oy = _mm_set1_ps(sr.o[KY]), oz = _mm_set1_ps(sr.o[KZ]);
@@ -97,14 +139,9 @@ template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
     const __m128 vv = edge(X[0], Y[0], X[2], Y[2]);
     const __m128 w = edge(X[1], Y[1], X[0], Y[0]);
     const __m128 zero = _mm_setzero_ps();
-    const int live = (1 << n) - 1;
     const int zero_edge = _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(vv, zero)),
                                                     _mm_cmpeq_ps(w, zero))) & live;
-    if (zero_edge) {  // rare: exactly on an edge's line; the scalar test decides in double
-        const Triangle* tri[4];
-        for (int l = 0; l < n; ++l) tri[l] = &first(l);
-        return intersect_triangles4_scalar<AnyHit>(tri, n, sr, ray);
-    }
+    if (zero_edge) return fallback();  // rare: exactly on an edge's line; decided in double
     const __m128 any_neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(vv, zero)), _mm_cmplt_ps(w, zero));
     const __m128 any_pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(vv, zero)), _mm_cmpgt_ps(w, zero));
     int mask = ~_mm_movemask_ps(_mm_and_ps(any_neg, any_pos)) & live;
@@ -154,7 +191,7 @@ template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename First>
     _mm_store_ps(ts, t);
     _mm_store_ps(b1s, _mm_mul_ps(vv, inv));
     _mm_store_ps(b2s, _mm_mul_ps(w, inv));
-    for (int l = 0; l < n; ++l) {
+    for (int l = 0; l < 4; ++l) {
         if (!((mask >> l) & 1)) continue;
         if (out.lane < 0 || ts[l] <= out.t) out = {l, ts[l], b1s[l], b2s[l]};
         if constexpr (AnyHit) return out;
@@ -188,7 +225,12 @@ template <bool AnyHit, typename Tri>
         }
         return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
             [&](int k, int a) NT_ROWS_INLINE { return P[k][a]; },
-            [&](int l) NT_ROWS_INLINE -> const Triangle& { return tri(l); }, n, sr, ray);
+            [&]() NT_ROWS_INLINE {
+                const Triangle* t[4];
+                for (int l = 0; l < 4; ++l) t[l] = &tri(l < n ? l : n - 1);
+                return intersect_triangles4_scalar<AnyHit>(t, (1 << n) - 1, sr, ray);
+            },
+            (1 << n) - 1, sr, ray);
     });
 }
 
@@ -209,15 +251,15 @@ template <bool AnyHit = false>
                                            sr, ray);
 }
 
-/// The same test on a pre-transposed block whose lanes are first[0..n) (lanes n..3 are ignored).
+/// The same test on the lanes in `live` of a block (lane l of the result is the block's lane).
 template <bool AnyHit = false>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4(const TriangleBlock4& b, const Triangle* first, int n,
-                                                        const ShearedRay& sr, const Ray& ray) {
+[[gnu::always_inline]] inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
+                                                            const Ray& ray) {
     if (!sr.valid) return Hit4{};
     return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ROWS_INLINE {
         return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
             [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
-            [&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; }, n, sr, ray);
+            [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
     });
 }
 
