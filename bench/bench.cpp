@@ -97,46 +97,40 @@ struct Tracer {
     std::vector<uint32_t> ids;   // leaf slot -> original primID
     std::vector<Triangle> by_id; // original order (for ray generation)
     Bvh bvh;
-    // --leaf-layout blocks: the triangles in 192-byte blocks of four (TriangleBlock), each leaf
-    // placed at the next free lane unless that would cost it an extra group test, then at the
-    // next block; the leaves' slots in `bvh` renumbered to the padded slots.
+    // The renderer's layout (default; --leaf-layout blocks): the triangles in 192-byte blocks
+    // of four (TriangleBlock), each leaf's run placed by triangle_run_start, the leaves' slots in
+    // `bvh` renumbered to the padded slots. Empty for --leaf-layout triangles (tris, ids).
     std::vector<TriangleBlock> blocks;
     std::vector<uint32_t> block_ids;  // padded slot -> original primID (~0 for padding)
-    void make_blocks() {
-        struct Leaf {
-            uint32_t node, c, first, n;
-        };
-        std::vector<Leaf> leaves;
-        for (uint32_t i = 0; i < bvh.wide.size(); ++i)
-            for (uint32_t c = 0; c < uint32_t(kBvhWidth); ++c) {
-                const uint32_t n = bvh.wide[i].count[c];
-                if (n != 0 && n != BvhWideNode::kEmpty) leaves.push_back({i, c, bvh.wide[i].child[c], n});
-            }
-        std::sort(leaves.begin(), leaves.end(), [](const Leaf& x, const Leaf& y) { return x.first < y.first; });
-        uint32_t cur = 0;
+    /// The blocks from the triangles in their original order and bvh.order (then freed).
+    void make_blocks(const std::vector<Triangle>& by_prim) {
+        const std::vector<BvhLeafRef> leaves = bvh.leaves();
         std::vector<uint32_t> at(leaves.size());
+        size_t cur = 0;
         for (size_t k = 0; k < leaves.size(); ++k) {
-            const uint32_t n = leaves[k].n;
-            if (((cur & 3) + n + 3) / 4 > (n + 3) / 4) cur = (cur + 3) & ~3u;
-            at[k] = cur;
-            cur += n;
+            cur = triangle_run_start(cur, leaves[k].count);
+            at[k] = uint32_t(cur);
+            cur += leaves[k].count;
         }
-        blocks.assign((cur + 3) / 4, TriangleBlock{});
+        blocks.resize((cur + 3) / 4);
         block_ids.assign(blocks.size() * 4, 0xFFFFFFFFu);
-        for (size_t k = 0; k < leaves.size(); ++k) {
-            bvh.wide[leaves[k].node].child[leaves[k].c] = at[k];
-            for (uint32_t j = 0; j < leaves[k].n; ++j) {
-                const uint32_t s = at[k] + j;
-                blocks[s / 4].set(int(s % 4), tris[leaves[k].first + j]);
-                block_ids[s] = ids[leaves[k].first + j];
+        // Leaves sharing a block write different lanes.
+        tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
+            const BvhLeafRef& leaf = leaves[k];
+            bvh.wide[leaf.node].child[leaf.c] = at[k];
+            for (uint32_t j = 0; j < leaf.count; ++j) {
+                const uint32_t s = at[k] + j, id = bvh.order[leaf.first + j];
+                blocks[s / 4].set(int(s % 4), by_prim[id]);
+                block_ids[s] = id;
             }
-        }
-        for (size_t b = 0; b < blocks.size(); ++b) {
+        });
+        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {  // padding repeats a used lane
             int used = 0;
             while (block_ids[4 * b + size_t(used)] == 0xFFFFFFFFu) ++used;
             for (int l = 0; l < 4; ++l)
                 if (block_ids[4 * b + size_t(l)] == 0xFFFFFFFFu) blocks[b].set(l, blocks[b].triangle(used));
-        }
+        });
+        bvh.order = {};
     }
 
     static Ray to_ray(const ntbench::RayRec& r) {
@@ -236,14 +230,15 @@ int bench_model(const std::string& path, int threads) {
     tbb::task_arena(threads).execute([&] { s = RenderScene::build(d); });
     double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t1).count();
     double total_ms = load_ms + build_ms;
-    size_t tris = std::max<size_t>(1, s.triangles.size());
-    std::printf("model %s: %zu triangles, %zu quads, %zu spheres\n", path.c_str(), s.triangles.size(), s.quads.size(),
+    size_t tris = std::max<size_t>(1, s.triangle_count);
+    std::printf("model %s: %zu triangles, %zu quads, %zu spheres\n", path.c_str(), s.triangle_count, s.quads.size(),
                 s.spheres.size());
     std::printf("load %.0f ms, flatten %.0f ms, bvh build %.0f ms (%d threads), load+flatten+bvh %.0f ms\n", load_ms,
                 build_ms - 1e3 * s.bvh_build_seconds, 1e3 * s.bvh_build_seconds, threads, total_ms);
-    std::printf("render-ready memory %.1f MiB = %.1f bytes per triangle (triangles %zu B, shading data %zu B, BVH nodes)\n",
-                double(s.memory_bytes()) / (1 << 20), double(s.memory_bytes()) / double(tris), sizeof(Triangle),
-                sizeof(TriangleShading));
+    std::printf("render-ready memory %.1f MiB = %.1f bytes per triangle (triangles %.1f B with block padding, "
+                "shading data %zu B, BVH nodes)\n",
+                double(s.memory_bytes()) / (1 << 20), double(s.memory_bytes()) / double(tris),
+                double(s.tri_blocks.size() * sizeof(TriangleBlock)) / double(tris), sizeof(TriangleShading));
     return 0;
 }
 
@@ -347,10 +342,11 @@ int main(int argc, char** argv) {
     app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
-    std::string leaf_layout = "triangles";
+    std::string leaf_layout = "blocks";
     app.add_option("--leaf-layout", leaf_layout,
-                   "Leaf triangles as the renderer stores them (triangles), or pre-transposed blocks of "
-                   "four (blocks, to measure that layout; same per-ray results)")
+                   "Leaf triangles as the renderer stores them, in pre-transposed blocks of four (blocks, "
+                   "the default), or as 48-byte Triangle records in leaf order (triangles, the layout "
+                   "before 2026-12-17; same per-ray results)")
         ->check(CLI::IsMember({"triangles", "blocks"}));
     int repeats = 1;
     app.add_option("--repeats", repeats,
@@ -409,12 +405,16 @@ int main(int argc, char** argv) {
                 });
                 tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
             });
-            tr.tris.resize(tris.size());
             tbb::task_arena(threads).execute([&] {
+                if (leaf_layout == "blocks") {
+                    tr.make_blocks(tris);
+                    return;
+                }
+                tr.tris.resize(tris.size());
                 tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
+                tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
+                tr.bvh.order = {};
             });
-            tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
-            tr.bvh.order = {};
             return 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
         };
         // Builds are timed `repeats` times too, alternating with Embree's and in alternating
@@ -448,9 +448,6 @@ int main(int argc, char** argv) {
         [[maybe_unused]] auto low = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
         [[maybe_unused]] auto high = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
         const double build_ms = median(our_build);
-        // Outside the timed build: the blocks are a measurement of the layout's traversal, built
-        // serially, one per slot.
-        if (leaf_layout == "blocks") tr.make_blocks();
         tr.by_id = std::move(tris);
         std::vector<ntbench::RayRec> rays = !rays_path.empty()        ? ntbench::read_rays(rays_path)
                                             : ray_kind == "primary"    ? primary_rays(nrays, seed)
@@ -469,7 +466,7 @@ int main(int argc, char** argv) {
                     "per triangle with the triangles)\n",
                     build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
                     double(tr.bvh.memory_bytes()) / (1 << 20),
-                    our_bytes / double(std::max<size_t>(1, tr.tris.size())));
+                    our_bytes / double(std::max<size_t>(1, mesh.triangles.size())));
 
         std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
         const double mr = double(rays.size()) / 1e6;

@@ -528,4 +528,26 @@ int Bvh::depth() const {
     return wide.empty() ? 0 : rec(0);
 }
 
+std::vector<BvhLeafRef> Bvh::leaves() const {
+    std::vector<BvhLeafRef> out;
+    std::vector<uint32_t> stack;
+    if (!wide.empty()) stack.push_back(0);
+    while (!stack.empty()) {
+        const uint32_t node = stack.back();
+        stack.pop_back();
+        const BvhWideNode& n = wide[node];
+        for (int c = kBvhWidth - 1; c >= 0; --c) {  // pushed last first: taken in child order
+            if (n.count[c] == BvhWideNode::kEmpty) continue;
+            if (n.count[c] == 0)
+                stack.push_back(n.child[c]);
+            else
+                out.push_back({node, uint32_t(c), n.child[c], n.count[c]});
+        }
+    }
+    // Depth-first in child order is slot order for the trees build() makes; sorted in case not.
+    auto by_first = [](const BvhLeafRef& a, const BvhLeafRef& b) { return a.first < b.first; };
+    if (!std::is_sorted(out.begin(), out.end(), by_first)) std::sort(out.begin(), out.end(), by_first);
+    return out;
+}
+
 }  // namespace ntraycer

@@ -490,7 +490,7 @@ int run_render(const RenderArgs& a) {
             "memory: scene %.1f KiB, peak resident %.1f MiB\n",
             a.output.c_str(), film.width(), film.height(), opt.spp,
             integrator_name(opt.integrator), sampler_name(opt.sampler), opt.max_depth,
-            (unsigned long long)opt.seed, scene.primitive_count(), scene.triangles.size(),
+            (unsigned long long)opt.seed, scene.primitive_count(), scene.triangle_count,
             scene.quads.size(), scene.spheres.size(), scene.lights.size(), scene.materials.size(),
             parse_s, load_s, build_s - scene.bvh_build_seconds, scene.bvh_build_seconds,
             scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds, write_s, first_sample_s,

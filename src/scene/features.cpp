@@ -16,19 +16,20 @@ uint32_t scene_feature_mask(const RenderScene& s) {
                 if constexpr (requires { x.texture; }) textures = textures || x.texture >= 0;
             },
             m);
-    return (s.triangles.empty() ? 0u : feature::kTriangles) | (s.quads.empty() ? 0u : feature::kQuads) |
+    return (s.triangle_count == 0 ? 0u : feature::kTriangles) | (s.quads.empty() ? 0u : feature::kQuads) |
            (s.spheres.empty() ? 0u : feature::kSpheres) | (s.lights.empty() ? 0u : feature::kLights) |
            (textures ? feature::kTextures : 0u);
 }
 
 SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float aperture) {
     SceneFeatures f;
-    f.triangles = s.triangles.size();
+    f.triangles = s.triangle_count;
     f.quads = s.quads.size();
     f.spheres = s.spheres.size();
     f.emitters = s.lights.size();
     std::set<uint32_t> used;
-    for (const auto& t : s.triangles) used.insert(t.material);
+    for (const PrimRef& p : s.prims)
+        if (p.kind() == PrimKind::Triangle) used.insert(s.triangle(p.index()).material);
     for (const auto& q : s.quads) used.insert(q.material);
     for (const auto& sp : s.spheres) used.insert(sp.material);
     bool any_non_delta = false, any_delta = false;

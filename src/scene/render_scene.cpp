@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 
@@ -54,8 +55,8 @@ size_t compact_in_order(size_t n, Keep&& keep, Sized&& sized, Put&& put) {
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
 /// parallel: vertices (and normals) are transformed once each, degenerate faces are found, then
 /// the kept faces are written in order.
-void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t material, size_t& degenerate,
-              std::atomic<size_t>& bad_normals) {
+void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, const Mat4& x, uint32_t material,
+              size_t& degenerate, std::atomic<size_t>& bad_normals) {
     const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
     const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
     const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
@@ -77,11 +78,11 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
         return Triangle{wp[m.indices[3 * f]], wp[m.indices[3 * f + 1]], wp[m.indices[3 * f + 2]],
                         material, -1};
     };
-    const size_t t0 = s.triangles.size(), s0 = s.tri_shading.size();
+    const size_t t0 = tris.size(), s0 = s.tri_shading.size();
     const size_t kept = compact_in_order(
         nf, [&](size_t f) { return glm::length(make(f).cross_normal()) > 0.f; },  // skip degenerate faces
         [&](size_t count) {
-            s.triangles.resize(t0 + count);
+            tris.resize(t0 + count);
             if (has_n || has_uv) s.tri_shading.resize(s0 + count);
         },
         [&](size_t f, size_t slot, bool keep) {
@@ -101,9 +102,29 @@ void add_mesh(RenderScene& s, const MeshData& m, const Mat4& x, uint32_t materia
                 sh.has_uvs = has_uv;
                 tri.shading = int32_t(s0 + slot);
             }
-            s.triangles[t0 + slot] = tri;
+            tris[t0 + slot] = tri;
         });
     degenerate += nf - kept;
+}
+
+/// Gives each triangle its slot in the blocks of four, in leaf order: `prims` is in leaf order
+/// with triangle indices into the description's order, `slot` receives each triangle's slot.
+/// Each leaf's runs of consecutive triangles are placed by triangle_run_start. Returns the
+/// number of slots, padding included.
+size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, std::vector<uint32_t>& slot) {
+    size_t cur = 0;
+    for (const BvhLeafRef& leaf : bvh.leaves()) {
+        uint32_t run = leaf.first;
+        for (uint32_t i = leaf.first; i <= leaf.first + leaf.count; ++i) {
+            if (i < leaf.first + leaf.count && prims[i].kind() == PrimKind::Triangle) continue;
+            if (i > run) {
+                cur = triangle_run_start(cur, i - run);
+                for (uint32_t k = run; k < i; ++k) slot[prims[k].index()] = uint32_t(cur++);
+            }
+            run = i + 1;
+        }
+    }
+    return cur;
 }
 
 }  // namespace
@@ -116,6 +137,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     if (s.materials.empty()) s.materials.push_back(Lambertian{});
 
     // Bake transforms into world-space primitives.
+    std::vector<Triangle> tris;  // in the order of the description (tri_blocks after the BVH)
     size_t degenerate = 0;
     std::atomic<size_t> bad_normals{0};
     for (const auto& o : desc.objects) {
@@ -127,10 +149,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             s.quads.push_back({xform_point(x, q->origin), xform_vector(x, q->u),
                                xform_vector(x, q->v), o.material, -1});
         } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
-            s.triangles.push_back({xform_point(x, t->p0), xform_point(x, t->p1),
-                                   xform_point(x, t->p2), o.material, -1});
+            tris.push_back({xform_point(x, t->p0), xform_point(x, t->p1), xform_point(x, t->p2), o.material, -1});
         } else if (auto* ms = std::get_if<MeshShape>(&o.shape)) {
-            add_mesh(s, *ms->data, x, o.material, degenerate, bad_normals);
+            add_mesh(s, tris, *ms->data, x, o.material, degenerate, bad_normals);
         }
     }
     if (degenerate)
@@ -138,7 +159,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     if (bad_normals.load())
         s.warnings.push_back(std::to_string(bad_normals.load()) +
                              " zero-length or non-finite vertex normals replaced by the face normal");
-    NT_CHECK(s.triangles.size() <= PrimRef::kIndexMask && s.quads.size() <= PrimRef::kIndexMask &&
+    // Block padding takes fewer slots than triangles (place_triangle_runs).
+    NT_CHECK(tris.size() <= PrimRef::kIndexMask / 2 && s.quads.size() <= PrimRef::kIndexMask &&
              s.spheres.size() <= PrimRef::kIndexMask);
 
     // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
@@ -152,9 +174,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi *
                         (two ? 2.f : 1.f));
     };
-    for (uint32_t i = 0; i < s.triangles.size(); ++i)
-        add_light(PrimRef::make(PrimKind::Triangle, i), s.triangles[i].material,
-                  s.triangles[i].area(), s.triangles[i].normal(), s.triangles[i].light);
+    for (uint32_t i = 0; i < tris.size(); ++i)
+        add_light(PrimRef::make(PrimKind::Triangle, i), tris[i].material, tris[i].area(), tris[i].normal(),
+                  tris[i].light);
     for (uint32_t i = 0; i < s.quads.size(); ++i)
         add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(),
                   s.quads[i].normal(), s.quads[i].light);
@@ -172,8 +194,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
 
     // BVH over all primitives.
     std::vector<PrimRef> refs;
-    refs.reserve(s.primitive_count());
-    for (uint32_t i = 0; i < s.triangles.size(); ++i)
+    refs.reserve(tris.size() + s.quads.size() + s.spheres.size());
+    for (uint32_t i = 0; i < tris.size(); ++i)
         refs.push_back(PrimRef::make(PrimKind::Triangle, i));
     for (uint32_t i = 0; i < s.quads.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Quad, i));
     for (uint32_t i = 0; i < s.spheres.size(); ++i)
@@ -181,7 +203,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     std::vector<Aabb> boxes(refs.size());
     tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
         PrimRef r = refs[i];
-        boxes[i] = r.kind() == PrimKind::Triangle ? s.triangles[r.index()].bounds()
+        boxes[i] = r.kind() == PrimKind::Triangle ? tris[r.index()].bounds()
                    : r.kind() == PrimKind::Quad   ? s.quads[r.index()].bounds()
                                                   : s.spheres[r.index()].bounds();
     });
@@ -191,24 +213,29 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     s.bvh_build_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     boxes = {};
-    // Primitives in leaf order, and the triangles too: a leaf's triangles then sit together in
-    // memory and the four-wide leaf test reads them in sequence (lights are renumbered).
+    // Primitives in leaf order, and the triangles too, in blocks of four: a leaf's triangles
+    // then sit together in memory, pre-transposed for the four-wide test (lights are renumbered).
     s.prims.resize(refs.size());
-    std::vector<uint32_t> tri_slot(s.triangles.size());
-    std::vector<Triangle> sorted;
-    compact_in_order(
-        refs.size(), [&](size_t i) { return refs[s.bvh.order[i]].kind() == PrimKind::Triangle; },
-        [&](size_t count) { sorted.resize(count); },
-        [&](size_t i, size_t slot, bool is_triangle) {
-            PrimRef r = refs[s.bvh.order[i]];
-            if (is_triangle) {
-                tri_slot[r.index()] = uint32_t(slot);
-                sorted[slot] = s.triangles[r.index()];
-                r = PrimRef::make(PrimKind::Triangle, uint32_t(slot));
-            }
-            s.prims[i] = r;
-        });
-    s.triangles = std::move(sorted);
+    for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
+    std::vector<uint32_t> tri_slot(tris.size());
+    const size_t slots = place_triangle_runs(s.bvh, s.prims, tri_slot);
+    s.tri_blocks.resize((slots + 3) / 4);
+    s.triangle_count = tris.size();
+    std::vector<uint8_t> used(s.tri_blocks.size(), 0);  // lane mask per block
+    tbb::parallel_for(size_t(0), tris.size(), [&](size_t t) {
+        const uint32_t slot = tri_slot[t];
+        s.tri_blocks[slot >> 2].set(int(slot & 3u), tris[t]);
+    });
+    for (size_t t = 0; t < tris.size(); ++t) used[tri_slot[t] >> 2] |= uint8_t(1u << (tri_slot[t] & 3u));
+    tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t b) {
+        // Padding lanes repeat a used lane (finite coordinates; the test never reports them).
+        TriangleBlock& blk = s.tri_blocks[b];
+        const int src = __builtin_ctz(unsigned(used[b]));
+        for (int l = 0; l < 4; ++l)
+            if (!((used[b] >> l) & 1)) blk.set(l, blk.triangle(src));
+    });
+    for (PrimRef& p : s.prims)
+        if (p.kind() == PrimKind::Triangle) p = PrimRef::make(PrimKind::Triangle, tri_slot[p.index()]);
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
     for (Light& l : s.lights)
         if (l.prim.kind() == PrimKind::Triangle)
@@ -241,7 +268,7 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
 }
 
 size_t RenderScene::memory_bytes() const {
-    return triangles.size() * sizeof(Triangle) + quads.size() * sizeof(Quad) +
+    return tri_blocks.size() * sizeof(TriangleBlock) + quads.size() * sizeof(Quad) +
            spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) +
            tri_shading.size() * sizeof(TriangleShading) + bvh.memory_bytes() +
            lights.size() * sizeof(Light);

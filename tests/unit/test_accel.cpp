@@ -3,6 +3,8 @@
 
 #include <tbb/task_arena.h>
 
+#include <algorithm>
+#include <array>
 #include <cstring>
 #include <limits>
 
@@ -13,7 +15,7 @@ using namespace ntraycer;
 
 namespace {
 
-RenderScene random_scene(Rng& rng, int n, bool clustered) {
+SceneDesc random_scene_desc(Rng& rng, int n, bool clustered) {
     SceneDesc d;
     d.materials.push_back({"m", "", Lambertian{}});
     auto rnd = [&] { return rng.next_float(); };
@@ -33,8 +35,10 @@ RenderScene random_scene(Rng& rng, int n, bool clustered) {
                                     c + s * Vec3(rnd() - .5f, rnd(), rnd())};
         d.objects.push_back(o);
     }
-    return RenderScene::build(d);
+    return d;
 }
+
+RenderScene random_scene(Rng& rng, int n, bool clustered) { return RenderScene::build(random_scene_desc(rng, n, clustered)); }
 
 }  // namespace
 
@@ -76,6 +80,89 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
         INFO("scene " << scene_i << " with " << n << " primitives, " << hits << " hits");
         CHECK(mismatches == 0);
         if (n > 100) CHECK(hits > 300);
+    }
+}
+
+TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewest group tests") {
+    // Where each run of triangles starts: a run of one never pads, a run that fits the rest of
+    // the block stays, one that would take an extra group test moves to the next block.
+    CHECK(triangle_run_start(3, 1) == 3);
+    CHECK(triangle_run_start(1, 3) == 1);
+    CHECK(triangle_run_start(2, 3) == 4);
+    CHECK(triangle_run_start(1, 4) == 4);
+    CHECK(triangle_run_start(3, 5) == 3);  // 1 + 4: two tests either way
+    CHECK(triangle_run_start(3, 6) == 4);
+    CHECK(triangle_run_start(8, 8) == 8);
+    Rng rng(31);
+    // A mixed scene (triangles beside quads and spheres in leaves; one node visit costs one
+    // primitive) and a triangle soup of 70,000 (from 65,536 primitives leaves are costed in
+    // groups of four).
+    for (int n : {6000, 70000}) {
+        SceneDesc d = n == 6000 ? random_scene_desc(rng, n, false) : [&] {
+            SceneDesc soup;
+            soup.materials.push_back({"m", "", Lambertian{}});
+            for (int i = 0; i < n; ++i) {
+                const Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+                ObjectDesc o;
+                o.shape = TriangleShape{c, c + 0.1f * Vec3(rng.next_float(), 1.f, 0.f),
+                                        c + 0.1f * Vec3(0.f, rng.next_float(), 1.f)};
+                soup.objects.push_back(o);
+            }
+            return soup;
+        }();
+        RenderScene s = RenderScene::build(d);
+        INFO(n << " primitives, " << s.triangle_count << " triangles, " << s.tri_blocks.size() << " blocks");
+        // Every triangle slot named once; the runs of each leaf (consecutive triangles) take
+        // ceil(length / 4) blocks each, in the renderer's run order (triangle_run).
+        std::vector<int> named(s.tri_blocks.size() * 4, 0);
+        size_t tests = 0, fewest = 0;
+        for (const BvhLeafRef& leaf : s.bvh.leaves()) {
+            const uint32_t e = leaf.first + leaf.count;
+            for (uint32_t i = leaf.first; i < e;) {
+                if (s.prims[i].kind() != PrimKind::Triangle) {
+                    ++i;
+                    continue;
+                }
+                uint32_t run = 0;
+                while (i + run < e && s.prims[i + run].kind() == PrimKind::Triangle) ++run;
+                fewest += (run + 3) / 4;
+                for (uint32_t k = i; k < i + run;) {
+                    const int lanes = s.triangle_run(k, e);
+                    CHECK(lanes != 0);
+                    ++tests;
+                }
+                for (uint32_t k = i; k < i + run; ++k) {
+                    CHECK(s.prims[k].index() == s.prims[i].index() + (k - i));  // consecutive slots
+                    named[s.prims[k].index()]++;
+                }
+                i += run;
+            }
+        }
+        CHECK(tests == fewest);
+        size_t once = 0;
+        for (int c : named) {
+            CHECK(c <= 1);
+            once += size_t(c == 1);
+        }
+        CHECK(once == s.triangle_count);
+        CHECK(s.tri_blocks.size() * 4 < 2 * s.triangle_count + 4);
+        // The named slots hold the description's triangles, each once (identity transforms
+        // leave the vertices exact).
+        using Key = std::array<float, 9>;
+        auto key = [](const Vec3& a, const Vec3& b, const Vec3& c) {
+            return Key{a.x, a.y, a.z, b.x, b.y, b.z, c.x, c.y, c.z};
+        };
+        std::vector<Key> want, got;
+        for (const ObjectDesc& o : d.objects)
+            if (auto* t = std::get_if<TriangleShape>(&o.shape)) want.push_back(key(t->p0, t->p1, t->p2));
+        for (uint32_t slot = 0; slot < named.size(); ++slot)
+            if (named[slot]) {
+                const Triangle t = s.triangle(slot);
+                got.push_back(key(t.p0, t.p1, t.p2));
+            }
+        std::sort(want.begin(), want.end());
+        std::sort(got.begin(), got.end());
+        CHECK(want == got);
     }
 }
 

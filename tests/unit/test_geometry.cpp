@@ -272,7 +272,7 @@ TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed
     CHECK(box_misses == 0);
 }
 
-TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, bit for bit") {
+TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, bit for bit (also from a block's lanes)") {
     // Random groups of 1-4 triangles of a closed mesh, rays at random points and exactly at
     // shared vertices and edges (where edge functions come out 0 and the scalar test recomputes
     // them in double), and groups that repeat one triangle (equal distances: the later wins).
@@ -311,6 +311,20 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
             CHECK(h4.b2 == best.v);
         }
         CHECK((intersect_triangles4<true>(g, n, sr, ray).lane >= 0) == (lane >= 0));
+        // The same group at lanes [l0, l0 + n) of a block whose other lanes hold other
+        // triangles, which the lane mask leaves out.
+        TriangleBlock block;
+        const int l0 = int(rng.next_u32() % uint32_t(5 - n));
+        for (int l = 0; l < 4; ++l)
+            block.set(l, l >= l0 && l < l0 + n ? *g[l - l0] : mesh[rng.next_u32() % mesh.size()]);
+        const Hit4 hb = intersect_triangle_block(block, ((1 << n) - 1) << l0, sr, ray);
+        REQUIRE(hb.lane == (lane >= 0 ? l0 + lane : -1));
+        if (lane >= 0) {
+            CHECK(hb.t == best.t);
+            CHECK(hb.b1 == best.u);
+            CHECK(hb.b2 == best.v);
+        }
+        CHECK((intersect_triangle_block<true>(block, ((1 << n) - 1) << l0, sr, ray).lane >= 0) == (lane >= 0));
     }
     INFO(compared << " groups, " << hits << " hits, " << zero_edge_rays << " rays at vertices or edges");
     CHECK(hits > compared / 4);

@@ -34,7 +34,7 @@ TEST_CASE("scene_json: the contract scene parses with the values written in it")
     RenderScene s = RenderScene::build(d);
     CHECK(s.quads.size() == 6);
     CHECK(s.spheres.size() == 2);
-    CHECK(s.triangles.size() == 1);
+    CHECK(s.triangle_count == 1);
     REQUIRE(s.lights.size() == 1);
     CHECK(s.lights[0].area == doctest::Approx(130.0 * 105.0));
 }
@@ -60,11 +60,11 @@ TEST_CASE("scene_json: transforms compose scale, then rotate X/Y/Z, then transla
         R"({ "type": "triangle", "vertices": [[1,0,0],[0,1,0],[0,0,1]], "material": "w",
         "transform": { "scale": 2, "rotate": [0, 0, 90], "translate": [10, 0, 0] } } ] })");
     RenderScene s = RenderScene::build(d);
-    REQUIRE(s.triangles.size() == 1);
+    REQUIRE(s.triangle_count == 1);
     // (1,0,0) -> scale 2 -> (2,0,0) -> rotZ 90 -> (0,2,0) -> +10x -> (10,2,0)
-    CHECK(s.triangles[0].p0.x == doctest::Approx(10.f));
-    CHECK(s.triangles[0].p0.y == doctest::Approx(2.f));
-    CHECK(s.triangles[0].p0.z == doctest::Approx(0.f).epsilon(1e-5));
+    CHECK(s.triangle(0).p0.x == doctest::Approx(10.f));
+    CHECK(s.triangle(0).p0.y == doctest::Approx(2.f));
+    CHECK(s.triangle(0).p0.z == doctest::Approx(0.f).epsilon(1e-5));
 }
 
 TEST_CASE("scene_json: a row-major matrix transform moves spheres and scales their radius") {
@@ -89,7 +89,7 @@ TEST_CASE("scene_json: inline materials, meshes, gradient background and thin le
     CHECK(d.background.gradient);
     REQUIRE(d.materials.size() == 1);
     RenderScene s = RenderScene::build(d);
-    CHECK(s.triangles.size() == 2);
+    CHECK(s.triangle_count == 2);
     CHECK(s.lights.size() == 2);
     CHECK(s.background_radiance(Vec3(0, 1, 0)) == Vec3(0.2f, 0.4f, 1.f));
     CHECK(s.background_radiance(Vec3(1, -1, 0)) == Vec3(1.f));

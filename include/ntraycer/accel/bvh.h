@@ -45,6 +45,11 @@ struct alignas(64) BvhWideNode {
 };
 static_assert(sizeof(BvhWideNode) == 256, "BvhWideNode is four cache lines");
 
+/// A leaf of the wide tree: child slot c of node `node`, primitives order[first .. first+count).
+struct BvhLeafRef {
+    uint32_t node, c, first, count;
+};
+
 /// Build settings.
 struct BvhBuildOptions {
     uint32_t max_leaf_size = 8;   ///< a leaf never holds more
@@ -105,6 +110,8 @@ public:
 
     /// Depth of the deepest leaf of the wide tree (root = 1).
     int depth() const;
+    /// Every leaf of the wide tree, in slot order.
+    std::vector<BvhLeafRef> leaves() const;
     /// Bytes of memory used by nodes and order.
     size_t memory_bytes() const {
         return wide.size() * sizeof(BvhWideNode) + nodes.size() * sizeof(BvhNode) + order.size() * 4;

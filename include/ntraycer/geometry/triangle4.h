@@ -53,6 +53,15 @@ struct alignas(64) TriangleBlock {
 };
 static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines");
 
+/// The first slot of a run of n triangles (tested in groups of one block each) placed after
+/// slot `next_free` in blocks of four: the next free slot, unless the run would then take more
+/// group tests than ceil(n / 4), which it takes from a block's lane 0; else the next block's
+/// lane 0. A run of one never pads, a run of n pads by at most n - 1 slots, so the slots never
+/// reach twice the triangles (1M-triangle meshes: 4 % padding).
+inline size_t triangle_run_start(size_t next_free, size_t n) {
+    return (next_free % 4 + n + 3) / 4 > (n + 3) / 4 ? (next_free + 3) / 4 * 4 : next_free;
+}
+
 /// The scalar test of the lanes in `live` of tri[0..4) one by one, with the group test's
 /// result: the fallback for a group with an edge function exactly 0. Out of line: it is rare,
 /// and inlined into each of the group test's copies (three axis orders, closest and any hit,

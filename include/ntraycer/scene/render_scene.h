@@ -32,7 +32,12 @@ struct TriangleShading {
 /// Flattened scene.
 class RenderScene {
 public:
-    std::vector<Triangle> triangles;  ///< all triangles (inline triangles and mesh faces)
+    /// All triangles (inline triangles and mesh faces) in BVH leaf order, four to a block: the
+    /// triangle of slot i is lane i % 4 of block i / 4 (triangle(i)). Each leaf's run of
+    /// triangles starts at the next free lane unless that would cost it an extra group test,
+    /// else at the next block; lanes no triangle takes are padding (prims never names them).
+    std::vector<TriangleBlock> tri_blocks;
+    size_t triangle_count = 0;  ///< number of triangles (the slots prims names)
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
     std::vector<Quad> quads;          ///< all quads
@@ -57,10 +62,10 @@ public:
             bool any = false;
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
-                    // Up to four triangles in a row, tested together (same results as one by one).
-                    const uint32_t first = i;
-                    const int n = triangle_run(i, e);
-                    const Hit4 h4 = intersect_triangles4(&triangles[prims[first].index()], n, sr, r);
+                    // Up to four triangles of one block, tested together (same results as one
+                    // by one); the hit's lane is its block lane.
+                    const uint32_t slot = prims[i].index(), first = i - (slot & 3u);
+                    const Hit4 h4 = intersect_triangle_block(tri_blocks[slot >> 2], triangle_run(i, e), sr, r);
                     if (h4.lane >= 0) {
                         r.tmax = hit.t = h4.t;
                         hit.u = h4.b1;
@@ -88,9 +93,8 @@ public:
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
-                    const uint32_t first = i;
-                    const int n = triangle_run(i, e);
-                    if (intersect_triangles4<true>(&triangles[prims[first].index()], n, sr, rr).lane >= 0) return true;
+                    const TriangleBlock& block = tri_blocks[prims[i].index() >> 2];
+                    if (intersect_triangle_block<true>(block, triangle_run(i, e), sr, rr).lane >= 0) return true;
                     continue;
                 }
                 if (intersect_prim(prims[i], sr, rr, h)) return true;
@@ -99,25 +103,27 @@ public:
             return false;
         });
     }
-    /// The triangles of leaf slots i, i+1, ... (at most four, stopping at e, at another kind or
-    /// where the next triangle does not follow the last one in `triangles`; prims[i] must be a
-    /// triangle): advances i past them and returns how many. build() stores a leaf's triangles
-    /// in its slot order, so a run is usually the whole group of four.
+    /// The triangles of leaf slots i, i+1, ... that share a block (stopping at e, at another
+    /// kind, at the block's end or where the next triangle does not take the next lane; prims[i]
+    /// must be a triangle): advances i past them and returns their mask of block lanes. build()
+    /// places a leaf's triangles in its slot order, so a run is usually a whole group of four.
     [[gnu::always_inline]] int triangle_run(uint32_t& i, uint32_t e) const {
-        const uint32_t t0 = prims[i].index();
-        int n = 0;
+        const uint32_t t0 = prims[i].index(), lane0 = t0 & 3u;
+        uint32_t n = 0;
         do {
             ++n;
             ++i;
-        } while (n < 4 && i < e && prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + uint32_t(n)).bits);
-        return n;
+        } while (lane0 + n < 4 && i < e && prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + n).bits);
+        return int(((1u << n) - 1u) << lane0);
     }
+    /// The triangle of slot i.
+    Triangle triangle(uint32_t i) const { return tri_blocks[i >> 2].triangle(int(i & 3u)); }
     /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
     /// measured 0.90-1.00x the speed of this switch and removed; see README.)
     [[gnu::always_inline]] bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
                                                Hit& h) const {
         switch (p.kind()) {
-            case PrimKind::Triangle: return triangles[p.index()].intersect(sr, r, h);
+            case PrimKind::Triangle: return triangle(p.index()).intersect(sr, r, h);
             case PrimKind::Quad: return quads[p.index()].intersect(sr, r, h);
             default: return spheres[p.index()].intersect(r, h);
         }
@@ -147,7 +153,7 @@ public:
     }
 
     /// Total number of primitives.
-    size_t primitive_count() const { return triangles.size() + quads.size() + spheres.size(); }
+    size_t primitive_count() const { return triangle_count + quads.size() + spheres.size(); }
     /// Bytes used by geometry and BVH.
     size_t memory_bytes() const;
     /// Upper estimate of the bytes build() will allocate for a description (primitives after

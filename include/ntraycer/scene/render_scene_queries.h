@@ -22,7 +22,7 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
     };
     switch (hit.prim.kind()) {
         case PrimKind::Triangle: {
-            const Triangle& t = triangles[i];
+            const Triangle t = triangle(i);
             planar(t);
             if (t.shading >= 0) {
                 const TriangleShading& sh = tri_shading[size_t(t.shading)];
@@ -82,8 +82,7 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
         ls = spheres[r.index()].sample(ref, u);
     } else {
         if (r.kind() == PrimKind::Triangle) {
-            const Triangle& t = triangles[r.index()];
-            ls.p = t.sample_area(u, &ls.err);
+            ls.p = triangle(r.index()).sample_area(u, &ls.err);
         } else {
             const Quad& q = quads[r.index()];
             ls.p = q.sample_area(u, &ls.err);
