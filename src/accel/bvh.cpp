@@ -530,21 +530,23 @@ int Bvh::depth() const {
 
 std::vector<BvhLeafRef> Bvh::leaves() const {
     std::vector<BvhLeafRef> out;
-    std::vector<uint32_t> stack;
-    if (!wide.empty()) stack.push_back(0);
+    // Depth first in child order: every child slot goes on the stack (last first), a leaf is
+    // listed when it comes off. For the trees build() makes that is slot order.
+    std::vector<std::pair<uint32_t, uint32_t>> stack;  // (node, child slot)
+    auto push_children = [&](uint32_t node) {
+        for (int c = kBvhWidth - 1; c >= 0; --c)
+            if (wide[node].count[c] != BvhWideNode::kEmpty) stack.push_back({node, uint32_t(c)});
+    };
+    if (!wide.empty()) push_children(0);
     while (!stack.empty()) {
-        const uint32_t node = stack.back();
+        const auto [node, c] = stack.back();
         stack.pop_back();
         const BvhWideNode& n = wide[node];
-        for (int c = kBvhWidth - 1; c >= 0; --c) {  // pushed last first: taken in child order
-            if (n.count[c] == BvhWideNode::kEmpty) continue;
-            if (n.count[c] == 0)
-                stack.push_back(n.child[c]);
-            else
-                out.push_back({node, uint32_t(c), n.child[c], n.count[c]});
-        }
+        if (n.count[c] == 0)
+            push_children(n.child[c]);
+        else
+            out.push_back({node, c, n.child[c], n.count[c]});
     }
-    // Depth-first in child order is slot order for the trees build() makes; sorted in case not.
     auto by_first = [](const BvhLeafRef& a, const BvhLeafRef& b) { return a.first < b.first; };
     if (!std::is_sorted(out.begin(), out.end(), by_first)) std::sort(out.begin(), out.end(), by_first);
     return out;
