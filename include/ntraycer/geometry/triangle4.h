@@ -151,9 +151,12 @@ template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename Fallback>
     const int zero_edge = _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(vv, zero)),
                                                     _mm_cmpeq_ps(w, zero))) & live;
     if (zero_edge) return fallback();  // rare: exactly on an edge's line; decided in double
-    const __m128 any_neg = _mm_or_ps(_mm_or_ps(_mm_cmplt_ps(u, zero), _mm_cmplt_ps(vv, zero)), _mm_cmplt_ps(w, zero));
-    const __m128 any_pos = _mm_or_ps(_mm_or_ps(_mm_cmpgt_ps(u, zero), _mm_cmpgt_ps(vv, zero)), _mm_cmpgt_ps(w, zero));
-    int mask = ~_mm_movemask_ps(_mm_and_ps(any_neg, any_pos)) & live;
+    // The scalar test's sign test (a miss when some edge function is < 0 and another > 0) from
+    // the sign bits: with no edge function 0 (handled above), that is the three signs differing.
+    // A NaN edge function (which compares neither < 0 nor > 0, so the scalar test lets it
+    // through) may fail here instead, where the scalar test rejects it at det: the same miss.
+    const int su = _mm_movemask_ps(u), sv = _mm_movemask_ps(vv), sw = _mm_movemask_ps(w);
+    int mask = ~((su ^ sv) | (su ^ sw)) & live;
     if (!mask) return out;
     const __m128 det = _mm_add_ps(_mm_add_ps(u, vv), w);
     // det != 0 and finite: |det| < inf (false for NaN).
