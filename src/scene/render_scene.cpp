@@ -259,8 +259,9 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     // Per primitive: its record and PrimRef, at most two binary BVH nodes (leaves hold >= 1),
     // and the larger of the builder's temporaries (boxes, 32-byte build records, index arrays:
     // about 72 bytes) and the collapse's (boxes, index array and a 40-byte plan per binary
-    // node: at most 108 bytes; the builder's records are freed by then). The copy that puts
-    // the triangles in leaf order comes after both.
+    // node: at most 108 bytes; the builder's records are freed by then). The triangle blocks in
+    // leaf order (at most 96 bytes per triangle with padding, 50 in practice) and the slot map
+    // (4 bytes) come after both, in that space.
     const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 108.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
