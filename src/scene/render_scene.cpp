@@ -107,11 +107,11 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
     degenerate += nf - kept;
 }
 
-/// Gives each triangle its slot in the blocks of four, in leaf order: `prims` is in leaf order
-/// with triangle indices into the description's order, `slot` receives each triangle's slot.
-/// Each leaf's runs of consecutive triangles are placed by triangle_run_start. Returns the
-/// number of slots, padding included.
-size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, std::vector<uint32_t>& slot) {
+/// Gives each triangle its slot in the blocks of four, in leaf order: `prims` is in leaf order,
+/// slot_at[i] receives the slot of the triangle prims[i] (other kinds are left alone). Each
+/// leaf's runs of consecutive triangles are placed by triangle_run_start. Returns the number
+/// of slots, padding included.
+size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, UninitVector<uint32_t>& slot_at) {
     size_t cur = 0;
     for (const BvhLeafRef& leaf : bvh.leaves()) {
         uint32_t run = leaf.first;
@@ -119,7 +119,7 @@ size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, st
             if (i < leaf.first + leaf.count && prims[i].kind() == PrimKind::Triangle) continue;
             if (i > run) {
                 cur = triangle_run_start(cur, i - run);
-                for (uint32_t k = run; k < i; ++k) slot[prims[k].index()] = uint32_t(cur++);
+                for (uint32_t k = run; k < i; ++k) slot_at[k] = uint32_t(cur++);
             }
             run = i + 1;
         }
@@ -215,27 +215,37 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     boxes = {};
     // Primitives in leaf order, and the triangles too, in blocks of four: a leaf's triangles
     // then sit together in memory, pre-transposed for the four-wide test (lights are renumbered).
-    s.prims.resize(refs.size());
-    for (size_t i = 0; i < refs.size(); ++i) s.prims[i] = refs[s.bvh.order[i]];
-    std::vector<uint32_t> tri_slot(tris.size());
-    const size_t slots = place_triangle_runs(s.bvh, s.prims, tri_slot);
+    // Only the placement is serial (a pass over the leaf order); the scattered reads and writes
+    // run in parallel (done serially they made the 4M-triangle flatten 0.25 -> 0.55 s).
+    const size_t n = refs.size();
+    s.prims.resize(n);
+    tbb::parallel_for(size_t(0), n, [&](size_t i) { s.prims[i] = refs[s.bvh.order[i]]; });
+    UninitVector<uint32_t> slot_at(n);  // leaf slot -> triangle slot (triangles only)
+    const size_t slots = place_triangle_runs(s.bvh, s.prims, slot_at);
     s.tri_blocks.resize((slots + 3) / 4);
     s.triangle_count = tris.size();
-    std::vector<uint8_t> used(s.tri_blocks.size(), 0);  // lane mask per block
-    tbb::parallel_for(size_t(0), tris.size(), [&](size_t t) {
-        const uint32_t slot = tri_slot[t];
-        s.tri_blocks[slot >> 2].set(int(slot & 3u), tris[t]);
+    UninitVector<uint32_t> tri_slot(tris.size());  // description order -> triangle slot
+    std::vector<uint8_t> taken(s.tri_blocks.size() * 4, 0);
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 12), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) {
+            PrimRef& p = s.prims[i];
+            if (p.kind() != PrimKind::Triangle) continue;
+            const uint32_t slot = slot_at[i];
+            tri_slot[p.index()] = slot;
+            s.tri_blocks[slot >> 2].set(int(slot & 3u), tris[p.index()]);  // lanes of a block: distinct
+            taken[slot] = 1;
+            p = PrimRef::make(PrimKind::Triangle, slot);
+        }
     });
-    for (size_t t = 0; t < tris.size(); ++t) used[tri_slot[t] >> 2] |= uint8_t(1u << (tri_slot[t] & 3u));
-    tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t b) {
+    tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t blk) {
         // Padding lanes repeat a used lane (finite coordinates; the test never reports them).
-        TriangleBlock& blk = s.tri_blocks[b];
-        const int src = __builtin_ctz(unsigned(used[b]));
+        // Every block has one: a run is moved on only past lanes of a block already started.
+        int src = 0;
+        while (src < 4 && !taken[4 * blk + size_t(src)]) ++src;
+        if (src == 4) return;
         for (int l = 0; l < 4; ++l)
-            if (!((used[b] >> l) & 1)) blk.set(l, blk.triangle(src));
+            if (!taken[4 * blk + size_t(l)]) s.tri_blocks[blk].set(l, s.tri_blocks[blk].triangle(src));
     });
-    for (PrimRef& p : s.prims)
-        if (p.kind() == PrimKind::Triangle) p = PrimRef::make(PrimKind::Triangle, tri_slot[p.index()]);
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
     for (Light& l : s.lights)
         if (l.prim.kind() == PrimKind::Triangle)

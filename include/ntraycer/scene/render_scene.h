@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "ntraycer/accel/bvh.h"
+#include "ntraycer/core/uninit_vector.h"
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/sphere.h"
 #include "ntraycer/geometry/triangle.h"
@@ -36,7 +37,7 @@ public:
     /// triangle of slot i is lane i % 4 of block i / 4 (triangle(i)). Each leaf's run of
     /// triangles starts at the next free lane unless that would cost it an extra group test,
     /// else at the next block; lanes no triangle takes are padding (prims never names them).
-    std::vector<TriangleBlock> tri_blocks;
+    UninitVector<TriangleBlock> tri_blocks;  ///< (every lane is written by build())
     size_t triangle_count = 0;  ///< number of triangles (the slots prims names)
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
