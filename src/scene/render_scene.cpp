@@ -109,9 +109,11 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
 
 /// Gives each triangle its slot in the blocks of four, in leaf order: `prims` is in leaf order,
 /// slot_at[i] receives the slot of the triangle prims[i] (other kinds are left alone). Each
-/// leaf's runs of consecutive triangles are placed by triangle_run_start. Returns the number
-/// of slots, padding included.
-size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, UninitVector<uint32_t>& slot_at) {
+/// leaf's runs of consecutive triangles are placed by triangle_run_start. Returns, per block,
+/// the mask of the lanes that hold a triangle (the others are padding).
+std::vector<uint8_t> place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims,
+                                         UninitVector<uint32_t>& slot_at) {
+    std::vector<uint8_t> lanes;
     size_t cur = 0;
     for (const BvhLeafRef& leaf : bvh.leaves()) {
         uint32_t run = leaf.first;
@@ -119,12 +121,16 @@ size_t place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims, Un
             if (i < leaf.first + leaf.count && prims[i].kind() == PrimKind::Triangle) continue;
             if (i > run) {
                 cur = triangle_run_start(cur, i - run);
-                for (uint32_t k = run; k < i; ++k) slot_at[k] = uint32_t(cur++);
+                lanes.resize((cur + (i - run) + 3) / 4, 0);
+                for (uint32_t k = run; k < i; ++k, ++cur) {
+                    slot_at[k] = uint32_t(cur);
+                    lanes[cur / 4] = uint8_t(lanes[cur / 4] | (1u << (cur % 4)));
+                }
             }
             run = i + 1;
         }
     }
-    return cur;
+    return lanes;
 }
 
 }  // namespace
@@ -220,36 +226,33 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     const size_t n = refs.size();
     s.prims.resize(n);
     tbb::parallel_for(size_t(0), n, [&](size_t i) { s.prims[i] = refs[s.bvh.order[i]]; });
+    refs = {};
     UninitVector<uint32_t> slot_at(n);  // leaf slot -> triangle slot (triangles only)
-    const size_t slots = place_triangle_runs(s.bvh, s.prims, slot_at);
-    s.tri_blocks.resize((slots + 3) / 4);
+    const std::vector<uint8_t> lanes = place_triangle_runs(s.bvh, s.prims, slot_at);
+    s.tri_blocks.resize(lanes.size());
     s.triangle_count = tris.size();
-    UninitVector<uint32_t> tri_slot(tris.size());  // description order -> triangle slot
-    std::vector<uint8_t> taken(s.tri_blocks.size() * 4, 0);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 12), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t i = r.begin(); i < r.end(); ++i) {
             PrimRef& p = s.prims[i];
             if (p.kind() != PrimKind::Triangle) continue;
             const uint32_t slot = slot_at[i];
-            tri_slot[p.index()] = slot;
-            s.tri_blocks[slot >> 2].set(int(slot & 3u), tris[p.index()]);  // lanes of a block: distinct
-            taken[slot] = 1;
+            const Triangle& t = tris[p.index()];
+            s.tri_blocks[slot >> 2].set(int(slot & 3u), t);  // lanes of a block: distinct
             p = PrimRef::make(PrimKind::Triangle, slot);
+            if (t.light >= 0) s.lights[size_t(t.light)].prim = p;  // one light per triangle
         }
     });
+    tris = {};
+    slot_at = {};
     tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t blk) {
         // Padding lanes repeat a used lane (finite coordinates; the test never reports them).
         // Every block has one: a run is moved on only past lanes of a block already started.
-        int src = 0;
-        while (src < 4 && !taken[4 * blk + size_t(src)]) ++src;
-        if (src == 4) return;
+        if (!lanes[blk]) return;
+        const int src = __builtin_ctz(unsigned(lanes[blk]));
         for (int l = 0; l < 4; ++l)
-            if (!taken[4 * blk + size_t(l)]) s.tri_blocks[blk].set(l, s.tri_blocks[blk].triangle(src));
+            if (!((lanes[blk] >> l) & 1)) s.tri_blocks[blk].set(l, s.tri_blocks[blk].triangle(src));
     });
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
-    for (Light& l : s.lights)
-        if (l.prim.kind() == PrimKind::Triangle)
-            l.prim = PrimRef::make(PrimKind::Triangle, tri_slot[l.prim.index()]);
     return s;
 }
 
@@ -271,7 +274,7 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     // about 72 bytes) and the collapse's (boxes, index array and a 40-byte plan per binary
     // node: at most 108 bytes; the builder's records are freed by then). The triangle blocks in
     // leaf order (at most 96 bytes per triangle with padding, 50 in practice) and the slot map
-    // (4 bytes) come after both, in that space.
+    // (4 bytes per primitive) come after both, in that space.
     const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 108.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
