@@ -107,15 +107,16 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
     degenerate += nf - kept;
 }
 
-/// Gives each triangle its slot in the blocks of four, in leaf order: `prims` is in leaf order,
+/// Gives each triangle its slot in the blocks of four, in leaf order (`leaves`, the BVH's
+/// leaves in slot order): `prims` is in leaf order,
 /// slot_at[i] receives the slot of the triangle prims[i] (other kinds are left alone). Each
 /// leaf's runs of consecutive triangles are placed by triangle_run_start. Returns, per block,
 /// the mask of the lanes that hold a triangle (the others are padding).
-std::vector<uint8_t> place_triangle_runs(const Bvh& bvh, const std::vector<PrimRef>& prims,
+std::vector<uint8_t> place_triangle_runs(const std::vector<BvhLeafRef>& leaves, const std::vector<PrimRef>& prims,
                                          UninitVector<uint32_t>& slot_at) {
     std::vector<uint8_t> lanes;
     size_t cur = 0;
-    for (const BvhLeafRef& leaf : bvh.leaves()) {
+    for (const BvhLeafRef& leaf : leaves) {
         uint32_t run = leaf.first;
         for (uint32_t i = leaf.first; i <= leaf.first + leaf.count; ++i) {
             if (i < leaf.first + leaf.count && prims[i].kind() == PrimKind::Triangle) continue;
@@ -224,11 +225,13 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // Only the placement is serial (a pass over the leaf order); the scattered reads and writes
     // run in parallel (done serially they made the 4M-triangle flatten 0.25 -> 0.55 s).
     const size_t n = refs.size();
+    NT_CHECK(n < kTriangleLeaf);  // a leaf's first prim must not read as a triangle leaf
     s.prims.resize(n);
     tbb::parallel_for(size_t(0), n, [&](size_t i) { s.prims[i] = refs[s.bvh.order[i]]; });
     refs = {};
     UninitVector<uint32_t> slot_at(n);  // leaf slot -> triangle slot (triangles only)
-    const std::vector<uint8_t> lanes = place_triangle_runs(s.bvh, s.prims, slot_at);
+    const std::vector<BvhLeafRef> leaves = s.bvh.leaves();
+    const std::vector<uint8_t> lanes = place_triangle_runs(leaves, s.prims, slot_at);
     s.tri_blocks.resize(lanes.size());
     s.triangle_count = tris.size();
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 12), [&](const tbb::blocked_range<size_t>& r) {
@@ -241,6 +244,14 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             p = PrimRef::make(PrimKind::Triangle, slot);
             if (t.light >= 0) s.lights[size_t(t.light)].prim = p;  // one light per triangle
         }
+    });
+    // Leaves of triangles only name their first slot (kTriangleLeaf): placed as one run, their
+    // slots are consecutive.
+    tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
+        const BvhLeafRef& leaf = leaves[k];
+        for (uint32_t i = leaf.first; i < leaf.first + leaf.count; ++i)
+            if (s.prims[i].kind() != PrimKind::Triangle) return;
+        s.bvh.wide[leaf.node].child[leaf.c] = kTriangleLeaf | slot_at[leaf.first];
     });
     tris = {};
     slot_at = {};

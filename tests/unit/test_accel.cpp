@@ -113,31 +113,39 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
         RenderScene s = RenderScene::build(d);
         INFO(n << " primitives, " << s.triangle_count << " triangles, " << s.tri_blocks.size() << " blocks");
         // Every triangle slot named once; the runs of each leaf (consecutive triangles) take
-        // ceil(length / 4) blocks each, in the renderer's run order (triangle_run).
+        // ceil(length / 4) blocks each; leaves of triangles only are marked as such.
         std::vector<int> named(s.tri_blocks.size() * 4, 0);
-        size_t tests = 0, fewest = 0;
-        for (const BvhLeafRef& leaf : s.bvh.leaves()) {
-            const uint32_t e = leaf.first + leaf.count;
-            for (uint32_t i = leaf.first; i < e;) {
-                if (s.prims[i].kind() != PrimKind::Triangle) {
-                    ++i;
-                    continue;
+        size_t tests = 0, fewest = 0, triangle_leaves = 0, leaves = 0;
+        for (const auto& node : s.bvh.wide)
+            for (int c = 0; c < kBvhWidth; ++c) {
+                if (node.count[c] == 0 || node.count[c] == BvhWideNode::kEmpty) continue;
+                ++leaves;
+                const uint32_t b = node.child[c], e = b + node.count[c];
+                std::vector<PrimRef> in_leaf;
+                s.for_each_leaf_prim(b, e, [&](PrimRef p) { in_leaf.push_back(p); });
+                const bool all_triangles = std::all_of(in_leaf.begin(), in_leaf.end(),
+                                                       [](PrimRef p) { return p.kind() == PrimKind::Triangle; });
+                CHECK(bool(b & RenderScene::kTriangleLeaf) == all_triangles);
+                triangle_leaves += all_triangles;
+                for (size_t i = 0; i < in_leaf.size();) {
+                    if (in_leaf[i].kind() != PrimKind::Triangle) {
+                        ++i;
+                        continue;
+                    }
+                    size_t run = 0;
+                    while (i + run < in_leaf.size() && in_leaf[i + run].kind() == PrimKind::Triangle) ++run;
+                    const uint32_t s0 = in_leaf[i].index(), s_last = in_leaf[i + run - 1].index();
+                    for (size_t k = i; k < i + run; ++k) {
+                        CHECK(in_leaf[k].index() == s0 + (k - i));  // consecutive slots
+                        named[in_leaf[k].index()]++;
+                    }
+                    fewest += (run + 3) / 4;
+                    tests += (s_last >> 2) - (s0 >> 2) + 1;  // blocks the run spans
+                    i += run;
                 }
-                uint32_t run = 0;
-                while (i + run < e && s.prims[i + run].kind() == PrimKind::Triangle) ++run;
-                fewest += (run + 3) / 4;
-                for (uint32_t k = i; k < i + run;) {
-                    const int lanes = s.triangle_run(k, e);
-                    CHECK(lanes != 0);
-                    ++tests;
-                }
-                for (uint32_t k = i; k < i + run; ++k) {
-                    CHECK(s.prims[k].index() == s.prims[i].index() + (k - i));  // consecutive slots
-                    named[s.prims[k].index()]++;
-                }
-                i += run;
             }
-        }
+        CHECK(triangle_leaves > 0);
+        if (n == 70000) CHECK(triangle_leaves == leaves);
         CHECK(tests == fewest);
         size_t once = 0;
         for (int c : named) {
@@ -163,6 +171,32 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
         std::sort(want.begin(), want.end());
         std::sort(got.begin(), got.end());
         CHECK(want == got);
+        // Closest and any hit through both kinds of leaf equal brute force over every primitive.
+        int mismatches = 0, hits = 0;
+        for (int i = 0; i < 150; ++i) {
+            const Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+            const Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
+            const Ray ray{o, target - o, 0.f, kInfinity};
+            const ShearedRay sr(ray);
+            Ray br = ray;
+            Hit best;
+            for (PrimRef p : s.prims) {
+                Hit h;
+                if (s.intersect_prim(p, sr, br, h)) {
+                    best = h;
+                    best.prim = p;
+                    br.tmax = h.t;
+                }
+            }
+            Ray r = ray;
+            Hit h;
+            const bool hit = s.intersect(r, h);
+            hits += hit;
+            if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
+            if (s.occluded(ray) != best.prim.valid()) ++mismatches;
+        }
+        CHECK(mismatches == 0);
+        CHECK(hits > 30);
     }
 }
 
@@ -199,15 +233,15 @@ TEST_CASE("accel: the AVX2 traversal returns the SSE traversal's hits, bit for b
         auto leaf = [&](Hit& best) {
             return [&](uint32_t b, uint32_t e, Ray& r) {
                 bool any = false;
-                for (uint32_t k = b; k < e; ++k) {
+                s.for_each_leaf_prim(b, e, [&](PrimRef p) {
                     Hit h;
-                    if (s.intersect_prim(s.prims[k], sr, r, h)) {
+                    if (s.intersect_prim(p, sr, r, h)) {
                         best = h;
-                        best.prim = s.prims[k];
+                        best.prim = p;
                         r.tmax = h.t;
                         any = true;
                     }
-                }
+                });
                 return any;
             };
         };
