@@ -188,6 +188,10 @@ if(NT_FUZZ)
   endforeach()
 endif()
 add_test(NAME bench.smoke COMMAND ntraycer_bench --triangles 20000 --ray-count 20000)
+# The renderer's own queries (RenderScene) against the bench's tracer, ray by ray, on a mesh large
+# enough for leaves costed in groups of four (fails unless hit, t and blocked agree on every ray).
+add_test(NAME bench.renderer_agreement
+         COMMAND ntraycer_bench --triangles 70000 --foliage 0.5 --ray-kind incoherent --ray-count 30000 --renderer)
 if(embree_FOUND)
   # Ray-by-ray agreement with Embree (fails if more than 1 in 10,000 rays differ other than ties).
   add_test(NAME bench.embree_agreement

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <memory>
 #include <cmath>
 #include <cstdio>
 
@@ -331,7 +332,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 4096));
     std::string ray_kind = "shell", embree_quality = "medium";
     double foliage = 0.0;
-    bool embree = false;
+    bool embree = false, renderer = false;
     app.add_option("--ray-kind", ray_kind,
                    "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
                    "incoherent (cosine bounce rays from the surface points primary rays hit)")
@@ -339,6 +340,9 @@ int main(int argc, char** argv) {
     app.add_option("--foliage", foliage,
                    "Fraction of the procedural triangles that are random small triangles ('foliage')")
         ->check(CLI::Range(0.0, 1.0));
+    app.add_flag("--renderer", renderer,
+                 "Also trace the same rays through the renderer's own queries (RenderScene::intersect and "
+                 "occluded, on a scene flattened from the mesh) and print their speed and agreement");
     app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
@@ -449,6 +453,19 @@ int main(int argc, char** argv) {
         [[maybe_unused]] auto high = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
         const double build_ms = median(our_build);
         tr.by_id = std::move(tris);
+        // --renderer: the mesh flattened as the renderer flattens a scene (untimed).
+        std::unique_ptr<RenderScene> rs;
+        if (renderer) {
+            auto md = std::make_shared<MeshData>();
+            for (uint32_t k = 0; k < mesh.positions.size(); ++k) md->positions.push_back(P(k));
+            for (const auto& t : mesh.triangles) md->indices.insert(md->indices.end(), t.begin(), t.end());
+            SceneDesc desc;
+            desc.materials.push_back({"mesh", "", Lambertian{}});
+            ObjectDesc o;
+            o.shape = MeshShape{md};
+            desc.objects.push_back(o);
+            tbb::task_arena(threads).execute([&] { rs = std::make_unique<RenderScene>(RenderScene::build(desc)); });
+        }
         std::vector<ntbench::RayRec> rays = !rays_path.empty()        ? ntbench::read_rays(rays_path)
                                             : ray_kind == "primary"    ? primary_rays(nrays, seed)
                                             : ray_kind == "incoherent" ? bounce_rays(tr, nrays, seed)
@@ -490,14 +507,26 @@ int main(int argc, char** argv) {
         // Each timing is repeated `repeats` times, ours and Embree's alternating, and the
         // medians are printed (with the ratios' median over the rounds): a disturbance of a
         // shared machine then hits both tracers, not one.
+        // The renderer's results per ray: hit or not and t (closest), blocked or not (any).
+        std::vector<float> rs_t(rs ? rays.size() : 0);
+        std::vector<uint8_t> rs_occ(rs ? rays.size() : 0);
         for (int th : {1, threads}) {
-            std::vector<double> tc, ta;
+            std::vector<double> tc, ta, sc, sa;
 #ifdef NT_HAVE_EMBREE
             std::vector<double> ec, ea, rc, ra;
 #endif
             for (int rep = 0; rep < repeats; ++rep) {
                 tc.push_back(timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); }));
                 ta.push_back(timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); }));
+                if (rs) {
+                    sc.push_back(timed(th, rays.size(), [&](size_t i) {
+                        Ray r = Tracer::to_ray(rays[i]);
+                        Hit h;
+                        rs_t[i] = rs->intersect(r, h) ? h.t : kInfinity;
+                    }));
+                    sa.push_back(timed(th, rays.size(),
+                                       [&](size_t i) { rs_occ[i] = rs->occluded(Tracer::to_ray(rays[i])); }));
+                }
 #ifdef NT_HAVE_EMBREE
                 if (em) {
                     ec.push_back(timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); }));
@@ -510,6 +539,10 @@ int main(int argc, char** argv) {
             const char* of = repeats > 1 ? " (medians of the rounds)" : "";
             std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s%s\n", th,
                         mr / median(tc), mr / median(ta), of);
+            if (rs)
+                std::printf("threads %d: renderer (RenderScene::intersect, occluded) closest hit %.2f Mrays/s, "
+                            "any hit %.2f Mrays/s%s\n",
+                            th, mr / median(sc), mr / median(sa), of);
 #ifdef NT_HAVE_EMBREE
             if (em) {
                 std::printf("threads %d: embree closest %.2f Mrays/s, any %.2f Mrays/s; "
@@ -552,6 +585,16 @@ int main(int argc, char** argv) {
                             ehits[i].t, ehits[i].prim);
         }
 #endif
+        if (rs) {
+            // The same triangles, tree and test: the same t on every ray, bit for bit.
+            size_t same = 0;
+            for (size_t i = 0; i < rays.size(); ++i)
+                same += (hits[i].flags & 1u ? hits[i].t : kInfinity) == rs_t[i] &&
+                        ((hits[i].flags & 2u) != 0) == (rs_occ[i] != 0);
+            std::printf("renderer agrees with the bench's tracer (hit, t, blocked) on %zu of %zu rays\n", same,
+                        rays.size());
+            if (same != rays.size()) embree_other = rays.size();  // fails the run
+        }
         size_t nhit = 0, inconsistent = 0;
         for (const auto& h : hits) {
             nhit += h.flags & 1u;
