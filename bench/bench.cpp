@@ -125,11 +125,10 @@ struct Tracer {
                 block_ids[s] = id;
             }
         });
-        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {  // padding repeats a used lane
+        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
             int used = 0;
-            while (block_ids[4 * b + size_t(used)] == 0xFFFFFFFFu) ++used;
-            for (int l = 0; l < 4; ++l)
-                if (block_ids[4 * b + size_t(l)] == 0xFFFFFFFFu) blocks[b].set(l, blocks[b].triangle(used));
+            for (int l = 0; l < 4; ++l) used |= block_ids[4 * b + size_t(l)] != 0xFFFFFFFFu ? 1 << l : 0;
+            blocks[b].pad(used);
         });
         bvh.order = {};
     }
@@ -146,32 +145,25 @@ struct Tracer {
     void any(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         blocks.empty() ? any_in<false>(rec, out) : any_in<true>(rec, out);
     }
-    /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) in
-    /// the layout chosen, until it returns true (AnyHit); returns whether it did.
+    /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) that
+    /// hits, in the layout chosen (with AnyHit, only for the first); returns whether any did.
     template <bool AnyHit, bool Blocks, typename Group>
     [[gnu::always_inline]] bool leaf_groups(uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
                                             Group&& group) const {
-        bool any = false;
-        for (uint32_t i = b; i < e;) {
-            uint32_t next, base;
-            Hit4 h4;
-            if constexpr (Blocks) {
-                base = i & ~3u;
-                next = std::min(e, base + 4);
-                h4 = intersect_triangle_block<AnyHit>(blocks[i / 4], ((1 << (next - i)) - 1) << (i & 3), sr, r);
-            } else {
-                base = i;
-                next = std::min(e, i + 4);
-                h4 = intersect_triangles4<AnyHit>(&tris[i], int(next - i), sr, r);
+        if constexpr (Blocks) {
+            return intersect_triangle_slots<AnyHit>(blocks.data(), b, e, sr, r, group);  // the renderer's loop
+        } else {
+            bool any = false;
+            for (uint32_t i = b; i < e; i += 4) {
+                const Hit4 h4 = intersect_triangles4<AnyHit>(&tris[i], int(std::min(e - i, 4u)), sr, r);
+                if (h4.lane >= 0) {
+                    group(h4, i);
+                    any = true;
+                    if constexpr (AnyHit) return true;
+                }
             }
-            if (h4.lane >= 0) {
-                group(h4, base);
-                any = true;
-                if constexpr (AnyHit) return true;
-            }
-            i = next;
+            return any;
         }
-        return any;
     }
     template <bool Blocks>
     void closest_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
@@ -488,6 +480,7 @@ int main(int argc, char** argv) {
         std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
         const double mr = double(rays.size()) / 1e6;
         size_t embree_other = 0;  // disagreements with Embree that are not ties
+        bool renderer_differs = false;  // --renderer: RenderScene disagrees with the tracer on a ray
 #ifdef NT_HAVE_EMBREE
         std::vector<ntbench::HitRec> ehits;
         if (embree) {
@@ -593,7 +586,7 @@ int main(int argc, char** argv) {
                         ((hits[i].flags & 2u) != 0) == (rs_occ[i] != 0);
             std::printf("renderer agrees with the bench's tracer (hit, t, blocked) on %zu of %zu rays\n", same,
                         rays.size());
-            if (same != rays.size()) embree_other = rays.size();  // fails the run
+            renderer_differs = same != rays.size();
         }
         size_t nhit = 0, inconsistent = 0;
         for (const auto& h : hits) {
@@ -603,7 +596,7 @@ int main(int argc, char** argv) {
         std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit,
                     rays.size(), 100.0 * double(nhit) / double(rays.size()), inconsistent);
         if (!out_path.empty()) ntbench::write_hits(out_path, hits);
-        return inconsistent == 0 && embree_other * 10000 <= rays.size() ? 0 : 1;
+        return inconsistent == 0 && embree_other * 10000 <= rays.size() && !renderer_differs ? 0 : 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "ntraycer_bench: error: %s\n", e.what());
         return 1;

@@ -256,12 +256,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     tris = {};
     slot_at = {};
     tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t blk) {
-        // Padding lanes repeat a used lane (finite coordinates; the test never reports them).
-        // Every block has one: a run is moved on only past lanes of a block already started.
-        if (!lanes[blk]) return;
-        const int src = __builtin_ctz(unsigned(lanes[blk]));
-        for (int l = 0; l < 4; ++l)
-            if (!((lanes[blk] >> l) & 1)) s.tri_blocks[blk].set(l, s.tri_blocks[blk].triangle(src));
+        // Every block has a used lane: a run is moved on only past lanes of a block already started.
+        if (lanes[blk]) s.tri_blocks[blk].pad(lanes[blk]);
     });
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
     return s;

@@ -6,6 +6,8 @@
 /// goes to the scalar test instead, so results stay those of the scalar loop in every case.
 #include <immintrin.h>
 
+#include <algorithm>
+
 #include <type_traits>
 
 #include "ntraycer/geometry/triangle.h"
@@ -50,6 +52,13 @@ struct alignas(64) TriangleBlock {
         light[l] = t.light;
         shading[l] = t.shading;
     }
+    /// Fills the lanes outside `used` (a non-empty lane mask) with copies of its first lane:
+    /// padding with finite coordinates, which the group test never reports.
+    void pad(int used) {
+        const int src = __builtin_ctz(unsigned(used));
+        for (int l = 0; l < 4; ++l)
+            if (!((used >> l) & 1)) set(l, triangle(src));
+    }
 };
 static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines");
 
@@ -61,6 +70,10 @@ static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines"
 inline size_t triangle_run_start(size_t next_free, size_t n) {
     return (next_free % 4 + n + 3) / 4 > (n + 3) / 4 ? (next_free + 3) / 4 * 4 : next_free;
 }
+
+/// The lane mask of the slots [s, next) of one block (1 to 4 slots, s and next - 1 in the same
+/// block).
+inline int block_lanes(uint32_t s, uint32_t next) { return int(((1u << (next - s)) - 1u) << (s & 3u)); }
 
 /// The scalar test of the lanes in `live` of tri[0..4) one by one, with the group test's
 /// result: the fallback for a group with an edge function exactly 0. Out of line: it is rare,
@@ -273,6 +286,27 @@ template <bool AnyHit = false>
             [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
             [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
     });
+}
+
+/// The triangles of the consecutive slots [s0, s1) of `blocks` (slot i: lane i % 4 of block
+/// i / 4), tested a block at a time: on_hit(h4, base) is called for each block whose test hits
+/// (h4 its closest lane, base the block's first slot), so a closest-hit caller shrinks
+/// ray.tmax there; with AnyHit, the first hit ends the test. Returns whether any block hit.
+template <bool AnyHit = false, typename OnHit>
+[[gnu::always_inline]] inline bool intersect_triangle_slots(const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
+                                                            const ShearedRay& sr, const Ray& ray, OnHit&& on_hit) {
+    bool any = false;
+    for (uint32_t s = s0; s < s1;) {
+        const uint32_t base = s & ~3u, next = std::min(s1, base + 4);
+        const Hit4 h4 = intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
+        if (h4.lane >= 0) {
+            on_hit(h4, base);
+            any = true;
+            if constexpr (AnyHit) return true;
+        }
+        s = next;
+    }
+    return any;
 }
 
 #undef NT_ROWS_INLINE

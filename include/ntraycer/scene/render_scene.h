@@ -1,7 +1,6 @@
 #pragma once
 /// RenderScene: the flat, world-space, render-ready scene: typed primitive arrays, material table,
 /// light list with its power distribution, and the BVH. Immutable once built.
-#include <algorithm>
 #include <vector>
 
 #include "ntraycer/accel/bvh.h"
@@ -66,24 +65,17 @@ public:
     bool intersect(Ray& ray, Hit& hit) const {
         const ShearedRay sr(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            bool any = false;
             if (b & kTriangleLeaf) {
-                const uint32_t s1 = (b & ~kTriangleLeaf) + (e - b);
-                for (uint32_t s = b & ~kTriangleLeaf; s < s1;) {
-                    // The slots of one block, tested together; the hit's lane is its block lane.
-                    const uint32_t base = s & ~3u, next = std::min(s1, base + 4);
-                    const Hit4 h4 = intersect_triangle_block(tri_blocks[base >> 2], block_lanes(s, next), sr, r);
-                    if (h4.lane >= 0) {
-                        r.tmax = hit.t = h4.t;
-                        hit.u = h4.b1;
-                        hit.v = h4.b2;
-                        hit.prim = PrimRef::make(PrimKind::Triangle, base + uint32_t(h4.lane));
-                        any = true;
-                    }
-                    s = next;
-                }
-                return any;
+                const uint32_t s0 = b & ~kTriangleLeaf;
+                return intersect_triangle_slots(tri_blocks.data(), s0, s0 + (e - b), sr, r,
+                                                [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
+                                                    r.tmax = hit.t = h4.t;
+                                                    hit.u = h4.b1;
+                                                    hit.v = h4.b2;
+                                                    hit.prim = PrimRef::make(PrimKind::Triangle, base + uint32_t(h4.lane));
+                                                });
             }
+            bool any = false;
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     // Up to four triangles of one block, tested together (same results as one
@@ -116,14 +108,9 @@ public:
         const ShearedRay sr(ray);
         return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
             if (b & kTriangleLeaf) {
-                const uint32_t s1 = (b & ~kTriangleLeaf) + (e - b);
-                for (uint32_t s = b & ~kTriangleLeaf; s < s1;) {
-                    const uint32_t base = s & ~3u, next = std::min(s1, base + 4);
-                    if (intersect_triangle_block<true>(tri_blocks[base >> 2], block_lanes(s, next), sr, rr).lane >= 0)
-                        return true;
-                    s = next;
-                }
-                return false;
+                const uint32_t s0 = b & ~kTriangleLeaf;
+                return intersect_triangle_slots<true>(tri_blocks.data(), s0, s0 + (e - b), sr, rr,
+                                                      [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
             }
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
@@ -148,10 +135,8 @@ public:
             ++n;
             ++i;
         } while (lane0 + n < 4 && i < e && prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + n).bits);
-        return int(((1u << n) - 1u) << lane0);
+        return block_lanes(t0, t0 + n);
     }
-    /// The lane mask of slots [s, next) of one block.
-    static int block_lanes(uint32_t s, uint32_t next) { return int(((1u << (next - s)) - 1u) << (s & 3u)); }
     /// Calls fn(PrimRef) for each primitive of the BVH leaf [b, e) (as traversal gives it), in order.
     template <typename Fn>
     void for_each_leaf_prim(uint32_t b, uint32_t e, Fn&& fn) const {
