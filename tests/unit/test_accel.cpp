@@ -40,6 +40,29 @@ SceneDesc random_scene_desc(Rng& rng, int n, bool clustered) {
 
 RenderScene random_scene(Rng& rng, int n, bool clustered) { return RenderScene::build(random_scene_desc(rng, n, clustered)); }
 
+/// How often (0, 1 or 2) the scene's closest-hit and any-hit queries for `ray` disagree with
+/// brute force over every primitive; `hit` is set to whether the closest-hit query hit.
+int brute_force_mismatches(const RenderScene& s, const Ray& ray, bool& hit) {
+    const ShearedRay sr(ray);
+    Ray br = ray;
+    Hit best;
+    for (PrimRef p : s.prims) {
+        Hit h;
+        if (s.intersect_prim(p, sr, br, h)) {
+            best = h;
+            best.prim = p;
+            br.tmax = h.t;
+        }
+    }
+    Ray r = ray;
+    Hit h;
+    hit = s.intersect(r, h);
+    int mismatches = 0;
+    if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
+    if (s.occluded(ray) != best.prim.valid()) ++mismatches;
+    return mismatches;
+}
+
 }  // namespace
 
 TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes") {
@@ -57,25 +80,9 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
                     ? Vec3(0.5f) + 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float())
                     : Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
             Ray ray{o, target - o, 0.f, i % 4 == 0 ? 0.5f : kInfinity};
-            // Brute force over every primitive.
-            Hit best;
-            Ray br = ray;
-            for (uint32_t k = 0; k < s.prims.size(); ++k) {
-                Hit h;
-                if (s.intersect_prim(s.prims[k], ShearedRay(br), br, h)) {
-                    best = h;
-                    best.prim = s.prims[k];
-                    br.tmax = h.t;
-                }
-            }
-            Ray r = ray;
-            Hit h;
-            bool hit = s.intersect(r, h);
+            bool hit;
+            mismatches += brute_force_mismatches(s, ray, hit);
             hits += hit;
-            if (hit != best.prim.valid() ||
-                (hit && (h.t != best.t || h.prim.bits != best.prim.bits)))
-                ++mismatches;
-            if (s.occluded(ray) != best.prim.valid()) ++mismatches;
         }
         INFO("scene " << scene_i << " with " << n << " primitives, " << hits << " hits");
         CHECK(mismatches == 0);
@@ -176,24 +183,9 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
         for (int i = 0; i < 150; ++i) {
             const Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
             const Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
-            const Ray ray{o, target - o, 0.f, kInfinity};
-            const ShearedRay sr(ray);
-            Ray br = ray;
-            Hit best;
-            for (PrimRef p : s.prims) {
-                Hit h;
-                if (s.intersect_prim(p, sr, br, h)) {
-                    best = h;
-                    best.prim = p;
-                    br.tmax = h.t;
-                }
-            }
-            Ray r = ray;
-            Hit h;
-            const bool hit = s.intersect(r, h);
+            bool hit;
+            mismatches += brute_force_mismatches(s, Ray{o, target - o, 0.f, kInfinity}, hit);
             hits += hit;
-            if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
-            if (s.occluded(ray) != best.prim.valid()) ++mismatches;
         }
         CHECK(mismatches == 0);
         CHECK(hits > 30);
