@@ -147,11 +147,11 @@ struct Tracer {
     }
     /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) that
     /// hits, in the layout chosen (with AnyHit, only for the first); returns whether any did.
-    template <bool AnyHit, bool Blocks, typename Group>
-    [[gnu::always_inline]] bool leaf_groups(uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
+    template <bool AnyHit, bool Blocks, typename Isa, typename Group>
+    [[gnu::always_inline]] bool leaf_groups(Isa isa, uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
                                             Group&& group) const {
         if constexpr (Blocks) {
-            return intersect_triangle_slots<AnyHit>(blocks.data(), b, e, sr, r, group);  // the renderer's loop
+            return intersect_triangle_slots<AnyHit>(isa, blocks.data(), b, e, sr, r, group);  // the renderer's loop
         } else {
             bool any = false;
             for (uint32_t i = b; i < e; i += 4) {
@@ -171,8 +171,8 @@ struct Tracer {
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
         const ShearedRay sr(ray);
-        bool hit = bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            return leaf_groups<false, Blocks>(b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
+        bool hit = bvh.traverse<false>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
+            return leaf_groups<false, Blocks>(isa, b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
                 r.tmax = h.t = h4.t;
                 slot = base + uint32_t(h4.lane);
             });
@@ -185,8 +185,8 @@ struct Tracer {
     void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         const ShearedRay sr(ray);
-        bool occ = bvh.traverse<true>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            return leaf_groups<true, Blocks>(b, e, sr, r, [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
+        bool occ = bvh.traverse<true>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
+            return leaf_groups<true, Blocks>(isa, b, e, sr, r, [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
     }

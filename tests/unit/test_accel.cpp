@@ -38,6 +38,19 @@ SceneDesc random_scene_desc(Rng& rng, int n, bool clustered) {
     return d;
 }
 
+/// n small triangles scattered in a 10-unit cube.
+SceneDesc triangle_soup_desc(Rng& rng, int n) {
+    SceneDesc soup;
+    soup.materials.push_back({"m", "", Lambertian{}});
+    for (int i = 0; i < n; ++i) {
+        const Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        ObjectDesc o;
+        o.shape = TriangleShape{c, c + 0.1f * Vec3(rng.next_float(), 1.f, 0.f), c + 0.1f * Vec3(0.f, rng.next_float(), 1.f)};
+        soup.objects.push_back(o);
+    }
+    return soup;
+}
+
 RenderScene random_scene(Rng& rng, int n, bool clustered) { return RenderScene::build(random_scene_desc(rng, n, clustered)); }
 
 /// How often (0, 1 or 2) the scene's closest-hit and any-hit queries for `ray` disagree with
@@ -105,18 +118,7 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
     // primitive) and a triangle soup of 70,000 (from 65,536 primitives leaves are costed in
     // groups of four).
     for (int n : {6000, 70000}) {
-        SceneDesc d = n == 6000 ? random_scene_desc(rng, n, false) : [&] {
-            SceneDesc soup;
-            soup.materials.push_back({"m", "", Lambertian{}});
-            for (int i = 0; i < n; ++i) {
-                const Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
-                ObjectDesc o;
-                o.shape = TriangleShape{c, c + 0.1f * Vec3(rng.next_float(), 1.f, 0.f),
-                                        c + 0.1f * Vec3(0.f, rng.next_float(), 1.f)};
-                soup.objects.push_back(o);
-            }
-            return soup;
-        }();
+        SceneDesc d = n == 6000 ? random_scene_desc(rng, n, false) : triangle_soup_desc(rng, n);
         RenderScene s = RenderScene::build(d);
         INFO(n << " primitives, " << s.triangle_count << " triangles, " << s.tri_blocks.size() << " blocks");
         // Every triangle slot named once; the runs of each leaf (consecutive triangles) take
@@ -250,6 +252,49 @@ TEST_CASE("accel: the AVX2 traversal returns the SSE traversal's hits, bit for b
     INFO(compared << " rays, " << hits << " hits");
     CHECK(hits > 1000);
     CHECK(mismatches == 0);
+}
+
+TEST_CASE("accel: the renderer's queries return the same hits with the SSE and the AVX2 traversal") {
+    if (!__builtin_cpu_supports("avx2")) {
+        MESSAGE("this CPU has no AVX2: only the SSE traversal exists here");
+        return;
+    }
+    // The renderer's own leaf callbacks (the AVX2 traversal tests runs that reach into a second
+    // block eight-wide): a mixed scene, and a soup of 70,000 triangles whose leaves of five to
+    // eight take two blocks.
+    Rng rng(17);
+    for (int n : {6000, 70000}) {
+        const RenderScene s = RenderScene::build(n == 6000 ? random_scene_desc(rng, n, false) : triangle_soup_desc(rng, n));
+        size_t two_block_leaves = 0;
+        for (const BvhLeafRef& l : s.bvh.leaves())
+            if (s.bvh.wide[l.node].child[l.c] & RenderScene::kTriangleLeaf) {
+                const uint32_t s0 = s.bvh.wide[l.node].child[l.c] & ~RenderScene::kTriangleLeaf;
+                two_block_leaves += (s0 >> 2) != ((s0 + l.count - 1) >> 2);
+            }
+        INFO(n << " primitives, " << two_block_leaves << " leaves over two blocks");
+        if (n == 70000) CHECK(two_block_leaves > 1000);
+        int hits = 0, mismatches = 0;
+        for (int i = 0; i < 20000; ++i) {
+            const Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+            const Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
+            const Ray ray{o, target - o, 0.f, i % 4 == 0 ? 5.f : kInfinity};
+            const ShearedRay sr(ray);
+            Hit ha, hb;
+            Ray ra = ray, rb = ray;
+            const bool a = s.bvh.traverse_sse<false>(ra, s.closest_leaf(sr, ha));
+            const bool b = s.bvh.traverse_avx2<false>(rb, s.closest_leaf(sr, hb));
+            hits += a;
+            if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.v != hb.v || ha.prim.bits != hb.prim.bits)))
+                ++mismatches;
+            Ray oa = ray, ob = ray;
+            if (s.bvh.traverse_sse<true>(oa, s.occluded_leaf(sr)) != s.bvh.traverse_avx2<true>(ob, s.occluded_leaf(sr)))
+                ++mismatches;
+            Ray oc = ray;
+            if (s.bvh.traverse_sse<true>(oc, s.occluded_leaf(sr)) != a) ++mismatches;
+        }
+        CHECK(hits > 2000);
+        CHECK(mismatches == 0);
+    }
 }
 
 namespace {

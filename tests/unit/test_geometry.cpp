@@ -330,6 +330,106 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
     CHECK(hits > compared / 4);
 }
 
+namespace {
+
+/// The AVX2 tests, called from code compiled for AVX2.
+[[gnu::noinline, gnu::target("avx2")]] Hit4 blocks8_avx2(const TriangleBlock* b, int live, const ShearedRay& sr,
+                                                       const Ray& ray, bool any_hit) {
+    return any_hit ? intersect_triangle_blocks8<true>(b, live, sr, ray) : intersect_triangle_blocks8<false>(b, live, sr, ray);
+}
+/// The last hit reported by intersect_triangle_slots (the closest), as slot and Hit4, with the
+/// AVX2 loop or the baseline's.
+template <typename Isa>
+[[gnu::noinline, gnu::target("avx2")]] bool slots_with(Isa isa, const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
+                                                     const ShearedRay& sr, const Ray& ray, bool any_hit,
+                                                     uint32_t& slot, Hit4& h) {
+    slot = ~0u;
+    Ray r = ray;
+    auto on_hit = [&](const Hit4& h4, uint32_t base) {
+        slot = base + uint32_t(h4.lane);
+        h = h4;
+        r.tmax = h4.t;
+    };
+    return any_hit ? intersect_triangle_slots<true>(isa, blocks, s0, s1, sr, r, on_hit)
+                   : intersect_triangle_slots<false>(isa, blocks, s0, s1, sr, r, on_hit);
+}
+
+}  // namespace
+
+TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar loop's hit, bit for bit") {
+    if (!__builtin_cpu_supports("avx2")) {
+        MESSAGE("this CPU has no AVX2: only the four-wide test runs here");
+        return;
+    }
+    // Random lane masks of two blocks of a closed mesh's triangles, rays at random points and
+    // exactly at shared vertices and edges (edge functions 0: the scalar fallback), and blocks
+    // that repeat a triangle of the first block in the second (equal distances: the later
+    // lane wins, across the two blocks).
+    std::vector<Triangle> mesh = closed_sphere_mesh(3);
+    Rng rng(8);
+    int compared = 0, hits = 0, second_block_hits = 0, slot_runs = 0;
+    for (int i = 0; i < 40000; ++i) {
+        TriangleBlock b[2];
+        Triangle tri[8];
+        for (int l = 0; l < 8; ++l) tri[l] = mesh[rng.next_u32() % mesh.size()];
+        if (i % 5 == 0) tri[4 + rng.next_u32() % 4] = tri[rng.next_u32() % 4];
+        for (int l = 0; l < 8; ++l) b[l / 4].set(l % 4, tri[l]);
+        const int live = 1 + int(rng.next_u32() % 255u);
+        const Triangle& aim = tri[rng.next_u32() % 8];
+        float b1 = rng.next_float(), b2 = rng.next_float() * (1.f - b1);
+        Vec3 target = i % 3 == 0 ? aim.p2 : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p1) : aim.point(b1, b2);
+        Vec3 o = i % 2 ? Vec3(0.3f) : target * 3.f + 0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+        Ray ray{o, target - o, 0.f, i % 7 == 0 ? 0.5f : kInfinity};
+        const ShearedRay sr(ray);
+        Ray r = ray;
+        int lane = -1, first = -1;
+        Hit h, best;
+        for (int l = 0; l < 8; ++l) {
+            if (!((live >> l) & 1)) continue;
+            Ray any = ray;
+            if (first < 0 && tri[l].intersect(sr, any, h)) first = l;
+            if (tri[l].intersect(sr, r, h)) {
+                r.tmax = h.t;
+                best = h;
+                lane = l;
+            }
+        }
+        const Hit4 h8 = blocks8_avx2(b, live, sr, ray, false);
+        ++compared;
+        REQUIRE(h8.lane == lane);
+        if (lane >= 0) {
+            ++hits;
+            second_block_hits += lane >= 4;
+            CHECK(h8.t == best.t);
+            CHECK(h8.b1 == best.u);
+            CHECK(h8.b2 == best.v);
+        }
+        CHECK(blocks8_avx2(b, live, sr, ray, true).lane == first);
+        // The AVX2 loop over a run of slots (eight-wide where the run reaches into the next
+        // block) against the baseline's four-wide loop, for a run within the two blocks.
+        const uint32_t s0 = rng.next_u32() % 8, s1 = s0 + 1 + rng.next_u32() % (8 - s0);
+        uint32_t slot_a, slot_b;
+        Hit4 ha, hb;
+        const bool a = slots_with(SimdAvx2{}, b, s0, s1, sr, ray, false, slot_a, ha);
+        const bool c = slots_with(SimdSse{}, b, s0, s1, sr, ray, false, slot_b, hb);
+        REQUIRE(a == c);
+        if (a) {
+            ++slot_runs;
+            CHECK(slot_a == slot_b);
+            CHECK(ha.t == hb.t);
+            CHECK(ha.b1 == hb.b1);
+            CHECK(ha.b2 == hb.b2);
+        }
+        CHECK(slots_with(SimdAvx2{}, b, s0, s1, sr, ray, true, slot_a, ha) == a);
+        CHECK(slots_with(SimdSse{}, b, s0, s1, sr, ray, true, slot_b, hb) == a);
+    }
+    INFO(compared << " block pairs, " << hits << " hits (" << second_block_hits << " in the second block), "
+                  << slot_runs << " runs of slots hit");
+    CHECK(hits > compared / 4);
+    CHECK(second_block_hits > hits / 4);
+    CHECK(slot_runs > compared / 8);
+}
+
 TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of float") {
     std::vector<float> vals = {0.f, -0.f, 1.f, -1.f, 0x1p-149f, -0x1p-149f, 0x1p-126f, -0x1p-126f,
                                std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),

@@ -8,9 +8,11 @@
 #include <cstdlib>
 #include <string_view>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "ntraycer/core/ray.h"
+#include "ntraycer/core/simd.h"
 
 namespace ntraycer {
 
@@ -119,7 +121,10 @@ public:
 
     /// Traversal. `leaf(begin, end, ray)` tests primitives order[begin..end) against ray, shrinks
     /// ray.tmax on a closer hit and returns true if it found one. With AnyHit, traversal stops
-    /// at the first leaf reporting a hit. Returns whether anything was hit.
+    /// at the first leaf reporting a hit. Returns whether anything was hit. A callback that
+    /// takes an instruction-set tag first, `leaf(isa, begin, end, ray)`, is passed SimdSse or
+    /// SimdAvx2: the one traversal runs in (the AVX2 traversal is flattened, so what the
+    /// callback calls for AVX2 is inlined into it).
     template <bool AnyHit, typename LeafFn>
     bool traverse(Ray& ray, LeafFn&& leaf) const {
         if (simd_avx2()) return traverse_avx2<AnyHit>(ray, leaf);
@@ -143,11 +148,22 @@ public:
 #define NT_TRAVERSE_FN traverse_sse
 #define NT_TRAVERSE_ATTR [[gnu::noinline]]
 #define NT_TRAVERSE_AVX 0
+#define NT_TRAVERSE_ISA SimdSse
 #include "ntraycer/accel/bvh_traverse.inc"
 #define NT_TRAVERSE_FN traverse_avx2
-#define NT_TRAVERSE_ATTR [[gnu::noinline, gnu::target("avx2")]]
+#define NT_TRAVERSE_ATTR [[gnu::noinline, gnu::flatten, gnu::target("avx2")]]
 #define NT_TRAVERSE_AVX 1
+#define NT_TRAVERSE_ISA SimdAvx2
 #include "ntraycer/accel/bvh_traverse.inc"
+
+    /// Calls leaf(Isa{}, b, e, r) when the callback takes an instruction-set tag, else leaf(b, e, r).
+    template <typename Isa, typename LeafFn>
+    [[gnu::always_inline]] static bool call_leaf(LeafFn& leaf, uint32_t b, uint32_t e, Ray& r) {
+        if constexpr (std::is_invocable_v<LeafFn&, Isa, uint32_t, uint32_t, Ray&>)
+            return leaf(Isa{}, b, e, r);
+        else
+            return leaf(b, e, r);
+    }
 
     /// Traversal stack: at most kBvhWidth - 1 entries per wide level + 1 (the build keeps the
     /// binary depth, and so the wide depth, below 128).

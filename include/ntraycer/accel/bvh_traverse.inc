@@ -2,7 +2,8 @@
 // (x86-64-v2: the eight boxes as two SSE halves) and once as an AVX2 function (one 256-bit slab
 // test) that Bvh::traverse picks at run time on CPUs that have it. The two compute the same bits:
 // the same IEEE operations per lane, no contraction (-ffp-contract=off). Parameters (undefined at
-// the end): NT_TRAVERSE_FN (name), NT_TRAVERSE_ATTR (function attribute), NT_TRAVERSE_AVX (0, 1).
+// the end): NT_TRAVERSE_FN (name), NT_TRAVERSE_ATTR (function attribute), NT_TRAVERSE_AVX (0, 1),
+// NT_TRAVERSE_ISA (the instruction-set tag passed to a leaf callback that takes one).
     template <bool AnyHit, typename LeafFn>
     NT_TRAVERSE_ATTR bool NT_TRAVERSE_FN(Ray& ray, LeafFn&& leaf) const {
         if (wide.empty()) return false;
@@ -124,7 +125,7 @@
             for (;;) {
                 if (next_count == 0) break;
                 if (next_count != BvhWideNode::kEmpty) {
-                    if (leaf(next_child, next_child + next_count, ray)) {
+                    if (call_leaf<NT_TRAVERSE_ISA>(leaf, next_child, next_child + next_count, ray)) {
                         found = true;
                         if constexpr (AnyHit) return true;
                     }
@@ -144,3 +145,4 @@
 #undef NT_TRAVERSE_FN
 #undef NT_TRAVERSE_ATTR
 #undef NT_TRAVERSE_AVX
+#undef NT_TRAVERSE_ISA

@@ -10,13 +10,14 @@
 
 #include <type_traits>
 
+#include "ntraycer/core/simd.h"
 #include "ntraycer/geometry/triangle.h"
 
 namespace ntraycer {
 
 /// Result of a group test.
 struct Hit4 {
-    int lane = -1;  ///< the hit's lane, -1 for none
+    int lane = -1;  ///< the hit's lane (0-3; 0-7 from the eight-wide test), -1 for none
     float t = 0.f, b1 = 0.f, b2 = 0.f;
 };
 
@@ -134,95 +135,32 @@ template <typename Fn>
     }
 }
 
-/// The group test from the transposed vertex coordinates: rows(k, a) is the register of vertex
-/// k's axis-a coordinates of the four lanes, `live` the mask of lanes to test, and fallback()
-/// the scalar test of those lanes (taken when an edge function is exactly 0). KX, KY, KZ are
-/// the axes with_ray_axes gives.
-template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename Fallback>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4_rows(Rows&& rows, Fallback&& fallback, int live,
-                                                             const ShearedRay& sr, const Ray& ray) {
-    Hit4 out;
-    const __m128 ox = _mm_set1_ps(sr.o[KX]), oy = _mm_set1_ps(sr.o[KY]), oz = _mm_set1_ps(sr.o[KZ]);
-    const __m128 sx = _mm_set1_ps(sr.sx_cyclic), sy = _mm_set1_ps(sr.sy_cyclic);
-    __m128 X[3], Y[3], Z[3];
-    for (int k = 0; k < 3; ++k) {
-        // ShearedRay::project: ax - sx * az, ay - sy * az, az.
-        const __m128 ax = _mm_sub_ps(rows(k, KX), ox), ay = _mm_sub_ps(rows(k, KY), oy),
-                     az = _mm_sub_ps(rows(k, KZ), oz);
-        X[k] = _mm_sub_ps(ax, _mm_mul_ps(sx, az));
-        Y[k] = _mm_sub_ps(ay, _mm_mul_ps(sy, az));
-        Z[k] = az;
-    }
-    // edge_function(p, q) = p.x * q.y - p.y * q.x; u = e(c, b), v = e(a, c), w = e(b, a).
-    auto edge = [](__m128 px, __m128 py, __m128 qx, __m128 qy) {
-        return _mm_sub_ps(_mm_mul_ps(px, qy), _mm_mul_ps(py, qx));
-    };
-    const __m128 u = edge(X[2], Y[2], X[1], Y[1]);
-    const __m128 vv = edge(X[0], Y[0], X[2], Y[2]);
-    const __m128 w = edge(X[1], Y[1], X[0], Y[0]);
-    const __m128 zero = _mm_setzero_ps();
-    const int zero_edge = _mm_movemask_ps(_mm_or_ps(_mm_or_ps(_mm_cmpeq_ps(u, zero), _mm_cmpeq_ps(vv, zero)),
-                                                    _mm_cmpeq_ps(w, zero))) & live;
-    if (zero_edge) return fallback();  // rare: exactly on an edge's line; decided in double
-    // The scalar test's sign test (a miss when some edge function is < 0 and another > 0) from
-    // the sign bits: with no edge function 0 (handled above), that is the three signs differing.
-    // A NaN edge function (which compares neither < 0 nor > 0, so the scalar test lets it
-    // through) may fail here instead, where the scalar test rejects it at det: the same miss.
-    const int su = _mm_movemask_ps(u), sv = _mm_movemask_ps(vv), sw = _mm_movemask_ps(w);
-    int mask = ~((su ^ sv) | (su ^ sw)) & live;
-    if (!mask) return out;
-    const __m128 det = _mm_add_ps(_mm_add_ps(u, vv), w);
-    // det != 0 and finite: |det| < inf (false for NaN).
-    const __m128 absdet = _mm_andnot_ps(_mm_set1_ps(-0.f), det);
-    mask &= _mm_movemask_ps(_mm_and_ps(_mm_cmpneq_ps(det, zero), _mm_cmplt_ps(absdet, _mm_set1_ps(kInfinity))));
-    if (!mask) return out;
-    const __m128 tt = _mm_mul_ps(_mm_set1_ps(sr.sz),
-                                 _mm_add_ps(_mm_add_ps(_mm_mul_ps(u, Z[0]), _mm_mul_ps(vv, Z[1])),
-                                            _mm_mul_ps(w, Z[2])));
-    const __m128 inv = _mm_div_ps(_mm_set1_ps(1.f), det);
-    const __m128 t = _mm_mul_ps(tt, inv);
-    mask &= _mm_movemask_ps(_mm_and_ps(_mm_cmpgt_ps(t, _mm_set1_ps(ray.tmin)),
-                                       _mm_cmple_ps(t, _mm_set1_ps(ray.tmax))));
-    if (!mask) return out;
-    {  // watertight_t_error, the same operations in the same order per lane
-        const __m128 sign = _mm_set1_ps(-0.f);
-        auto abs = [&](__m128 x) { return _mm_andnot_ps(sign, x); };
-        auto max3 = [&](__m128 a, __m128 b, __m128 c) {
-            return _mm_max_ps(_mm_max_ps(abs(a), abs(b)), abs(c));
-        };
-        const __m128 g2 = _mm_set1_ps(gamma_bound(2)), g3 = _mm_set1_ps(gamma_bound(3)),
-                     g5 = _mm_set1_ps(gamma_bound(5));
-        __m128 mx = max3(X[0], X[1], X[2]), my = max3(Y[0], Y[1], Y[2]);
-        // The bound is not symmetric in x and y (its products and sums round in a given
-        // order): computed with the ray's own x and y, as the scalar test does.
-        if (sr.swapped) std::swap(mx, my);
-        const __m128 mz = _mm_mul_ps(max3(Z[0], Z[1], Z[2]), abs(_mm_set1_ps(sr.sz)));
-        const __m128 me = max3(u, vv, w);
-        const __m128 dz = _mm_mul_ps(g3, mz);
-        const __m128 dx = _mm_mul_ps(g5, _mm_add_ps(mx, mz)), dy = _mm_mul_ps(g5, _mm_add_ps(my, mz));
-        const __m128 de = _mm_mul_ps(
-            _mm_set1_ps(2.f),
-            _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(g2, mx), my), _mm_mul_ps(dy, mx)),
-                       _mm_mul_ps(dx, my)));
-        const __m128 err = _mm_mul_ps(
-            _mm_mul_ps(_mm_set1_ps(3.f),
-                       _mm_add_ps(_mm_add_ps(_mm_mul_ps(_mm_mul_ps(g3, me), mz), _mm_mul_ps(de, mz)),
-                                  _mm_mul_ps(dz, me))),
-            abs(inv));
-        mask &= _mm_movemask_ps(_mm_cmpgt_ps(t, err));
-        if (!mask) return out;
-    }
-    alignas(16) float ts[4], b1s[4], b2s[4];
-    _mm_store_ps(ts, t);
-    _mm_store_ps(b1s, _mm_mul_ps(vv, inv));
-    _mm_store_ps(b2s, _mm_mul_ps(w, inv));
-    for (int l = 0; l < 4; ++l) {
-        if (!((mask >> l) & 1)) continue;
-        if (out.lane < 0 || ts[l] <= out.t) out = {l, ts[l], b1s[l], b2s[l]};
-        if constexpr (AnyHit) return out;
-    }
-    return out;
-}
+// The group test from transposed vertex rows: intersect_triangles4_rows (SSE, four lanes) and
+// intersect_triangles8_rows (AVX2, eight lanes), one body (triangle_rows.inc).
+#define NT_ROWS_FN intersect_triangles4_rows
+#define NT_ROWS_ATTR [[gnu::always_inline]] inline
+#define NT_ROWS_LAMBDA __attribute__((always_inline))
+#define NT_ROWS_W 4
+#define NT_V __m128
+#define NT_OP(name) _mm_##name
+#define NT_CMP_EQ(a, b) _mm_cmpeq_ps(a, b)
+#define NT_CMP_NEQ(a, b) _mm_cmpneq_ps(a, b)
+#define NT_CMP_LT(a, b) _mm_cmplt_ps(a, b)
+#define NT_CMP_LE(a, b) _mm_cmple_ps(a, b)
+#define NT_CMP_GT(a, b) _mm_cmpgt_ps(a, b)
+#include "ntraycer/geometry/triangle_rows.inc"
+#define NT_ROWS_FN intersect_triangles8_rows
+#define NT_ROWS_ATTR [[gnu::always_inline, gnu::target("avx2")]] inline
+#define NT_ROWS_LAMBDA __attribute__((always_inline, target("avx2")))
+#define NT_ROWS_W 8
+#define NT_V __m256
+#define NT_OP(name) _mm256_##name
+#define NT_CMP_EQ(a, b) _mm256_cmp_ps(a, b, _CMP_EQ_OQ)
+#define NT_CMP_NEQ(a, b) _mm256_cmp_ps(a, b, _CMP_NEQ_UQ)
+#define NT_CMP_LT(a, b) _mm256_cmp_ps(a, b, _CMP_LT_OQ)
+#define NT_CMP_LE(a, b) _mm256_cmp_ps(a, b, _CMP_LE_OQ)
+#define NT_CMP_GT(a, b) _mm256_cmp_ps(a, b, _CMP_GT_OQ)
+#include "ntraycer/geometry/triangle_rows.inc"
 
 /// Closest hit among tri[0..n) (1 <= n <= 4) in (ray.tmin, ray.tmax], with the scalar loop's
 /// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
@@ -307,6 +245,76 @@ template <bool AnyHit = false, typename OnHit>
         s = next;
     }
     return any;
+}
+
+/// The eight-wide test of the lanes in `live` (bit l: lane l % 4 of block b[l / 4]) of the two
+/// consecutive blocks b[0], b[1]: the same result as testing b[0], then b[1] with the four-wide
+/// test (lane l of the result is bit l of `live`; equal distances: the later lane wins). Where an
+/// edge function is exactly 0 in a live lane, both blocks go to the scalar test.
+template <bool AnyHit = false>
+[[gnu::always_inline, gnu::target("avx2")]] inline Hit4 intersect_triangle_blocks8(const TriangleBlock* b, int live,
+                                                                                 const ShearedRay& sr,
+                                                                                 const Ray& ray) {
+    if (!sr.valid) return Hit4{};
+    // Each row: lanes 0-3 from b[0], 4-7 from b[1] (a load and a load-insert).
+    auto rows = [b](int k, int a) __attribute__((always_inline, target("avx2"))) {
+        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(b[0].v[k][a])), _mm_load_ps(b[1].v[k][a]), 1);
+    };
+    auto fallback = [&]() NT_ROWS_INLINE {
+        const Hit4 h0 = (live & 15) ? intersect_block_scalar<AnyHit>(b[0], live & 15, sr, ray) : Hit4{};
+        if (AnyHit && h0.lane >= 0) return h0;
+        Hit4 h1 = (live >> 4) ? intersect_block_scalar<AnyHit>(b[1], live >> 4, sr, ray) : Hit4{};
+        if (h1.lane < 0 || (h0.lane >= 0 && h1.t > h0.t)) return h0;
+        h1.lane += 4;
+        return h1;
+    };
+    // with_ray_axes's three orders (written out: a generic lambda here would be compiled
+    // without AVX2).
+    switch (sr.kz) {
+        case 0: return intersect_triangles8_rows<AnyHit, 1, 2, 0>(rows, fallback, live, sr, ray);
+        case 1: return intersect_triangles8_rows<AnyHit, 2, 0, 1>(rows, fallback, live, sr, ray);
+        default: return intersect_triangles8_rows<AnyHit, 0, 1, 2>(rows, fallback, live, sr, ray);
+    }
+}
+
+/// intersect_triangle_slots with AVX2: a run that reaches into the next block takes both blocks
+/// in one eight-wide test (on_hit's h4.lane is then 0-7 from base), a run within one block the
+/// four-wide test. The same hits as the four-wide loop. Not always_inline: a caller compiled
+/// without AVX2 (a leaf callback) could not inline it; Bvh::traverse_avx2, which is flattened,
+/// inlines it.
+template <bool AnyHit = false, typename OnHit>
+[[gnu::target("avx2")]] inline bool intersect_triangle_slots(SimdAvx2, const TriangleBlock* blocks, uint32_t s0,
+                                                             uint32_t s1, const ShearedRay& sr, const Ray& ray,
+                                                             OnHit&& on_hit) {
+    bool any = false;
+    for (uint32_t s = s0; s < s1;) {
+        const uint32_t base = s & ~3u;
+        uint32_t next;
+        Hit4 h4;
+        if (s1 > base + 4) {
+            next = std::min(s1, base + 8);
+            h4 = intersect_triangle_blocks8<AnyHit>(blocks + (base >> 2), int(((1u << (next - s)) - 1u) << (s & 3u)),
+                                                    sr, ray);
+        } else {
+            next = s1;
+            h4 = intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
+        }
+        if (h4.lane >= 0) {
+            on_hit(h4, base);
+            any = true;
+            if constexpr (AnyHit) return true;
+        }
+        s = next;
+    }
+    return any;
+}
+
+/// The baseline's loop, for a caller generic over the instruction set.
+template <bool AnyHit = false, typename OnHit>
+[[gnu::always_inline]] inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
+                                                            uint32_t s1, const ShearedRay& sr, const Ray& ray,
+                                                            OnHit&& on_hit) {
+    return intersect_triangle_slots<AnyHit>(blocks, s0, s1, sr, ray, on_hit);
 }
 
 #undef NT_ROWS_INLINE

@@ -61,13 +61,13 @@ public:
     /// no load of prims before the block's address is known. Other leaves name prims[b, e).
     static constexpr uint32_t kTriangleLeaf = 0x80000000u;
 
-    /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
-    bool intersect(Ray& ray, Hit& hit) const {
-        const ShearedRay sr(ray);  // o and d stay fixed during traversal
-        return bvh.traverse<false>(ray, [&](uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
+    /// The leaf callback of intersect (for Bvh::traverse): the closest hit in leaf [b, e) goes to
+    /// hit. Public for the test that compares the instruction sets' traversals.
+    auto closest_leaf(const ShearedRay& sr, Hit& hit) const {
+        return [this, &sr, &hit](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
-                return intersect_triangle_slots(tri_blocks.data(), s0, s0 + (e - b), sr, r,
+                return intersect_triangle_slots(isa, tri_blocks.data(), s0, s0 + (e - b), sr, r,
                                                 [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
                                                     r.tmax = hit.t = h4.t;
                                                     hit.u = h4.b1;
@@ -99,19 +99,17 @@ public:
                 ++i;
             }
             return any;
-        });
+        };
     }
-    /// True if anything blocks ray in (tmin, tmax].
-    bool occluded(const Ray& ray) const {
-        Ray r = ray;
-        Hit h;
-        const ShearedRay sr(ray);
-        return bvh.traverse<true>(r, [&](uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
+    /// occluded's leaf callback: whether anything in leaf [b, e) blocks the ray.
+    auto occluded_leaf(const ShearedRay& sr) const {
+        return [this, &sr](auto isa, uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
-                return intersect_triangle_slots<true>(tri_blocks.data(), s0, s0 + (e - b), sr, rr,
+                return intersect_triangle_slots<true>(isa, tri_blocks.data(), s0, s0 + (e - b), sr, rr,
                                                       [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
             }
+            Hit h;
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     const TriangleBlock& block = tri_blocks[prims[i].index() >> 2];
@@ -122,7 +120,18 @@ public:
                 ++i;
             }
             return false;
-        });
+        };
+    }
+    /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
+    bool intersect(Ray& ray, Hit& hit) const {
+        const ShearedRay sr(ray);  // o and d stay fixed during traversal
+        return bvh.traverse<false>(ray, closest_leaf(sr, hit));
+    }
+    /// True if anything blocks ray in (tmin, tmax].
+    bool occluded(const Ray& ray) const {
+        Ray r = ray;
+        const ShearedRay sr(ray);
+        return bvh.traverse<true>(r, occluded_leaf(sr));
     }
     /// The triangles of leaf slots i, i+1, ... that share a block (stopping at e, at another
     /// kind, at the block's end or where the next triangle does not take the next lane; prims[i]
