@@ -393,7 +393,7 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         BvhBuildOptions opt;
         opt.keep_binary = true;
         opt.max_leaf_size = trial % 3 == 0 ? 8 : 3;
-        opt.cost_block = trial % 2 == 0 ? 4 : 1;
+        opt.cost_block = trial % 2 == 0 ? (trial % 4 == 0 ? 8 : 4) : 1;
         opt.traversal_cost = trial % 4 == 1 ? 0.3f : 1.f;
         const Bvh b = Bvh::build(boxes, opt);
         REQUIRE(b.nodes.size() > 1);
@@ -559,7 +559,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
             }
             BvhBuildOptions opt = BvhBuildOptions::for_primitives(boxes.size());
             opt.keep_binary = true;
-            if (variant == 1) opt.cost_block = opt.cost_block == 4 ? 1 : 4;
+            if (variant == 1) opt.cost_block = opt.cost_block == 1 ? 8 : 1;
             if (variant == 2) opt.max_leaf_size = 3;
             if (variant == 3) opt.traversal_cost = 0.3f;
             Bvh bvh;

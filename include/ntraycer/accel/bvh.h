@@ -64,15 +64,16 @@ struct BvhBuildOptions {
     float leaf_cost(uint32_t n) const { return float((n + cost_block - 1) / cost_block); }
 
     /// The settings for n primitives. From 65,536 primitives on, leaves are costed in groups of
-    /// four (the four-wide triangle test), a node visit as one group test: the tree no longer
-    /// fits in cache, so fewer, fuller nodes pay (1M triangles: 99 -> 67 bytes per triangle,
-    /// build 1.5x faster, rendering 5 % faster, bench 0.55 -> 0.60 of Embree with the 4-wide
-    /// tree's settings); in smaller scenes one node visit = one primitive test renders faster
-    /// (the Cornell box 20 %, the 4,003-primitive imported scene 10-20 %; 30k triangles:
-    /// equal). README, Performance.
+    /// eight (the AVX2 traversal tests up to eight triangles, two blocks, at once), a node visit
+    /// as one group test: the tree no longer fits in cache, so fewer, fuller nodes pay (1M
+    /// triangles, bench, one thread: incoherent rays 4-26 % and primary rays 1-4 % faster than
+    /// groups of four, 63.4 -> 60.5 bytes per triangle; groups of four had been 5 % faster to
+    /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
+    /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
+    /// scene 10-20 %; 30k triangles: equal). README, Performance.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
-        if (n >= 65536) o.cost_block = 4;
+        if (n >= 65536) o.cost_block = 8;
         return o;
     }
 };
