@@ -103,6 +103,35 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
     }
 }
 
+TEST_CASE("accel: closest and any hit equal brute force far from the world origin (1e5 and 1e6 away)") {
+    // A soup of triangles 10 units across, moved 1e5 and 1e6 from the origin, and rays from
+    // inside it. Slab distances computed as plane / d - o / d lost the distance to cancellation
+    // there (2 and 133 of these 10,000 rays missed their closest hit); (plane - o) / d does not.
+    Rng rng(3);
+    for (float offset : {1e5f, 1e6f}) {
+        SceneDesc d;
+        d.materials.push_back({"m", "", Lambertian{}});
+        for (int i = 0; i < 5000; ++i) {
+            const Vec3 c = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+            ObjectDesc o;
+            o.shape = TriangleShape{c, c + 0.4f * Vec3(rng.next_float(), 1.f, 0.f), c + 0.4f * Vec3(0.f, rng.next_float(), 1.f)};
+            d.objects.push_back(o);
+        }
+        const RenderScene s = RenderScene::build(d);
+        int mismatches = 0, hits = 0;
+        for (int i = 0; i < 10000; ++i) {
+            const Vec3 o = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+            const Vec3 dir(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
+            bool hit;
+            mismatches += brute_force_mismatches(s, Ray{o, dir, 0.f, kInfinity}, hit);
+            hits += hit;
+        }
+        INFO("offset " << offset << ": " << hits << " hits");
+        CHECK(hits > 3000);
+        CHECK(mismatches == 0);
+    }
+}
+
 TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewest group tests") {
     // Where each run of triangles starts: a run of one never pads, a run that fits the rest of
     // the block stays, one that would take an extra group test moves to the next block.

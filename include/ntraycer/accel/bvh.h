@@ -78,24 +78,34 @@ struct BvhBuildOptions {
     }
 };
 
-/// Precomputed per-ray data for box tests.
+/// Far-distance widening of the box tests: 1 + 2 gamma(3), rounded up to the next float but one
+/// (so the widening's own rounding cannot undo it). Each slab distance (plane - o) * (1 / d)
+/// takes three roundings, so it is within gamma(3) of the exact distance, and a box the ray
+/// meets is never missed (Ize 2013, "Robust BVH Ray Traversal"; pbrt's Bounds3::IntersectP).
+inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
+
+/// Precomputed per-ray data for box tests. The slab distance (plane - o) * inv_d is computed as
+/// (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
+/// subtraction's memory operand.
 struct RayBoxData {
-    Vec3 inv_d;  ///< 1 / direction (inf for zero components)
-    Vec3 o_inv;  ///< origin * inv_d, so each slab distance is one multiply-subtract
+    Vec3 o;          ///< origin
+    Vec3 inv_d;      ///< 1 / direction (inf for zero components)
+    Vec3 neg_inv_d;  ///< -inv_d
     explicit RayBoxData(const Ray& r)
-        : inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), o_inv(r.o * inv_d) {}
+        : o(r.o), inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), neg_inv_d(-inv_d) {}
 };
 
-/// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss. The far
-/// distance is widened by 2 gamma(3) so rounding never drops a hit (Ize 2013).
+/// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss (the scalar
+/// form of the wide traversal's test).
 [[gnu::always_inline]] inline float intersect_node(const BvhNode& n, const RayBoxData& r,
                                                    float tmin, float tmax) {
-    Vec3 t0 = n.lo * r.inv_d - r.o_inv;
-    Vec3 t1 = n.hi * r.inv_d - r.o_inv;
+    Vec3 t0 = (r.o - n.lo) * r.neg_inv_d;
+    Vec3 t1 = (r.o - n.hi) * r.neg_inv_d;
     Vec3 tn = glm::min(t0, t1), tf = glm::max(t0, t1);
-    // max/min written so a NaN (0 * inf on a slab plane) leaves the bound unchanged.
+    // max/min written so a NaN (0 * inf: the origin on a slab plane of a zero direction
+    // component) leaves the bound unchanged.
     float enter = std::max(std::max(std::max(tmin, tn.x), tn.y), tn.z);
-    float exit = std::min(std::min(std::min(tmax, tf.x), tf.y), tf.z) * 1.00000024f;
+    float exit = std::min(std::min(std::min(tmax, tf.x), tf.y), tf.z) * kBoxWiden;
     return enter <= exit ? enter : kInfinity;
 }
 

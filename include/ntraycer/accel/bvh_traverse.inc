@@ -8,20 +8,21 @@
     NT_TRAVERSE_ATTR bool NT_TRAVERSE_FN(Ray& ray, LeafFn&& leaf) const {
         if (wide.empty()) return false;
         RayBoxData rb(ray);
-        // widen = 1 + 2 gamma(3): the far distance is widened so rounding never drops a hit (Ize 2013).
+        // Slab distances (o - plane) * -(1 / d), widened at the far end by kBoxWiden: a box the
+        // ray meets is never missed, wherever the ray starts (the form plane * (1 / d) - o / d
+        // loses the distance to cancellation far from the world origin: 323 of 200,000 rays
+        // through a soup of triangles 1e5 from the origin missed their closest hit).
 #if NT_TRAVERSE_AVX
-        const __m256 idx8 = _mm256_set1_ps(rb.inv_d.x), idy8 = _mm256_set1_ps(rb.inv_d.y),
-                     idz8 = _mm256_set1_ps(rb.inv_d.z);
-        const __m256 oix8 = _mm256_set1_ps(rb.o_inv.x), oiy8 = _mm256_set1_ps(rb.o_inv.y),
-                     oiz8 = _mm256_set1_ps(rb.o_inv.z);
-        const __m256 tmin8 = _mm256_set1_ps(ray.tmin), widen8 = _mm256_set1_ps(1.00000024f);
+        const __m256 nix8 = _mm256_set1_ps(rb.neg_inv_d.x), niy8 = _mm256_set1_ps(rb.neg_inv_d.y),
+                     niz8 = _mm256_set1_ps(rb.neg_inv_d.z);
+        const __m256 ox8 = _mm256_set1_ps(rb.o.x), oy8 = _mm256_set1_ps(rb.o.y), oz8 = _mm256_set1_ps(rb.o.z);
+        const __m256 tmin8 = _mm256_set1_ps(ray.tmin), widen8 = _mm256_set1_ps(kBoxWiden);
 #else
-        const __m128 idx = _mm_set1_ps(rb.inv_d.x), idy = _mm_set1_ps(rb.inv_d.y),
-                     idz = _mm_set1_ps(rb.inv_d.z);
-        const __m128 oix = _mm_set1_ps(rb.o_inv.x), oiy = _mm_set1_ps(rb.o_inv.y),
-                     oiz = _mm_set1_ps(rb.o_inv.z);
+        const __m128 nix = _mm_set1_ps(rb.neg_inv_d.x), niy = _mm_set1_ps(rb.neg_inv_d.y),
+                     niz = _mm_set1_ps(rb.neg_inv_d.z);
+        const __m128 ox = _mm_set1_ps(rb.o.x), oy = _mm_set1_ps(rb.o.y), oz = _mm_set1_ps(rb.o.z);
         const __m128 tmin = _mm_set1_ps(ray.tmin);
-        const __m128 widen = _mm_set1_ps(1.00000024f);
+        const __m128 widen = _mm_set1_ps(kBoxWiden);
 #endif
         struct Entry {
             uint32_t child, count;
@@ -47,12 +48,12 @@
 #if NT_TRAVERSE_AVX
             {
                 const __m256 tmax8 = _mm256_set1_ps(ray.tmax);
-                const __m256 x0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_x), idx8), oix8);
-                const __m256 x1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_x), idx8), oix8);
-                const __m256 y0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_y), idy8), oiy8);
-                const __m256 y1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_y), idy8), oiy8);
-                const __m256 z0 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.lo_z), idz8), oiz8);
-                const __m256 z1 = _mm256_sub_ps(_mm256_mul_ps(_mm256_load_ps(n.hi_z), idz8), oiz8);
+                const __m256 x0 = _mm256_mul_ps(_mm256_sub_ps(ox8, _mm256_load_ps(n.lo_x)), nix8);
+                const __m256 x1 = _mm256_mul_ps(_mm256_sub_ps(ox8, _mm256_load_ps(n.hi_x)), nix8);
+                const __m256 y0 = _mm256_mul_ps(_mm256_sub_ps(oy8, _mm256_load_ps(n.lo_y)), niy8);
+                const __m256 y1 = _mm256_mul_ps(_mm256_sub_ps(oy8, _mm256_load_ps(n.hi_y)), niy8);
+                const __m256 z0 = _mm256_mul_ps(_mm256_sub_ps(oz8, _mm256_load_ps(n.lo_z)), niz8);
+                const __m256 z1 = _mm256_mul_ps(_mm256_sub_ps(oz8, _mm256_load_ps(n.hi_z)), niz8);
                 const __m256 enter = _mm256_max_ps(_mm256_min_ps(z0, z1),
                                           _mm256_max_ps(_mm256_min_ps(y0, y1),
                                                      _mm256_max_ps(_mm256_min_ps(x0, x1), tmin8)));
@@ -66,14 +67,15 @@
             const __m128 tmax = _mm_set1_ps(ray.tmax);
             mask = 0;
             for (int h = 0; h < kBvhWidth; h += 4) {  // two SSE halves
-                // Slabs; min/max operand order keeps a NaN (0 * inf on a slab plane) from
-                // spreading: _mm_max_ps / _mm_min_ps return the second operand on NaN.
-                __m128 x0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_x + h), idx), oix);
-                __m128 x1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_x + h), idx), oix);
-                __m128 y0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_y + h), idy), oiy);
-                __m128 y1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_y + h), idy), oiy);
-                __m128 z0 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.lo_z + h), idz), oiz);
-                __m128 z1 = _mm_sub_ps(_mm_mul_ps(_mm_load_ps(n.hi_z + h), idz), oiz);
+                // Slabs; min/max operand order keeps a NaN (0 * inf: the origin on a slab plane
+                // of a zero direction component) from spreading: _mm_max_ps / _mm_min_ps return
+                // the second operand on NaN.
+                __m128 x0 = _mm_mul_ps(_mm_sub_ps(ox, _mm_load_ps(n.lo_x + h)), nix);
+                __m128 x1 = _mm_mul_ps(_mm_sub_ps(ox, _mm_load_ps(n.hi_x + h)), nix);
+                __m128 y0 = _mm_mul_ps(_mm_sub_ps(oy, _mm_load_ps(n.lo_y + h)), niy);
+                __m128 y1 = _mm_mul_ps(_mm_sub_ps(oy, _mm_load_ps(n.hi_y + h)), niy);
+                __m128 z0 = _mm_mul_ps(_mm_sub_ps(oz, _mm_load_ps(n.lo_z + h)), niz);
+                __m128 z1 = _mm_mul_ps(_mm_sub_ps(oz, _mm_load_ps(n.hi_z + h)), niz);
                 __m128 enter = _mm_max_ps(_mm_min_ps(z0, z1),
                                           _mm_max_ps(_mm_min_ps(y0, y1),
                                                      _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
@@ -133,7 +135,9 @@
                 do {
                     if (sp == 0) return found;
                     --sp;
-                } while (stack[sp].dist > ray.tmax);  // farther than the closest hit so far
+                } while (stack[sp].dist > ray.tmax * kBoxWiden);  // farther than the closest hit so far
+                // (widened as in the box test: an entry distance rounded up past the closest
+                // hit may still hold a hit at its distance)
                 next_child = stack[sp].child;
                 next_count = stack[sp].count;
             }
