@@ -62,6 +62,19 @@ write("leak_inside_mesh", {
     "objects": [{"type": "mesh", "positions": pos, "indices": idx,
                  "material": {"type": "lambertian", "albedo": [0.8, 0.8, 0.8]}}]})
 
+# The same closed mesh and camera moved 1e5 from the origin: the traversal's slab distances must
+# not lose the ray's short distances to cancellation (computed as plane / d - o / d, paths missed
+# their exit triangle and the sky leaked into 137 of the 1,024 pixels).
+SHIFT = 1e5
+write("leak_inside_mesh_far", {
+    "version": 1,
+    "render": {"width": 32, "height": 32, "spp": 16, "max_depth": 8, "seed": 1, "integrator": "mis"},
+    "camera": {"type": "pinhole", "position": [0.3 + SHIFT, -0.2 + SHIFT, 0.1 + SHIFT],
+               "look_at": [1 + SHIFT, 0.5 + SHIFT, -1 + SHIFT], "fov": 120},
+    "background": {"type": "constant", "color": [10, 10, 10]},
+    "objects": [{"type": "mesh", "positions": pos, "indices": idx, "transform": {"translate": [SHIFT, SHIFT, SHIFT]},
+                 "material": {"type": "lambertian", "albedo": [0.8, 0.8, 0.8]}}]})
+
 # Shading normals bent at random (up to about 60 degrees off) on the same closed mesh: still no
 # light may leak in. And a coarse smooth sphere under the sky: no black facets at the terminator.
 import random

@@ -71,11 +71,13 @@ TEST_CASE("hard: the Cornell box scaled by 1e-4 and 1e4 and moved by 1e5 and 1e6
     }
 }
 
-TEST_CASE("hard: no light leaks into a closed mesh under a bright sky") {
-    Result r = render_hard("leak_inside_mesh");
-    const float hi = pixel_range(r.film).second;
-    CHECK(hi == 0.f);  // every pixel exactly black
-    CHECK(r.stats.bad_samples == 0);
+TEST_CASE("hard: no light leaks into a closed mesh under a bright sky, at the origin and 1e5 away") {
+    for (const char* name : {"leak_inside_mesh", "leak_inside_mesh_far"}) {
+        Result r = render_hard(name);
+        INFO(name);
+        CHECK(pixel_range(r.film).second == 0.f);  // every pixel exactly black
+        CHECK(r.stats.bad_samples == 0);
+    }
 }
 
 TEST_CASE("hard: bent shading normals neither leak light nor make black facets") {
