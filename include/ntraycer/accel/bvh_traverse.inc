@@ -10,8 +10,8 @@
         RayBoxData rb(ray);
         // Slab distances (o - plane) * -(1 / d), widened at the far end by kBoxWiden: a box the
         // ray meets is never missed, wherever the ray starts (the form plane * (1 / d) - o / d
-        // loses the distance to cancellation far from the world origin: 323 of 200,000 rays
-        // through a soup of triangles 1e5 from the origin missed their closest hit).
+        // loses the distance to cancellation far from the world origin: in test_accel.cpp's
+        // soup moved 1e6 away, 133 of 10,000 rays missed their closest hit with it).
 #if NT_TRAVERSE_AVX
         const __m256 nix8 = _mm256_set1_ps(rb.neg_inv_d.x), niy8 = _mm256_set1_ps(rb.neg_inv_d.y),
                      niz8 = _mm256_set1_ps(rb.neg_inv_d.z);
