@@ -1,9 +1,10 @@
 #pragma once
-/// Four triangles against one ray in SSE: the watertight test of watertight.h with the same
-/// operations in the same order on four lanes, so every lane computes the bits the scalar test
-/// computes (builds without FMA contraction, the default x86-64-v2 target). Where a lane's edge
-/// function comes out exactly 0 (the scalar test then recomputes it in double), the whole group
-/// goes to the scalar test instead, so results stay those of the scalar loop in every case.
+/// Four triangles against one ray in SSE, or eight (two blocks) in AVX2: the watertight test of
+/// watertight.h with the same operations in the same order on every lane, so every lane computes
+/// the bits the scalar test computes (builds without FMA contraction, the default x86-64-v2
+/// target). Where a lane's edge function comes out exactly 0 (the scalar test then recomputes it
+/// in double), the whole group goes to the scalar test instead, so results stay those of the
+/// scalar loop in every case.
 #include <immintrin.h>
 
 #include <algorithm>
