@@ -84,15 +84,13 @@ struct BvhBuildOptions {
 /// meets is never missed (Ize 2013, "Robust BVH Ray Traversal"; pbrt's Bounds3::IntersectP).
 inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
 
-/// Precomputed per-ray data for box tests. The slab distance (plane - o) * inv_d is computed as
-/// (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
+/// Precomputed per-ray data for box tests. The slab distance (plane - o) * (1 / d) is computed
+/// as (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
 /// subtraction's memory operand.
 struct RayBoxData {
     Vec3 o;          ///< origin
-    Vec3 inv_d;      ///< 1 / direction (inf for zero components)
-    Vec3 neg_inv_d;  ///< -inv_d
-    explicit RayBoxData(const Ray& r)
-        : o(r.o), inv_d(1.f / r.d.x, 1.f / r.d.y, 1.f / r.d.z), neg_inv_d(-inv_d) {}
+    Vec3 neg_inv_d;  ///< -1 / direction, the negated 1 / d (-inf or +inf for zero components)
+    explicit RayBoxData(const Ray& r) : o(r.o), neg_inv_d(-1.f / r.d.x, -1.f / r.d.y, -1.f / r.d.z) {}
 };
 
 /// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss (the scalar

@@ -231,9 +231,11 @@ template <bool AnyHit = false>
 /// i / 4), tested a block at a time: on_hit(h4, base) is called for each block whose test hits
 /// (h4 its closest lane, base the block's first slot), so a closest-hit caller shrinks
 /// ray.tmax there; with AnyHit, the first hit ends the test. Returns whether any block hit.
+/// This is the baseline's loop; the AVX2 overload below takes runs over two blocks at once.
 template <bool AnyHit = false, typename OnHit>
-[[gnu::always_inline]] inline bool intersect_triangle_slots(const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
-                                                            const ShearedRay& sr, const Ray& ray, OnHit&& on_hit) {
+[[gnu::always_inline]] inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
+                                                            uint32_t s1, const ShearedRay& sr, const Ray& ray,
+                                                            OnHit&& on_hit) {
     bool any = false;
     for (uint32_t s = s0; s < s1;) {
         const uint32_t base = s & ~3u, next = std::min(s1, base + 4);
@@ -308,14 +310,6 @@ template <bool AnyHit = false, typename OnHit>
         s = next;
     }
     return any;
-}
-
-/// The baseline's loop, for a caller generic over the instruction set.
-template <bool AnyHit = false, typename OnHit>
-[[gnu::always_inline]] inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
-                                                            uint32_t s1, const ShearedRay& sr, const Ray& ray,
-                                                            OnHit&& on_hit) {
-    return intersect_triangle_slots<AnyHit>(blocks, s0, s1, sr, ray, on_hit);
 }
 
 #undef NT_ROWS_INLINE
