@@ -1,5 +1,7 @@
 #include "embree_backend.h"
 
+#include <cstdlib>
+
 #include <embree3/rtcore.h>
 
 #include <atomic>
@@ -28,6 +30,9 @@ struct EmbreeTracer::Impl {
 EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& quality)
     : impl_(std::make_unique<Impl>()) {
     std::string cfg = "threads=" + std::to_string(threads);
+    // More device settings from the environment, e.g. NT_EMBREE_CONFIG=isa=avx2 to compare at the
+    // instruction set our traversal uses (Embree picks AVX-512 where the CPU has it).
+    if (const char* extra = std::getenv("NT_EMBREE_CONFIG"); extra && *extra) cfg += std::string(",") + extra;
     impl_->device = rtcNewDevice(cfg.c_str());
     if (!impl_->device) throw std::runtime_error("Embree: rtcNewDevice failed");
     rtcSetDeviceMemoryMonitorFunction(impl_->device, &Impl::monitor, impl_.get());
