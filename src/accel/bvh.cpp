@@ -71,7 +71,7 @@ inline Vec3 to_vec3(__m128 v) {
 /// on all three axes at once, one partitions them and gathers both children's box and centroid
 /// bounds on the way (so a child never rescans its range for bounds). The split decisions, and
 /// so the tree, are those of the earlier builder that made five passes (bounds, three binning
-/// passes, std::partition); measured 1M triangles: see README, Performance.
+/// passes, std::partition); measured 1M triangles: see docs/performance-log.md.
 class Builder {
 public:
     Builder(std::span<const Aabb> boxes, const BvhBuildOptions& opt, Bvh& out)
@@ -338,7 +338,7 @@ namespace {
 /// subtree into one leaf never wins with the same costs, since the builder split it only where
 /// the split was cheaper by a node visit. The greedy collapse this replaces (open the largest
 /// inner child until eight) left 47 % of the slots empty on 1M triangles; the optimal one
-/// needs 35 % fewer nodes (README, Performance).
+/// needs 35 % fewer nodes (docs/performance-log.md).
 class Collapser {
 public:
     Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)

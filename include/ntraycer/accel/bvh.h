@@ -70,7 +70,7 @@ struct BvhBuildOptions {
     /// groups of four, 63.4 -> 60.5 bytes per triangle; groups of four had been 5 % faster to
     /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
     /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
-    /// scene 10-20 %; 30k triangles: equal). README, Performance.
+    /// scene 10-20 %; 30k triangles: equal). docs/performance-log.md.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
         if (n >= 65536) o.cost_block = 8;
