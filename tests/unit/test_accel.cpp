@@ -5,8 +5,10 @@
 
 #include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <cstring>
 #include <limits>
+#include <string>
 
 #include "ntraycer/core/rng.h"
 #include "test_util.h"
@@ -437,6 +439,26 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         CHECK(leaf_prims == size_t(n));  // every primitive in exactly one leaf (counts add up)
         CHECK(largest <= opt.max_leaf_size);
     }
+}
+
+TEST_CASE("accel: leaf groups by scene size, and the NTRAYCER_BVH_LEAF_GROUP override") {
+    const char* before = std::getenv("NTRAYCER_BVH_LEAF_GROUP");
+    const std::string saved = before ? before : "";
+    ::unsetenv("NTRAYCER_BVH_LEAF_GROUP");
+    CHECK(BvhBuildOptions::for_primitives(65535).cost_block == 1);
+    CHECK(BvhBuildOptions::for_primitives(65536).cost_block == 8);
+    ::setenv("NTRAYCER_BVH_LEAF_GROUP", "4", 1);
+    CHECK(BvhBuildOptions::for_primitives(100).cost_block == 4);
+    CHECK(BvhBuildOptions::for_primitives(1000000).cost_block == 4);
+    for (const char* bad : {"0", "65", "-1", "8x", "", "eight"}) {  // ignored: the default stands
+        ::setenv("NTRAYCER_BVH_LEAF_GROUP", bad, 1);
+        CHECK(BvhBuildOptions::for_primitives(100).cost_block == 1);
+        CHECK(BvhBuildOptions::for_primitives(1000000).cost_block == 8);
+    }
+    if (before)
+        ::setenv("NTRAYCER_BVH_LEAF_GROUP", saved.c_str(), 1);
+    else
+        ::unsetenv("NTRAYCER_BVH_LEAF_GROUP");
 }
 
 TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on several") {

@@ -70,11 +70,26 @@ struct BvhBuildOptions {
     /// groups of four, 63.4 -> 60.5 bytes per triangle; groups of four had been 5 % faster to
     /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
     /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
-    /// scene 10-20 %; 30k triangles: equal). docs/performance-log.md.
+    /// scene 10-20 %). Renders of a Cornell box around a mesh (tools/leaf_group_scenes.py) favour
+    /// groups of one at every size measured, 8k to 1M triangles, by 12 % down to 3 %; the
+    /// threshold stays for the bench's speed against Embree, memory and build time (README,
+    /// Performance). The environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the
+    /// group size for every n, to measure one against the other. docs/performance-log.md.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
         if (n >= 65536) o.cost_block = 8;
+        if (const uint32_t g = leaf_group_override()) o.cost_block = g;
         return o;
+    }
+
+    /// NTRAYCER_BVH_LEAF_GROUP as a group size, 0 when it is unset (or not a whole number from 1
+    /// to 64, which is ignored). Read at each call: a build is rare.
+    static uint32_t leaf_group_override() {
+        const char* v = std::getenv("NTRAYCER_BVH_LEAF_GROUP");
+        if (!v || !*v) return 0;
+        char* end = nullptr;
+        const long g = std::strtol(v, &end, 10);
+        return (*end == '\0' && g >= 1 && g <= 64) ? uint32_t(g) : 0;
     }
 };
 
