@@ -59,6 +59,22 @@ def wait_for_passes(proc, path, seconds):
     return proc.poll() is None
 
 
+def interrupted_render(sig, out, *args):
+    """Starts a render to `out`, sends `sig` once it has run a while, and returns (alive when
+    signalled, process, stderr). On a loaded machine (the suite runs tests in parallel) the
+    first pass may not be done after a second: the renderer then rightly writes nothing
+    ("interrupted before the first pass completed"), so the render is tried again with a longer
+    wait, up to 8 s."""
+    for wait in (1.0, 3.0, 8.0):
+        p = start("render", cornell, "-o", out, *args)
+        alive = wait_for_passes(p, out, wait)
+        p.send_signal(sig)
+        _, err = p.communicate(timeout=60)
+        if "before the first pass completed" not in err and "interrupted before rendering" not in err:
+            break
+    return alive, p, err
+
+
 cornell = src / "scenes/cornell.json"
 small = ["--width", 48, "--height", 36, "--max-depth", 6]
 with tempfile.TemporaryDirectory() as tmp:
@@ -66,10 +82,7 @@ with tempfile.TemporaryDirectory() as tmp:
 
     # SIGINT: the completed samples are written, exit code 130, spp and interrupted in metadata.
     out = tmp / "int.exr"
-    p = start("render", cornell, "-o", out, *small, "--spp", 1000000)
-    alive = wait_for_passes(p, out, 2.0)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    alive, p, err = interrupted_render(signal.SIGINT, out, *small, "--spp", 1000000)
     check("SIGINT: still rendering when interrupted", alive)
     check("SIGINT: exit code 130", p.returncode == 130, f"rc={p.returncode} {err}")
     check("SIGINT: image of the completed samples", out.exists() and "completed samples per pixel" in err, err)
@@ -81,10 +94,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check("SIGINT: no temporary files", not list(tmp.glob(".ntraycer-tmp-*")))
 
     # SIGTERM: 143. Two SIGINTs: quit at once, no output, no temporary files.
-    p = start("render", cornell, "-o", tmp / "term.png", *small, "--spp", 1000000)
-    wait_for_passes(p, None, 1.0)
-    p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=60)
+    _, p, err = interrupted_render(signal.SIGTERM, tmp / "term.png", *small, "--spp", 1000000)
     check("SIGTERM: exit code 143 and an image", p.returncode == 143 and (tmp / "term.png").exists(), f"{p.returncode} {err}")
     p = start("render", cornell, "-o", tmp / "twice.png", "--spp", 1000000)
     wait_for_passes(p, None, 1.0)
