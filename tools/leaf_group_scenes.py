@@ -9,7 +9,7 @@ thread. Prints samples per second (median of the repeats) and the ratio for each
 
 --cpu pins every render to that CPU (taskset): on the project's VM the host slows one vCPU at
 a time, so unpinned runs mix two speed levels. The scenes and meshes are written under --out
-(not committed: the 1M mesh is 60 MB).
+(not committed: the 1M mesh is 74 MB as OBJ).
 """
 import argparse
 import json

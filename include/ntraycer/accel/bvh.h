@@ -71,7 +71,7 @@ struct BvhBuildOptions {
     /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
     /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
     /// scene 10-20 %). Renders of a Cornell box around a mesh (tools/leaf_group_scenes.py) favour
-    /// groups of one at every size measured, 8k to 1M triangles, by 12 % down to 3 %; the
+    /// groups of one at every size measured, 8k to 1M triangles, by 11 % down to 2.5 %; the
     /// threshold stays for the bench's speed against Embree, memory and build time (README,
     /// Performance). The environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the
     /// group size for every n, to measure one against the other. docs/performance-log.md.
