@@ -5,7 +5,10 @@ visit costs one triangle test) and =8 (leaves costed in groups of eight), altern
 thread. Prints samples per second (median of the repeats) and the ratio for each size.
 
   python3 tools/leaf_group_scenes.py --ntraycer build/ntraycer [--sizes 8000,128000,1000000]
-      [--out build/leafgroups] [--spp 64] [--repeats 4] [--cpu 0]
+      [--out build/leafgroups] [--spp 64] [--repeats 4] [--cpu 0] [--open]
+
+--open renders the mesh's .glb on its own instead (the renderer's default camera and sky): an
+open scene, where most bounce rays escape, as the bench's incoherent rays do.
 
 --cpu pins every render to that CPU (taskset): on the project's VM the host slows one vCPU at
 a time, so unpinned runs mix two speed levels. The scenes and meshes are written under --out
@@ -32,6 +35,7 @@ ap.add_argument("--size", type=int, default=128, help="image width and height")
 ap.add_argument("--repeats", type=int, default=4)
 ap.add_argument("--cpu", type=int, default=None)
 ap.add_argument("--groups", default="1,8", help="the two NTRAYCER_BVH_LEAF_GROUP values compared")
+ap.add_argument("--open", action="store_true", help="the mesh alone under the sky, not in the Cornell box")
 args = ap.parse_args()
 
 out = pathlib.Path(args.out)
@@ -46,6 +50,8 @@ def make_scene(n):
     if not obj.exists():
         subprocess.run([sys.executable, str(ROOT / "scripts" / "gen_big_mesh.py"), str(mesh_dir), str(n)],
                        check=True, stdout=subprocess.DEVNULL)
+    if args.open:
+        return mesh_dir / "bigmesh.glb"
     s = json.loads(json.dumps(cornell))
     s.pop("$schema", None)
     s["render"].update(width=args.size, height=args.size, spp=args.spp)
@@ -60,6 +66,8 @@ def make_scene(n):
 
 def render(scene, group):
     cmd = [args.ntraycer, "render", str(scene), "-o", str(out / "last.pfm"), "--threads", "1"]
+    if args.open:  # a model file renders with the defaults: set what the scene file sets
+        cmd += ["--spp", str(args.spp), "--width", str(args.size), "--height", str(args.size)]
     if args.cpu is not None and shutil.which("taskset"):
         cmd = ["taskset", "-c", str(args.cpu)] + cmd
     env = dict(os.environ, NTRAYCER_BVH_LEAF_GROUP=group)
