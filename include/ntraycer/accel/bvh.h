@@ -70,10 +70,11 @@ struct BvhBuildOptions {
     /// groups of four, 63.4 -> 60.5 bytes per triangle; groups of four had been 5 % faster to
     /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
     /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
-    /// scene 10-20 %). Renders of a Cornell box around a mesh (tools/leaf_group_scenes.py) favour
-    /// groups of one at every size measured, 8k to 1M triangles, by 11 % down to 2.5 %; the
-    /// threshold stays for the bench's speed against Embree, memory and build time (README,
-    /// Performance). The environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the
+    /// scene 10-20 %). Measured again with tools/leaf_group_scenes.py, 8k to 1M triangles: a
+    /// Cornell box around a mesh renders faster with groups of one at every size (by 11 % down to
+    /// 2.5 %), the mesh alone under the sky faster with groups of eight at every size (by 6-11 %):
+    /// the better one depends on how many rays escape. The threshold stays for the bench's speed
+    /// against Embree, memory and build time (README, Performance). The environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the
     /// group size for every n, to measure one against the other. docs/performance-log.md.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
