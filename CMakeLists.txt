@@ -197,4 +197,10 @@ if(embree_FOUND)
   add_test(NAME bench.embree_agreement
            COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
                    --ray-count 50000 --embree)
+  # The same against Embree's AVX2 code (NT_EMBREE_CONFIG reaches its device configuration;
+  # max_isa caps the ISA, so the test runs on CPUs without AVX2 too).
+  add_test(NAME bench.embree_agreement_avx2
+           COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
+                   --ray-count 50000 --embree)
+  set_tests_properties(bench.embree_agreement_avx2 PROPERTIES ENVIRONMENT "NT_EMBREE_CONFIG=max_isa=avx2")
 endif()
