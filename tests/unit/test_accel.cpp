@@ -40,14 +40,15 @@ SceneDesc random_scene_desc(Rng& rng, int n, bool clustered) {
     return d;
 }
 
-/// n small triangles scattered in a 10-unit cube.
-SceneDesc triangle_soup_desc(Rng& rng, int n) {
+/// n small triangles (edges about `size`) scattered in a 10-unit cube whose corner is at
+/// `offset` on every axis.
+SceneDesc triangle_soup_desc(Rng& rng, int n, float offset = 0.f, float size = 0.1f) {
     SceneDesc soup;
     soup.materials.push_back({"m", "", Lambertian{}});
     for (int i = 0; i < n; ++i) {
-        const Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        const Vec3 c = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
         ObjectDesc o;
-        o.shape = TriangleShape{c, c + 0.1f * Vec3(rng.next_float(), 1.f, 0.f), c + 0.1f * Vec3(0.f, rng.next_float(), 1.f)};
+        o.shape = TriangleShape{c, c + size * Vec3(rng.next_float(), 1.f, 0.f), c + size * Vec3(0.f, rng.next_float(), 1.f)};
         soup.objects.push_back(o);
     }
     return soup;
@@ -111,15 +112,7 @@ TEST_CASE("accel: closest and any hit equal brute force far from the world origi
     // there (2 and 133 of these 10,000 rays missed their closest hit); (plane - o) / d does not.
     Rng rng(3);
     for (float offset : {1e5f, 1e6f}) {
-        SceneDesc d;
-        d.materials.push_back({"m", "", Lambertian{}});
-        for (int i = 0; i < 5000; ++i) {
-            const Vec3 c = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
-            ObjectDesc o;
-            o.shape = TriangleShape{c, c + 0.4f * Vec3(rng.next_float(), 1.f, 0.f), c + 0.4f * Vec3(0.f, rng.next_float(), 1.f)};
-            d.objects.push_back(o);
-        }
-        const RenderScene s = RenderScene::build(d);
+        const RenderScene s = RenderScene::build(triangle_soup_desc(rng, 5000, offset, 0.4f));
         int mismatches = 0, hits = 0;
         for (int i = 0; i < 10000; ++i) {
             const Vec3 o = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());

@@ -74,8 +74,9 @@ struct BvhBuildOptions {
     /// Cornell box around a mesh renders faster with groups of one at every size (by 11 % down to
     /// 2.5 %), the mesh alone under the sky faster with groups of eight at every size (by 6-11 %):
     /// the better one depends on how many rays escape. The threshold stays for the bench's speed
-    /// against Embree, memory and build time (README, Performance). The environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the
-    /// group size for every n, to measure one against the other. docs/performance-log.md.
+    /// against Embree, memory and build time (README, Performance). The environment variable
+    /// NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the group size for every n, to measure one
+    /// against the other. docs/performance-log.md.
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
         if (n >= 65536) o.cost_block = 8;

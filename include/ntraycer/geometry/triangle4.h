@@ -74,7 +74,7 @@ inline size_t triangle_run_start(size_t next_free, size_t n) {
 }
 
 /// The lane mask of the slots [s, next) of one block (1 to 4 slots, s and next - 1 in the same
-/// block).
+/// block), or of two consecutive blocks (up to 8 slots; bits 4-7 are the second block's lanes).
 inline int block_lanes(uint32_t s, uint32_t next) { return int(((1u << (next - s)) - 1u) << (s & 3u)); }
 
 /// The scalar test of the lanes in `live` of tri[0..4) one by one, with the group test's
@@ -296,8 +296,7 @@ template <bool AnyHit = false, typename OnHit>
         Hit4 h4;
         if (s1 > base + 4) {
             next = std::min(s1, base + 8);
-            h4 = intersect_triangle_blocks8<AnyHit>(blocks + (base >> 2), int(((1u << (next - s)) - 1u) << (s & 3u)),
-                                                    sr, ray);
+            h4 = intersect_triangle_blocks8<AnyHit>(blocks + (base >> 2), block_lanes(s, next), sr, ray);
         } else {
             next = s1;
             h4 = intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
