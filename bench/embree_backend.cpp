@@ -42,6 +42,10 @@ EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& qua
                         : quality == "low" ? RTC_BUILD_QUALITY_LOW
                                            : RTC_BUILD_QUALITY_MEDIUM;
     rtcSetSceneBuildQuality(impl_->scene, q);
+    // NT_EMBREE_ROBUST=1 builds the scene with RTC_SCENE_FLAG_ROBUST: Embree's robust node test
+    // and watertight triangle test, the guarantees our traversal gives (like for like).
+    if (const char* rb = std::getenv("NT_EMBREE_ROBUST"); rb && std::string(rb) == "1")
+        rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryBuildQuality(g, q);
     auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
