@@ -309,12 +309,13 @@ double timed(int threads, size_t n, F&& f) {
 
 int main(int argc, char** argv) {
     CLI::App app{"ntraycer_bench: BVH build and traversal speed on a triangle mesh"};
-    std::string mesh_path, rays_path, out_path, save_mesh, save_rays;
+    std::string mesh_path, rays_path, out_path, embree_out_path, save_mesh, save_rays;
     uint64_t ntri = 1000000, nrays = 1000000, seed = 1;
     int threads = tbb::info::default_concurrency();
     app.add_option("--mesh", mesh_path, "NTMESH1 input (default: procedural bumpy sphere)");
     app.add_option("--rays", rays_path, "NTRAYS1 input (default: procedural rays)");
     app.add_option("--out", out_path, "Write per-ray results as NTHITS1");
+    app.add_option("--embree-out", embree_out_path, "With --embree, write Embree's per-ray results as NTHITS1");
     app.add_option("--triangles", ntri, "Procedural mesh size")
         ->check(CLI::Range(uint64_t(2), uint64_t(1) << 28));
     app.add_option("--ray-count", nrays, "Procedural ray count")
@@ -324,7 +325,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 4096));
     std::string ray_kind = "shell", embree_quality = "medium";
     double foliage = 0.0;
-    bool embree = false, renderer = false;
+    bool embree = false, renderer = false, embree_tree = false;
     app.add_option("--ray-kind", ray_kind,
                    "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
                    "incoherent (cosine bounce rays from the surface points primary rays hit)")
@@ -338,6 +339,10 @@ int main(int argc, char** argv) {
     app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
+    app.add_flag("--embree-tree", embree_tree,
+                 "Trace with our traversal over a tree from Embree's SAH builder (rtcBuildBVH, MEDIUM, "
+                 "8 children, leaves of up to 8 costed in groups of 8) instead of ours (when built with "
+                 "libembree-dev): the same traversal and leaves on either tree");
     std::string leaf_layout = "blocks";
     app.add_option("--leaf-layout", leaf_layout,
                    "Leaf triangles as the renderer stores them, in pre-transposed blocks of four (blocks, "
@@ -365,7 +370,7 @@ int main(int argc, char** argv) {
         if (!model.empty()) return bench_model(model, threads);
         if (!kernel_scenes.empty()) return bench_kernels(kernel_scenes, kernel_spp, kernel_reps, threads);
 #ifndef NT_HAVE_EMBREE
-        if (embree) {
+        if (embree || embree_tree) {
             std::fprintf(stderr, "ntraycer_bench: built without Embree (install libembree-dev "
                                  "and reconfigure)\n");
             return 2;
@@ -399,6 +404,11 @@ int main(int argc, char** argv) {
                     tris[i] = Triangle{P(t[0]), P(t[1]), P(t[2])};
                     boxes[i] = tris[i].bounds();
                 });
+#ifdef NT_HAVE_EMBREE
+                if (embree_tree)  // leaves costed and capped as our large-scene tree's
+                    tr.bvh = ntbench::embree_built_bvh(boxes, threads, 8, 8, 1.f, 1.f);
+                else
+#endif
                 tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
             });
             tbb::task_arena(threads).execute([&] {
@@ -596,6 +606,9 @@ int main(int argc, char** argv) {
         std::printf("hits: %zu of %zu rays (%.1f%%); closest/any disagreements: %zu\n", nhit,
                     rays.size(), 100.0 * double(nhit) / double(rays.size()), inconsistent);
         if (!out_path.empty()) ntbench::write_hits(out_path, hits);
+#ifdef NT_HAVE_EMBREE
+        if (em && !embree_out_path.empty()) ntbench::write_hits(embree_out_path, ehits);
+#endif
         return inconsistent == 0 && embree_other * 10000 <= rays.size() && !renderer_differs ? 0 : 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "ntraycer_bench: error: %s\n", e.what());

@@ -9,6 +9,10 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "ntraycer/accel/bvh.h"
 
 namespace ntbench {
 
@@ -114,4 +118,105 @@ void EmbreeTracer::any(const RayRec& r, HitRec& out) const {
     out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
 }
 
+}  // namespace ntbench
+
+// Our traversal over a tree from Embree's builder (--embree-tree): whether the gap to Embree is
+// in the tree or in the traversal. rtcBuildBVH runs the SAH builder Embree uses for its own
+// scenes (its BVHBuilderBinnedSAH); the callbacks build a pointer tree, converted below into our
+// 8-wide nodes, breadth first, with the leaves' primitives in `order`.
+namespace ntbench {
+namespace {
+struct EHead {
+    bool leaf;
+    unsigned n;  // children, or primitives of a leaf
+};
+struct ENode {
+    EHead h;
+    void* child[8];
+    RTCBounds b[8];
+};
+// A leaf: an EHead with leaf = true, followed by its h.n primitive ids.
+inline uint32_t* leaf_ids(EHead* h) { return reinterpret_cast<uint32_t*>(h + 1); }
+}  // namespace
+
+ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads, unsigned block,
+                               unsigned max_leaf, float trav_cost, float int_cost) {
+    RTCDevice dev = rtcNewDevice(("threads=" + std::to_string(threads)).c_str());
+    if (!dev) throw std::runtime_error("Embree: rtcNewDevice failed");
+    RTCBVH ebvh = rtcNewBVH(dev);
+    std::vector<RTCBuildPrimitive> prims(boxes.size());
+    for (size_t i = 0; i < boxes.size(); ++i) {
+        RTCBuildPrimitive& p = prims[i];
+        p.lower_x = boxes[i].lo.x, p.lower_y = boxes[i].lo.y, p.lower_z = boxes[i].lo.z;
+        p.upper_x = boxes[i].hi.x, p.upper_y = boxes[i].hi.y, p.upper_z = boxes[i].hi.z;
+        p.geomID = 0;
+        p.primID = unsigned(i);
+    }
+    RTCBuildArguments a = rtcDefaultBuildArguments();
+    a.buildQuality = RTC_BUILD_QUALITY_MEDIUM;
+    a.maxBranchingFactor = 8;
+    a.maxDepth = 64;
+    a.sahBlockSize = block;
+    a.minLeafSize = 1;
+    a.maxLeafSize = max_leaf;
+    a.traversalCost = trav_cost;
+    a.intersectionCost = int_cost;
+    a.bvh = ebvh;
+    a.primitives = prims.data();
+    a.primitiveCount = prims.size();
+    a.primitiveArrayCapacity = prims.size();
+    a.createNode = [](RTCThreadLocalAllocator al, unsigned, void*) -> void* {
+        auto* n = static_cast<ENode*>(rtcThreadLocalAlloc(al, sizeof(ENode), 16));
+        n->h = {false, 0};
+        return n;
+    };
+    a.setNodeChildren = [](void* np, void** ch, unsigned cnt, void*) {
+        auto* n = static_cast<ENode*>(np);
+        n->h.n = cnt;
+        for (unsigned i = 0; i < cnt; ++i) n->child[i] = ch[i];
+    };
+    a.setNodeBounds = [](void* np, const RTCBounds** b, unsigned cnt, void*) {
+        auto* n = static_cast<ENode*>(np);
+        for (unsigned i = 0; i < cnt; ++i) n->b[i] = *b[i];
+    };
+    a.createLeaf = [](RTCThreadLocalAllocator al, const RTCBuildPrimitive* p, size_t cnt, void*) -> void* {
+        auto* l = static_cast<EHead*>(rtcThreadLocalAlloc(al, sizeof(EHead) + 4 * cnt, 16));
+        *l = {true, unsigned(cnt)};
+        for (size_t i = 0; i < cnt; ++i) leaf_ids(l)[i] = p[i].primID;
+        return l;
+    };
+    const auto* root = static_cast<const EHead*>(rtcBuildBVH(&a));
+    if (!root || root->leaf || rtcGetDeviceError(dev) != RTC_ERROR_NONE)
+        throw std::runtime_error("Embree: rtcBuildBVH gave no inner root");
+    ntraycer::Bvh out;
+    std::vector<const ENode*> queue{reinterpret_cast<const ENode*>(root)};  // index = wide node
+    for (size_t q = 0; q < queue.size(); ++q) {
+        const ENode* n = queue[q];
+        ntraycer::BvhWideNode w;
+        for (int c = 0; c < ntraycer::kBvhWidth; ++c) {  // empty slots: planes at +inf
+            w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = ntraycer::kInfinity;
+            w.child[c] = 0;
+            w.count[c] = ntraycer::BvhWideNode::kEmpty;
+        }
+        for (unsigned c = 0; c < n->h.n; ++c) {
+            const RTCBounds& b = n->b[c];
+            w.lo_x[c] = b.lower_x, w.lo_y[c] = b.lower_y, w.lo_z[c] = b.lower_z;
+            w.hi_x[c] = b.upper_x, w.hi_y[c] = b.upper_y, w.hi_z[c] = b.upper_z;
+            auto* head = static_cast<EHead*>(n->child[c]);
+            if (head->leaf) {
+                w.child[c] = uint32_t(out.order.size());
+                w.count[c] = head->n;
+                out.order.insert(out.order.end(), leaf_ids(head), leaf_ids(head) + head->n);
+            } else {
+                w.child[c] = uint32_t(queue.size());
+                w.count[c] = 0;
+                queue.push_back(reinterpret_cast<const ENode*>(head));
+            }
+        }
+        out.wide.push_back(w);
+    }
+    rtcReleaseBVH(ebvh);
+    rtcReleaseDevice(dev);
+    return out;
+}
 }  // namespace ntbench

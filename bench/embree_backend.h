@@ -3,6 +3,9 @@
 // only when CMake finds it. Not a dependency of the renderer.
 #include <memory>
 #include <string>
+#include <vector>
+
+#include "ntraycer/accel/bvh.h"
 
 #include "ntformats.h"
 
@@ -29,4 +32,12 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
+}  // namespace ntbench
+
+namespace ntbench {
+/// Our 8-wide tree, built by Embree's SAH builder (rtcBuildBVH, MEDIUM quality, 8 children per
+/// node, leaves of up to max_leaf primitives costed in groups of `block`): for tracing the same
+/// rays with our traversal over Embree's tree (ntraycer_bench --embree-tree).
+ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads, unsigned block,
+                               unsigned max_leaf, float trav_cost, float int_cost);
 }  // namespace ntbench
