@@ -203,4 +203,21 @@ if(embree_FOUND)
            COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
                    --ray-count 50000 --embree)
   set_tests_properties(bench.embree_agreement_avx2 PROPERTIES ENVIRONMENT "NT_EMBREE_CONFIG=max_isa=avx2")
+  # Against Embree's robust mode (RTC_SCENE_FLAG_ROBUST: its robust node test and watertight
+  # triangles), the guarantees our traversal gives.
+  add_test(NAME bench.embree_robust_agreement
+           COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
+                   --ray-count 50000 --embree)
+  set_tests_properties(bench.embree_robust_agreement PROPERTIES ENVIRONMENT "NT_EMBREE_ROBUST=1")
+  # Our traversal over a tree from Embree's builder (--embree-tree) finds Embree's hits: the
+  # conversion of Embree's tree into our nodes and leaves loses no primitive.
+  add_test(NAME bench.embree_tree_agreement
+           COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
+                   --ray-count 50000 --embree --embree-tree)
+  # A mesh 1e6 from the origin: where Embree (default or robust) and we differ, the exact hit
+  # (float64, every triangle) must be ours, and robust Embree must not differ.
+  add_test(NAME tools.embree_far_origin
+           COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tools/embree_far_origin.py
+                   --bench $<TARGET_FILE:ntraycer_bench> --triangles 100000 --rays 100000
+                   --out ${CMAKE_BINARY_DIR}/far_origin --check)
 endif()

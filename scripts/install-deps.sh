@@ -6,7 +6,7 @@ packages=(
   nlohmann-json3-dev libglm-dev libopenimageio-dev libopenexr-dev libtbb-dev libcli11-dev doctest-dev
   libtinygltf-dev libtinyobjloader-dev
   openimageio-tools  # OpenImageIO's CMake config refuses to load without /usr/bin/iconvert (Debian 12)
-  python3 python3-jsonschema python3-imath
+  python3 python3-jsonschema python3-imath python3-numpy  # numpy: tools/embree_far_origin.py (CTest)
   slurm-wlm munge
   libembree-dev
 )

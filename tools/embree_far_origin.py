@@ -12,7 +12,8 @@ libembree-dev.
       [--triangles 1000000] [--rays 1000000] [--scale 1000] [--offset 1e6] [--out build/far]
 
 Prints, per ray kind and Embree mode, how many rays differ from ours and on how many of those
-the exact hit is ours or Embree's.
+the exact hit is ours or Embree's. With --check (CTest tools.embree_far_origin), exits 1 unless
+the exact hit is ours on every such ray and robust Embree differs from ours on none.
 """
 import argparse
 import os
@@ -29,6 +30,9 @@ ap.add_argument("--rays", type=int, default=1000000)
 ap.add_argument("--scale", type=float, default=1000.0)
 ap.add_argument("--offset", type=float, default=1e6)
 ap.add_argument("--out", default="build/far")
+ap.add_argument("--check", action="store_true",
+                help="exit 1 unless ours has the exact hit on every ray where a tracer differs from ours, "
+                     "and Embree's robust mode differs nowhere but on ties")
 args = ap.parse_args()
 out = pathlib.Path(args.out)
 out.mkdir(parents=True, exist_ok=True)
@@ -97,6 +101,7 @@ def right(h, t):
     return bool(h["f"] & 1) and abs(float(h["t"]) - t) <= 1e-4 * abs(t)
 
 
+failures = []
 print(f"bumpy sphere of {args.triangles} triangles scaled by {args.scale:g} and moved by {args.offset:g}"
       f" on each axis, {args.rays} rays per kind")
 print("| rays | Embree mode | rays that differ from ours | exact hit is ours | exact hit is Embree's |")
@@ -119,3 +124,9 @@ for kind in ("primary", "incoherent"):
         n_ours = sum(right(a[i], ex[i]) for i in differ)
         n_theirs = sum(right(b[i], ex[i]) for i in differ)
         print(f"| {kind} | {mode} | {len(differ)} | {n_ours} | {n_theirs} |", flush=True)
+        if n_ours != len(differ):
+            failures.append(f"{kind}, Embree {mode}: ours misses the exact hit on {len(differ) - n_ours} rays")
+        if robust == "1" and len(differ):
+            failures.append(f"{kind}: robust Embree differs from ours on {len(differ)} rays")
+if args.check and failures:
+    sys.exit("embree_far_origin: " + "; ".join(failures))
