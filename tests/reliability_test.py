@@ -96,12 +96,22 @@ with tempfile.TemporaryDirectory() as tmp:
     # SIGTERM: 143. Two SIGINTs: quit at once, no output, no temporary files.
     _, p, err = interrupted_render(signal.SIGTERM, tmp / "term.png", *small, "--spp", 1000000)
     check("SIGTERM: exit code 143 and an image", p.returncode == 143 and (tmp / "term.png").exists(), f"{p.returncode} {err}")
-    p = start("render", cornell, "-o", tmp / "twice.png", "--spp", 1000000)
-    wait_for_passes(p, None, 1.0)
-    p.send_signal(signal.SIGINT)
-    time.sleep(0.05)
-    p.send_signal(signal.SIGINT)
-    _, err = p.communicate(timeout=60)
+    # The first SIGINT's abandoned pass and image write take about 55 ms here, so the second
+    # one, 50 ms later, finds the render still finishing. On a loaded machine the test's own
+    # sleep can overrun until the image is written, complete (a flake seen once): then the
+    # image must be whole, and the pair is sent again with a shorter gap.
+    for gap in (0.05, 0.02, 0.005):
+        (tmp / "twice.png").unlink(missing_ok=True)
+        p = start("render", cornell, "-o", tmp / "twice.png", "--spp", 1000000)
+        wait_for_passes(p, None, 1.0)
+        p.send_signal(signal.SIGINT)
+        time.sleep(gap)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=60)
+        if not (tmp / "twice.png").exists():
+            break
+        check(f"second SIGINT too late ({gap} s): the image written is whole",
+              "completed samples per pixel" in err and (tmp / "twice.png").read_bytes()[-8:-4] == b"IEND", err)
     check("second SIGINT: exit 130 at once", p.returncode == 130, f"{p.returncode} {err}")
     check("second SIGINT: no broken output", not (tmp / "twice.png").exists() and not list(tmp.glob(".ntraycer-tmp-*")),
           str(list(tmp.iterdir())))
