@@ -186,8 +186,11 @@ ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int thr
         return l;
     };
     const auto* root = static_cast<const EHead*>(rtcBuildBVH(&a));
-    if (!root || root->leaf || rtcGetDeviceError(dev) != RTC_ERROR_NONE)
+    if (!root || root->leaf || rtcGetDeviceError(dev) != RTC_ERROR_NONE) {
+        rtcReleaseBVH(ebvh);
+        rtcReleaseDevice(dev);
         throw std::runtime_error("Embree: rtcBuildBVH gave no inner root");
+    }
     ntraycer::Bvh out;
     std::vector<const ENode*> queue{reinterpret_cast<const ENode*>(root)};  // index = wide node
     for (size_t q = 0; q < queue.size(); ++q) {

@@ -32,9 +32,6 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace ntbench
-
-namespace ntbench {
 /// Our 8-wide tree, built by Embree's SAH builder (rtcBuildBVH, MEDIUM quality, 8 children per
 /// node, leaves of up to max_leaf primitives costed in groups of `block`): for tracing the same
 /// rays with our traversal over Embree's tree (ntraycer_bench --embree-tree).
