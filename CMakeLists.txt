@@ -216,7 +216,7 @@ if(embree_FOUND)
                    --ray-count 50000 --embree --embree-tree)
   # A mesh 1e6 from the origin: where Embree (default or robust) and we differ, the exact hit
   # (float64, every triangle) must be ours, and robust Embree must not differ.
-  add_test(NAME tools.embree_far_origin
+  add_test(NAME bench.embree_far_origin
            COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tools/embree_far_origin.py
                    --bench $<TARGET_FILE:ntraycer_bench> --triangles 100000 --rays 100000
                    --out ${CMAKE_BINARY_DIR}/far_origin --check)

@@ -12,7 +12,7 @@ libembree-dev.
       [--triangles 1000000] [--rays 1000000] [--scale 1000] [--offset 1e6] [--out build/far]
 
 Prints, per ray kind and Embree mode, how many rays differ from ours and on how many of those
-the exact hit is ours or Embree's. With --check (CTest tools.embree_far_origin), exits 1 unless
+the exact hit is ours or Embree's. With --check (CTest bench.embree_far_origin), exits 1 unless
 the exact hit is ours on every such ray and robust Embree differs from ours on none.
 """
 import argparse
