@@ -51,6 +51,13 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     const NT_V tt = NT_OP(mul_ps)(
         NT_OP(set1_ps)(sr.sz),
         NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])), NT_OP(mul_ps)(w, Z[2])));
+    // t = tt / det comes out > 0 only where tt and det have the same sign, and only a t > 0
+    // can pass the error bound's test below (t > err, with err >= 0 or NaN), so lanes whose
+    // signs differ are dropped before the division: the same lanes pass. (Incoherent rays from
+    // a surface, 1M triangles: 86 % of the group tests that got this far failed on t, all on a
+    // t < 0, mostly their own triangle behind the origin.)
+    mask &= ~NT_OP(movemask_ps)(NT_OP(xor_ps)(tt, det));
+    if (!mask) return out;
     const NT_V inv = NT_OP(div_ps)(NT_OP(set1_ps)(1.f), det);
     const NT_V t = NT_OP(mul_ps)(tt, inv);
     mask &= NT_OP(movemask_ps)(
