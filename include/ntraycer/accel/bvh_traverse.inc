@@ -103,6 +103,42 @@
                 }
                 next_child = n.child[c];
                 next_count = n.count[c];
+            } else if (const int nhit = __builtin_popcount(unsigned(mask)); !AnyHit && nhit >= 3 && nhit <= 4) {
+                // Three or four hit children: a stable sorting network (bubble sort's
+                // compare-exchanges of neighbours: the insertion sort's order below, descending
+                // distance) without branches, the order being what incoherent rays mispredict
+                // there (1M incoherent rays: 0.46 and 0.15 such node visits per ray).
+                auto sorted = [&]<int K>() __attribute__((always_inline)) {
+                    unsigned sl[K];
+                    __m128 e[K];
+                    int m = mask;
+                    for (int i = 0; i < K; ++i, m &= m - 1) {
+                        sl[i] = unsigned(__builtin_ctz(unsigned(m)));
+                        e[i] = _mm_load_ss(d + sl[i]);
+                    }
+                    // Neighbours a, a + 1 exchanged where a + 1 is farther: equal ones stay.
+                    auto cswap = [&](int a) __attribute__((always_inline)) {
+                        const unsigned swap = (sl[a] ^ sl[a + 1]) & (0u - unsigned(_mm_comigt_ss(e[a + 1], e[a])));
+                        sl[a] ^= swap;
+                        sl[a + 1] ^= swap;
+                        const __m128 hi = _mm_max_ss(e[a + 1], e[a]), lo = _mm_min_ss(e[a], e[a + 1]);
+                        e[a] = hi;
+                        e[a + 1] = lo;
+                    };
+                    for (int pass = K - 1; pass > 0; --pass)
+                        for (int a = 0; a < pass; ++a) cswap(a);
+                    for (int i = 0; i + 1 < K; ++i) {
+                        const Entry en{n.child[sl[i]], n.count[sl[i]], d[sl[i]]};
+                        if (en.count == 0) prefetch(en.child);
+                        stack[sp++] = en;
+                    }
+                    next_child = n.child[sl[K - 1]];
+                    next_count = n.count[sl[K - 1]];
+                };
+                if (nhit == 3)
+                    sorted.template operator()<3>();
+                else
+                    sorted.template operator()<4>();
             } else if (mask) {
                 Entry hits[kBvhWidth];
                 int k = 0;
