@@ -103,7 +103,7 @@
                 }
                 next_child = n.child[c];
                 next_count = n.count[c];
-            } else if (const int nhit = __builtin_popcount(unsigned(mask)); !AnyHit && nhit >= 3 && nhit <= 4) {
+            } else if (const int nhit = __builtin_popcount(unsigned(mask)); nhit >= 3 && nhit <= 4) {
                 // Three or four hit children: a stable sorting network (bubble sort's
                 // compare-exchanges of neighbours: the insertion sort's order below, descending
                 // distance) without branches, the order being what incoherent rays mispredict
@@ -125,8 +125,9 @@
                         e[a] = hi;
                         e[a + 1] = lo;
                     };
-                    for (int pass = K - 1; pass > 0; --pass)
-                        for (int a = 0; a < pass; ++a) cswap(a);
+                    if constexpr (!AnyHit)  // any-hit rays take the children in slot order
+                        for (int pass = K - 1; pass > 0; --pass)
+                            for (int a = 0; a < pass; ++a) cswap(a);
                     for (int i = 0; i + 1 < K; ++i) {
                         const Entry en{n.child[sl[i]], n.count[sl[i]], d[sl[i]]};
                         if (en.count == 0) prefetch(en.child);
