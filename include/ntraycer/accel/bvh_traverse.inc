@@ -107,7 +107,9 @@
                 // Three or four hit children: a stable sorting network (bubble sort's
                 // compare-exchanges of neighbours: the insertion sort's order below, descending
                 // distance) without branches, the order being what incoherent rays mispredict
-                // there (1M incoherent rays: 0.46 and 0.15 such node visits per ray).
+                // there (1M incoherent rays: 0.46 and 0.15 such node visits per ray; the
+                // network for five and six as well gained nothing). Any-hit rays take the same
+                // unrolled path in slot order, as the general path below gives them.
                 auto sorted = [&]<int K>() __attribute__((always_inline)) {
                     unsigned sl[K];
                     __m128 e[K];
