@@ -196,23 +196,16 @@ ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int thr
     for (size_t q = 0; q < queue.size(); ++q) {
         const ENode* n = queue[q];
         ntraycer::BvhWideNode w;
-        for (int c = 0; c < ntraycer::kBvhWidth; ++c) {  // empty slots: planes at +inf
-            w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = ntraycer::kInfinity;
-            w.child[c] = 0;
-            w.count[c] = ntraycer::BvhWideNode::kEmpty;
-        }
-        for (unsigned c = 0; c < n->h.n; ++c) {
+        for (int c = int(n->h.n); c < ntraycer::kBvhWidth; ++c) w.set_empty(c);
+        for (int c = 0; c < int(n->h.n); ++c) {
             const RTCBounds& b = n->b[c];
-            w.lo_x[c] = b.lower_x, w.lo_y[c] = b.lower_y, w.lo_z[c] = b.lower_z;
-            w.hi_x[c] = b.upper_x, w.hi_y[c] = b.upper_y, w.hi_z[c] = b.upper_z;
+            const ntraycer::Vec3 lo(b.lower_x, b.lower_y, b.lower_z), hi(b.upper_x, b.upper_y, b.upper_z);
             auto* head = static_cast<EHead*>(n->child[c]);
             if (head->leaf) {
-                w.child[c] = uint32_t(out.order.size());
-                w.count[c] = head->n;
+                w.set_slot(c, lo, hi, uint32_t(out.order.size()), head->n);
                 out.order.insert(out.order.end(), leaf_ids(head), leaf_ids(head) + head->n);
             } else {
-                w.child[c] = uint32_t(queue.size());
-                w.count[c] = 0;
+                w.set_slot(c, lo, hi, uint32_t(queue.size()), 0);
                 queue.push_back(reinterpret_cast<const ENode*>(head));
             }
         }

@@ -465,21 +465,11 @@ private:
         uint32_t next = at + 1;
         for (int c = 0; c < kBvhWidth; ++c) {
             if (c >= k) {
-                w.lo_x[c] = w.lo_y[c] = w.lo_z[c] = kInfinity;
-                w.hi_x[c] = w.hi_y[c] = w.hi_z[c] = kInfinity;
-                w.child[c] = 0;
-                w.count[c] = BvhWideNode::kEmpty;
+                w.set_empty(c);
                 continue;
             }
             const BvhNode& b = bin_[kids[c]];
-            w.lo_x[c] = b.lo.x;
-            w.lo_y[c] = b.lo.y;
-            w.lo_z[c] = b.lo.z;
-            w.hi_x[c] = b.hi.x;
-            w.hi_y[c] = b.hi.y;
-            w.hi_z[c] = b.hi.z;
-            w.child[c] = b.count > 0 ? b.first : next;
-            w.count[c] = b.count;
+            w.set_slot(c, b.lo, b.hi, b.count > 0 ? b.first : next, b.count);
             if (b.count == 0) next += plan_[kids[c]].wide_count;
         }
         auto child = [&](int c) {

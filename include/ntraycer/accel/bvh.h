@@ -44,6 +44,16 @@ struct alignas(64) BvhWideNode {
     uint32_t child[kBvhWidth];  ///< inner node index, or first primitive slot of a leaf
     uint32_t count[kBvhWidth];  ///< 0 inner, > 0 leaf size, kEmpty unused slot
     static constexpr uint32_t kEmpty = 0xFFFFFFFFu;
+
+    /// Slot c: the box lo..hi, and an inner node index (count 0) or a leaf's first slot.
+    void set_slot(int c, const Vec3& lo, const Vec3& hi, uint32_t child_, uint32_t count_) {
+        lo_x[c] = lo.x, lo_y[c] = lo.y, lo_z[c] = lo.z;
+        hi_x[c] = hi.x, hi_y[c] = hi.y, hi_z[c] = hi.z;
+        child[c] = child_;
+        count[c] = count_;
+    }
+    /// Slot c unused: every plane at +inf, count kEmpty.
+    void set_empty(int c) { set_slot(c, Vec3(kInfinity), Vec3(kInfinity), 0, kEmpty); }
 };
 static_assert(sizeof(BvhWideNode) == 256, "BvhWideNode is four cache lines");
 
