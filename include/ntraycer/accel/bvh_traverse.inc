@@ -40,6 +40,11 @@
             for (int line = 0; line < int(sizeof(BvhWideNode)); line += 64)
                 _mm_prefetch(p + line, _MM_HINT_T0);
         };
+        // Pushes a hit child that is not visited next, prefetching it if it is an inner node.
+        auto push = [&](const Entry& e) __attribute__((always_inline)) {
+            if (e.count == 0) prefetch(e.child);
+            stack[sp++] = e;
+        };
         uint32_t cur = 0;
         for (;;) {
             const BvhWideNode& n = wide[cur];
@@ -95,11 +100,9 @@
                 // same order as sorting them (stable, descending) and popping the nearest.
                 int c = __builtin_ctz(unsigned(mask));
                 if (rest) {
-                    int push = __builtin_ctz(unsigned(rest));
-                    if (AnyHit || d[push] <= d[c]) std::swap(c, push);  // visit c1, push c0
-                    const Entry other{n.child[push], n.count[push], d[push]};
-                    if (other.count == 0) prefetch(other.child);
-                    stack[sp++] = other;
+                    int other = __builtin_ctz(unsigned(rest));
+                    if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
+                    push(Entry{n.child[other], n.count[other], d[other]});
                 }
                 next_child = n.child[c];
                 next_count = n.count[c];
@@ -130,11 +133,7 @@
                     if constexpr (!AnyHit)  // any-hit rays take the children in slot order
                         for (int pass = K - 1; pass > 0; --pass)
                             for (int a = 0; a < pass; ++a) cswap(a);
-                    for (int i = 0; i + 1 < K; ++i) {
-                        const Entry en{n.child[sl[i]], n.count[sl[i]], d[sl[i]]};
-                        if (en.count == 0) prefetch(en.child);
-                        stack[sp++] = en;
-                    }
+                    for (int i = 0; i + 1 < K; ++i) push(Entry{n.child[sl[i]], n.count[sl[i]], d[sl[i]]});
                     next_child = n.child[sl[K - 1]];
                     next_count = n.count[sl[K - 1]];
                 };
@@ -153,10 +152,7 @@
                     for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
                         for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
                             std::swap(hits[b], hits[b - 1]);
-                for (int c = 0; c + 1 < k; ++c) {
-                    if (hits[c].count == 0) prefetch(hits[c].child);
-                    stack[sp++] = hits[c];
-                }
+                for (int c = 0; c + 1 < k; ++c) push(hits[c]);
                 next_child = hits[k - 1].child;
                 next_count = hits[k - 1].count;
             } else {
