@@ -127,6 +127,129 @@ TEST_CASE("accel: closest and any hit equal brute force far from the world origi
     }
 }
 
+TEST_CASE("accel: a ray with a zero direction component meets the boxes whose face planes hold its origin") {
+    // Unit boxes on an integer grid (and flat ones, lo == hi on one axis), one per leaf, and
+    // rays from grid points along directions with +0 or -0 components: the slab distance of a
+    // plane through the origin is then 0 * inf = NaN. Each traversal must visit every box the
+    // exact ray meets (before the fix, either sign of zero lost the boxes whose lo plane held
+    // the origin).
+    std::vector<Aabb> boxes;
+    for (int i = 0; i < 4; ++i)
+        for (int j = 0; j < 4; ++j)
+            for (int k = 0; k < 4; ++k) {
+                const Vec3 lo{float(i), float(j), float(k)};
+                boxes.push_back(Aabb{lo, lo + Vec3(1.f)});
+                if ((i + j + k) % 3 == 0) boxes.push_back(Aabb{lo, lo + Vec3(i % 2 ? 0.f : 1.f, i % 2 ? 1.f : 0.f, 1.f)});
+            }
+    BvhBuildOptions opt;
+    opt.max_leaf_size = 1;
+    const Bvh bvh = Bvh::build(boxes, opt);
+    // Exact (in double: every coordinate and direction here is a small dyadic number).
+    auto meets = [](const Aabb& b, const Vec3& o, const Vec3& d) {
+        double enter = 0.0, exit = std::numeric_limits<double>::infinity();
+        for (int a = 0; a < 3; ++a) {
+            if (d[a] == 0.f) {
+                if (o[a] < b.lo[a] || o[a] > b.hi[a]) return false;
+                continue;
+            }
+            double t0 = (double(b.lo[a]) - o[a]) / d[a], t1 = (double(b.hi[a]) - o[a]) / d[a];
+            enter = std::max(enter, std::min(t0, t1));
+            exit = std::min(exit, std::max(t0, t1));
+        }
+        return enter <= exit;
+    };
+    const float coords[] = {-1.f, 0.f, 1.f, 2.f, 2.5f, 4.f, 5.f};
+    const float comps[] = {0.f, -0.f, 1.f, -1.f, 0.5f};
+    int missed_sse = 0, missed_avx2 = 0, met = 0, met_on_plane = 0;
+    for (float ox : coords)
+        for (float oy : coords)
+            for (float oz : coords)
+                for (float dx : comps)
+                    for (float dy : comps)
+                        for (float dz : comps) {
+                            if (dx == 0.f && dy == 0.f && dz == 0.f) continue;
+                            const Vec3 o(ox, oy, oz), d(dx, dy, dz);
+                            std::vector<char> seen_sse(boxes.size(), 0), seen_avx2(boxes.size(), 0);
+                            auto visit = [&](std::vector<char>& seen) {
+                                return [&](uint32_t b, uint32_t e, Ray&) {
+                                    for (uint32_t i = b; i < e; ++i) seen[bvh.order[i]] = 1;
+                                    return false;
+                                };
+                            };
+                            Ray ra{o, d, 0.f, kInfinity}, rb = ra;
+                            bvh.traverse_sse<false>(ra, visit(seen_sse));
+                            const bool avx2 = __builtin_cpu_supports("avx2");
+                            if (avx2) bvh.traverse_avx2<false>(rb, visit(seen_avx2));
+                            for (size_t i = 0; i < boxes.size(); ++i) {
+                                if (!meets(boxes[i], o, d)) continue;
+                                ++met;
+                                for (int a = 0; a < 3; ++a)
+                                    if (d[a] == 0.f && (o[a] == boxes[i].lo[a] || o[a] == boxes[i].hi[a])) {
+                                        ++met_on_plane;
+                                        break;
+                                    }
+                                missed_sse += !seen_sse[i];
+                                missed_avx2 += avx2 && !seen_avx2[i];
+                            }
+                        }
+    INFO(met << " ray-box meetings, " << met_on_plane << " of them with the origin on a face plane of a zero component");
+    CHECK(met_on_plane > 10000);
+    CHECK(missed_sse == 0);
+    CHECK(missed_avx2 == 0);
+}
+
+TEST_CASE("accel: axis-parallel rays along the edges of grid quads and triangles equal brute force") {
+    // The renderer's queries: unit quads and triangles on the faces of an integer grid, and rays
+    // from grid points along the axes (the other components +0 or -0), so the origin lies in
+    // face planes of many leaf boxes and the rays run along the primitives' edges.
+    Rng rng(5);
+    SceneDesc d;
+    d.materials.push_back({"m", "", Lambertian{}});
+    for (int i = 0; i < 3000; ++i) {
+        const Vec3 c(float(rng.next_u32() % 8), float(rng.next_u32() % 8), float(rng.next_u32() % 8));
+        const int a = int(rng.next_u32() % 3);
+        Vec3 u(0.f), v(0.f);
+        u[(a + 1) % 3] = 1.f;
+        v[(a + 2) % 3] = 1.f;
+        ObjectDesc o;
+        if (i % 2)
+            o.shape = QuadShape{c, u, v};
+        else
+            o.shape = TriangleShape{c, c + u, c + v};
+        d.objects.push_back(o);
+    }
+    const RenderScene s = RenderScene::build(d);
+    int mismatches = 0, hits = 0;
+    for (int i = 0; i < 20000; ++i) {
+        Vec3 o(float(rng.next_u32() % 9), float(rng.next_u32() % 9), float(rng.next_u32() % 9));
+        const int a = int(rng.next_u32() % 3);
+        o[a] = rng.next_u32() % 2 ? -1.f : 9.f;
+        Vec3 dir(rng.next_u32() % 2 ? 0.f : -0.f, rng.next_u32() % 2 ? 0.f : -0.f, rng.next_u32() % 2 ? 0.f : -0.f);
+        dir[a] = o[a] < 0.f ? 1.f : -1.f;
+        // Half the rays move off the grid lines by half a unit on one other axis.
+        if (i % 2) o[(a + 1) % 3] += 0.5f;
+        // Rays along grid lines meet several primitives at one point (a tie), so the closest
+        // distance is compared, not which primitive.
+        const Ray ray{o, dir, 0.f, kInfinity};
+        const ShearedRay sr(ray);
+        Ray br = ray;
+        bool brute = false;
+        for (PrimRef p : s.prims) {
+            Hit h;
+            if (s.intersect_prim(p, sr, br, h)) br.tmax = h.t, brute = true;
+        }
+        Ray r = ray;
+        Hit h;
+        const bool hit = s.intersect(r, h);
+        mismatches += hit != brute || (hit && h.t != br.tmax);
+        mismatches += s.occluded(ray) != brute;
+        hits += hit;
+    }
+    INFO(hits << " hits");
+    CHECK(hits > 5000);
+    CHECK(mismatches == 0);
+}
+
 TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewest group tests") {
     // Where each run of triangles starts: a run of one never pads, a run that fits the rest of
     // the block stays, one that would take an extra group test moves to the next block.

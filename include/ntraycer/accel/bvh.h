@@ -114,25 +114,22 @@ inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
 /// Precomputed per-ray data for box tests. The slab distance (plane - o) * (1 / d) is computed
 /// as (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
 /// subtraction's memory operand.
+///
+/// A zero direction component (+0 or -0: the same ray) gets neg_inv_d = +inf, as -0 would. Its
+/// slab distances are then -inf or +inf, or NaN (0 * inf) where the origin lies on the plane,
+/// and the box test's operand order makes a NaN leave its bound unchanged: with +inf, the lo
+/// plane's distance t0 is the exit side's NaN and the hi plane's t1 the entry side's, and the
+/// traversal takes min(t0, t1) and max(t1, t0), which return the second operand on a NaN (as
+/// SSE's min / max do), and passes each to the next min / max as its first operand. So a ray
+/// running in a box's face plane meets the box. (Before, +0 gave -inf, and either sign lost
+/// the box whose lo plane held the origin: test_accel.cpp.)
 struct RayBoxData {
     Vec3 o;          ///< origin
-    Vec3 neg_inv_d;  ///< -1 / direction, the negated 1 / d (-inf or +inf for zero components)
-    explicit RayBoxData(const Ray& r) : o(r.o), neg_inv_d(-1.f / r.d.x, -1.f / r.d.y, -1.f / r.d.z) {}
+    Vec3 neg_inv_d;  ///< -1 / direction, the negated 1 / d (+inf for a zero component)
+    explicit RayBoxData(const Ray& r)
+        : o(r.o), neg_inv_d(neg_inv(r.d.x), neg_inv(r.d.y), neg_inv(r.d.z)) {}
+    static float neg_inv(float d) { return d == 0.f ? kInfinity : -1.f / d; }
 };
-
-/// Entry distance of the ray into node n within [tmin, tmax], or +inf on a miss (the scalar
-/// form of the wide traversal's test).
-[[gnu::always_inline]] inline float intersect_node(const BvhNode& n, const RayBoxData& r,
-                                                   float tmin, float tmax) {
-    Vec3 t0 = (r.o - n.lo) * r.neg_inv_d;
-    Vec3 t1 = (r.o - n.hi) * r.neg_inv_d;
-    Vec3 tn = glm::min(t0, t1), tf = glm::max(t0, t1);
-    // max/min written so a NaN (0 * inf: the origin on a slab plane of a zero direction
-    // component) leaves the bound unchanged.
-    float enter = std::max(std::max(std::max(tmin, tn.x), tn.y), tn.z);
-    float exit = std::min(std::min(std::min(tmax, tf.x), tf.y), tf.z) * kBoxWiden;
-    return enter <= exit ? enter : kInfinity;
-}
 
 /// The hierarchy: a binned-SAH binary tree is built, then collapsed into an 8-wide tree whose
 /// nodes are tested eight boxes at a time; the primitive order the leaves index into.

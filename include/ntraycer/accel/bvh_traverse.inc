@@ -62,9 +62,9 @@
                 const __m256 enter = _mm256_max_ps(_mm256_min_ps(z0, z1),
                                           _mm256_max_ps(_mm256_min_ps(y0, y1),
                                                      _mm256_max_ps(_mm256_min_ps(x0, x1), tmin8)));
-                const __m256 exit = _mm256_min_ps(_mm256_max_ps(z0, z1),
-                                         _mm256_min_ps(_mm256_max_ps(y0, y1),
-                                                    _mm256_min_ps(_mm256_max_ps(x0, x1), tmax8)));
+                const __m256 exit = _mm256_min_ps(_mm256_max_ps(z1, z0),
+                                         _mm256_min_ps(_mm256_max_ps(y1, y0),
+                                                    _mm256_min_ps(_mm256_max_ps(x1, x0), tmax8)));
                 mask = _mm256_movemask_ps(_mm256_cmp_ps(enter, _mm256_mul_ps(exit, widen8), _CMP_LE_OQ));
                 _mm256_store_ps(d, enter);
             }
@@ -72,9 +72,9 @@
             const __m128 tmax = _mm_set1_ps(ray.tmax);
             mask = 0;
             for (int h = 0; h < kBvhWidth; h += 4) {  // two SSE halves
-                // Slabs; min/max operand order keeps a NaN (0 * inf: the origin on a slab plane
-                // of a zero direction component) from spreading: _mm_max_ps / _mm_min_ps return
-                // the second operand on NaN.
+                // Slabs; the min / max operand order (the AVX2 test's as well) makes a NaN (0 *
+                // inf: the origin on a slab plane of a zero direction component) leave its bound
+                // unchanged: _mm_max_ps / _mm_min_ps return the second operand on NaN (RayBoxData).
                 __m128 x0 = _mm_mul_ps(_mm_sub_ps(ox, _mm_load_ps(n.lo_x + h)), nix);
                 __m128 x1 = _mm_mul_ps(_mm_sub_ps(ox, _mm_load_ps(n.hi_x + h)), nix);
                 __m128 y0 = _mm_mul_ps(_mm_sub_ps(oy, _mm_load_ps(n.lo_y + h)), niy);
@@ -84,9 +84,9 @@
                 __m128 enter = _mm_max_ps(_mm_min_ps(z0, z1),
                                           _mm_max_ps(_mm_min_ps(y0, y1),
                                                      _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
-                __m128 exit = _mm_min_ps(_mm_max_ps(z0, z1),
-                                         _mm_min_ps(_mm_max_ps(y0, y1),
-                                                    _mm_min_ps(_mm_max_ps(x0, x1), tmax)));
+                __m128 exit = _mm_min_ps(_mm_max_ps(z1, z0),
+                                         _mm_min_ps(_mm_max_ps(y1, y0),
+                                                    _mm_min_ps(_mm_max_ps(x1, x0), tmax)));
                 mask |= _mm_movemask_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen))) << h;
                 _mm_store_ps(d + h, enter);
             }
