@@ -132,7 +132,7 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
     // rays from grid points along directions with +0 or -0 components: the slab distance of a
     // plane through the origin is then 0 * inf = NaN. Each traversal must visit every box the
     // exact ray meets (before the fix, either sign of zero lost the boxes whose lo plane held
-    // the origin).
+    // the origin). Denormal components, whose reciprocals overflow, behave as zeros.
     std::vector<Aabb> boxes;
     for (int i = 0; i < 4; ++i)
         for (int j = 0; j < 4; ++j)
@@ -156,10 +156,11 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
             enter = std::max(enter, std::min(t0, t1));
             exit = std::min(exit, std::max(t0, t1));
         }
-        return enter <= exit;
+        return enter <= exit && enter <= double(std::numeric_limits<float>::max());
     };
+    // 0x1p-140f: a denormal whose reciprocal overflows to infinity, as zero's does.
     const float coords[] = {-1.f, 0.f, 1.f, 2.f, 2.5f, 4.f, 5.f};
-    const float comps[] = {0.f, -0.f, 1.f, -1.f, 0.5f};
+    const float comps[] = {0.f, -0.f, 1.f, -1.f, 0.5f, 0x1p-140f, -0x1p-140f};
     int missed_sse = 0, missed_avx2 = 0, met = 0, met_on_plane = 0;
     for (float ox : coords)
         for (float oy : coords)
@@ -184,7 +185,7 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
                                 if (!meets(boxes[i], o, d)) continue;
                                 ++met;
                                 for (int a = 0; a < 3; ++a)
-                                    if (d[a] == 0.f && (o[a] == boxes[i].lo[a] || o[a] == boxes[i].hi[a])) {
+                                    if (std::fabs(d[a]) < 0x1p-126f && (o[a] == boxes[i].lo[a] || o[a] == boxes[i].hi[a])) {
                                         ++met_on_plane;
                                         break;
                                     }

@@ -4,6 +4,7 @@
 /// boxes go in, the caller's leaf callback tests the primitives.
 #include <immintrin.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 #include <string_view>
@@ -115,8 +116,9 @@ inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
 /// as (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
 /// subtraction's memory operand.
 ///
-/// A zero direction component (+0 or -0: the same ray) gets neg_inv_d = +inf, as -0 would. Its
-/// slab distances are then -inf or +inf, or NaN (0 * inf) where the origin lies on the plane,
+/// A zero direction component (+0 or -0: the same ray), and one so small (below 2^-126, a
+/// denormal) that -1 / d overflows, gets neg_inv_d = +inf, as -0 would. Its slab distances are
+/// then -inf or +inf, or NaN (0 * inf) where the origin lies on the plane,
 /// and the box test's operand order makes a NaN leave its bound unchanged: with +inf, the lo
 /// plane's distance t0 is the exit side's NaN and the hi plane's t1 the entry side's, and the
 /// traversal takes min(t0, t1) and max(t1, t0), which return the second operand on a NaN (as
@@ -128,7 +130,10 @@ struct RayBoxData {
     Vec3 neg_inv_d;  ///< -1 / direction, the negated 1 / d (+inf for a zero component)
     explicit RayBoxData(const Ray& r)
         : o(r.o), neg_inv_d(neg_inv(r.d.x), neg_inv(r.d.y), neg_inv(r.d.z)) {}
-    static float neg_inv(float d) { return d == 0.f ? kInfinity : -1.f / d; }
+    static float neg_inv(float d) {
+        const float n = -1.f / d;
+        return std::fabs(n) == kInfinity ? kInfinity : n;
+    }
 };
 
 /// The hierarchy: a binned-SAH binary tree is built, then collapsed into an 8-wide tree whose
