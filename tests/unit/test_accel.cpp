@@ -199,8 +199,8 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
     CHECK(missed_avx2 == 0);
 }
 
-TEST_CASE("accel: axis-parallel rays along the edges of grid quads and triangles equal brute force") {
-    // The renderer's queries: unit quads and triangles on the faces of an integer grid, and rays
+TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles and spheres equal brute force") {
+    // The renderer's queries: unit quads, triangles and spheres in the cells of an integer grid, and rays
     // from grid points along the axes (the other components +0 or -0), so the origin lies in
     // face planes of many leaf boxes and the rays run along the primitives' edges.
     Rng rng(5);
@@ -213,10 +213,12 @@ TEST_CASE("accel: axis-parallel rays along the edges of grid quads and triangles
         u[(a + 1) % 3] = 1.f;
         v[(a + 2) % 3] = 1.f;
         ObjectDesc o;
-        if (i % 2)
+        if (i % 3 == 0)
             o.shape = QuadShape{c, u, v};
-        else
+        else if (i % 3 == 1)
             o.shape = TriangleShape{c, c + u, c + v};
+        else  // its box's faces on the grid planes, touched by rays along the grid lines
+            o.shape = SphereShape{c + Vec3(0.5f), 0.5f};
         d.objects.push_back(o);
     }
     const RenderScene s = RenderScene::build(d);
