@@ -4,6 +4,7 @@
 #include <tbb/task_arena.h>
 
 #include <algorithm>
+#include <cmath>
 #include <array>
 #include <cstdlib>
 #include <cstring>
@@ -251,6 +252,56 @@ TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles an
     INFO(hits << " hits");
     CHECK(hits > 5000);
     CHECK(mismatches == 0);
+}
+
+TEST_CASE("accel: a sphere's box holds the sphere exactly, and short rays find hits at its extreme points") {
+    // The sphere test works in double on the exact centre +- radius; the box's c - r and c + r
+    // in float round to nearest, up to half an ulp inside that, and must be rounded outward.
+    Rng rng(21);
+    SceneDesc d;
+    d.materials.push_back({"m", "", Lambertian{}});
+    std::vector<std::pair<Vec3, float>> inward;  // spheres whose c - r on x rounds up
+    int outside = 0;
+    for (int i = 0; i < 2000; ++i) {
+        const float scale = std::pow(10.f, float(rng.next_u32() % 8) - 3.f);  // 1e-3 .. 1e4
+        const Vec3 c = scale * Vec3(rng.next_float(), rng.next_float(), rng.next_float()) +
+                       Vec3(30.f * float(i), 0.f, 0.f);
+        const float r = 0.001f + scale * 0.5f * rng.next_float();
+        const Sphere sp{c, r};
+        const Aabb b = sp.bounds();
+        for (int a = 0; a < 3; ++a) {
+            // Exact in double: c and r are floats within 2^29 of each other's magnitude.
+            outside += double(b.lo[a]) > double(c[a]) - double(r);
+            outside += double(b.hi[a]) < double(c[a]) + double(r);
+        }
+        if (double(c.x - r) > double(c.x) - double(r) && inward.size() < 200) inward.push_back({c, r});
+    }
+    CHECK(outside == 0);
+    REQUIRE(inward.size() >= 50);
+    // A scene of those spheres, far apart; rays along +x aimed at each one's extreme point,
+    // ending just past the hit, before the float c - r: a box rounded inward is missed.
+    for (size_t i = 0; i < inward.size(); ++i) {
+        ObjectDesc o;
+        o.shape = SphereShape{inward[i].first + Vec3(0.f, 0.f, 1e5f * float(i)), inward[i].second};
+        d.objects.push_back(o);
+    }
+    const RenderScene s = RenderScene::build(d);
+    int missed = 0;
+    for (size_t i = 0; i < inward.size(); ++i) {
+        const Vec3 c = inward[i].first + Vec3(0.f, 0.f, 1e5f * float(i));
+        const float r = inward[i].second;
+        const Vec3 o(c.x - r - 4.f * r, c.y, c.z);
+        Ray ray{o, Vec3(1.f, 0.f, 0.f), 0.f, kInfinity};
+        Hit h;
+        REQUIRE(Sphere{c, r}.intersect(ray, h));
+        ray.tmax = next_float_up(h.t);
+        Ray rc = ray;
+        Hit hc;
+        missed += !s.intersect(rc, hc);
+        missed += !s.occluded(ray);
+    }
+    INFO(inward.size() << " spheres whose float c - r lies inside the sphere");
+    CHECK(missed == 0);
 }
 
 TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewest group tests") {

@@ -16,8 +16,17 @@ struct Sphere {
     uint32_t material = 0;  ///< material index
     int32_t light = -1;     ///< light index, -1 if not emissive
 
-    /// Bounding box.
-    Aabb bounds() const { return {center - Vec3(radius), center + Vec3(radius)}; }
+    /// Bounding box, rounded outward: the intersection works in double on the exact centre +-
+    /// radius, which center -+ radius in float, rounded to nearest, can cut by half an ulp (then
+    /// a ray ending just past the sphere's extreme point missed the box: test_accel.cpp).
+    Aabb bounds() const {
+        Aabb b;
+        for (int a = 0; a < 3; ++a) {
+            b.lo[a] = next_float_down(center[a] - radius);
+            b.hi[a] = next_float_up(center[a] + radius);
+        }
+        return b;
+    }
     /// Surface area.
     float area() const { return 4.f * kPi * radius * radius; }
 
