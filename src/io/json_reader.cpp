@@ -272,7 +272,12 @@ double read_number(JsonContext& ctx, const Json& v, const std::string& p, double
     bool bad = !std::isfinite(x) || (r.min_open ? x <= r.min : x < r.min) ||
                (r.max_open ? x >= r.max : x > r.max) || (r.integer && x != std::floor(x));
     if (bad) {
-        ctx.error(p, "expected " + r.describe() + ", found " +
+        // Past the default bounds (+-1e30, which describe() leaves unsaid), say them: "expected
+        // a number, found 3e+38" would read as a contradiction.
+        std::string want = r.describe();
+        if (std::isfinite(x) && ((x > r.max && r.max >= 1e29) || (x < r.min && r.min <= -1e29)))
+            want += std::string(want == "a number" ? " of" : ", and of") + " magnitude at most 1e+30";
+        ctx.error(p, "expected " + want + ", found " +
                          (std::isfinite(x) ? v.dump() : std::string("a non-finite number")));
         return def;
     }
