@@ -116,15 +116,15 @@ inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
 /// as (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the
 /// subtraction's memory operand.
 ///
-/// A zero direction component (+0 or -0: the same ray), and one so small (below 2^-126, a
-/// denormal) that -1 / d overflows, gets neg_inv_d = +inf, as -0 would. Its slab distances are
-/// then -inf or +inf, or NaN (0 * inf) where the origin lies on the plane,
-/// and the box test's operand order makes a NaN leave its bound unchanged: with +inf, the lo
-/// plane's distance t0 is the exit side's NaN and the hi plane's t1 the entry side's, and the
-/// traversal takes min(t0, t1) and max(t1, t0), which return the second operand on a NaN (as
-/// SSE's min / max do), and passes each to the next min / max as its first operand. So a ray
-/// running in a box's face plane meets the box. (Before, +0 gave -inf, and either sign lost
-/// the box whose lo plane held the origin: test_accel.cpp.)
+/// A zero direction component (+0 or -0: the same ray), or a denormal one whose -1 / d
+/// overflows, gets neg_inv_d = +inf whatever its sign. Its slab distances are then -inf or +inf,
+/// or NaN (0 * inf) on a plane through the origin, and the box test's operand order makes such
+/// a NaN leave its bound unchanged: the entry side takes min(t0, t1), the exit side max(t1, t0),
+/// each returning its second operand on a NaN (SSE's min / max): the other plane's infinity,
+/// which is the unconstrained side there, or the NaN itself, which the next min / max ignores as
+/// its first operand. So a ray running in a box's face plane meets the box. (With -inf for +0,
+/// or the exit side taking max(t0, t1), the box whose lo plane held the origin was lost:
+/// test_accel.cpp.)
 struct RayBoxData {
     Vec3 o;          ///< origin
     Vec3 neg_inv_d;  ///< -1 / direction, the negated 1 / d (+inf for a zero component)

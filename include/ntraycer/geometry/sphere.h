@@ -17,8 +17,8 @@ struct Sphere {
     int32_t light = -1;     ///< light index, -1 if not emissive
 
     /// Bounding box, rounded outward: the intersection works in double on the exact centre +-
-    /// radius, which center -+ radius in float, rounded to nearest, can cut by half an ulp (then
-    /// a ray ending just past the sphere's extreme point missed the box: test_accel.cpp).
+    /// radius, and center -+ radius in float, rounded to nearest, can lie half an ulp inside it
+    /// (a ray ending just past the sphere's extreme point then missed the box: test_accel.cpp).
     Aabb bounds() const {
         Aabb b;
         for (int a = 0; a < 3; ++a) {
