@@ -204,11 +204,11 @@ if(embree_FOUND)
                    --ray-count 50000 --embree)
   set_tests_properties(bench.embree_agreement_avx2 PROPERTIES ENVIRONMENT "NT_EMBREE_CONFIG=max_isa=avx2")
   # Against Embree's robust mode (RTC_SCENE_FLAG_ROBUST: its robust node test and watertight
-  # triangles), the guarantees our traversal gives.
+  # triangles), the guarantees our traversal gives: a second Embree scene in the same run
+  # (--embree-robust-too), whose disagreements count as the default's do.
   add_test(NAME bench.embree_robust_agreement
            COMMAND ntraycer_bench --triangles 50000 --foliage 0.5 --ray-kind incoherent
-                   --ray-count 50000 --embree)
-  set_tests_properties(bench.embree_robust_agreement PROPERTIES ENVIRONMENT "NT_EMBREE_ROBUST=1")
+                   --ray-count 50000 --embree --embree-robust-too)
   # Our traversal over a tree from Embree's builder (--embree-tree) finds Embree's hits: the
   # conversion of Embree's tree into our nodes and leaves loses no primitive.
   add_test(NAME bench.embree_tree_agreement

@@ -325,7 +325,7 @@ int main(int argc, char** argv) {
         ->check(CLI::Range(1, 4096));
     std::string ray_kind = "shell", embree_quality = "medium";
     double foliage = 0.0;
-    bool embree = false, renderer = false, embree_tree = false;
+    bool embree = false, renderer = false, embree_tree = false, embree_robust_too = false;
     app.add_option("--ray-kind", ray_kind,
                    "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
                    "incoherent (cosine bounce rays from the surface points primary rays hit)")
@@ -339,6 +339,10 @@ int main(int argc, char** argv) {
     app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
+    app.add_flag("--embree-robust-too", embree_robust_too,
+                 "With --embree, also trace with a second Embree scene in its robust mode "
+                 "(RTC_SCENE_FLAG_ROBUST), timed in the same rounds: prints what robustness costs Embree "
+                 "and ours / robust Embree, measured in one process");
     app.add_flag("--embree-tree", embree_tree,
                  "Trace with our traversal over a tree from Embree's SAH builder (rtcBuildBVH, MEDIUM, "
                  "8 children, leaves of up to 8 costed in groups of 8) instead of ours (when built with "
@@ -436,6 +440,12 @@ int main(int argc, char** argv) {
             em_build.push_back(em->build_ms());
         };
 #endif
+#ifdef NT_HAVE_EMBREE
+        // The robust scene is built once (its build time is not compared).
+        std::unique_ptr<ntbench::EmbreeTracer> emr;
+        if (embree && embree_robust_too)
+            emr = std::make_unique<ntbench::EmbreeTracer>(mesh, threads, embree_quality, true);
+#endif
         for (int rep = 0; rep < (embree ? repeats : 1); ++rep) {
 #ifdef NT_HAVE_EMBREE
             if (embree && rep % 2 == 1) build_embree();
@@ -492,9 +502,10 @@ int main(int argc, char** argv) {
         size_t embree_other = 0;  // disagreements with Embree that are not ties
         bool renderer_differs = false;  // --renderer: RenderScene disagrees with the tracer on a ray
 #ifdef NT_HAVE_EMBREE
-        std::vector<ntbench::HitRec> ehits;
+        std::vector<ntbench::HitRec> ehits, rhits;  // Embree's default and robust scenes' results
         if (embree) {
             ehits.assign(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
+            if (emr) rhits = ehits;
             std::printf("embree build (%s): %.1f ms on %d threads, %.1f MiB (%.1f bytes per "
                         "triangle); ours / embree build time %.2f",
                         embree_quality.c_str(), median(em_build), threads,
@@ -517,6 +528,7 @@ int main(int argc, char** argv) {
             std::vector<double> tc, ta, sc, sa;
 #ifdef NT_HAVE_EMBREE
             std::vector<double> ec, ea, rc, ra;
+            std::vector<double> bc, ba, cost_c, cost_a, vs_c, vs_a;  // the robust scene's
 #endif
             for (int rep = 0; rep < repeats; ++rep) {
                 tc.push_back(timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); }));
@@ -537,6 +549,14 @@ int main(int argc, char** argv) {
                     rc.push_back(ec.back() / tc.back());
                     ra.push_back(ea.back() / ta.back());
                 }
+                if (emr) {
+                    bc.push_back(timed(th, rays.size(), [&](size_t i) { emr->closest(rays[i], rhits[i]); }));
+                    ba.push_back(timed(th, rays.size(), [&](size_t i) { emr->any(rays[i], rhits[i]); }));
+                    cost_c.push_back(ec.back() / bc.back());  // robust speed / default speed
+                    cost_a.push_back(ea.back() / ba.back());
+                    vs_c.push_back(bc.back() / tc.back());  // ours / robust
+                    vs_a.push_back(ba.back() / ta.back());
+                }
 #endif
             }
             const char* of = repeats > 1 ? " (medians of the rounds)" : "";
@@ -556,17 +576,30 @@ int main(int argc, char** argv) {
                                 low(ra), high(ra));
                 std::printf("\n");
             }
+            if (emr) {
+                std::printf("threads %d: robust embree closest %.2f Mrays/s, any %.2f Mrays/s; robust / default "
+                            "embree: closest %.2f, any %.2f; ours / robust embree: closest %.2f, any %.2f",
+                            th, mr / median(bc), mr / median(ba), median(cost_c), median(cost_a), median(vs_c),
+                            median(vs_a));
+                if (repeats > 1)
+                    std::printf(" (%d rounds: robust / default %.2f-%.2f and %.2f-%.2f, ours / robust %.2f-%.2f "
+                                "and %.2f-%.2f)",
+                                repeats, low(cost_c), high(cost_c), low(cost_a), high(cost_a), low(vs_c),
+                                high(vs_c), low(vs_a), high(vs_a));
+                std::printf("\n");
+            }
 #endif
             if (th == threads) break;
         }
 #ifdef NT_HAVE_EMBREE
-        if (em) {
-            // Ray by ray: same hit/miss, same primitive, t within 1e-4 relative; a different
-            // primitive at the same t (within 1e-4) is an edge or vertex tie, counted apart.
+        // Ray by ray: same hit/miss, same primitive, t within 1e-4 relative; a different primitive
+        // at the same t (within 1e-4) is an edge or vertex tie, counted apart. Returns the number
+        // of other disagreements.
+        auto agreement = [&](const char* name, const std::vector<ntbench::HitRec>& eh) {
             size_t agree = 0, ties = 0, occl_agree = 0;
             std::vector<size_t> bad;
             for (size_t i = 0; i < rays.size(); ++i) {
-                const auto &a = hits[i], &b = ehits[i];
+                const auto &a = hits[i], &b = eh[i];
                 bool ha = a.flags & 1u, hb = b.flags & 1u;
                 occl_agree += ((a.flags & 2u) != 0) == ((b.flags & 2u) != 0);
                 bool same_t = ha && hb && std::abs(a.t - b.t) <= 1e-4f * std::max(std::abs(b.t), 1e-3f);
@@ -577,16 +610,18 @@ int main(int argc, char** argv) {
                 else if (bad.size() < 5)
                     bad.push_back(i);
             }
-            size_t other = rays.size() - agree - ties;
-            embree_other = other;
-            std::printf("agreement with embree: %zu of %zu rays identical, %zu ties (other "
+            const size_t other = rays.size() - agree - ties;
+            std::printf("agreement with %s: %zu of %zu rays identical, %zu ties (other "
                         "primitive at the same t), %zu other; any hit agrees on %zu\n",
-                        agree, rays.size(), ties, other, occl_agree);
+                        name, agree, rays.size(), ties, other, occl_agree);
             for (size_t i : bad)
-                std::printf("  ray %zu: ours hit=%u t=%.9g prim=%u, embree hit=%u t=%.9g prim=%u\n", i,
-                            hits[i].flags & 1u, hits[i].t, hits[i].prim, ehits[i].flags & 1u,
-                            ehits[i].t, ehits[i].prim);
-        }
+                std::printf("  ray %zu: ours hit=%u t=%.9g prim=%u, %s hit=%u t=%.9g prim=%u\n", i,
+                            hits[i].flags & 1u, hits[i].t, hits[i].prim, name, eh[i].flags & 1u, eh[i].t,
+                            eh[i].prim);
+            return other;
+        };
+        if (em) embree_other = agreement("embree", ehits);
+        if (emr) embree_other = std::max(embree_other, agreement("robust embree", rhits));
 #endif
         if (rs) {
             // The same triangles, tree and test: the same t on every ray, bit for bit.

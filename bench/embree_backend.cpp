@@ -31,7 +31,7 @@ struct EmbreeTracer::Impl {
     }
 };
 
-EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& quality)
+EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& quality, bool robust)
     : impl_(std::make_unique<Impl>()) {
     std::string cfg = "threads=" + std::to_string(threads);
     // More device settings from the environment, e.g. NT_EMBREE_CONFIG=isa=avx2 to compare at the
@@ -48,7 +48,7 @@ EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& qua
     rtcSetSceneBuildQuality(impl_->scene, q);
     // NT_EMBREE_ROBUST=1 builds the scene with RTC_SCENE_FLAG_ROBUST: Embree's robust node test
     // and watertight triangle test, the guarantees our traversal gives (like for like).
-    if (const char* rb = std::getenv("NT_EMBREE_ROBUST"); rb && std::string(rb) == "1")
+    if (const char* rb = std::getenv("NT_EMBREE_ROBUST"); robust || (rb && std::string(rb) == "1"))
         rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryBuildQuality(g, q);

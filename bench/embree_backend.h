@@ -15,8 +15,9 @@ namespace ntbench {
 class EmbreeTracer {
 public:
     /// Builds with the given quality ("low", "medium", "high") on `threads` threads; records the
-    /// build time and the bytes Embree allocated (device memory monitor).
-    EmbreeTracer(const Mesh& mesh, int threads, const std::string& quality);
+    /// build time and the bytes Embree allocated (device memory monitor). With `robust` (or
+    /// NT_EMBREE_ROBUST=1 in the environment) the scene gets RTC_SCENE_FLAG_ROBUST.
+    EmbreeTracer(const Mesh& mesh, int threads, const std::string& quality, bool robust = false);
     ~EmbreeTracer();
     EmbreeTracer(const EmbreeTracer&) = delete;
     EmbreeTracer& operator=(const EmbreeTracer&) = delete;
