@@ -336,13 +336,14 @@ int main(int argc, char** argv) {
     app.add_flag("--renderer", renderer,
                  "Also trace the same rays through the renderer's own queries (RenderScene::intersect and "
                  "occluded, on a scene flattened from the mesh) and print their speed and agreement");
-    app.add_flag("--embree", embree,
+    CLI::Option* embree_opt = app.add_flag("--embree", embree,
                  "Also trace the same rays with Embree (when built with libembree-dev) and print "
                  "ratios and a ray-by-ray agreement count");
     app.add_flag("--embree-robust-too", embree_robust_too,
                  "With --embree, also trace with a second Embree scene in its robust mode "
                  "(RTC_SCENE_FLAG_ROBUST), timed in the same rounds: prints what robustness costs Embree "
-                 "and ours / robust Embree, measured in one process");
+                 "and ours / robust Embree, measured in one process")
+        ->needs(embree_opt);
     app.add_flag("--embree-tree", embree_tree,
                  "Trace with our traversal over a tree from Embree's SAH builder (rtcBuildBVH, MEDIUM, "
                  "8 children, leaves of up to 8 costed in groups of 8) instead of ours (when built with "
@@ -439,8 +440,6 @@ int main(int argc, char** argv) {
             em = std::make_unique<ntbench::EmbreeTracer>(mesh, threads, embree_quality);
             em_build.push_back(em->build_ms());
         };
-#endif
-#ifdef NT_HAVE_EMBREE
         // The robust scene is built once (its build time is not compared).
         std::unique_ptr<ntbench::EmbreeTracer> emr;
         if (embree && embree_robust_too)
