@@ -1,5 +1,6 @@
 #include "ntraycer/io/json_reader.h"
 
+#include <cmath>
 #include <cstring>
 #include <sstream>
 
@@ -221,24 +222,38 @@ void JsonContext::throw_if_errors() const {
     throw SceneError(msg);
 }
 
+namespace {
+std::string format_bound(double x) {
+    std::ostringstream s;
+    s.precision(12);
+    s << x;
+    return s.str();
+}
+}  // namespace
+
 std::string Range::describe() const {
     std::ostringstream os;
     os << (integer ? "an integer" : "a number");
-    auto num = [](double x) {
-        std::ostringstream s;
-        s.precision(12);
-        s << x;
-        return s.str();
-    };
-    bool has_min = min > -1e29, has_max = max < 1e29;
+    const bool has_min = states_min(), has_max = states_max();
     if (has_min && has_max && !min_open && !max_open)
-        os << " in [" << num(min) << ", " << num(max) << "]";
+        os << " in [" << format_bound(min) << ", " << format_bound(max) << "]";
     else {
-        if (has_min) os << (min_open ? " > " : " >= ") << num(min);
+        if (has_min) os << (min_open ? " > " : " >= ") << format_bound(min);
         if (has_min && has_max) os << " and";
-        if (has_max) os << (max_open ? " < " : " <= ") << num(max);
+        if (has_max) os << (max_open ? " < " : " <= ") << format_bound(max);
     }
     return os.str();
+}
+
+std::string Range::describe_failed(double x) const {
+    std::string want = describe();
+    double unsaid = 0.0;  // the magnitude of the unsaid bound x is past, if any
+    if (std::isfinite(x) && x > max && !states_max()) unsaid = max;
+    if (std::isfinite(x) && x < min && !states_min()) unsaid = -min;
+    if (unsaid > 0.0)
+        want += std::string(want == "a number" ? " of" : ", and of") +
+                " magnitude at most " + format_bound(unsaid);
+    return want;
 }
 
 std::string json_kind(const Json& v) {
@@ -272,12 +287,7 @@ double read_number(JsonContext& ctx, const Json& v, const std::string& p, double
     bool bad = !std::isfinite(x) || (r.min_open ? x <= r.min : x < r.min) ||
                (r.max_open ? x >= r.max : x > r.max) || (r.integer && x != std::floor(x));
     if (bad) {
-        // Past the default bounds (+-1e30, which describe() leaves unsaid), say them: "expected
-        // a number, found 3e+38" would read as a contradiction.
-        std::string want = r.describe();
-        if (std::isfinite(x) && ((x > r.max && r.max >= 1e29) || (x < r.min && r.min <= -1e29)))
-            want += std::string(want == "a number" ? " of" : ", and of") + " magnitude at most 1e+30";
-        ctx.error(p, "expected " + want + ", found " +
+        ctx.error(p, "expected " + r.describe_failed(x) + ", found " +
                          (std::isfinite(x) ? v.dump() : std::string("a non-finite number")));
         return def;
     }

@@ -58,8 +58,10 @@ SceneDesc triangle_soup_desc(Rng& rng, int n, float offset = 0.f, float size = 0
 RenderScene random_scene(Rng& rng, int n, bool clustered) { return RenderScene::build(random_scene_desc(rng, n, clustered)); }
 
 /// How often (0, 1 or 2) the scene's closest-hit and any-hit queries for `ray` disagree with
-/// brute force over every primitive; `hit` is set to whether the closest-hit query hit.
-int brute_force_mismatches(const RenderScene& s, const Ray& ray, bool& hit) {
+/// brute force over every primitive; `hit` is set to whether the closest-hit query hit. With
+/// same_prim false only the closest distance is compared, not which primitive (for rays that
+/// meet several primitives at one point, a tie).
+int brute_force_mismatches(const RenderScene& s, const Ray& ray, bool& hit, bool same_prim = true) {
     const ShearedRay sr(ray);
     Ray br = ray;
     Hit best;
@@ -75,7 +77,8 @@ int brute_force_mismatches(const RenderScene& s, const Ray& ray, bool& hit) {
     Hit h;
     hit = s.intersect(r, h);
     int mismatches = 0;
-    if (hit != best.prim.valid() || (hit && (h.t != best.t || h.prim.bits != best.prim.bits))) ++mismatches;
+    if (hit != best.prim.valid() || (hit && (h.t != best.t || (same_prim && h.prim.bits != best.prim.bits))))
+        ++mismatches;
     if (s.occluded(ray) != best.prim.valid()) ++mismatches;
     return mismatches;
 }
@@ -162,6 +165,7 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
     // 0x1p-140f: a denormal whose reciprocal overflows to infinity, as zero's does.
     const float coords[] = {-1.f, 0.f, 1.f, 2.f, 2.5f, 4.f, 5.f};
     const float comps[] = {0.f, -0.f, 1.f, -1.f, 0.5f, 0x1p-140f, -0x1p-140f};
+    const bool avx2 = __builtin_cpu_supports("avx2");
     int missed_sse = 0, missed_avx2 = 0, met = 0, met_on_plane = 0;
     for (float ox : coords)
         for (float oy : coords)
@@ -180,7 +184,6 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
                             };
                             Ray ra{o, d, 0.f, kInfinity}, rb = ra;
                             bvh.traverse_sse<false>(ra, visit(seen_sse));
-                            const bool avx2 = __builtin_cpu_supports("avx2");
                             if (avx2) bvh.traverse_avx2<false>(rb, visit(seen_avx2));
                             for (size_t i = 0; i < boxes.size(); ++i) {
                                 if (!meets(boxes[i], o, d)) continue;
@@ -234,19 +237,8 @@ TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles an
         if (i % 2) o[(a + 1) % 3] += 0.5f;
         // Rays along grid lines meet several primitives at one point (a tie), so the closest
         // distance is compared, not which primitive.
-        const Ray ray{o, dir, 0.f, kInfinity};
-        const ShearedRay sr(ray);
-        Ray br = ray;
-        bool brute = false;
-        for (PrimRef p : s.prims) {
-            Hit h;
-            if (s.intersect_prim(p, sr, br, h)) br.tmax = h.t, brute = true;
-        }
-        Ray r = ray;
-        Hit h;
-        const bool hit = s.intersect(r, h);
-        mismatches += hit != brute || (hit && h.t != br.tmax);
-        mismatches += s.occluded(ray) != brute;
+        bool hit;
+        mismatches += brute_force_mismatches(s, Ray{o, dir, 0.f, kInfinity}, hit, false);
         hits += hit;
     }
     INFO(hits << " hits");

@@ -132,7 +132,7 @@ struct RayBoxData {
         : o(r.o), neg_inv_d(neg_inv(r.d.x), neg_inv(r.d.y), neg_inv(r.d.z)) {}
     static float neg_inv(float d) {
         const float n = -1.f / d;
-        return std::fabs(n) == kInfinity ? kInfinity : n;
+        return std::isinf(n) ? kInfinity : n;
     }
 };
 

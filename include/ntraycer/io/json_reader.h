@@ -55,8 +55,16 @@ struct Range {
     double min = -1e30, max = 1e30;           ///< bounds
     bool min_open = false, max_open = false;  ///< exclusive bounds
     bool integer = false;                     ///< must be an integer
+    /// Whether describe() states the bound: bounds of 1e29 or more in magnitude (the defaults,
+    /// +-1e30) are left unsaid.
+    bool states_min() const { return min > -1e29; }
+    bool states_max() const { return max < 1e29; }
     /// Describes the constraint, e.g. "a number > 0".
     std::string describe() const;
+    /// The constraint for a value x that failed it: describe(), and for an x past a bound that
+    /// describe() leaves unsaid, that bound as well ("a number of magnitude at most 1e+30":
+    /// "expected a number, found 3e+38" would read as a contradiction).
+    std::string describe_failed(double x) const;
 };
 
 /// Reads one JSON object, remembering which keys were asked for; finish() reports the rest.
