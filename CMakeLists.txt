@@ -186,6 +186,11 @@ if(NT_FUZZ)
              COMMAND fuzz_${target} -runs=0 ${NT_FUZZ_DIRS_${target}}
              WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
   endforeach()
+  # A fuzzer run that ends normally leaves no temporary file behind (each target writes its
+  # input to TMPDIR/ntraycer-fuzz-PID.ext): run one in an empty TMPDIR, which must stay empty.
+  add_test(NAME fuzz.no_temp_file_left
+           COMMAND sh -c "d=$(mktemp -d) && TMPDIR=$d \"$0\" -runs=0 \"$1\" && left=$(ls -A \"$d\") && rm -rf \"$d\" && if [ -n \"$left\" ]; then echo \"left behind: $left\"; exit 1; fi"
+                   $<TARGET_FILE:fuzz_obj> ${CMAKE_SOURCE_DIR}/tests/data/fuzz/obj)
 endif()
 add_test(NAME bench.smoke COMMAND ntraycer_bench --triangles 20000 --ray-count 20000)
 # The renderer's own queries (RenderScene) against the bench's tracer, ray by ray, on a mesh large

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <string>
 
@@ -15,11 +16,23 @@
 
 namespace nt_fuzz {
 
-/// A per-process temporary file with the given extension (in TMPDIR or /tmp).
-inline std::string temp_file(const char* ext) {
-    const char* dir = std::getenv("TMPDIR");
-    return std::string(dir ? dir : "/tmp") + "/ntraycer-fuzz-" + std::to_string(getpid()) + ext;
-}
+/// A per-process temporary file with the given extension (in TMPDIR or /tmp), removed when the
+/// process exits normally (a run that crashes leaves it, with the input that crashed it). Each
+/// target holds one in a static, so its destructor runs at exit.
+class TempFile {
+public:
+    explicit TempFile(const char* ext) {
+        const char* dir = std::getenv("TMPDIR");
+        path_ = std::string(dir && *dir ? dir : "/tmp") + "/ntraycer-fuzz-" + std::to_string(getpid()) + ext;
+    }
+    TempFile(const TempFile&) = delete;
+    TempFile& operator=(const TempFile&) = delete;
+    ~TempFile() { std::remove(path_.c_str()); }
+    const std::string& path() const { return path_; }
+
+private:
+    std::string path_;
+};
 
 inline void write_file(const std::string& path, const uint8_t* data, size_t size) {
     std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data), std::streamsize(size));
