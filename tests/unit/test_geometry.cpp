@@ -446,3 +446,43 @@ TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of fl
     }
     CHECK(wrong == 0);
 }
+
+TEST_CASE("geometry: ShearedRay's branch-free axes and shears equal the branching formula's") {
+    // The axis choice of Woop et al. as it was written with branches (the reference), against
+    // the constructor's table lookups, for every combination of component magnitudes that tie
+    // or not, both signs and zeros, NaN and infinity, and random directions.
+    auto check = [](const Vec3& d, int& wrong) {
+        const float ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
+        const int kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2);
+        const int cx = kz == 2 ? 0 : kz + 1, cy = cx == 2 ? 0 : cx + 1;
+        const bool swapped = (&d.x)[kz] < 0.f;
+        const int kx = swapped ? cy : cx, ky = swapped ? cx : cy;
+        const Vec3 o(1.5f, -2.5f, 3.5f);
+        const ShearedRay sr(Ray{o, d});
+        bool ok = sr.kz == kz && sr.kx == kx && sr.ky == ky && sr.swapped == swapped &&
+                  sr.valid == ((&d.x)[kz] != 0.f) && sr.row_bytes[0] == uint32_t(cx) * 16 &&
+                  sr.row_bytes[1] == uint32_t(cy) * 16 && sr.row_bytes[2] == uint32_t(kz) * 16 &&
+                  sr.o_cyclic[0] == (&o.x)[cx] && sr.o_cyclic[1] == (&o.x)[cy] && sr.o_cyclic[2] == (&o.x)[kz];
+        if (sr.valid) {
+            const float* c = &d.x;
+            auto same = [](float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); };
+            ok = ok && same(sr.sx, c[kx] / c[kz]) && same(sr.sy, c[ky] / c[kz]) && same(sr.sz, 1.f / c[kz]) &&
+                 same(sr.sx_cyclic, c[cx] / c[kz]) && same(sr.sy_cyclic, c[cy] / c[kz]);
+        }
+        wrong += !ok;
+    };
+    const float vals[] = {0.f, -0.f, 1.f, -1.f, 2.f, -2.f, 0x1p-149f, kInfinity, -kInfinity,
+                          std::numeric_limits<float>::quiet_NaN()};
+    int wrong = 0, n = 0;
+    for (float x : vals)
+        for (float y : vals)
+            for (float z : vals) {
+                check(Vec3(x, y, z), wrong);
+                ++n;
+            }
+    Rng rng(9);
+    for (int i = 0; i < 100000; ++i, ++n)
+        check(Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f), wrong);
+    INFO(n << " directions");
+    CHECK(wrong == 0);
+}

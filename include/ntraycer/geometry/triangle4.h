@@ -64,6 +64,11 @@ struct alignas(64) TriangleBlock {
 };
 static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines");
 
+/// Vertex k's row of the axis at byte offset `axis_bytes` (axis * 16) of block b.
+[[gnu::always_inline]] inline const float* block_row(const TriangleBlock& b, int k, uint32_t axis_bytes) {
+    return reinterpret_cast<const float*>(reinterpret_cast<const char*>(b.v[k]) + axis_bytes);
+}
+
 /// The first slot of a run of n triangles (tested in groups of one block each) placed after
 /// slot `next_free` in blocks of four: the next free slot, unless the run would then take more
 /// group tests than ceil(n / 4), which it takes from a block's lane 0; else the next block's
@@ -123,7 +128,11 @@ template <bool AnyHit>
 /// w / det are the same bits (the error bound, which is not symmetric, swaps its x and y back).
 /// Three cases instead of six, with the scalar fallback out of line, keep the compile time down
 /// (clang's sanitizer build of renderer.cpp: 14 s before the dispatch, 42 s with six cases and
-/// the fallback inline, 19 s now).
+/// the fallback inline, 19 s then). Only the test of Triangle records (intersect_triangles4_by),
+/// whose rows are registers after the transpose, still dispatches here: blocks, whose rows are
+/// in memory, load them at the ray's byte offsets (ShearedRay::row_bytes) in the same cyclic
+/// order, with no branch on kz (a coin toss on incoherent rays: 1.3 mispredictions per ray
+/// there, cachegrind, 1M bounce rays; closest hit about 5 % faster without it, any hit 8 %).
 template <typename Fn>
 [[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;
@@ -220,11 +229,10 @@ template <bool AnyHit = false>
 [[gnu::always_inline]] inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
                                                             const Ray& ray) {
     if (!sr.valid) return Hit4{};
-    return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ROWS_INLINE {
-        return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
-            [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(b.v[k][a]); },
-            [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
-    });
+    // The rows of the ray's axes at their byte offsets (sr.row_bytes): no branch on sr.kz.
+    return intersect_triangles4_rows<AnyHit, -1, -1, -1>(
+        [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
+        [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
 }
 
 /// The triangles of the consecutive slots [s0, s1) of `blocks` (slot i: lane i % 4 of block
@@ -259,9 +267,12 @@ template <bool AnyHit = false>
                                                                                  const ShearedRay& sr,
                                                                                  const Ray& ray) {
     if (!sr.valid) return Hit4{};
-    // Each row: lanes 0-3 from b[0], 4-7 from b[1] (a load and a load-insert).
-    auto rows = [b](int k, int a) __attribute__((always_inline, target("avx2"))) {
-        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(b[0].v[k][a])), _mm_load_ps(b[1].v[k][a]), 1);
+    // Each row: lanes 0-3 from b[0], 4-7 from b[1] (a load and a load-insert), at the ray's
+    // axes' byte offsets.
+    auto rows = [b, &sr](int k, int a) __attribute__((always_inline, target("avx2"))) {
+        const uint32_t off = sr.row_bytes[a];
+        return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(block_row(b[0], k, off))),
+                                    _mm_load_ps(block_row(b[1], k, off)), 1);
     };
     auto fallback = [&]() NT_ROWS_INLINE {
         const Hit4 h0 = (live & 15) ? intersect_block_scalar<AnyHit>(b[0], live & 15, sr, ray) : Hit4{};
@@ -271,13 +282,7 @@ template <bool AnyHit = false>
         h1.lane += 4;
         return h1;
     };
-    // with_ray_axes's three orders (written out: a generic lambda here would be compiled
-    // without AVX2).
-    switch (sr.kz) {
-        case 0: return intersect_triangles8_rows<AnyHit, 1, 2, 0>(rows, fallback, live, sr, ray);
-        case 1: return intersect_triangles8_rows<AnyHit, 2, 0, 1>(rows, fallback, live, sr, ray);
-        default: return intersect_triangles8_rows<AnyHit, 0, 1, 2>(rows, fallback, live, sr, ray);
-    }
+    return intersect_triangles8_rows<AnyHit, -1, -1, -1>(rows, fallback, live, sr, ray);
 }
 
 /// intersect_triangle_slots with AVX2: a run that reaches into the next block takes both blocks

@@ -9,17 +9,22 @@
 //
 // rows(k, a) is the register of vertex k's axis-a coordinates of the lanes, `live` the mask of
 // lanes to test, and fallback() the scalar test of those lanes (taken when an edge function is
-// exactly 0). KX, KY, KZ are the axes with_ray_axes gives.
+// exactly 0). KX, KY, KZ are the axes with_ray_axes gives, or -1, -1, -1 for the ray's axes
+// in the cyclic order picked at run time: rows(k, 0), rows(k, 1), rows(k, 2) then give the rows of
+// the axes kz + 1, kz + 2, kz (ShearedRay::row_bytes), and the origin is sr.o_cyclic.
 template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename Fallback>
 NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
-    const NT_V ox = NT_OP(set1_ps)(sr.o[KX]), oy = NT_OP(set1_ps)(sr.o[KY]), oz = NT_OP(set1_ps)(sr.o[KZ]);
+    constexpr bool kRunTime = KX < 0;
+    constexpr int AX = kRunTime ? 0 : KX, AY = kRunTime ? 1 : KY, AZ = kRunTime ? 2 : KZ;
+    const float* const org = kRunTime ? sr.o_cyclic : sr.o;
+    const NT_V ox = NT_OP(set1_ps)(org[AX]), oy = NT_OP(set1_ps)(org[AY]), oz = NT_OP(set1_ps)(org[AZ]);
     const NT_V sx = NT_OP(set1_ps)(sr.sx_cyclic), sy = NT_OP(set1_ps)(sr.sy_cyclic);
     NT_V X[3], Y[3], Z[3];
     for (int k = 0; k < 3; ++k) {
         // ShearedRay::project: ax - sx * az, ay - sy * az, az.
-        const NT_V ax = NT_OP(sub_ps)(rows(k, KX), ox), ay = NT_OP(sub_ps)(rows(k, KY), oy),
-                   az = NT_OP(sub_ps)(rows(k, KZ), oz);
+        const NT_V ax = NT_OP(sub_ps)(rows(k, AX), ox), ay = NT_OP(sub_ps)(rows(k, AY), oy),
+                   az = NT_OP(sub_ps)(rows(k, AZ), oz);
         X[k] = NT_OP(sub_ps)(ax, NT_OP(mul_ps)(sx, az));
         Y[k] = NT_OP(sub_ps)(ay, NT_OP(mul_ps)(sy, az));
         Z[k] = az;

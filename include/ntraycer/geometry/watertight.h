@@ -6,11 +6,26 @@
 /// functions that come out exactly 0 are recomputed in double (as in the paper).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/spawn.h"
 
 namespace ntraycer {
+
+namespace detail {
+/// kz, kz + 1 and kz + 2 (mod 3), two bits for each outcome c of ShearedRay's comparisons
+/// (bit 0: |x| > |y|, bit 1: |x| > |z|, bit 2: |y| > |z|), for which = 0, 1, 2.
+constexpr unsigned sheared_axis_table(unsigned which) {
+    unsigned t = 0;
+    for (unsigned c = 0; c < 8; ++c) {
+        const bool xy = c & 1u, xz = c & 2u, yz = c & 4u;
+        const unsigned z = xy ? (xz ? 0u : 2u) : (yz ? 1u : 2u);
+        t |= ((z + which) % 3u) << (2 * c);
+    }
+    return t;
+}
+}  // namespace detail
 
 /// A ray sheared so that it runs along +z from the origin (Woop et al.): the largest direction
 /// axis becomes z, x and y keep the winding, and points are projected relative to the origin.
@@ -23,22 +38,42 @@ struct ShearedRay {
     /// (the four-wide test works in that order: see with_ray_axes).
     float sx_cyclic = 0.f, sy_cyclic = 0.f;
     bool swapped = false;  ///< kx and ky are the cyclic order's two axes swapped
+    /// The origin in the cyclic order (kz + 1, kz + 2, kz), and the byte offsets of those
+    /// axes' rows in a TriangleBlock vertex (axis * 16): the group test picks its rows with them
+    /// instead of branching on kz at every group (triangle4.h).
+    float o_cyclic[3] = {0.f, 0.f, 0.f};
+    uint32_t row_bytes[3] = {0, 16, 32};
 
     explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
-        const Vec3& d = ray.d;
-        Vec3 ad = glm::abs(d);
-        kz = ad.x > ad.y ? (ad.x > ad.z ? 0 : 2) : (ad.y > ad.z ? 1 : 2);
-        kx = kz == 2 ? 0 : kz + 1;
-        ky = kx == 2 ? 0 : kx + 1;
-        swapped = d[kz] < 0.f;
-        if (swapped) std::swap(kx, ky);
-        valid = d[kz] != 0.f;
+        const float* d = &ray.d.x;  // raw components: a run-time index into glm's vec3 is slow
+        const float ax = std::abs(d[0]), ay = std::abs(d[1]), az = std::abs(d[2]);
+        // kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2) and the next two axes in cyclic
+        // order, read from constant tables by the three comparisons, without branches: a ray's
+        // major axis is a coin toss for the branch predictor on incoherent rays (cachegrind, 1M
+        // bounce rays: one misprediction per ray here, and 1.3 more at the group tests' switch
+        // on kz, which the rows' byte offsets below replace).
+        const unsigned c = unsigned(ax > ay) | unsigned(ax > az) << 1 | unsigned(ay > az) << 2;
+        kz = int(detail::sheared_axis_table(0) >> (2 * c) & 3u);
+        const int cx = int(detail::sheared_axis_table(1) >> (2 * c) & 3u),
+                  cy = int(detail::sheared_axis_table(2) >> (2 * c) & 3u);
+        const float dz = d[kz];
+        swapped = dz < 0.f;
+        const int swap = (cx ^ cy) & -int(swapped);
+        kx = cx ^ swap;
+        ky = cy ^ swap;
+        o_cyclic[0] = o[cx];
+        o_cyclic[1] = o[cy];
+        o_cyclic[2] = o[kz];
+        row_bytes[0] = uint32_t(cx) * 16;
+        row_bytes[1] = uint32_t(cy) * 16;
+        row_bytes[2] = uint32_t(kz) * 16;
+        valid = dz != 0.f;
         if (!valid) return;
-        sx = d[kx] / d[kz];
-        sy = d[ky] / d[kz];
-        sx_cyclic = swapped ? sy : sx;
-        sy_cyclic = swapped ? sx : sy;
-        sz = 1.f / d[kz];
+        sx_cyclic = d[cx] / dz;
+        sy_cyclic = d[cy] / dz;
+        sx = swapped ? sy_cyclic : sx_cyclic;
+        sy = swapped ? sx_cyclic : sy_cyclic;
+        sz = 1.f / dz;
     }
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     [[gnu::always_inline]] Vec3 project(const Vec3& p) const {
