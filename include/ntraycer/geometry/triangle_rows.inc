@@ -47,12 +47,15 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     // through) may fail here instead, where the scalar test rejects it at det: the same miss.
     const int su = NT_OP(movemask_ps)(u), sv = NT_OP(movemask_ps)(vv), sw = NT_OP(movemask_ps)(w);
     int mask = ~((su ^ sv) | (su ^ sw)) & live;
-    if (!mask) return out;
+    // No early return here or after det's test: whether some lane passes the edges is a coin
+    // toss (a third of the group tests of incoherent rays), and most lanes that do fail on t's
+    // sign below, where the early return is then predictable (cachegrind, 100k incoherent rays
+    // on 1M triangles: 0.2M fewer mispredictions for 3.7M more instructions; closest hit 4-7 %
+    // faster on 1M and 100k incoherent rays, primary rays 1-2 % slower).
     const NT_V det = NT_OP(add_ps)(NT_OP(add_ps)(u, vv), w);
     // det != 0 and finite: |det| < inf (false for NaN).
     const NT_V absdet = NT_OP(andnot_ps)(NT_OP(set1_ps)(-0.f), det);
     mask &= NT_OP(movemask_ps)(NT_OP(and_ps)(NT_CMP_NEQ(det, zero), NT_CMP_LT(absdet, NT_OP(set1_ps)(kInfinity))));
-    if (!mask) return out;
     const NT_V tt = NT_OP(mul_ps)(
         NT_OP(set1_ps)(sr.sz),
         NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])), NT_OP(mul_ps)(w, Z[2])));
