@@ -98,14 +98,12 @@
             if (mask && !(rest & (rest - 1))) {
                 // One or two hit children (the common cases), without the general loop: the
                 // same order as sorting them (stable, descending) and popping the nearest.
-                int c = __builtin_ctz(unsigned(mask)), other = 31 - __builtin_clz(unsigned(mask));
-                // One child or two without a branch between them (with one, other == c and the
-                // entry written is not counted): which it is was a coin toss, 2 mispredictions
-                // per incoherent ray.
-                if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
-                if (n.count[other] == 0) prefetch(n.child[other]);
-                stack[sp] = Entry{n.child[other], n.count[other], d[other]};
-                sp += rest != 0;
+                int c = __builtin_ctz(unsigned(mask));
+                if (rest) {
+                    int other = __builtin_ctz(unsigned(rest));
+                    if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
+                    push(Entry{n.child[other], n.count[other], d[other]});
+                }
                 next_child = n.child[c];
                 next_count = n.count[c];
             } else if (const int nhit = __builtin_popcount(unsigned(mask)); nhit >= 3 && nhit <= 4) {
