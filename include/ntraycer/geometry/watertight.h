@@ -4,6 +4,8 @@
 /// are evaluated in a way that two triangles sharing an edge always agree about it, so a ray
 /// aimed exactly at a shared edge or vertex of a closed mesh hits one of the triangles. Edge
 /// functions that come out exactly 0 are recomputed in double (as in the paper).
+#include <xmmintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -69,11 +71,14 @@ struct ShearedRay {
         row_bytes[2] = uint32_t(kz) * 16;
         valid = dz != 0.f;
         if (!valid) return;
-        sx_cyclic = d[cx] / dz;
-        sy_cyclic = d[cy] / dz;
+        // d[cx] / dz, d[cy] / dz and 1 / dz in one division (IEEE per lane: the scalar bits).
+        alignas(16) float q[4];
+        _mm_store_ps(q, _mm_div_ps(_mm_setr_ps(d[cx], d[cy], 1.f, 1.f), _mm_set1_ps(dz)));
+        sx_cyclic = q[0];
+        sy_cyclic = q[1];
         sx = swapped ? sy_cyclic : sx_cyclic;
         sy = swapped ? sx_cyclic : sy_cyclic;
-        sz = 1.f / dz;
+        sz = q[2];
     }
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     [[gnu::always_inline]] Vec3 project(const Vec3& p) const {
