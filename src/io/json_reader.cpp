@@ -250,9 +250,10 @@ std::string Range::describe_failed(double x) const {
     double unsaid = 0.0;  // the magnitude of the unsaid bound x is past, if any
     if (std::isfinite(x) && x > max && !states_max()) unsaid = max;
     if (std::isfinite(x) && x < min && !states_min()) unsaid = -min;
-    if (unsaid > 0.0)
-        want += std::string(want == "a number" ? " of" : ", and of") +
-                " magnitude at most " + format_bound(unsaid);
+    if (unsaid > 0.0) {
+        const bool bare = !integer && !states_min() && !states_max();  // describe() says "a number"
+        want += std::string(bare ? " of" : ", and of") + " magnitude at most " + format_bound(unsaid);
+    }
     return want;
 }
 
