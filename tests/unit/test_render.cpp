@@ -1,7 +1,11 @@
 // Integrator: the furnace test, thread-count determinism, and agreement of the three
-// strategies on the contract scene, each with stated confidence.
+// strategies on the contract scene, each with stated confidence; a textured sphere's lookups.
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <memory>
+
+#include "ntraycer/material/texture.h"
 #include "ntraycer/render/renderer.h"
 #include "test_util.h"
 
@@ -87,4 +91,47 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
             }
     // MIS should never be noisier than both of the single strategies.
     CHECK(est[2].var[1] <= std::max(est[0].var[1], est[1].var[1]));
+}
+
+TEST_CASE("render: a textured sphere reads its texture at the hit normal's longitude and colatitude") {
+    // The sphere's texture coordinates are computed only when a texture is looked up
+    // (RenderScene::texture_uv): u = 0.5 + atan2(n.z, n.x) / (2 pi), v = acos(n.y) / pi. A 2 x 1
+    // texture, red then green, clamped: the hit at +z (u = 0.75, v = 0.5) is on the green texel's
+    // centre, the hit at -z (u = 0.25) on the red one's.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40 },
+      "objects": [ { "type": "sphere", "center": [0, 0, 0], "radius": 1,
+        "material": { "type": "lambertian", "albedo": [1, 1, 1] } } ] })");
+    auto tex = std::make_shared<Texture>();
+    tex->width = 2, tex->height = 1;
+    tex->texels = {Color(1, 0, 0), Color(0, 1, 0)};
+    tex->wrap_s = tex->wrap_t = Wrap::Clamp;
+    tex->update_mean();
+    d.textures.push_back(tex);
+    std::get<Lambertian>(d.materials.at(0).material).texture = 0;
+    RenderScene s = RenderScene::build(d);
+    auto albedo_along = [&](Vec3 o, Vec3 dir) {
+        Ray r{o, dir};
+        Hit h;
+        REQUIRE(s.intersect(r, h));
+        const SurfacePoint sp = s.surface(h, r);
+        CHECK(sp.sphere_uv);
+        return std::get<Lambertian>(s.shading_material(sp)).albedo;
+    };
+    const Color front = albedo_along(Vec3(0, 0, 5), Vec3(0, 0, -1));
+    const Color back = albedo_along(Vec3(0, 0, -5), Vec3(0, 0, 1));
+    CHECK(front.x == doctest::Approx(0.f).epsilon(1e-5));
+    CHECK(front.y == doctest::Approx(1.f).epsilon(1e-5));
+    CHECK(back.x == doctest::Approx(1.f).epsilon(1e-5));
+    CHECK(back.y == doctest::Approx(0.f).epsilon(1e-5));
+    // Off the axes: the formula itself, at a normal with all three components non-zero.
+    SurfacePoint sp;
+    sp.sphere_uv = true;
+    sp.ng = glm::normalize(Vec3(1, 2, -3));
+    const Vec2 uv = RenderScene::texture_uv(sp);
+    CHECK(uv.x == doctest::Approx(0.5 + std::atan2(-3.0, 1.0) / (2 * M_PI)).epsilon(1e-6));
+    CHECK(uv.y == doctest::Approx(std::acos(2.0 / std::sqrt(14.0)) / M_PI).epsilon(1e-6));
+    sp.sphere_uv = false;
+    sp.uv = Vec2(0.125f, 0.875f);
+    CHECK(RenderScene::texture_uv(sp) == Vec2(0.125f, 0.875f));
 }

@@ -171,6 +171,8 @@ public:
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;
     /// The material at a surface point with its textures applied.
     Material shading_material(const SurfacePoint& sp) const;
+    /// A surface point's texture coordinates (a sphere's computed from its normal here).
+    static Vec2 texture_uv(const SurfacePoint& sp);
 
     /// Background radiance in direction d.
     Color background_radiance(const Vec3& d) const {

@@ -45,8 +45,7 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             sp.err = s.point_error(sp.p);
             sp.ng = (sp.p - s.center) / s.radius;
             sp.ns = sp.ng;
-            sp.uv = Vec2(0.5f + std::atan2(sp.ng.z, sp.ng.x) * (0.5f * kInvPi),
-                         std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
+            sp.sphere_uv = true;  // uv on demand (texture_uv)
             sp.material = s.material;
             sp.light = s.light;
             break;
@@ -55,12 +54,19 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
     return sp;
 }
 
+inline Vec2 RenderScene::texture_uv(const SurfacePoint& sp) {
+    if (!sp.sphere_uv) return sp.uv;
+    // The sphere's longitude and colatitude of the unit normal, each mapped to [0, 1].
+    return Vec2(0.5f + std::atan2(sp.ng.z, sp.ng.x) * (0.5f * kInvPi),
+                std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
+}
+
 inline Material RenderScene::shading_material(const SurfacePoint& sp) const {
     Material m = materials[sp.material];
     std::visit(
         [&](auto& mat) {
             if constexpr (requires { mat.texture; }) {
-                if (mat.texture >= 0) mat.albedo *= textures[size_t(mat.texture)]->lookup(sp.uv);
+                if (mat.texture >= 0) mat.albedo *= textures[size_t(mat.texture)]->lookup(texture_uv(sp));
             }
         },
         m);
