@@ -170,6 +170,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     NT_CHECK(tris.size() <= PrimRef::kIndexMask / 2 && s.quads.size() <= PrimRef::kIndexMask &&
              s.spheres.size() <= PrimRef::kIndexMask);
 
+    s.quad_corners.reserve(s.quads.size());
+    for (const Quad& q : s.quads) s.quad_corners.emplace_back(q);
+
     // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
     std::vector<float> power;
     auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot) {
@@ -284,12 +287,12 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     // (4 bytes per primitive) come after both, in that space.
     const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 108.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
-           quads * (sizeof(Quad) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
+           quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
            double(desc.textures.size()) * 64.0;
 }
 
 size_t RenderScene::memory_bytes() const {
-    return tri_blocks.size() * sizeof(TriangleBlock) + quads.size() * sizeof(Quad) +
+    return tri_blocks.size() * sizeof(TriangleBlock) + quads.size() * (sizeof(Quad) + sizeof(QuadCorners)) +
            spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) +
            tri_shading.size() * sizeof(TriangleShading) + bvh.memory_bytes() +
            lights.size() * sizeof(Light);

@@ -10,6 +10,7 @@
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/spawn.h"
+#include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/triangle4.h"
 #include "test_util.h"
 
@@ -485,4 +486,75 @@ TEST_CASE("geometry: ShearedRay's branch-free axes and shears equal the branchin
         check(Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f), wrong);
     INFO(n << " directions");
     CHECK(wrong == 0);
+}
+
+TEST_CASE("geometry: the four-lane quad test returns the scalar quad test's hit, bit for bit") {
+    // Random parallelograms (axis-aligned ones, skewed ones, thin ones, ones 1e6 from the
+    // origin, degenerate ones with u parallel to v or zero), rays aimed at their corners and edge
+    // midpoints (edge functions exactly 0: the double recomputation), the diagonal's midpoint
+    // (the half switch), random points inside and outside, along axes and in the quad's plane.
+    Rng rng(11);
+    auto rnd = [&](float lo, float hi) { return lo + (hi - lo) * rng.next_float(); };
+    auto rvec = [&](float s) { return Vec3(rnd(-s, s), rnd(-s, s), rnd(-s, s)); };
+    int compared = 0, hits = 0, on_edges = 0, zero_lanes = 0;
+    for (int i = 0; i < 60000; ++i) {
+        Quad q;
+        const int shape = i % 6;
+        const float far = i % 11 == 0 ? 1e6f : 0.f;
+        q.origin = rvec(2.f) + Vec3(far, 0.f, -far);
+        if (shape == 0) {  // axis-aligned: exact zeros are common
+            const int ax = int(rng.next_u32() % 3);
+            q.u = Vec3(0.f), q.v = Vec3(0.f);
+            q.u[(ax + 1) % 3] = std::floor(rnd(1.f, 4.f));
+            q.v[(ax + 2) % 3] = std::floor(rnd(1.f, 4.f));
+            q.origin = glm::floor(q.origin);
+        } else if (shape == 1) {  // thin
+            q.u = rvec(3.f), q.v = 1e-4f * rvec(1.f);
+        } else if (shape == 2) {  // degenerate: v parallel to u, or zero
+            q.u = rvec(2.f), q.v = i % 4 == 0 ? Vec3(0.f) : -0.5f * q.u;
+        } else {
+            q.u = rvec(2.f), q.v = rvec(2.f);
+        }
+        const QuadCorners qc(q);
+        const int aim = int(rng.next_u32() % 5);
+        const float s = rnd(0.f, 1.f), t = rnd(0.f, 1.f);
+        Vec3 target;
+        if (aim == 0) target = q.point(float(rng.next_u32() % 2), float(rng.next_u32() % 2));  // a corner
+        else if (aim == 1) target = rng.next_u32() % 2 ? q.point(0.5f, float(rng.next_u32() % 2))
+                                                       : q.point(float(rng.next_u32() % 2), 0.5f);
+        else if (aim == 2) target = q.point(0.5f, 0.5f);  // on the diagonal
+        else if (aim == 3) target = q.point(s, t);
+        else target = q.point(rnd(-0.5f, 1.5f), rnd(-0.5f, 1.5f));
+        on_edges += aim <= 1;
+        Vec3 o;
+        const int from = int(rng.next_u32() % 4);
+        if (from == 0) o = target + Vec3(0.f, 0.f, rnd(1.f, 5.f));           // along z
+        else if (from == 1) o = target + q.u * rnd(-2.f, 2.f) + q.v * 0.5f;  // in the plane
+        else o = target + rvec(5.f);
+        Ray ray{o, from == 3 ? Vec3(0.f) + (target - o) * 1e-3f : target - o, 0.f,
+                i % 5 == 0 ? 0.7f : kInfinity};
+        if (i % 97 == 0) ray.d = Vec3(0.f);  // invalid ray
+        const ShearedRay sr(ray);
+        Hit hs, h4;
+        const bool a = q.intersect(sr, ray, hs), b = intersect_quad(qc, sr, ray, h4);
+        ++compared;
+        REQUIRE(a == b);
+        if (a) {
+            ++hits;
+            CHECK(std::bit_cast<uint32_t>(h4.t) == std::bit_cast<uint32_t>(hs.t));
+            CHECK(std::bit_cast<uint32_t>(h4.u) == std::bit_cast<uint32_t>(hs.u));
+            CHECK(std::bit_cast<uint32_t>(h4.v) == std::bit_cast<uint32_t>(hs.v));
+        }
+        // How often an edge function came out exactly 0 in float (the double path).
+        if (sr.valid) {
+            const Vec3 p[4] = {sr.project(q.origin), sr.project(q.origin + q.u),
+                               sr.project(q.origin + q.u + q.v), sr.project(q.origin + q.v)};
+            for (int k = 0; k < 4; ++k)
+                zero_lanes += p[(k + 1) & 3].x * p[k].y - p[(k + 1) & 3].y * p[k].x == 0.f;
+        }
+    }
+    INFO(compared << " rays, " << hits << " hits, " << on_edges << " at corners or edges, " << zero_lanes
+                  << " edge functions exactly 0 in float");
+    CHECK(hits > compared / 5);
+    CHECK(zero_lanes > 1000);
 }

@@ -1,5 +1,9 @@
 #pragma once
 /// Quad (parallelogram origin + s*u + t*v, s,t in [0,1]): intersection, surface point, sampling.
+#include <xmmintrin.h>
+
+#include <algorithm>
+
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/hit.h"
@@ -37,15 +41,26 @@ struct Quad {
         if (!sr.valid) return false;
         const Vec3 a = sr.project(origin), b = sr.project(origin + u), c = sr.project(origin + u + v),
                    d = sr.project(origin + v);
-        // Edge functions of A-B, B-C, C-D, D-A and of the diagonal A-C.
+        // Edge functions of A-B, B-C, C-D, D-A.
         const float e1 = edge_function(b, a), e2 = edge_function(c, b), e3 = edge_function(d, c),
-                    e4 = edge_function(a, d), diag = edge_function(a, c);
+                    e4 = edge_function(a, d);
         // The sign test without short-circuit branches (| and & on the comparisons): with them it
         // was the largest source of mispredictions in renders of scenes made of quads (cachegrind,
         // a Cornell box around a 128k-triangle mesh: 1.65M of the render's 15.1M; 0.79M now).
         const bool neg = (e1 < 0.f) | (e2 < 0.f) | (e3 < 0.f) | (e4 < 0.f);
         const bool pos = (e1 > 0.f) | (e2 > 0.f) | (e3 > 0.f) | (e4 > 0.f);
         if (neg & pos) return false;
+        return hit_inside(a, b, c, d, e1, e2, e3, e4, pos, sr, ray, hit);
+    }
+
+    /// The rest of the test for a ray inside all four edges (or on them): the diagonal A-C's
+    /// edge function picks the half (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point, and
+    /// t and (s, t) come from it. Shared by intersect and the four-lane intersect_quad.
+    [[gnu::always_inline]] static bool hit_inside(const Vec3& a, const Vec3& b, const Vec3& c,
+                                                  const Vec3& d, float e1, float e2, float e3,
+                                                  float e4, bool pos, const ShearedRay& sr,
+                                                  const Ray& ray, Hit& hit) {
+        const float diag = edge_function(a, c);
         float t, s_out, t_out, t_err;
         const float sz = std::abs(sr.sz);
         if (pos ? diag >= 0.f : diag <= 0.f) {  // half A, B, C: weights e2 (A), diag (B), e1 (C)
@@ -87,5 +102,61 @@ struct Quad {
         return point(s.x, s.y);
     }
 };
+
+/// A quad's corners A = origin, B = origin + u, C = origin + u + v and D = origin + v, the sums
+/// Quad::intersect forms, as rows of x, y and z over the four corners: the four-lane test
+/// projects them at once.
+struct alignas(16) QuadCorners {
+    float row[3][4];  ///< row[axis][corner], corners A, B, C, D
+    explicit QuadCorners(const Quad& q) {
+        const Vec3 p[4] = {q.origin, q.origin + q.u, q.origin + q.u + q.v, q.origin + q.v};
+        for (int axis = 0; axis < 3; ++axis)
+            for (int k = 0; k < 4; ++k) row[axis][k] = p[k][axis];
+    }
+};
+
+/// Quad::intersect with the four corners projected and the four edge functions computed in
+/// SSE lanes: the same operations per lane, so the same bits (test_geometry.cpp compares them).
+/// In renders of scenes made of quads the scalar test was the largest cost after the traversal
+/// (callgrind, scenes/cornell.json: the projections and edge functions 23 % of instructions),
+/// and most quads a ray meets fail the sign test, which this version reaches in a few
+/// instructions.
+[[gnu::always_inline]] inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,
+                                                  const Ray& ray, Hit& hit) {
+    if (!sr.valid) return false;
+    // Projection: (q[kx] - o[kx]) - sx * (q[kz] - o[kz]), and so on, per corner.
+    const __m128 z = _mm_sub_ps(_mm_load_ps(qc.row[sr.kz]), _mm_set1_ps(sr.o[sr.kz]));
+    const __m128 x = _mm_sub_ps(_mm_sub_ps(_mm_load_ps(qc.row[sr.kx]), _mm_set1_ps(sr.o[sr.kx])),
+                                _mm_mul_ps(_mm_set1_ps(sr.sx), z));
+    const __m128 y = _mm_sub_ps(_mm_sub_ps(_mm_load_ps(qc.row[sr.ky]), _mm_set1_ps(sr.o[sr.ky])),
+                                _mm_mul_ps(_mm_set1_ps(sr.sy), z));
+    // Lane k: edge_function(corner k + 1, corner k), that is e1 (A-B), e2, e3, e4 (D-A).
+    const __m128 xn = _mm_shuffle_ps(x, x, _MM_SHUFFLE(0, 3, 2, 1));
+    const __m128 yn = _mm_shuffle_ps(y, y, _MM_SHUFFLE(0, 3, 2, 1));
+    const __m128 e = _mm_sub_ps(_mm_mul_ps(xn, y), _mm_mul_ps(yn, x));
+    const __m128 zero = _mm_setzero_ps();
+    const int zeros = _mm_movemask_ps(_mm_cmpeq_ps(e, zero));
+    alignas(16) float px[4], py[4], pz[4], ek[4];
+    _mm_store_ps(ek, e);
+    int neg = _mm_movemask_ps(_mm_cmplt_ps(e, zero)), pos = _mm_movemask_ps(_mm_cmpgt_ps(e, zero));
+    if (zeros) [[unlikely]] {  // exactly 0: recomputed in double, as edge_function does
+        _mm_store_ps(px, x);
+        _mm_store_ps(py, y);
+        for (int k = 0; k < 4; ++k)
+            if (zeros >> k & 1) {
+                const int n = (k + 1) & 3;
+                ek[k] = float(double(px[n]) * double(py[k]) - double(py[n]) * double(px[k]));
+                neg |= int(ek[k] < 0.f) << k;
+                pos |= int(ek[k] > 0.f) << k;
+            }
+    }
+    if (neg && pos) return false;
+    _mm_store_ps(px, x);
+    _mm_store_ps(py, y);
+    _mm_store_ps(pz, z);
+    const Vec3 a(px[0], py[0], pz[0]), b(px[1], py[1], pz[1]), c(px[2], py[2], pz[2]),
+        d(px[3], py[3], pz[3]);
+    return Quad::hit_inside(a, b, c, d, ek[0], ek[1], ek[2], ek[3], pos != 0, sr, ray, hit);
+}
 
 }  // namespace ntraycer

@@ -42,6 +42,7 @@ public:
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
     std::vector<Quad> quads;          ///< all quads
+    std::vector<QuadCorners> quad_corners;  ///< quads[i]'s corners for the four-lane test
     std::vector<Sphere> spheres;      ///< all spheres
     std::vector<Material> materials;  ///< material table
     std::vector<Light> lights;        ///< emitters with non-zero power
@@ -163,7 +164,7 @@ public:
                                                Hit& h) const {
         switch (p.kind()) {
             case PrimKind::Triangle: return triangle(p.index()).intersect(sr, r, h);
-            case PrimKind::Quad: return quads[p.index()].intersect(sr, r, h);
+            case PrimKind::Quad: return intersect_quad(quad_corners[p.index()], sr, r, h);
             default: return spheres[p.index()].intersect(r, h);
         }
     }
