@@ -128,11 +128,13 @@ public:
         const ShearedRay sr(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, closest_leaf(sr, hit));
     }
-    /// True if anything blocks ray in (tmin, tmax].
-    bool occluded(const Ray& ray) const {
-        Ray r = ray;
+    /// True if anything blocks ray in (tmin, tmax]. The ray is taken by value and traversed as
+    /// it is: a copy of the caller's ray (`Ray r = ray`) was built by GCC from two 8-byte stores
+    /// and read back with one 16-byte load, which the store cannot forward to (4 % of the
+    /// samples of a render of scenes/imported.json on that load, in perf).
+    bool occluded(Ray ray) const {
         const ShearedRay sr(ray);
-        return bvh.traverse<true>(r, occluded_leaf(sr));
+        return bvh.traverse<true>(ray, occluded_leaf(sr));
     }
     /// The triangles of leaf slots i, i+1, ... that share a block (stopping at e, at another
     /// kind, at the block's end or where the next triangle does not take the next lane; prims[i]
