@@ -148,7 +148,7 @@ private:
         // without binning: any split costs at least the visit (the children's SAH term is never
         // negative), and without a split a node of up to max_leaf_size is a leaf anyway. (With
         // cost_block 4, every node of 1 to 4 primitives; the same tree as binning it first.)
-        if (n == 1 || (n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= opt_.traversal_cost))
+        if (n == 1 || (!opt_.collapse_leaves && n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= opt_.traversal_cost))
             return make_leaf(node, begin, end);
 
         uint32_t mid = begin;
@@ -240,7 +240,7 @@ private:
                 float parent_area = box.half_area();
                 float split_cost =
                     opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : opt_.leaf_cost(n));
-                if (n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= split_cost)
+                if (!opt_.collapse_leaves && n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= split_cost)
                     return make_leaf(node, begin, end);
                 // Left: the centroid's bin on the split axis is best_bin or lower (all three
                 // axes compared at once, the split axis's bit taken).
@@ -333,12 +333,15 @@ namespace {
 /// BVHs"): dynamic programming over the binary tree finds, for every binary node and every
 /// number j <= 8 of child slots it may fill in its wide parent, the cheapest way to fill them
 /// with the build's SAH costs (a node visit traversal_cost, a leaf leaf_cost(n), each times
-/// its box's area): the node in one slot (a leaf stays a leaf, an inner node becomes a wide node),
-/// or its two children sharing the j slots. The leaves are the builder's: merging a binary
-/// subtree into one leaf never wins with the same costs, since the builder split it only where
-/// the split was cheaper by a node visit. The greedy collapse this replaces (open the largest
-/// inner child until eight) left 47 % of the slots empty on 1M triangles; the optimal one
-/// needs 35 % fewer nodes (docs/performance-log.md).
+/// its box's area): the node in one slot (a leaf stays a leaf, an inner node becomes a wide node
+/// or, if its subtree fits one, a leaf), or its two children sharing the j slots. With the
+/// builder's leaves (BvhBuildOptions::collapse_leaves off) a merged leaf never wins, since the
+/// builder split only where the split was cheaper by a node visit; with collapse_leaves the
+/// builder splits down to single primitives and the leaves are chosen here, where a split into
+/// a wide node's free slots costs no visit (scenes/cornell.json: three walls had shared a leaf
+/// whose box is the whole room, tested by every ray). The greedy collapse this replaces (open
+/// the largest inner child until eight) left 47 % of the slots empty on 1M triangles; the
+/// optimal one needs 35 % fewer nodes (docs/performance-log.md).
 class Collapser {
 public:
     Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)
@@ -366,16 +369,19 @@ public:
 
 private:
     /// Per binary node: cost[j - 1], the cheapest way to fill at most j slots (j = 1..7), and
-    /// how: split[j - 1] = k > 0 gives k slots to the left child and j - k to the right, 0 puts
-    /// the node in one slot. split8 divides a wide node's eight slots between the children;
-    /// wide_count is the number of wide nodes the node makes as a wide node (with its subtree).
+    /// how: split[j - 1] = k > 0 (j >= 2) gives k slots to the left child and j - k to the
+    /// right, 0 fewer slots; in one slot an inner node is a wide node, or a leaf of its whole
+    /// subtree where split[0] = 1 (split[0] is otherwise unused). split8 divides a wide node's
+    /// eight slots between the children; wide_count is the number of wide nodes the node makes
+    /// as a wide node (with its subtree); prims the primitives of its subtree.
     struct Plan {
         float cost[kBvhWidth - 1];
         uint8_t split[kBvhWidth - 1];
         uint8_t split8;
         uint32_t wide_count;
+        uint32_t prims;
     };
-    static_assert(sizeof(Plan) == 40, "RenderScene::estimate_build_bytes counts 40 bytes per binary node");
+    static_assert(sizeof(Plan) == 44, "RenderScene::estimate_build_bytes counts 44 bytes per binary node");
     /// Binary (plan) and wide (write) depths above which subtrees run as parallel tasks.
     static constexpr int kPlanTaskDepth = 8, kWriteTaskDepth = 3;
 
@@ -408,6 +414,7 @@ private:
         if (b.count > 0) {
             p.split8 = 0;
             p.wide_count = 0;
+            p.prims = b.count;
             for (int j = 0; j < kBvhWidth - 1; ++j) {
                 p.cost[j] = a * opt_.leaf_cost(b.count);
                 p.split[j] = 0;
@@ -422,8 +429,17 @@ private:
         }
         const auto [div8, k8] = divide(n, kBvhWidth);
         p.split8 = uint8_t(k8);
+        p.prims = plan_[b.first].prims + plan_[b.first + 1].prims;
         p.cost[0] = a * opt_.traversal_cost + div8;
         p.split[0] = 0;
+        // The whole subtree as one leaf, where it fits one and costs less than the wide node.
+        if (p.prims <= opt_.max_leaf_size) {
+            const float as_leaf = a * opt_.leaf_cost(p.prims);
+            if (as_leaf < p.cost[0]) {
+                p.cost[0] = as_leaf;
+                p.split[0] = 1;
+            }
+        }
         for (int j = 2; j < kBvhWidth; ++j) {
             const auto [c, k] = divide(n, j);
             const bool use_split = c < p.cost[j - 2];
@@ -433,7 +449,17 @@ private:
         uint32_t kids[kBvhWidth];
         const int k = slots(n, kids);
         p.wide_count = 1;
-        for (int c = 0; c < k; ++c) p.wide_count += plan_[kids[c]].wide_count;
+        for (int c = 0; c < k; ++c) p.wide_count += slot_wide_count(kids[c]);
+    }
+
+    /// Whether binary node n fills its slot as a leaf: a binary leaf, or a subtree made one.
+    bool is_leaf_slot(uint32_t n) const { return bin_[n].count > 0 || plan_[n].split[0] == 1; }
+    /// Wide nodes binary node n makes in one slot.
+    uint32_t slot_wide_count(uint32_t n) const { return is_leaf_slot(n) ? 0 : plan_[n].wide_count; }
+    /// The first primitive slot (in order) of binary node n's subtree: its leftmost leaf's.
+    uint32_t first_prim(uint32_t n) const {
+        while (bin_[n].count == 0) n = bin_[n].first;
+        return bin_[n].first;
     }
 
     /// Appends the slots binary node n fills when given j slots.
@@ -469,8 +495,12 @@ private:
                 continue;
             }
             const BvhNode& b = bin_[kids[c]];
-            w.set_slot(c, b.lo, b.hi, b.count > 0 ? b.first : next, b.count);
-            if (b.count == 0) next += plan_[kids[c]].wide_count;
+            if (is_leaf_slot(kids[c])) {
+                w.set_slot(c, b.lo, b.hi, first_prim(kids[c]), plan_[kids[c]].prims);
+            } else {
+                w.set_slot(c, b.lo, b.hi, next, 0);
+                next += plan_[kids[c]].wide_count;
+            }
         }
         auto child = [&](int c) {
             uint32_t grand[kBvhWidth];

@@ -219,7 +219,14 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     });
     for (const auto& b : boxes) s.bounds.extend(b);
     auto t0 = std::chrono::steady_clock::now();
-    s.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
+    BvhBuildOptions bopt = BvhBuildOptions::for_primitives(boxes.size());
+    // Leaves chosen by the collapse in scenes made mostly of quads and spheres, which leaves
+    // test one at a time, as its SAH costs them: scenes/cornell.json rendered 1.18x as fast
+    // (three walls had shared a leaf whose box is the whole room). Not where triangles dominate:
+    // they are tested four or eight at a time, which the costs do not know, and the bench's
+    // meshes of 64 to 60,000 triangles traced 4-23 % slower with such leaves.
+    bopt.collapse_leaves = tris.size() < s.quads.size() + s.spheres.size();
+    s.bvh = Bvh::build(boxes, bopt);
     s.bvh_build_seconds =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     boxes = {};
@@ -281,11 +288,11 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     if (primitives) primitives[0] = size_t(tris + quads + spheres);
     // Per primitive: its record and PrimRef, at most two binary BVH nodes (leaves hold >= 1),
     // and the larger of the builder's temporaries (boxes, 32-byte build records, index arrays:
-    // about 72 bytes) and the collapse's (boxes, index array and a 40-byte plan per binary
-    // node: at most 108 bytes; the builder's records are freed by then). The triangle blocks in
+    // about 72 bytes) and the collapse's (boxes, index array and a 44-byte plan per binary
+    // node: at most 116 bytes; the builder's records are freed by then). The triangle blocks in
     // leaf order (at most 96 bytes per triangle with padding, 50 in practice) and the slot map
     // (4 bytes per primitive) come after both, in that space.
-    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 108.0;
+    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 116.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
            double(desc.textures.size()) * 64.0;

@@ -545,8 +545,8 @@ struct BruteCollapse {
         return out;
     }
     /// Cheapest cost of node n filling one slot: a binary leaf stays a leaf, an inner node
-    /// becomes a wide node; or, where its primitives fit one leaf, a leaf (the collapse never
-    /// does that, as merging never pays after the builder's SAH leaves; this checks it).
+    /// becomes a wide node; or, where its primitives fit one leaf, a leaf (after the builder's
+    /// SAH leaves that never pays, this checks it; with collapse_leaves the collapse does it).
     double slot(uint32_t n) const {
         double best = std::numeric_limits<double>::infinity();
         if (prims[n] <= opt.max_leaf_size)
@@ -573,10 +573,12 @@ struct BruteCollapse {
 
 TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (brute force)") {
     // Small random scenes, so that every collapse can be enumerated; leaf sizes, costing and
-    // node cost varied. (Fails when the slots are divided evenly instead of optimally.)
+    // node cost varied, and the leaves chosen by the builder or (collapse_leaves, the second
+    // half) by the collapse from a binary tree split down to single primitives. (Fails when the
+    // slots are divided evenly instead of optimally, or without the collapse's leaf option.)
     Rng rng(2017);
-    for (int trial = 0; trial < 24; ++trial) {
-        const int n = 10 + trial;
+    for (int trial = 0; trial < 48; ++trial) {
+        const int n = 10 + trial % 24;
         std::vector<Aabb> boxes;
         for (int i = 0; i < n; ++i) {
             const Vec3 c(rng.next_float() * 10.f, rng.next_float() * 10.f, rng.next_float() * 10.f);
@@ -588,8 +590,11 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         opt.max_leaf_size = trial % 3 == 0 ? 8 : 3;
         opt.cost_block = trial % 2 == 0 ? (trial % 4 == 0 ? 8 : 4) : 1;
         opt.traversal_cost = trial % 4 == 1 ? 0.3f : 1.f;
+        opt.collapse_leaves = trial >= 24;
         const Bvh b = Bvh::build(boxes, opt);
         REQUIRE(b.nodes.size() > 1);
+        if (opt.collapse_leaves)  // the binary tree goes down to single primitives
+            for (const BvhNode& bn : b.nodes) CHECK(bn.count <= 1);
         BruteCollapse brute{b.nodes, opt, std::vector<uint32_t>(b.nodes.size())};
         brute.count_prims(0);
         const double best = brute.wide(0);
@@ -601,6 +606,41 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         CHECK(leaf_prims == size_t(n));  // every primitive in exactly one leaf (counts add up)
         CHECK(largest <= opt.max_leaf_size);
     }
+}
+
+TEST_CASE("accel: with collapse_leaves the Cornell box's walls get leaves of their own") {
+    // scenes/cornell.json's nine boxes: five walls and the light (flat), two spheres, a triangle
+    // on the floor. The binary SAH put the two side walls and the back wall in one leaf, whose
+    // box is the whole room (every ray inside tests all three), as splitting it would cost a
+    // binary node visit; the collapse puts them in the root's free slots, at a lower SAH cost.
+    const std::vector<Aabb> boxes = {
+        {Vec3(555, 0, 0), Vec3(555, 555, 555)}, {Vec3(0, 0, 0), Vec3(0, 555, 555)},
+        {Vec3(213, 554, 227), Vec3(343, 554, 332)}, {Vec3(0, 0, 0), Vec3(555, 0, 555)},
+        {Vec3(0, 555, 0), Vec3(555, 555, 555)}, {Vec3(0, 0, 555), Vec3(555, 555, 555)},
+        {Vec3(100, 0, 100), Vec3(280, 180, 280)}, {Vec3(310, 0, 280), Vec3(490, 180, 460)},
+        {Vec3(300, 0.5f, 100), Vec3(450, 0.5f, 220)}};
+    auto cost_and_room_leaves = [&](bool collapse, int& room_leaves) {
+        BvhBuildOptions opt = BvhBuildOptions::for_primitives(boxes.size());
+        opt.collapse_leaves = collapse;
+        const Bvh b = Bvh::build(boxes, opt);
+        room_leaves = 0;
+        for (const BvhLeafRef& l : b.leaves()) {
+            const BvhWideNode& w = b.wide[l.node];
+            const Vec3 lo(w.lo_x[l.c], w.lo_y[l.c], w.lo_z[l.c]), hi(w.hi_x[l.c], w.hi_y[l.c], w.hi_z[l.c]);
+            room_leaves += l.count > 1 && glm::all(glm::lessThanEqual(hi - lo, Vec3(555.f))) &&
+                           glm::all(glm::greaterThanEqual(hi - lo, Vec3(555.f)));
+        }
+        size_t prims = 0;
+        uint32_t largest = 0;
+        return wide_cost(b, opt, 0, Vec3(0.f), Vec3(555.f), prims, largest);
+    };
+    int room_before = 0, room_after = 0;
+    const double before = cost_and_room_leaves(false, room_before);
+    const double after = cost_and_room_leaves(true, room_after);
+    INFO("SAH cost " << before << " -> " << after);
+    CHECK(room_before == 1);
+    CHECK(room_after == 0);
+    CHECK(after < 0.8 * before);
 }
 
 TEST_CASE("accel: leaf groups by scene size, and the NTRAYCER_BVH_LEAF_GROUP override") {
@@ -708,7 +748,7 @@ struct ReferenceBuilder {
             if (best_axis >= 0) {
                 const float pa = box.half_area();
                 const float split_cost = opt.traversal_cost + (pa > 0.f ? best / pa : opt.leaf_cost(n));
-                if (n <= opt.max_leaf_size && opt.leaf_cost(n) <= split_cost) return id;
+                if (!opt.collapse_leaves && n <= opt.max_leaf_size && opt.leaf_cost(n) <= split_cost) return id;
                 mid = uint32_t(std::partition(order.begin() + begin, order.begin() + end,
                                               [&](uint32_t p) { return bin(p, best_axis) <= best_bin; }) -
                                order.begin());
@@ -758,7 +798,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
                           {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}};
     int trial = 0;
     for (const Case& c : cases)
-        for (int variant = 0; variant < 4; ++variant, ++trial) {
+        for (int variant = 0; variant < 5; ++variant, ++trial) {
             std::vector<Aabb> boxes;
             for (int i = 0; i < c.n; ++i) {
                 Vec3 p(rng.next_float() * 20.f - 10.f, rng.next_float() * 20.f - 10.f, rng.next_float() * 4.f - 2.f);
@@ -775,6 +815,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
             if (variant == 1) opt.cost_block = opt.cost_block == 1 ? 8 : 1;
             if (variant == 2) opt.max_leaf_size = 3;
             if (variant == 3) opt.traversal_cost = 0.3f;
+            if (variant == 4) opt.collapse_leaves = true;
             Bvh bvh;
             tbb::task_arena(2).execute([&] { bvh = Bvh::build(boxes, opt); });
             ReferenceBuilder ref{boxes, opt, {}, {}};

@@ -70,6 +70,11 @@ struct BvhBuildOptions {
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
     uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
+    /// The binary build splits every node it can down to single primitives and the collapse
+    /// chooses the leaves (a subtree of up to max_leaf_size primitives becomes one where that is
+    /// cheaper than a wide node), instead of the binary build's SAH deciding them: a split into
+    /// a wide node's free slots costs no node visit, which the binary SAH charges.
+    bool collapse_leaves = false;
 
     /// SAH cost of a leaf of n primitives: its number of leaf-test groups, ceil(n / cost_block).
     float leaf_cost(uint32_t n) const { return float((n + cost_block - 1) / cost_block); }
