@@ -46,6 +46,10 @@ struct ShearedRay {
     float o_cyclic[3] = {0.f, 0.f, 0.f};
     uint32_t row_bytes[3] = {0, 16, 32};
 
+    /// A ray no triangle or quad test accepts (valid is false), for scenes that have none:
+    /// spheres take the ray itself (the shear was 6 % of the instructions of a render of
+    /// spheres.json; without it 1.012x samples/s, ten alternating pinned rounds).
+    ShearedRay() = default;
     explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
         const float* d = &ray.d.x;  // raw components: a run-time index into glm's vec3 is slow
         const float ax = std::abs(d[0]), ay = std::abs(d[1]), az = std::abs(d[2]);

@@ -125,15 +125,20 @@ public:
     }
     /// Closest hit along ray in (tmin, tmax]; shrinks ray.tmax.
     bool intersect(Ray& ray, Hit& hit) const {
-        const ShearedRay sr(ray);  // o and d stay fixed during traversal
+        const ShearedRay sr = sheared(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, closest_leaf(sr, hit));
+    }
+    /// The ray's shear for the triangle and quad tests, or an invalid one (never read) in a
+    /// scene of spheres only.
+    [[gnu::always_inline]] ShearedRay sheared(const Ray& ray) const {
+        return triangle_count + quads.size() > 0 ? ShearedRay(ray) : ShearedRay();
     }
     /// True if anything blocks ray in (tmin, tmax]. The ray is taken by value and traversed as
     /// it is: a copy of the caller's ray (`Ray r = ray`) was built by GCC from two 8-byte stores
     /// and read back with one 16-byte load, which the store cannot forward to (4 % of the
     /// samples of a render of scenes/imported.json on that load, in perf).
     bool occluded(Ray ray) const {
-        const ShearedRay sr(ray);
+        const ShearedRay sr = sheared(ray);
         return bvh.traverse<true>(ray, occluded_leaf(sr));
     }
     /// The triangles of leaf slots i, i+1, ... that share a block (stopping at e, at another
