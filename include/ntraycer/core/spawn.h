@@ -46,7 +46,7 @@ inline constexpr float gamma_bound(int n) {
     // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
     // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a
     // zero bound, yet a ray leaving it could still report a tiny positive t).
-    float d = std::max(glm::dot(glm::abs(n), err), gamma_bound(8) * max_component(glm::abs(p)) + 1e-30f);
+    float d = std::max(glm::dot(abs3(n), err), gamma_bound(8) * max_component(abs3(p)) + 1e-30f);
     Vec3 off = d * n;
     if (glm::dot(w, n) < 0.f) off = -off;
     Vec3 po = p + off;

@@ -94,7 +94,7 @@ struct Quad {
     Vec3 point(float s, float t) const { return origin + s * u + t * v; }
     /// Error bound of point(s, t).
     Vec3 point_error(float s, float t) const {
-        return gamma_bound(5) * (glm::abs(origin) + glm::abs(s * u) + glm::abs(t * v));
+        return gamma_bound(5) * (abs3(origin) + abs3(s * u) + abs3(t * v));
     }
     /// Uniformly distributed point (and its error bound); pdf per area = 1/area.
     Vec3 sample_area(Vec2 s, Vec3* err = nullptr) const {

@@ -49,7 +49,7 @@ struct Triangle {
     /// Error bound of point(b1, b2).
     Vec3 point_error(float b1, float b2) const {
         return gamma_bound(7) *
-               (glm::abs((1.f - b1 - b2) * p0) + glm::abs(b1 * p1) + glm::abs(b2 * p2));
+               (abs3((1.f - b1 - b2) * p0) + abs3(b1 * p1) + abs3(b2 * p2));
     }
     /// Uniformly distributed point on the triangle (and its error bound); pdf per area = 1/area.
     Vec3 sample_area(Vec2 u, Vec3* err = nullptr) const {
