@@ -44,6 +44,7 @@ bool is_network_uri(const std::string& s) {
 struct FileAccess {
     std::vector<std::string> files;
     std::string refused;  ///< the first network URI seen
+    std::string folder;   ///< the first buffer or image path that names a folder
     double max_bytes = 0;
     static bool exists(const std::string& f, void* u) {
         auto* self = static_cast<FileAccess*>(u);
@@ -51,7 +52,16 @@ struct FileAccess {
             if (self->refused.empty()) self->refused = f;
             return false;
         }
-        return tinygltf::FileExists(f, nullptr);
+        // A directory is no buffer or image: a URI that decodes to nothing (an invalid
+        // %-escape) names the model's folder ("./"), which tinygltf opened and sized as -1
+        // bytes (found by fuzzing: an allocation of 2^63 bytes).
+        std::error_code ec;
+        if (std::filesystem::is_directory(f, ec)) {
+            // (as the file system sees it: up to a NUL that a bad escape may have decoded to)
+            if (self->folder.empty()) self->folder = f.substr(0, f.find('\0'));
+            return false;
+        }
+        return std::filesystem::is_regular_file(f, ec);
     }
     static std::string expand(const std::string& f, void*) { return f; }
     static bool read(std::vector<unsigned char>* out, std::string* err, const std::string& f,
@@ -63,8 +73,16 @@ struct FileAccess {
             return false;
         }
         std::error_code ec;
+        if (!std::filesystem::is_regular_file(f, ec)) {
+            if (err) *err += f + " is not a regular file\n";
+            return false;
+        }
         auto size = std::filesystem::file_size(f, ec);
-        if (!ec && double(size) > self->max_bytes) {
+        if (ec) {
+            if (err) *err += f + ": " + ec.message() + "\n";
+            return false;
+        }
+        if (double(size) > self->max_bytes) {
             if (err)
                 *err += f + " has " + std::to_string(size) +
                         " bytes, more than the memory limit allows\n";
@@ -133,6 +151,10 @@ private:
                              "\"); ntraycer never downloads: save the file next to the model "
                              "and use a relative URI");
         }
+        if (!ok && !access.folder.empty())
+            throw SceneError(path_ + ": a buffer or image URI names a folder (\"" + access.folder +
+                             "\"), not a file: expected a file name (with any %-escapes valid, "
+                             "such as %20 for a space)");
         if (!ok) {
             while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
             throw SceneError(path_ +
