@@ -116,6 +116,8 @@ write(bad / "required_extension.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 
       ["extensionsRequired", "KHR_draco_mesh_compression"])
 write(bad / "missing_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
       uri="nothere.bin"), ["missing_buffer.gltf", "nothere.bin"])
+write(bad / "folder_uri.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
+      uri="%nothere.bin"), ["folder_uri.gltf", "names a folder", "not a file: expected a file name"])
 write(bad / "network_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
       uri="https://example.com/tri.bin"), ["network_buffer.gltf", "points at the network", "https://example.com/tri.bin"])
 data_short = gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}])
