@@ -56,12 +56,13 @@ struct FileAccess {
         // %-escape) names the model's folder ("./"), which tinygltf opened and sized as -1
         // bytes (found by fuzzing: an allocation of 2^63 bytes).
         std::error_code ec;
-        if (std::filesystem::is_directory(f, ec)) {
+        const auto st = std::filesystem::status(f, ec);
+        if (std::filesystem::is_directory(st)) {
             // (as the file system sees it: up to a NUL that a bad escape may have decoded to)
             if (self->folder.empty()) self->folder = f.substr(0, f.find('\0'));
             return false;
         }
-        return std::filesystem::is_regular_file(f, ec);
+        return std::filesystem::is_regular_file(st);
     }
     static std::string expand(const std::string& f, void*) { return f; }
     static bool read(std::vector<unsigned char>* out, std::string* err, const std::string& f,
@@ -72,11 +73,8 @@ struct FileAccess {
             if (err) *err += "refused network URI " + f + "\n";
             return false;
         }
+        // file_size fails for anything but a regular file (a folder: "Is a directory").
         std::error_code ec;
-        if (!std::filesystem::is_regular_file(f, ec)) {
-            if (err) *err += f + " is not a regular file\n";
-            return false;
-        }
         auto size = std::filesystem::file_size(f, ec);
         if (ec) {
             if (err) *err += f + ": " + ec.message() + "\n";

@@ -3,6 +3,7 @@
 #include <xmmintrin.h>
 
 #include <algorithm>
+#include <array>
 
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/spawn.h"
@@ -17,13 +18,14 @@ struct Quad {
     uint32_t material = 0;  ///< material index
     int32_t light = -1;     ///< light index, -1 if not emissive
 
+    /// The corners A = origin, B = origin + u, C = origin + u + v, D = origin + v, as every
+    /// test forms them (the same sums, so the scalar and four-lane tests, and neighbouring
+    /// quads, see the same floats).
+    std::array<Vec3, 4> corners() const { return {origin, origin + u, origin + u + v, origin + v}; }
     /// Bounding box.
     Aabb bounds() const {
         Aabb b;
-        b.extend(origin);
-        b.extend(origin + u);
-        b.extend(origin + v);
-        b.extend(origin + u + v);
+        for (const Vec3& p : corners()) b.extend(p);
         return b;
     }
     /// Surface area |u x v|.
@@ -39,8 +41,8 @@ struct Quad {
     /// The same with the ray's shear computed once per ray (traversal).
     [[gnu::always_inline]] bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         if (!sr.valid) return false;
-        const Vec3 a = sr.project(origin), b = sr.project(origin + u), c = sr.project(origin + u + v),
-                   d = sr.project(origin + v);
+        const std::array<Vec3, 4> p = corners();
+        const Vec3 a = sr.project(p[0]), b = sr.project(p[1]), c = sr.project(p[2]), d = sr.project(p[3]);
         // Edge functions of A-B, B-C, C-D, D-A.
         const float e1 = edge_function(b, a), e2 = edge_function(c, b), e3 = edge_function(d, c),
                     e4 = edge_function(a, d);
@@ -103,13 +105,12 @@ struct Quad {
     }
 };
 
-/// A quad's corners A = origin, B = origin + u, C = origin + u + v and D = origin + v, the sums
-/// Quad::intersect forms, as rows of x, y and z over the four corners: the four-lane test
-/// projects them at once.
+/// A quad's corners (Quad::corners) as rows of x, y and z over the four corners: the four-lane
+/// test projects them at once.
 struct alignas(16) QuadCorners {
     float row[3][4];  ///< row[axis][corner], corners A, B, C, D
     explicit QuadCorners(const Quad& q) {
-        const Vec3 p[4] = {q.origin, q.origin + q.u, q.origin + q.u + q.v, q.origin + q.v};
+        const std::array<Vec3, 4> p = q.corners();
         for (int axis = 0; axis < 3; ++axis)
             for (int k = 0; k < 4; ++k) row[axis][k] = p[k][axis];
     }
