@@ -13,13 +13,13 @@
         // loses the distance to cancellation far from the world origin: in test_accel.cpp's
         // soup moved 1e6 away, 133 of 10,000 rays missed their closest hit with it).
 #if NT_TRAVERSE_AVX
-        const __m256 nix8 = _mm256_set1_ps(rb.neg_inv_d.x), niy8 = _mm256_set1_ps(rb.neg_inv_d.y),
-                     niz8 = _mm256_set1_ps(rb.neg_inv_d.z);
+        const __m256 nix8 = _mm256_set1_ps(rb.neg_inv_d[0]), niy8 = _mm256_set1_ps(rb.neg_inv_d[1]),
+                     niz8 = _mm256_set1_ps(rb.neg_inv_d[2]);
         const __m256 ox8 = _mm256_set1_ps(rb.o.x), oy8 = _mm256_set1_ps(rb.o.y), oz8 = _mm256_set1_ps(rb.o.z);
         const __m256 tmin8 = _mm256_set1_ps(ray.tmin), widen8 = _mm256_set1_ps(kBoxWiden);
 #else
-        const __m128 nix = _mm_set1_ps(rb.neg_inv_d.x), niy = _mm_set1_ps(rb.neg_inv_d.y),
-                     niz = _mm_set1_ps(rb.neg_inv_d.z);
+        const __m128 nix = _mm_set1_ps(rb.neg_inv_d[0]), niy = _mm_set1_ps(rb.neg_inv_d[1]),
+                     niz = _mm_set1_ps(rb.neg_inv_d[2]);
         const __m128 ox = _mm_set1_ps(rb.o.x), oy = _mm_set1_ps(rb.o.y), oz = _mm_set1_ps(rb.o.z);
         const __m128 tmin = _mm_set1_ps(ray.tmin);
         const __m128 widen = _mm_set1_ps(kBoxWiden);
