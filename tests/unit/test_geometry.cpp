@@ -460,15 +460,15 @@ TEST_CASE("geometry: ShearedRay's branch-free axes and shears equal the branchin
         const int kx = swapped ? cy : cx, ky = swapped ? cx : cy;
         const Vec3 o(1.5f, -2.5f, 3.5f);
         const ShearedRay sr(Ray{o, d});
-        bool ok = sr.kz == kz && sr.kx == kx && sr.ky == ky && sr.swapped == swapped &&
+        bool ok = sr.kz() == kz && sr.kx() == kx && sr.ky() == ky && sr.swapped == swapped &&
                   sr.valid == ((&d.x)[kz] != 0.f) && sr.row_bytes[0] == uint32_t(cx) * 16 &&
                   sr.row_bytes[1] == uint32_t(cy) * 16 && sr.row_bytes[2] == uint32_t(kz) * 16 &&
                   sr.o_cyclic[0] == (&o.x)[cx] && sr.o_cyclic[1] == (&o.x)[cy] && sr.o_cyclic[2] == (&o.x)[kz];
         if (sr.valid) {
             const float* c = &d.x;
             auto same = [](float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); };
-            ok = ok && same(sr.sx, c[kx] / c[kz]) && same(sr.sy, c[ky] / c[kz]) && same(sr.sz, 1.f / c[kz]) &&
-                 same(sr.sx_cyclic, c[cx] / c[kz]) && same(sr.sy_cyclic, c[cy] / c[kz]);
+            ok = ok && same(sr.sx(), c[kx] / c[kz]) && same(sr.sy(), c[ky] / c[kz]) && same(sr.sz(), 1.f / c[kz]) &&
+                 same(sr.sx_cyclic(), c[cx] / c[kz]) && same(sr.sy_cyclic(), c[cy] / c[kz]);
         }
         wrong += !ok;
     };

@@ -134,9 +134,9 @@ struct RayBoxData {
     Vec3 o;  ///< origin
     /// -1 / direction in lanes 0-2, the negated 1 / d (+inf for a zero component); lane 3 unused
     alignas(16) float neg_inv_d[4];
-    /// The three divisions as one SSE division, the scalar bits per lane (IEEE): three scalar
-    /// divisions and their infinity tests were 2.3 % of the instructions of a render of
-    /// scenes/cornell.json (callgrind).
+    /// The three divisions as one SSE division, the scalar bits per lane (IEEE). Three scalar
+    /// divisions in a row wait on the divider in turn; the render of scenes/cornell.json took
+    /// only 0.3 % fewer instructions (callgrind) but ran 1.1 % faster.
     explicit RayBoxData(const Ray& r) : o(r.o) {
         const __m128 n = _mm_div_ps(_mm_set1_ps(-1.f), _mm_setr_ps(r.d.x, r.d.y, r.d.z, 1.f));
         // An infinite quotient (+-inf) loses its sign bit: +inf.

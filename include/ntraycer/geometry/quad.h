@@ -1,6 +1,6 @@
 #pragma once
 /// Quad (parallelogram origin + s*u + t*v, s,t in [0,1]): intersection, surface point, sampling.
-#include <xmmintrin.h>
+#include <immintrin.h>
 
 #include <algorithm>
 #include <array>
@@ -64,12 +64,12 @@ struct Quad {
                                                   const Ray& ray, Hit& hit) {
         const float diag = edge_function(a, c);
         float t, s_out, t_out, t_err;
-        const float sz = std::abs(sr.sz);
+        const float sz = std::abs(sr.sz());
         if (pos ? diag >= 0.f : diag <= 0.f) {  // half A, B, C: weights e2 (A), diag (B), e1 (C)
             float det = e1 + e2 + diag;
             if (det == 0.f || !std::isfinite(det)) return false;
             float inv = 1.f / det;
-            t = sr.sz * (e2 * a.z + diag * b.z + e1 * c.z) * inv;
+            t = sr.sz() * (e2 * a.z + diag * b.z + e1 * c.z) * inv;
             s_out = (diag + e1) * inv;
             t_out = e1 * inv;
             t_err = watertight_t_error(max_abs3(a.x, b.x, c.x), max_abs3(a.y, b.y, c.y),
@@ -78,7 +78,7 @@ struct Quad {
             float det = e3 + e4 - diag;
             if (det == 0.f || !std::isfinite(det)) return false;
             float inv = 1.f / det;
-            t = sr.sz * (e3 * a.z + e4 * c.z - diag * d.z) * inv;
+            t = sr.sz() * (e3 * a.z + e4 * c.z - diag * d.z) * inv;
             s_out = e4 * inv;
             t_out = (e4 - diag) * inv;
             t_err = watertight_t_error(max_abs3(a.x, c.x, d.x), max_abs3(a.y, c.y, d.y),
@@ -108,7 +108,7 @@ struct Quad {
 /// A quad's corners (Quad::corners) as rows of x, y and z over the four corners: the four-lane
 /// test projects them at once.
 struct alignas(16) QuadCorners {
-    float row[3][4];  ///< row[axis][corner], corners A, B, C, D
+    float row[3][4];  ///< row[axis][corner], corners A, B, C, D (axis a at byte a * 16: ShearedRay::row_bytes)
     explicit QuadCorners(const Quad& q) {
         const std::array<Vec3, 4> p = q.corners();
         for (int axis = 0; axis < 3; ++axis)
@@ -125,12 +125,20 @@ struct alignas(16) QuadCorners {
 [[gnu::always_inline]] inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,
                                                   const Ray& ray, Hit& hit) {
     if (!sr.valid) return false;
-    // Projection: (q[kx] - o[kx]) - sx * (q[kz] - o[kz]), and so on, per corner.
-    const __m128 z = _mm_sub_ps(_mm_load_ps(qc.row[sr.kz]), _mm_set1_ps(sr.o[sr.kz]));
-    const __m128 x = _mm_sub_ps(_mm_sub_ps(_mm_load_ps(qc.row[sr.kx]), _mm_set1_ps(sr.o[sr.kx])),
-                                _mm_mul_ps(_mm_set1_ps(sr.sx), z));
-    const __m128 y = _mm_sub_ps(_mm_sub_ps(_mm_load_ps(qc.row[sr.ky]), _mm_set1_ps(sr.o[sr.ky])),
-                                _mm_mul_ps(_mm_set1_ps(sr.sy), z));
+    // Projection: (q[kx] - o[kx]) - sx * (q[kz] - o[kz]), and so on, per corner, computed in
+    // the cyclic order (rows at the ray's byte offsets, no branch on its axes) and then swapped
+    // into the ray's x and y where they are swapped: the same values.
+    auto row = [&](int a) __attribute__((always_inline)) {
+        const char* base = reinterpret_cast<const char*>(qc.row);
+        return _mm_load_ps(reinterpret_cast<const float*>(base + sr.row_bytes[a]));
+    };
+    const __m128 z = _mm_sub_ps(row(2), _mm_set1_ps(sr.o_cyclic[2]));
+    const __m128 xc = _mm_sub_ps(_mm_sub_ps(row(0), _mm_set1_ps(sr.o_cyclic[0])),
+                                 _mm_mul_ps(_mm_set1_ps(sr.sx_cyclic()), z));
+    const __m128 yc = _mm_sub_ps(_mm_sub_ps(row(1), _mm_set1_ps(sr.o_cyclic[1])),
+                                 _mm_mul_ps(_mm_set1_ps(sr.sy_cyclic()), z));
+    const __m128 swap = _mm_castsi128_ps(_mm_set1_epi32(-int(sr.swapped)));
+    const __m128 x = _mm_blendv_ps(xc, yc, swap), y = _mm_blendv_ps(yc, xc, swap);
     // Lane k: edge_function(corner k + 1, corner k), that is e1 (A-B), e2, e3, e4 (D-A).
     const __m128 xn = _mm_shuffle_ps(x, x, _MM_SHUFFLE(0, 3, 2, 1));
     const __m128 yn = _mm_shuffle_ps(y, y, _MM_SHUFFLE(0, 3, 2, 1));

@@ -115,12 +115,12 @@ template <bool AnyHit>
     return intersect_triangles4_scalar<AnyHit>(p, live, sr, ray);
 }
 
-/// Calls fn(KX, KY, KZ) with KZ = sr.kz and KX, KY the next two axes in cyclic order, as
+/// Calls fn(KX, KY, KZ) with KZ = sr.kz() and KX, KY the next two axes in cyclic order, as
 /// compile-time constants (std::integral_constant). With the axes known, a row of a given axis
 /// is a register: picked at run time, the twelve transposed rows went through the stack and
 /// the ray's origin and axes were reloaded at every group (callgrind, 1M triangles, incoherent
 /// rays: 57 of the group test's 224 instructions, with the table of pointers it read them from).
-/// Where the ray's sr.kx and sr.ky are these two swapped (a negative direction along kz), the
+/// Where the ray's sr.kx() and sr.ky() are these two swapped (a negative direction along kz), the
 /// test works in the cyclic order all the same, with the matching shears (sx_cyclic,
 /// sy_cyclic): every sheared x becomes the y and back, so each edge function comes out exactly
 /// negated (p.y q.x - p.x q.y = -(p.x q.y - p.y q.x) in IEEE arithmetic), and so does det and
@@ -138,7 +138,7 @@ template <typename Fn>
     using I0 = std::integral_constant<int, 0>;
     using I1 = std::integral_constant<int, 1>;
     using I2 = std::integral_constant<int, 2>;
-    switch (sr.kz) {
+    switch (sr.kz()) {
         case 0: return fn(I1{}, I2{}, I0{});
         case 1: return fn(I2{}, I0{}, I1{});
         default: return fn(I0{}, I1{}, I2{});
@@ -229,7 +229,7 @@ template <bool AnyHit = false>
 [[gnu::always_inline]] inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
                                                             const Ray& ray) {
     if (!sr.valid) return Hit4{};
-    // The rows of the ray's axes at their byte offsets (sr.row_bytes): no branch on sr.kz.
+    // The rows of the ray's axes at their byte offsets (sr.row_bytes): no branch on sr.kz().
     return intersect_triangles4_rows<AnyHit, -1, -1, -1>(
         [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
         [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);

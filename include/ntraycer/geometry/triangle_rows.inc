@@ -17,9 +17,10 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     Hit4 out;
     constexpr bool kRunTime = KX < 0;
     constexpr int AX = kRunTime ? 0 : KX, AY = kRunTime ? 1 : KY, AZ = kRunTime ? 2 : KZ;
-    const float* const org = kRunTime ? sr.o_cyclic : sr.o;
-    const NT_V ox = NT_OP(set1_ps)(org[AX]), oy = NT_OP(set1_ps)(org[AY]), oz = NT_OP(set1_ps)(org[AZ]);
-    const NT_V sx = NT_OP(set1_ps)(sr.sx_cyclic), sy = NT_OP(set1_ps)(sr.sy_cyclic);
+    // The origin in the cyclic order, which compile-time axes follow as well (with_ray_axes).
+    const NT_V ox = NT_OP(set1_ps)(sr.o_cyclic[0]), oy = NT_OP(set1_ps)(sr.o_cyclic[1]),
+               oz = NT_OP(set1_ps)(sr.o_cyclic[2]);
+    const NT_V sx = NT_OP(set1_ps)(sr.sx_cyclic()), sy = NT_OP(set1_ps)(sr.sy_cyclic());
     NT_V X[3], Y[3], Z[3];
     for (int k = 0; k < 3; ++k) {
         // ShearedRay::project: ax - sx * az, ay - sy * az, az.
@@ -57,7 +58,7 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     const NT_V absdet = NT_OP(andnot_ps)(NT_OP(set1_ps)(-0.f), det);
     mask &= NT_OP(movemask_ps)(NT_OP(and_ps)(NT_CMP_NEQ(det, zero), NT_CMP_LT(absdet, NT_OP(set1_ps)(kInfinity))));
     const NT_V tt = NT_OP(mul_ps)(
-        NT_OP(set1_ps)(sr.sz),
+        NT_OP(set1_ps)(sr.sz()),
         NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])), NT_OP(mul_ps)(w, Z[2])));
     // t = tt / det comes out > 0 only where tt and det have the same sign, and only a t > 0
     // can pass the error bound's test below (t > err, with err >= 0 or NaN), so lanes whose
@@ -83,7 +84,7 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
         // The bound is not symmetric in x and y (its products and sums round in a given
         // order): computed with the ray's own x and y, as the scalar test does.
         if (sr.swapped) std::swap(mx, my);
-        const NT_V mz = NT_OP(mul_ps)(max3(Z[0], Z[1], Z[2]), abs(NT_OP(set1_ps)(sr.sz)));
+        const NT_V mz = NT_OP(mul_ps)(max3(Z[0], Z[1], Z[2]), abs(NT_OP(set1_ps)(sr.sz())));
         const NT_V me = max3(u, vv, w);
         const NT_V dz = NT_OP(mul_ps)(g3, mz);
         const NT_V dx = NT_OP(mul_ps)(g5, NT_OP(add_ps)(mx, mz)), dy = NT_OP(mul_ps)(g5, NT_OP(add_ps)(my, mz));

@@ -4,9 +4,10 @@
 /// are evaluated in a way that two triangles sharing an edge always agree about it, so a ray
 /// aimed exactly at a shared edge or vertex of a closed mesh hits one of the triangles. Edge
 /// functions that come out exactly 0 are recomputed in double (as in the paper).
-#include <xmmintrin.h>
+#include <immintrin.h>
 
 #include <algorithm>
+#include <cstddef>
 #include <cmath>
 #include <cstdint>
 
@@ -16,80 +17,100 @@
 namespace ntraycer {
 
 namespace detail {
-/// kz, kz + 1 and kz + 2 (mod 3), two bits for each outcome c of ShearedRay's comparisons
-/// (bit 0: |x| > |y|, bit 1: |x| > |z|, bit 2: |y| > |z|), for which = 0, 1, 2.
-constexpr unsigned sheared_axis_table(unsigned which) {
-    unsigned t = 0;
-    for (unsigned c = 0; c < 8; ++c) {
-        const bool xy = c & 1u, xz = c & 2u, yz = c & 4u;
-        const unsigned z = xy ? (xz ? 0u : 2u) : (yz ? 1u : 2u);
-        t |= ((z + which) % 3u) << (2 * c);
+/// What ShearedRay's constructor reads for each outcome c of its three comparisons (bit 0:
+/// |x| > |y|, bit 1: |x| > |z|, bit 2: |y| > |z|): with kz the major axis (kz = |x| > |y| ?
+/// (|x| > |z| ? 0 : 2) : (|y| > |z| ? 1 : 2)) and cx, cy the next two in cyclic order, the
+/// byte shuffle that gathers lanes cx, cy, kz, kz of a vector of x, y, z (SSSE3 pshufb), and
+/// the rows' byte offsets cx * 16, cy * 16, kz * 16 (the fourth repeats kz's).
+struct ShearedAxes {
+    alignas(16) uint8_t gather[16];
+    alignas(16) uint32_t row_bytes[4];
+};
+constexpr ShearedAxes sheared_axes(unsigned c) {
+    const bool xy = c & 1u, xz = c & 2u, yz = c & 4u;
+    const unsigned z = xy ? (xz ? 0u : 2u) : (yz ? 1u : 2u);
+    const unsigned lane_axis[4] = {(z + 1) % 3, (z + 2) % 3, z, z};
+    ShearedAxes a{};
+    for (int l = 0; l < 4; ++l) {
+        for (int byte = 0; byte < 4; ++byte) a.gather[4 * l + byte] = uint8_t(4 * lane_axis[l] + unsigned(byte));
+        a.row_bytes[l] = lane_axis[l] * 16;
     }
-    return t;
+    return a;
 }
+inline constexpr ShearedAxes kShearedAxes[8] = {sheared_axes(0), sheared_axes(1), sheared_axes(2), sheared_axes(3),
+                                                sheared_axes(4), sheared_axes(5), sheared_axes(6), sheared_axes(7)};
 }  // namespace detail
 
 /// A ray sheared so that it runs along +z from the origin (Woop et al.): the largest direction
 /// axis becomes z, x and y keep the winding, and points are projected relative to the origin.
+///
+/// Only the cyclic form is stored: the axes kz + 1, kz + 2, kz (mod 3), which the group tests
+/// work in (see with_ray_axes). The ray's own x and y axes (kx, ky) are those two, swapped
+/// where the direction along kz is negative (`swapped`), and so are their shears and origin
+/// components; the accessors derive them. Storing both forms took the constructor about 88
+/// instructions per ray, twice per bounce (callgrind, scenes/cornell.json: 8.4 % of a render's
+/// instructions); built in SSE lanes in the cyclic form only, the render takes 6.3 % fewer
+/// instructions in all (2.802 G -> 2.625 G, `ntraycer render scenes/cornell.json --width 64
+/// --spp 16 --threads 1`), the quad test's swap back included.
 struct ShearedRay {
-    int kx = 0, ky = 1, kz = 2;  ///< axis permutation
-    float sx = 0.f, sy = 0.f, sz = 0.f;  ///< shear constants
-    float o[3] = {0.f, 0.f, 0.f};  ///< ray origin
-    bool valid = false;  ///< false for a zero direction
-    /// The shears of the axes kz + 1 and kz + 2 (mod 3), that is of kx and ky before the swap
-    /// (the four-wide test works in that order: see with_ray_axes).
-    float sx_cyclic = 0.f, sy_cyclic = 0.f;
-    bool swapped = false;  ///< kx and ky are the cyclic order's two axes swapped
-    /// The origin in the cyclic order (kz + 1, kz + 2, kz), and the byte offsets of those
-    /// axes' rows in a TriangleBlock vertex (axis * 16): the group test picks its rows with them
-    /// instead of branching on kz at every group (triangle4.h).
-    float o_cyclic[3] = {0.f, 0.f, 0.f};
-    uint32_t row_bytes[3] = {0, 16, 32};
+    alignas(16) float o_cyclic[4] = {0.f, 0.f, 0.f, 0.f};  ///< origin along kz + 1, kz + 2, kz (lane 3 unused)
+    /// d[kz + 1] / dz, d[kz + 2] / dz and 1 / dz, with dz = d[kz] (lane 3 unused)
+    alignas(16) float shear[4] = {0.f, 0.f, 0.f, 0.f};
+    /// The byte offsets of the axes kz + 1, kz + 2, kz in a TriangleBlock vertex or a
+    /// QuadCorners (axis * 16): the group tests pick their rows with them instead of branching
+    /// on kz (triangle4.h). Lane 3 repeats kz's.
+    alignas(16) uint32_t row_bytes[4] = {0, 16, 32, 32};
+    bool swapped = false;  ///< kx and ky are the cyclic order's two axes swapped (d[kz] < 0)
+    bool valid = false;    ///< false for a direction whose major component is 0
 
     /// A ray no triangle or quad test accepts (valid is false), for scenes that have none:
     /// spheres take the ray itself (the shear was 6 % of the instructions of a render of
     /// spheres.json; without it 1.012x samples/s, ten alternating pinned rounds).
     ShearedRay() = default;
-    explicit ShearedRay(const Ray& ray) : o{ray.o.x, ray.o.y, ray.o.z} {
-        const float* d = &ray.d.x;  // raw components: a run-time index into glm's vec3 is slow
-        const float ax = std::abs(d[0]), ay = std::abs(d[1]), az = std::abs(d[2]);
-        // kz = ax > ay ? (ax > az ? 0 : 2) : (ay > az ? 1 : 2) and the next two axes in cyclic
-        // order, read from constant tables by the three comparisons, without branches: a ray's
-        // major axis is a coin toss for the branch predictor on incoherent rays (cachegrind, 1M
-        // bounce rays: one misprediction per ray here, and 1.3 more at the group tests' switch
-        // on kz, which the rows' byte offsets below replace).
-        const unsigned c = unsigned(ax > ay) | unsigned(ax > az) << 1 | unsigned(ay > az) << 2;
-        kz = int(detail::sheared_axis_table(0) >> (2 * c) & 3u);
-        const int cx = int(detail::sheared_axis_table(1) >> (2 * c) & 3u),
-                  cy = int(detail::sheared_axis_table(2) >> (2 * c) & 3u);
-        const float dz = d[kz];
+    explicit ShearedRay(const Ray& ray) {
+        static_assert(offsetof(Ray, o) == 0 && offsetof(Ray, d) == 12 && sizeof(Ray) >= 28,
+                      "the 16-byte loads below stay inside the Ray");
+        // Lanes x, y, z of the direction and the origin (lane 3 is the next field: unused).
+        const __m128 d = _mm_loadu_ps(&ray.d.x), o = _mm_loadu_ps(&ray.o.x);
+        const __m128 a = _mm_andnot_ps(_mm_set1_ps(-0.f), d);
+        // c = (|x| > |y|) | (|x| > |z|) << 1 | (|y| > |z|) << 2, in one comparison of lanes
+        // (x, x, y) against (y, z, z); the tables then give the axes without a branch (a ray's
+        // major axis is a coin toss for the branch predictor on incoherent rays: cachegrind, 1M
+        // bounce rays, one misprediction per ray for a chain of comparisons).
+        const __m128 xxy = _mm_shuffle_ps(a, a, _MM_SHUFFLE(3, 1, 0, 0)),
+                     yzz = _mm_shuffle_ps(a, a, _MM_SHUFFLE(3, 2, 2, 1));
+        const unsigned c = unsigned(_mm_movemask_ps(_mm_cmpgt_ps(xxy, yzz))) & 7u;
+        const detail::ShearedAxes& axes = detail::kShearedAxes[c];
+        const __m128i gather = _mm_load_si128(reinterpret_cast<const __m128i*>(axes.gather));
+        // (d[cx], d[cy], dz, dz) and the origin in the same order.
+        const __m128 dc = _mm_castsi128_ps(_mm_shuffle_epi8(_mm_castps_si128(d), gather));
+        _mm_store_ps(o_cyclic, _mm_castsi128_ps(_mm_shuffle_epi8(_mm_castps_si128(o), gather)));
+        _mm_store_si128(reinterpret_cast<__m128i*>(row_bytes),
+                        _mm_load_si128(reinterpret_cast<const __m128i*>(axes.row_bytes)));
+        const float dz = _mm_cvtss_f32(_mm_shuffle_ps(dc, dc, _MM_SHUFFLE(2, 2, 2, 2)));
         swapped = dz < 0.f;
-        const int swap = (cx ^ cy) & -int(swapped);
-        kx = cx ^ swap;
-        ky = cy ^ swap;
-        o_cyclic[0] = o[cx];
-        o_cyclic[1] = o[cy];
-        o_cyclic[2] = o[kz];
-        row_bytes[0] = uint32_t(cx) * 16;
-        row_bytes[1] = uint32_t(cy) * 16;
-        row_bytes[2] = uint32_t(kz) * 16;
         valid = dz != 0.f;
-        if (!valid) return;
-        // d[cx] / dz, d[cy] / dz and 1 / dz in one division (IEEE per lane: the scalar bits).
-        alignas(16) float q[4];
-        _mm_store_ps(q, _mm_div_ps(_mm_setr_ps(d[cx], d[cy], 1.f, 1.f), _mm_set1_ps(dz)));
-        sx_cyclic = q[0];
-        sy_cyclic = q[1];
-        sx = swapped ? sy_cyclic : sx_cyclic;
-        sy = swapped ? sx_cyclic : sy_cyclic;
-        sz = q[2];
+        // d[cx] / dz, d[cy] / dz and 1 / dz in one division (IEEE per lane: the scalar bits;
+        // with dz = 0 the quotients are never read).
+        _mm_store_ps(shear, _mm_div_ps(_mm_blend_ps(dc, _mm_set1_ps(1.f), 0b1100),
+                                       _mm_shuffle_ps(dc, dc, _MM_SHUFFLE(2, 2, 2, 2))));
     }
+    int kz() const { return int(row_bytes[2] >> 4); }              ///< the major axis
+    int kx() const { return int(row_bytes[swapped ? 1 : 0] >> 4); }  ///< the sheared x axis
+    int ky() const { return int(row_bytes[swapped ? 0 : 1] >> 4); }  ///< the sheared y axis
+    float sx() const { return shear[swapped ? 1 : 0]; }  ///< d[kx] / d[kz]
+    float sy() const { return shear[swapped ? 0 : 1]; }  ///< d[ky] / d[kz]
+    float sz() const { return shear[2]; }                ///< 1 / d[kz]
+    float sx_cyclic() const { return shear[0]; }         ///< d[kz + 1] / d[kz]
+    float sy_cyclic() const { return shear[1]; }         ///< d[kz + 2] / d[kz]
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     [[gnu::always_inline]] Vec3 project(const Vec3& p) const {
         // Raw component access: glm's operator[] with a run-time index is slow (measured).
         const float* q = &p.x;
-        const float ax = q[kx] - o[kx], ay = q[ky] - o[ky], az = q[kz] - o[kz];
-        return Vec3(ax - sx * az, ay - sy * az, az);
+        const int i = swapped ? 1 : 0, j = 1 - i;  // the cyclic lanes of x and y
+        const float ax = q[row_bytes[i] >> 4] - o_cyclic[i], ay = q[row_bytes[j] >> 4] - o_cyclic[j],
+                    az = q[row_bytes[2] >> 4] - o_cyclic[2];
+        return Vec3(ax - shear[i] * az, ay - shear[j] * az, az);
     }
 };
 
@@ -130,12 +151,12 @@ struct ShearedRay {
     if ((u < 0.f || v < 0.f || w < 0.f) && (u > 0.f || v > 0.f || w > 0.f)) return false;
     const float det = u + v + w;
     if (det == 0.f || !std::isfinite(det)) return false;
-    const float tt = sr.sz * (u * a.z + v * b.z + w * c.z);
+    const float tt = sr.sz() * (u * a.z + v * b.z + w * c.z);
     const float inv = 1.f / det;
     const float t = tt * inv;
     if (!(t > ray.tmin && t <= ray.tmax)) return false;
     if (t <= watertight_t_error(max_abs3(a.x, b.x, c.x), max_abs3(a.y, b.y, c.y),
-                                max_abs3(a.z, b.z, c.z) * std::abs(sr.sz), max_abs3(u, v, w), inv))
+                                max_abs3(a.z, b.z, c.z) * std::abs(sr.sz()), max_abs3(u, v, w), inv))
         return false;
     t_out = t;
     b1_out = v * inv;
