@@ -7,7 +7,6 @@
 #include <immintrin.h>
 
 #include <algorithm>
-#include <cstddef>
 #include <cmath>
 #include <cstdint>
 
@@ -68,10 +67,12 @@ struct ShearedRay {
     /// spheres.json; without it 1.012x samples/s, ten alternating pinned rounds).
     ShearedRay() = default;
     explicit ShearedRay(const Ray& ray) {
-        static_assert(offsetof(Ray, o) == 0 && offsetof(Ray, d) == 12 && sizeof(Ray) >= 28,
-                      "the 16-byte loads below stay inside the Ray");
-        // Lanes x, y, z of the direction and the origin (lane 3 is the next field: unused).
-        const __m128 d = _mm_loadu_ps(&ray.d.x), o = _mm_loadu_ps(&ray.o.x);
+        // Lanes x, y, z of the direction and the origin, gathered from the components: a
+        // 16-byte load of a ray just written in pieces (spawn_ray) cannot be forwarded from
+        // those stores and waits for them (perf, scenes/imported.json: 4.5 % of the render
+        // kernel's samples on the two such loads).
+        const __m128 d = _mm_setr_ps(ray.d.x, ray.d.y, ray.d.z, 0.f),
+                     o = _mm_setr_ps(ray.o.x, ray.o.y, ray.o.z, 0.f);
         const __m128 a = _mm_andnot_ps(_mm_set1_ps(-0.f), d);
         // c = (|x| > |y|) | (|x| > |z|) << 1 | (|y| > |z|) << 2, in one comparison of lanes
         // (x, x, y) against (y, z, z); the tables then give the axes without a branch (a ray's
