@@ -9,6 +9,7 @@
 
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
+#include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/triangle4.h"
@@ -429,6 +430,47 @@ TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar
     CHECK(hits > compared / 4);
     CHECK(second_block_hits > hits / 4);
     CHECK(slot_runs > compared / 8);
+}
+
+TEST_CASE("sampling: sincos_quarter is within 1.5 ulp of sin and cos, and the disk map keeps its points") {
+    // The polynomials on [-pi/4, pi/4] against double sin and cos of the same float (measured
+    // 0.77 and 1.23 ulp by tools/fit_sincos.py), at 2,000,001 evenly spaced points.
+    auto ulps = [](float got, double want) {
+        const float w = float(want);
+        const double spacing = double(std::nextafter(std::abs(w), kInfinity)) - double(std::abs(w));
+        return std::abs(double(got) - want) / spacing;
+    };
+    double worst_s = 0, worst_c = 0;
+    const int n = 2000000;
+    for (int i = 0; i <= n; ++i) {
+        const float x = float(-kPi / 4 + (kPi / 2) * (double(i) / n));
+        const SinCos sc = sincos_quarter(x);
+        if (x != 0.f) worst_s = std::max(worst_s, ulps(sc.s, std::sin(double(x))));
+        worst_c = std::max(worst_c, ulps(sc.c, std::cos(double(x))));
+    }
+    INFO("sin " << worst_s << " ulp, cos " << worst_c << " ulp");
+    CHECK(worst_s <= 1.5);
+    CHECK(worst_c <= 1.5);
+    // The concentric map against the same map in double with libm's cos and sin: the same
+    // points, within 4e-7 (both branches, the corners and the axes).
+    Rng rng(21);
+    double worst = 0;
+    for (int i = 0; i < 200000; ++i) {
+        Vec2 u(rng.next_float(), rng.next_float());
+        if (i < 9) u = Vec2(float(i % 3) * 0.5f, float(i / 3) * 0.5f);
+        const Vec2 p = sample_concentric_disk(u);
+        const double ox = 2.0 * u.x - 1.0, oy = 2.0 * u.y - 1.0;
+        double rx = 0, ry = 0;
+        if (ox != 0 || oy != 0) {
+            const bool first = std::abs(ox) > std::abs(oy);
+            const double r = first ? ox : oy;
+            const double theta = first ? (kPi / 4) * (oy / ox) : kPi / 2 - (kPi / 4) * (ox / oy);
+            rx = r * std::cos(theta), ry = r * std::sin(theta);
+        }
+        worst = std::max(worst, std::max(std::abs(p.x - rx), std::abs(p.y - ry)));
+    }
+    INFO("disk map: largest difference " << worst);
+    CHECK(worst <= 4e-7);
 }
 
 TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of float") {

@@ -4,19 +4,32 @@
 
 namespace ntraycer {
 
+/// sin(x) and cos(x) for |x| <= pi / 4, as polynomials: sin x = x + x^3 p(x^2), cos x = 1 - x^2 / 2
+/// + x^4 q(x^2), p and q of degree 2 with minimax coefficients (fitted by
+/// tools/fit_sincos.py). Within 0.77 and 1.23 ulp of the exact values in float (test_geometry.cpp
+/// bounds them); no call and no range reduction, which libm's sincosf needs for any argument.
+struct SinCos {
+    float s, c;
+};
+inline SinCos sincos_quarter(float x) {
+    const float z = x * x;
+    const float s = x + (x * z) * (-0x1.555546p-3f + z * (0x1.11073ap-7f + z * -0x1.9943e0p-13f));
+    const float c = (1.f - 0.5f * z) + (z * z) * (0x1.55554ap-5f + z * (-0x1.6c0c34p-10f + z * 0x1.99eb9cp-16f));
+    return {s, c};
+}
+
 /// Uniform point on the unit disk (Shirley-Chiu concentric map).
 inline Vec2 sample_concentric_disk(Vec2 u) {
     Vec2 o = 2.f * u - Vec2(1.f);
     if (o.x == 0.f && o.y == 0.f) return Vec2(0.f);
-    float r, theta;
+    // The angle is (pi / 4) (y / x), or pi / 2 - (pi / 4) (x / y): its cosine and sine are the
+    // cosine and sine, or the sine and cosine, of an angle within [-pi / 4, pi / 4].
     if (std::abs(o.x) > std::abs(o.y)) {
-        r = o.x;
-        theta = (kPi / 4.f) * (o.y / o.x);
-    } else {
-        r = o.y;
-        theta = kPi / 2.f - (kPi / 4.f) * (o.x / o.y);
+        const SinCos t = sincos_quarter((kPi / 4.f) * (o.y / o.x));
+        return o.x * Vec2(t.c, t.s);
     }
-    return r * Vec2(std::cos(theta), std::sin(theta));
+    const SinCos t = sincos_quarter((kPi / 4.f) * (o.x / o.y));
+    return o.y * Vec2(t.s, t.c);
 }
 
 /// Cosine-weighted direction on the +z hemisphere; pdf = cos(theta)/pi.
