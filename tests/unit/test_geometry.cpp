@@ -473,6 +473,35 @@ TEST_CASE("sampling: sincos_quarter is within 1.5 ulp of sin and cos, and the di
     CHECK(worst <= 4e-7);
 }
 
+TEST_CASE("sampling: sincos_turn is within 2 ulp of sin and cos of 2 pi u, relative even near 0") {
+    // Every u = i / 2^22 (the quarter-turn boundaries, the octant midpoints and the ends among
+    // them) and 200,000 random ones, against double sin and cos of 2 pi u. The bound is the sum
+    // of the remainder's rounding (0.5 ulp), float pi / 2's (0.25) and the polynomials' error
+    // (1.23): measured 1.94.
+    auto ulps = [](float got, double want) {
+        const float w = float(want);
+        if (w == 0.f) return got == 0.f ? 0.0 : 1e9;
+        const double spacing = double(std::nextafter(std::abs(w), kInfinity)) - double(std::abs(w));
+        return std::abs(double(got) - want) / spacing;
+    };
+    double worst_s = 0, worst_c = 0;
+    Rng rng(23);
+    auto check = [&](float u) {
+        const SinCos sc = sincos_turn(u);
+        const double a = 2.0 * 3.14159265358979323846 * double(u);
+        // sin(2 pi u) is 0 exactly only at u = 0, 1/2, 1 (and cos at 1/4, 3/4): there the
+        // result must be a zero as well.
+        const bool s_zero = u == 0.f || u == 0.5f || u == 1.f, c_zero = u == 0.25f || u == 0.75f;
+        worst_s = std::max(worst_s, s_zero ? (sc.s == 0.f ? 0.0 : 1e9) : ulps(sc.s, std::sin(a)));
+        worst_c = std::max(worst_c, c_zero ? (sc.c == 0.f ? 0.0 : 1e9) : ulps(sc.c, std::cos(a)));
+    };
+    for (int i = 0; i <= (1 << 22); ++i) check(float(i) * 0x1p-22f);
+    for (int i = 0; i < 200000; ++i) check(rng.next_float());
+    INFO("sin " << worst_s << " ulp, cos " << worst_c << " ulp");
+    CHECK(worst_s <= 2.0);
+    CHECK(worst_c <= 2.0);
+}
+
 TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of float") {
     std::vector<float> vals = {0.f, -0.f, 1.f, -1.f, 0x1p-149f, -0x1p-149f, 0x1p-126f, -0x1p-126f,
                                std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),

@@ -18,6 +18,20 @@ inline SinCos sincos_quarter(float x) {
     return {s, c};
 }
 
+/// sin(2 pi u) and cos(2 pi u) for u in [0, 1] (a uniformly drawn angle): whole quarter turns
+/// k = round(4 u) taken off exactly, sincos_quarter of the rest, rotated by k quarter turns.
+/// Within a few ulp of the exact values, relative even near the zeros (test_geometry.cpp), where
+/// rounding 2 pi u to a float first, as libm's argument, costs all relative accuracy.
+inline SinCos sincos_turn(float u) {
+    const float t = 4.f * u;  // exact
+    const int k = int(t + 0.5f);
+    const SinCos q = sincos_quarter((t - float(k)) * (kPi / 2.f));  // t - k exact
+    // sin(k pi/2 + r), cos(k pi/2 + r): (s, c), (c, -s), (-s, -c), (-c, s) for k mod 4 = 0..3.
+    const bool odd = k & 1;
+    const float s = odd ? q.c : q.s, c = odd ? q.s : q.c;
+    return {(k & 2) ? -s : s, ((k + 1) & 2) ? -c : c};
+}
+
 /// Uniform point on the unit disk (Shirley-Chiu concentric map).
 inline Vec2 sample_concentric_disk(Vec2 u) {
     Vec2 o = 2.f * u - Vec2(1.f);
@@ -43,8 +57,8 @@ inline Vec3 sample_cosine_hemisphere(Vec2 u) {
 inline Vec3 sample_uniform_sphere(Vec2 u) {
     float z = 1.f - 2.f * u.x;
     float r = safe_sqrt(1.f - z * z);
-    float phi = 2.f * kPi * u.y;
-    return {r * std::cos(phi), r * std::sin(phi), z};
+    const SinCos phi = sincos_turn(u.y);
+    return {r * phi.c, r * phi.s, z};
 }
 
 /// Uniform barycentrics (b1, b2) on a triangle (Heitz 2019 low-distortion map).

@@ -111,10 +111,9 @@ struct Sphere {
         float sin2_theta = omc * (2.f - omc);
         float cos_alpha = sin2_theta / sin_max + cos_theta * safe_sqrt(1.f - sin2_theta / sin2_max);
         float sin_alpha = safe_sqrt(1.f - cos_alpha * cos_alpha);
-        float phi = 2.f * kPi * u.y;
+        const SinCos phi = sincos_turn(u.y);
         Frame fr = Frame::from_z(wc);
-        Vec3 n =
-            -fr.to_world(Vec3(sin_alpha * std::cos(phi), sin_alpha * std::sin(phi), cos_alpha));
+        Vec3 n = -fr.to_world(Vec3(sin_alpha * phi.c, sin_alpha * phi.s, cos_alpha));
         ls.p = center + radius * n;
         ls.err = point_error(ls.p);
         ls.n = n;

@@ -30,9 +30,9 @@ inline Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u) {
     Vec3 t1 = lensq > 0.f ? Vec3(-vh.y, vh.x, 0.f) / std::sqrt(lensq) : Vec3(1.f, 0.f, 0.f);
     Vec3 t2 = glm::cross(vh, t1);
     float r = std::sqrt(u.x);
-    float phi = 2.f * kPi * u.y;
-    float p1 = r * std::cos(phi);
-    float p2 = r * std::sin(phi);
+    const SinCos phi = sincos_turn(u.y);
+    float p1 = r * phi.c;
+    float p2 = r * phi.s;
     float s = 0.5f * (1.f + vh.z);
     p2 = (1.f - s) * safe_sqrt(1.f - p1 * p1) + s * p2;
     Vec3 nh = p1 * t1 + p2 * t2 + safe_sqrt(1.f - p1 * p1 - p2 * p2) * vh;
