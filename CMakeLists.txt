@@ -48,6 +48,10 @@ target_compile_options(nt_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow)
 # test must compute the scalar test's bits. With -DNT_NATIVE=ON (FMA available) GCC's default
 # (-ffp-contract=fast) broke both: 11 misses at shared vertices, BVH != brute force (tests).
 target_compile_options(nt_options INTERFACE -ffp-contract=off)
+# Math functions need not set errno (nothing reads it): a square root is then one instruction,
+# without the test of its argument and the call to sqrtf that sets errno for a negative one
+# (39 such calls in the render kernel). Every result is the same IEEE value.
+target_compile_options(nt_options INTERFACE -fno-math-errno)
 if(NT_WERROR)
   target_compile_options(nt_options INTERFACE -Werror)
 endif()
