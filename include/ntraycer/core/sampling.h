@@ -4,24 +4,27 @@
 
 namespace ntraycer {
 
-/// sin(x) and cos(x) for |x| <= pi / 4, as polynomials: sin x = x + x^3 p(x^2), cos x = 1 - x^2 / 2
-/// + x^4 q(x^2), p and q of degree 2 with minimax coefficients (fitted by
-/// tools/fit_sincos.py). Within 0.77 and 1.23 ulp of the exact values in float (test_geometry.cpp
-/// bounds them); no call and no range reduction, which libm's sincosf needs for any argument.
+/// A sine and a cosine.
 struct SinCos {
     float s, c;
 };
+
+/// sin(x) and cos(x) for |x| <= pi / 4, as polynomials: sin x = x + x^3 p(x^2) and
+/// cos x = 1 - x^2 / 2 + x^4 q(x^2), p and q of degree 2 with minimax coefficients (fitted by
+/// tools/fit_sincos.py). Within 0.76 and 1.22 ulp of the exact values (test_geometry.cpp bounds
+/// them); no call and no range reduction, which libm's sincosf needs for any argument.
 inline SinCos sincos_quarter(float x) {
     const float z = x * x;
-    const float s = x + (x * z) * (-0x1.555546p-3f + z * (0x1.11073ap-7f + z * -0x1.9943e0p-13f));
-    const float c = (1.f - 0.5f * z) + (z * z) * (0x1.55554ap-5f + z * (-0x1.6c0c34p-10f + z * 0x1.99eb9cp-16f));
-    return {s, c};
+    const float p = -0x1.555546p-3f + z * (0x1.11073ap-7f + z * -0x1.9943e0p-13f);
+    const float q = 0x1.55554ap-5f + z * (-0x1.6c0c34p-10f + z * 0x1.99eb9cp-16f);
+    return {x + (x * z) * p, (1.f - 0.5f * z) + (z * z) * q};
 }
 
-/// sin(2 pi u) and cos(2 pi u) for u in [0, 1] (a uniformly drawn angle): whole quarter turns
-/// k = round(4 u) taken off exactly, sincos_quarter of the rest, rotated by k quarter turns.
-/// Within a few ulp of the exact values, relative even near the zeros (test_geometry.cpp), where
-/// rounding 2 pi u to a float first, as libm's argument, costs all relative accuracy.
+/// sin(2 pi u) and cos(2 pi u) for u in [0, 1] (a uniformly drawn angle; not NaN): whole
+/// quarter turns k = round(4 u) taken off exactly, sincos_quarter of the rest, rotated by k
+/// quarter turns. Within 1.95 ulp of the exact values, relative even near the zeros
+/// (test_geometry.cpp), where rounding 2 pi u to a float first, as libm's argument, costs all
+/// relative accuracy.
 inline SinCos sincos_turn(float u) {
     const float t = 4.f * u;  // exact
     const int k = int(t + 0.5f);
