@@ -627,8 +627,7 @@ TEST_CASE("accel: with collapse_leaves the Cornell box's walls get leaves of the
         for (const BvhLeafRef& l : b.leaves()) {
             const BvhWideNode& w = b.wide[l.node];
             const Vec3 lo(w.lo_x[l.c], w.lo_y[l.c], w.lo_z[l.c]), hi(w.hi_x[l.c], w.hi_y[l.c], w.hi_z[l.c]);
-            room_leaves += l.count > 1 && glm::all(glm::lessThanEqual(hi - lo, Vec3(555.f))) &&
-                           glm::all(glm::greaterThanEqual(hi - lo, Vec3(555.f)));
+            room_leaves += l.count > 1 && glm::all(glm::equal(hi - lo, Vec3(555.f)));
         }
         size_t prims = 0;
         uint32_t largest = 0;

@@ -154,7 +154,7 @@ struct alignas(16) QuadCorners {
         for (int k = 0; k < 4; ++k)
             if (zeros >> k & 1) {
                 const int n = (k + 1) & 3;
-                ek[k] = float(double(px[n]) * double(py[k]) - double(py[n]) * double(px[k]));
+                ek[k] = edge_function_double(px[n], py[n], px[k], py[k]);
                 neg |= int(ek[k] < 0.f) << k;
                 pos |= int(ek[k] > 0.f) << k;
             }

@@ -115,10 +115,17 @@ struct ShearedRay {
     }
 };
 
+/// The 2D edge function P x Q of sheared points (px, py), (qx, qy) computed in double and rounded
+/// to float: the value where the float computation gives exactly 0 (edge_function, and the
+/// four-lane quad test's lanes).
+[[gnu::always_inline]] inline float edge_function_double(float px, float py, float qx, float qy) {
+    return float(double(px) * double(qy) - double(py) * double(qx));
+}
+
 /// 2D edge function P x Q of sheared points, recomputed in double when the float result is 0.
 [[gnu::always_inline]] inline float edge_function(const Vec3& p, const Vec3& q) {
     float e = p.x * q.y - p.y * q.x;
-    return e != 0.f ? e : float(double(p.x) * double(q.y) - double(p.y) * double(q.x));
+    return e != 0.f ? e : edge_function_double(p.x, p.y, q.x, q.y);
 }
 
 /// Conservative bound on the rounding error of the t that the sheared test computes from
