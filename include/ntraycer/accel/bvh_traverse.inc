@@ -95,6 +95,27 @@
             // vector register and spent three instructions per node packing and unpacking it).
             uint32_t next_child = 0, next_count;
             const int rest = mask & (mask - 1);
+            // Slot c's child becomes the one visited next, through a switch on c instead of
+            // loads at an index computed from c. With the index, the next node's address waited
+            // on the box test's distances and mask (a data dependency); through the switch it
+            // is one of eight fixed loads, which the core starts as soon as it predicts the
+            // jump, on the node's fourth cache line already there, so the next node's box test
+            // can begin before this one's is finished. Per-ray results are the same. The bench,
+            // one thread, pinned, against the index form: 1M primary rays closest hit 1.20x,
+            // any hit 1.28x; incoherent rays within 1 % (docs/performance-log.md).
+            static_assert(kBvhWidth == 8, "take() names eight slots");
+            auto take = [&](int c) __attribute__((always_inline)) {
+                switch (c) {
+#define NT_TAKE(k)                 \
+    case k:                        \
+        next_child = n.child[k];   \
+        next_count = n.count[k];   \
+        break;
+                    NT_TAKE(0) NT_TAKE(1) NT_TAKE(2) NT_TAKE(3) NT_TAKE(4) NT_TAKE(5) NT_TAKE(6) NT_TAKE(7)
+#undef NT_TAKE
+                    default: __builtin_unreachable();
+                }
+            };
             if (mask && !(rest & (rest - 1))) {
                 // One or two hit children (the common cases), without the general loop: the
                 // same order as sorting them (stable, descending) and popping the nearest.
@@ -104,8 +125,7 @@
                     if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
                     push(Entry{n.child[other], n.count[other], d[other]});
                 }
-                next_child = n.child[c];
-                next_count = n.count[c];
+                take(c);
             } else if (const int nhit = __builtin_popcount(unsigned(mask)); nhit >= 3 && nhit <= 4) {
                 // Three or four hit children: a stable sorting network (bubble sort's
                 // compare-exchanges of neighbours: the insertion sort's order below, descending
@@ -134,8 +154,7 @@
                         for (int pass = K - 1; pass > 0; --pass)
                             for (int a = 0; a < pass; ++a) cswap(a);
                     for (int i = 0; i + 1 < K; ++i) push(Entry{n.child[sl[i]], n.count[sl[i]], d[sl[i]]});
-                    next_child = n.child[sl[K - 1]];
-                    next_count = n.count[sl[K - 1]];
+                    take(int(sl[K - 1]));
                 };
                 if (nhit == 3)
                     sorted.template operator()<3>();
