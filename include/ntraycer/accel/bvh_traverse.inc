@@ -101,8 +101,8 @@
             // is one of eight fixed loads, which the core starts as soon as it predicts the
             // jump, on the node's fourth cache line already there, so the next node's box test
             // can begin before this one's is finished. Per-ray results are the same. The bench,
-            // one thread, pinned, against the index form: 1M primary rays closest hit 1.20x,
-            // any hit 1.28x; incoherent rays within 1 % (docs/performance-log.md).
+            // one thread, pinned, against the index form: 1M primary rays closest hit 1.21x,
+            // any hit 1.27x; incoherent rays closest hit 1.00x, any hit 1.05x (README).
             static_assert(kBvhWidth == 8, "take() names eight slots");
             auto take = [&](int c) __attribute__((always_inline)) {
                 switch (c) {
