@@ -67,6 +67,51 @@ inline Vec3 to_vec3(__m128 v) {
     return _mm_mul_ps(_mm_set1_ps(0.5f), _mm_add_ps(b.lo, b.hi));
 }
 
+/// The bins of one node on all three axes: per bin the bounds of the boxes whose centroids fall
+/// in it, and their count.
+struct alignas(32) Bins {
+    BuildBox box[3 * kBins];
+    alignas(16) uint32_t count[3 * kBins];
+
+    void clear() {
+        for (int j = 0; j < 3 * kBins; ++j) {
+            box[j].lo = _mm_set1_ps(kInfinity);
+            box[j].hi = _mm_set1_ps(-kInfinity);
+        }
+        std::memset(count, 0, sizeof(count));
+    }
+    static Bins empty() {
+        Bins b;
+        b.clear();
+        return b;
+    }
+    /// Bins primitives ord[begin, end), each into its bin on every axis, without a branch.
+    [[gnu::always_inline]] void add(const BuildBox* pb, const uint32_t* ord, uint32_t begin, uint32_t end,
+                                    __m128 vclo, __m128 scale) {
+        const __m128i axis_base = _mm_setr_epi32(0, kBins, 2 * kBins, 0);
+        for (uint32_t i = begin; i < end; ++i) {
+            const BuildBox& b = pb[ord[i]];
+            const __m128i k = _mm_add_epi32(bin_of(centroid(b), vclo, scale), axis_base);
+            const int j[3] = {_mm_cvtsi128_si32(k), _mm_extract_epi32(k, 1), _mm_extract_epi32(k, 2)};
+            for (int a = 0; a < 3; ++a) {
+                box[j[a]].lo = _mm_min_ps(b.lo, box[j[a]].lo);
+                box[j[a]].hi = _mm_max_ps(b.hi, box[j[a]].hi);
+                count[j[a]]++;
+            }
+        }
+    }
+    /// Adds the bins of the primitives that come after these (the same bits as binning them
+    /// here in order: on equal values, +0 against -0, min and max keep this side's, as the
+    /// loop above keeps the bin's earlier value).
+    void merge(const Bins& later) {
+        for (int j = 0; j < 3 * kBins; ++j) {
+            box[j].lo = _mm_min_ps(later.box[j].lo, box[j].lo);
+            box[j].hi = _mm_max_ps(later.box[j].hi, box[j].hi);
+            count[j] += later.count[j];
+        }
+    }
+};
+
 /// Top-down binned-SAH builder. Per node it makes two passes over its primitives: one bins them
 /// on all three axes at once, one partitions them and gathers both children's box and centroid
 /// bounds on the way (so a child never rescans its range for bounds). The split decisions, and
@@ -172,27 +217,26 @@ private:
             // saving the 96 initial stores for a test per axis and primitive; in nodes of up to
             // 64 primitives, binning this way takes about 30 % less time than that test did even
             // branch-free: rdtsc, 1M triangles.) Which bins are used comes from the counts after.
-            struct alignas(32) Bin {
-                __m128 lo, hi;
-            };
-            Bin bins[3 * kBins];
-            alignas(16) uint32_t bin_count[3 * kBins];
-            for (int j = 0; j < 3 * kBins; ++j) {
-                bins[j].lo = _mm_set1_ps(kInfinity);
-                bins[j].hi = _mm_set1_ps(-kInfinity);
+            Bins bins;
+            if (n >= opt_.parallel_binning) {
+                // A large node (the top of the tree) is binned in parallel: one thread alone
+                // would bin it while the others wait for the children it makes. Bins merge
+                // exactly (min, max and sums, in order), so the bins and the tree are the same.
+                bins = tbb::parallel_reduce(
+                    tbb::blocked_range<uint32_t>(begin, end, std::max(opt_.parallel_binning / 4, 64u)), Bins::empty(),
+                    [&](const tbb::blocked_range<uint32_t>& r, Bins acc) {
+                        acc.add(pb, ord, r.begin(), r.end(), vclo, scale);
+                        return acc;
+                    },
+                    [](Bins a, const Bins& b) {
+                        a.merge(b);
+                        return a;
+                    });
+            } else {
+                bins.clear();
+                bins.add(pb, ord, begin, end, vclo, scale);
             }
-            std::memset(bin_count, 0, sizeof(bin_count));
-            const __m128i axis_base = _mm_setr_epi32(0, kBins, 2 * kBins, 0);
-            for (uint32_t i = begin; i < end; ++i) {
-                const BuildBox& b = pb[ord[i]];
-                const __m128i k = _mm_add_epi32(bin_of(centroid(b), vclo, scale), axis_base);
-                const int j[3] = {_mm_cvtsi128_si32(k), _mm_extract_epi32(k, 1), _mm_extract_epi32(k, 2)};
-                for (int a = 0; a < 3; ++a) {
-                    bins[j[a]].lo = _mm_min_ps(b.lo, bins[j[a]].lo);
-                    bins[j[a]].hi = _mm_max_ps(b.hi, bins[j[a]].hi);
-                    bin_count[j[a]]++;
-                }
-            }
+            const auto& bin_count = bins.count;
             uint32_t bin_used[3] = {0, 0, 0};  // bit b: bin b of the axis is not empty
             for (int a = 0; a < 3; ++a)
                 for (int q = 0; q < kBins; q += 4) {
@@ -215,8 +259,8 @@ private:
                 uint32_t cnt = 0;
                 for (int j = m - 1; j > 0; --j) {
                     const int b = used[j];
-                    alo = _mm_min_ps(bins[axis * kBins + b].lo, alo);
-                    ahi = _mm_max_ps(bins[axis * kBins + b].hi, ahi);
+                    alo = _mm_min_ps(bins.box[axis * kBins + b].lo, alo);
+                    ahi = _mm_max_ps(bins.box[axis * kBins + b].hi, ahi);
                     cnt += bin_count[axis * kBins + b];
                     right_cost[j] = half_area(alo, ahi) * leaf_cost(cnt);
                 }
@@ -225,8 +269,8 @@ private:
                 cnt = 0;
                 for (int j = 0; j + 1 < m; ++j) {
                     const int b = used[j];
-                    alo = _mm_min_ps(bins[axis * kBins + b].lo, alo);
-                    ahi = _mm_max_ps(bins[axis * kBins + b].hi, ahi);
+                    alo = _mm_min_ps(bins.box[axis * kBins + b].lo, alo);
+                    ahi = _mm_max_ps(bins.box[axis * kBins + b].hi, ahi);
                     cnt += bin_count[axis * kBins + b];
                     float cost = half_area(alo, ahi) * leaf_cost(cnt) + right_cost[j + 1];
                     if (cost < best_cost) {

@@ -680,6 +680,18 @@ TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on seve
     CHECK(one.wide.size() > 1000);
     CHECK(std::memcmp(one.wide.data(), many.wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
     CHECK(one.order == many.order);
+    // Nodes binned in parallel (by default only those of 65,536 primitives or more; here every
+    // node of 64 or more) get the same bins, so the same tree, whatever the chunks.
+    BvhBuildOptions chunked = opt;
+    chunked.parallel_binning = 64;
+    Bvh c1, c2;
+    tbb::task_arena(1).execute([&] { c1 = Bvh::build(boxes, chunked); });
+    tbb::task_arena(2).execute([&] { c2 = Bvh::build(boxes, chunked); });
+    for (const Bvh* c : {&c1, &c2}) {
+        REQUIRE(c->wide.size() == one.wide.size());
+        CHECK(std::memcmp(one.wide.data(), c->wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
+        CHECK(one.order == c->order);
+    }
 }
 
 namespace {
@@ -797,7 +809,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
                           {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}};
     int trial = 0;
     for (const Case& c : cases)
-        for (int variant = 0; variant < 5; ++variant, ++trial) {
+        for (int variant = 0; variant < 6; ++variant, ++trial) {
             std::vector<Aabb> boxes;
             for (int i = 0; i < c.n; ++i) {
                 Vec3 p(rng.next_float() * 20.f - 10.f, rng.next_float() * 20.f - 10.f, rng.next_float() * 4.f - 2.f);
@@ -815,6 +827,7 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
             if (variant == 2) opt.max_leaf_size = 3;
             if (variant == 3) opt.traversal_cost = 0.3f;
             if (variant == 4) opt.collapse_leaves = true;
+            if (variant == 5) opt.parallel_binning = 64;  // every node of 64 or more binned in chunks of 64
             Bvh bvh;
             tbb::task_arena(2).execute([&] { bvh = Bvh::build(boxes, opt); });
             ReferenceBuilder ref{boxes, opt, {}, {}};

@@ -68,6 +68,12 @@ struct BvhBuildOptions {
     uint32_t max_leaf_size = 8;   ///< a leaf never holds more
     float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one leaf test (of cost_block primitives)
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
+    /// Nodes of at least this many primitives are binned in parallel, with the same bins, so the
+    /// same tree: the top of the tree, which one thread would otherwise bin while the others
+    /// wait (two threads, alternating runs, medians: the 100k mesh with foliage 17.9-18.0 ms
+    /// against 17.9-18.7 in four runs of 21 builds, the 1M mesh 145.5-145.7 against 147.5-148.6
+    /// in two runs of 7; docs/performance-log.md).
+    uint32_t parallel_binning = 65536;
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
     uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
     /// The binary build splits every node it can down to single primitives and the collapse
