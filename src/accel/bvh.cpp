@@ -68,7 +68,11 @@ inline Vec3 to_vec3(__m128 v) {
 }
 
 /// The bins of one node on all three axes: per bin the bounds of the boxes whose centroids fall
-/// in it, and their count.
+/// in it, and their count. Every bin is initialised (clear), then each primitive updated in its
+/// bin on each axis without a branch (add). (Small nodes used to set a bin on its first
+/// primitive instead, saving the 96 initial stores for a test per axis and primitive; in nodes
+/// of up to 64 primitives, binning this way takes about 30 % less time than that test did even
+/// branch-free: rdtsc, 1M triangles.) Which bins are used comes from the counts after.
 struct alignas(32) Bins {
     BuildBox box[3 * kBins];
     alignas(16) uint32_t count[3 * kBins];
@@ -212,11 +216,6 @@ private:
             }
             const __m128 scale = _mm_load_ps(scale_f);
             const __m128 vclo = _mm_setr_ps(clo.x, clo.y, clo.z, 0.f);
-            // Every bin is initialised, then each primitive updated in its bin on each axis
-            // without a branch. (Small nodes used to set a bin on its first primitive instead,
-            // saving the 96 initial stores for a test per axis and primitive; in nodes of up to
-            // 64 primitives, binning this way takes about 30 % less time than that test did even
-            // branch-free: rdtsc, 1M triangles.) Which bins are used comes from the counts after.
             Bins bins;
             if (n >= opt_.parallel_binning) {
                 // A large node (the top of the tree) is binned in parallel: one thread alone

@@ -432,14 +432,21 @@ TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar
     CHECK(slot_runs > compared / 8);
 }
 
+namespace {
+
+/// |got - want| in units of the float spacing at want (an exact zero must come out as zero).
+double ulps(float got, double want) {
+    const float w = float(want);
+    if (w == 0.f) return got == 0.f ? 0.0 : 1e9;
+    const double spacing = double(std::nextafter(std::abs(w), kInfinity)) - double(std::abs(w));
+    return std::abs(double(got) - want) / spacing;
+}
+
+}  // namespace
+
 TEST_CASE("sampling: sincos_quarter is within 1.5 ulp of sin and cos, and the disk map keeps its points") {
     // The polynomials on [-pi/4, pi/4] against double sin and cos of the same float (measured
     // 0.77 and 1.23 ulp by tools/fit_sincos.py), at 2,000,001 evenly spaced points.
-    auto ulps = [](float got, double want) {
-        const float w = float(want);
-        const double spacing = double(std::nextafter(std::abs(w), kInfinity)) - double(std::abs(w));
-        return std::abs(double(got) - want) / spacing;
-    };
     double worst_s = 0, worst_c = 0;
     const int n = 2000000;
     for (int i = 0; i <= n; ++i) {
@@ -478,12 +485,6 @@ TEST_CASE("sampling: sincos_turn is within 2 ulp of sin and cos of 2 pi u, relat
     // them) and 200,000 random ones, against double sin and cos of 2 pi u. The bound is the sum
     // of the remainder's rounding (0.5 ulp), float pi / 2's (0.25) and the polynomials' error
     // (1.23): measured 1.94.
-    auto ulps = [](float got, double want) {
-        const float w = float(want);
-        if (w == 0.f) return got == 0.f ? 0.0 : 1e9;
-        const double spacing = double(std::nextafter(std::abs(w), kInfinity)) - double(std::abs(w));
-        return std::abs(double(got) - want) / spacing;
-    };
     double worst_s = 0, worst_c = 0;
     Rng rng(23);
     auto check = [&](float u) {
