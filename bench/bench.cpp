@@ -101,8 +101,11 @@ struct Tracer {
     // The renderer's layout (default; --leaf-layout blocks): the triangles in 192-byte blocks
     // of four (TriangleBlock), each leaf's run placed by triangle_run_start, the leaves' slots in
     // `bvh` renumbered to the padded slots. Empty for --leaf-layout triangles (tris, ids).
+    // A block's per-triangle index, which the renderer uses for the material, holds the
+    // triangle's primID here: the hit's primID is then read from the cache line its test
+    // loaded, as Embree reads it from its leaf, instead of from a table of slots (a cache miss
+    // per hit ray: 1.6 % of the samples of the 1M mesh's incoherent rays that hit, perf).
     std::vector<TriangleBlock> blocks;
-    std::vector<uint32_t> block_ids;  // padded slot -> original primID (~0 for padding)
     /// The blocks from the triangles in their original order and bvh.order (then freed).
     void make_blocks(const std::vector<Triangle>& by_prim) {
         const std::vector<BvhLeafRef> leaves = bvh.leaves();
@@ -114,7 +117,7 @@ struct Tracer {
             cur += leaves[k].count;
         }
         blocks.resize((cur + 3) / 4);
-        block_ids.assign(blocks.size() * 4, 0xFFFFFFFFu);
+        std::vector<uint8_t> used(blocks.size(), 0);  // per block, the lanes a leaf uses
         // Leaves sharing a block write different lanes.
         tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
             const BvhLeafRef& leaf = leaves[k];
@@ -122,14 +125,14 @@ struct Tracer {
             for (uint32_t j = 0; j < leaf.count; ++j) {
                 const uint32_t s = at[k] + j, id = bvh.order[leaf.first + j];
                 blocks[s / 4].set(int(s % 4), by_prim[id]);
-                block_ids[s] = id;
+                blocks[s / 4].material[s % 4] = id;
             }
         });
-        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
-            int used = 0;
-            for (int l = 0; l < 4; ++l) used |= block_ids[4 * b + size_t(l)] != 0xFFFFFFFFu ? 1 << l : 0;
-            blocks[b].pad(used);
-        });
+        // The lanes each block's leaves use (a block can be shared by two leaves, so not in the
+        // loop above), then the padding.
+        for (size_t k = 0; k < leaves.size(); ++k)
+            for (uint32_t j = 0; j < leaves[k].count; ++j) used[(at[k] + j) / 4] |= uint8_t(1u << ((at[k] + j) % 4));
+        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) { blocks[b].pad(used[b]); });
         bvh.order = {};
     }
 
@@ -179,7 +182,7 @@ struct Tracer {
         });
         out.flags = (out.flags & ~1u) | (hit ? 1u : 0u);
         out.t = hit ? h.t : kInfinity;
-        out.prim = hit ? (Blocks ? block_ids : ids)[slot] : 0xFFFFFFFFu;
+        out.prim = !hit ? 0xFFFFFFFFu : Blocks ? blocks[slot / 4].material[slot % 4] : ids[slot];
     }
     template <bool Blocks>
     void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
@@ -488,8 +491,7 @@ int main(int argc, char** argv) {
         const double our_bytes =
             tr.blocks.empty()
                 ? double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) + tr.ids.size() * sizeof(uint32_t))
-                : double(tr.bvh.memory_bytes() + tr.blocks.size() * sizeof(TriangleBlock) +
-                         tr.block_ids.size() * sizeof(uint32_t));
+                : double(tr.bvh.memory_bytes() + tr.blocks.size() * sizeof(TriangleBlock));
         std::printf("bvh build: %.1f ms on %d threads (%zu 8-wide nodes, depth %d, %.1f MiB; %.1f bytes "
                     "per triangle with the triangles)\n",
                     build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
