@@ -104,12 +104,31 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     NT_OP(store_ps)(ts, t);
     NT_OP(store_ps)(b1s, NT_OP(mul_ps)(vv, inv));
     NT_OP(store_ps)(b2s, NT_OP(mul_ps)(w, inv));
+    // The closest lane, the later one of equal distances (as the scalar loop's `t <= tmax`
+    // takes it); with AnyHit the first. Eight lanes (leaves of five to eight triangles, the
+    // large-scene tree's): from the mask's set bits, a data dependency. The loop over every
+    // lane below, testing its bit, mispredicted at the hit's lane, a coin toss among eight,
+    // and found out only at the end of the test: 1M primary rays, closest hit 9.16 -> 10.3
+    // Mrays/s, incoherent 4.73 -> 4.89 (bench, pinned, one thread). Four lanes (the renderer's
+    // small-scene leaves of one to four): the loop, whose predicted lane lets the caller's
+    // shading start before the test's last steps are done; from the set bits there, the Cycles
+    // comparison's scene rendered 1.4-1.8 % slower, `imported.json` 2.6 % slower.
+#if NT_ROWS_W == 8
+    int best = __builtin_ctz(unsigned(mask));
+    if constexpr (!AnyHit)
+        for (int m = mask & (mask - 1); m; m &= m - 1) {
+            const int l = __builtin_ctz(unsigned(m));
+            if (ts[l] <= ts[best]) best = l;
+        }
+    return Hit4{best, ts[best], b1s[best], b2s[best]};
+#else
     for (int l = 0; l < NT_ROWS_W; ++l) {
         if (!((mask >> l) & 1)) continue;
         if (out.lane < 0 || ts[l] <= out.t) out = {l, ts[l], b1s[l], b2s[l]};
         if constexpr (AnyHit) return out;
     }
     return out;
+#endif
 }
 
 #undef NT_ROWS_FN
