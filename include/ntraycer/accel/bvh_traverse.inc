@@ -119,12 +119,21 @@
             if (mask && !(rest & (rest - 1))) {
                 // One or two hit children (the common cases), without the general loop: the
                 // same order as sorting them (stable, descending) and popping the nearest.
+                // Both cases in one path, without a branch on which it is: with one child,
+                // `other` is that child, the entry written is not counted (sp grows by
+                // rest != 0), and the exchange leaves c as it is. Whether a node has one hit
+                // child or two is a coin toss on incoherent rays, found out only when the box
+                // test is done. No prefetch for the entry: in this path it cost small scenes
+                // 0.7-0.9 % (renders against the path without it) and gained nothing on the
+                // bench. Bench, pinned, one thread, against the branch on `rest`: incoherent
+                // closest hit 1M 4.80 -> 5.1-5.3 Mrays/s, 100k 4.38 -> 4.70; primary 1 % slower
+                // (10.7 -> 10.6); renders: the 1M mesh under the sky 1.030, in the Cornell box
+                // 1.018, the Cycles scene 1.007, `imported.json` 1.003.
                 int c = __builtin_ctz(unsigned(mask));
-                if (rest) {
-                    int other = __builtin_ctz(unsigned(rest));
-                    if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
-                    push(Entry{n.child[other], n.count[other], d[other]});
-                }
+                int other = rest ? __builtin_ctz(unsigned(rest)) : c;
+                if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
+                stack[sp] = Entry{n.child[other], n.count[other], d[other]};
+                sp += rest != 0;
                 take(c);
             } else if (const int nhit = __builtin_popcount(unsigned(mask)); nhit >= 3 && nhit <= 4) {
                 // Three or four hit children: a stable sorting network (bubble sort's
