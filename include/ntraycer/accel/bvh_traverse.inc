@@ -34,17 +34,11 @@
         // The nearest hit child is visited next without going through the stack; the others
         // are pushed farthest first. The visit order is that of pushing all hit children and
         // popping the top (ties: the later child first).
-        // Starts loading a node's four cache lines: traversal waits on memory (perf).
-        auto prefetch = [this](uint32_t node) __attribute__((always_inline)) {
-            const char* p = reinterpret_cast<const char*>(&wide[node]);
-            for (int line = 0; line < int(sizeof(BvhWideNode)); line += 64)
-                _mm_prefetch(p + line, _MM_HINT_T0);
-        };
-        // Pushes a hit child that is not visited next, prefetching it if it is an inner node.
-        auto push = [&](const Entry& e) __attribute__((always_inline)) {
-            if (e.count == 0) prefetch(e.child);
-            stack[sp++] = e;
-        };
+        // Pushes a hit child that is not visited next. (Pushed inner nodes were prefetched until
+        // 2026-12-23; with the switch below and one path for one or two children, dropping the
+        // prefetch was 1 % faster on the bench's 1M and 100k meshes, the same on 4M, and renders
+        // within 0.5 %: docs/performance-log.md.)
+        auto push = [&](const Entry& e) __attribute__((always_inline)) { stack[sp++] = e; };
         uint32_t cur = 0;
         for (;;) {
             const BvhWideNode& n = wide[cur];
@@ -123,12 +117,11 @@
                 // `other` is that child, the entry written is not counted (sp grows by
                 // rest != 0), and the exchange leaves c as it is. Whether a node has one hit
                 // child or two is a coin toss on incoherent rays, found out only when the box
-                // test is done. No prefetch for the entry: in this path it cost small scenes
-                // 0.7-0.9 % (renders against the path without it) and gained nothing on the
-                // bench. Bench, pinned, one thread, against the branch on `rest`: incoherent
-                // closest hit 1M 4.80 -> 5.1-5.3 Mrays/s, 100k 4.38 -> 4.70; primary 1 % slower
-                // (10.7 -> 10.6); renders: the 1M mesh under the sky 1.030, in the Cornell box
-                // 1.018, the Cycles scene 1.007, `imported.json` 1.003.
+                // test is done. (A prefetch of the entry here cost small scenes 0.7-0.9 % and
+                // gained nothing on the bench.) Bench, pinned, one thread, against the branch
+                // on `rest`: incoherent closest hit 1M 4.80 -> 5.1-5.3 Mrays/s, 100k 4.38 ->
+                // 4.70; primary 1 % slower (10.7 -> 10.6); renders: the 1M mesh under the sky
+                // 1.030, in the Cornell box 1.018, the Cycles scene 1.007, `imported.json` 1.003.
                 int c = __builtin_ctz(unsigned(mask));
                 int other = rest ? __builtin_ctz(unsigned(rest)) : c;
                 if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0
