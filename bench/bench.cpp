@@ -117,7 +117,7 @@ struct Tracer {
             cur += leaves[k].count;
         }
         blocks.resize((cur + 3) / 4);
-        std::vector<uint8_t> used(blocks.size(), 0);  // per block, the lanes a leaf uses
+        std::vector<uint8_t> used(blocks.size() * 4, 0);  // per slot, whether a leaf uses it
         // Leaves sharing a block write different lanes.
         tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
             const BvhLeafRef& leaf = leaves[k];
@@ -126,13 +126,14 @@ struct Tracer {
                 const uint32_t s = at[k] + j, id = bvh.order[leaf.first + j];
                 blocks[s / 4].set(int(s % 4), by_prim[id]);
                 blocks[s / 4].material[s % 4] = id;
+                used[s] = 1;
             }
         });
-        // The lanes each block's leaves use (a block can be shared by two leaves, so not in the
-        // loop above), then the padding.
-        for (size_t k = 0; k < leaves.size(); ++k)
-            for (uint32_t j = 0; j < leaves[k].count; ++j) used[(at[k] + j) / 4] |= uint8_t(1u << ((at[k] + j) % 4));
-        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) { blocks[b].pad(used[b]); });
+        tbb::parallel_for(size_t(0), blocks.size(), [&](size_t b) {
+            int lanes = 0;
+            for (int l = 0; l < 4; ++l) lanes |= used[4 * b + size_t(l)] << l;
+            blocks[b].pad(lanes);
+        });
         bvh.order = {};
     }
 
