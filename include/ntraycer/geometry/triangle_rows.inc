@@ -112,7 +112,7 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     // Mrays/s, incoherent 4.73 -> 4.89 (bench, pinned, one thread). Four lanes (the renderer's
     // small-scene leaves of one to four): the loop, whose predicted lane lets the caller's
     // shading start before the test's last steps are done; from the set bits there, the Cycles
-    // comparison's scene rendered 1.4-1.8 % slower, `imported.json` 2.6 % slower.
+    // comparison's scene rendered 1.4-1.8 % slower, `imported.json` 1.7-2.6 % slower.
 #if NT_ROWS_W == 8
     int best = __builtin_ctz(unsigned(mask));
     if constexpr (!AnyHit)
