@@ -36,9 +36,10 @@ inline constexpr int kBvhWidth = 8;
 
 /// A node of the 8-wide BVH that traversal uses: eight child boxes in SoA layout (tested as two
 /// SSE halves, or one AVX register), and per child either an inner node index (count 0), a leaf
-/// range (count > 0), or nothing (count == kEmpty, with all six planes at +inf: a box every ray
-/// with a finite direction component misses, so no mask of used slots is needed; a slot that
-/// is hit anyway, by a degenerate direction, is skipped by its count).
+/// range (count > 0), or nothing (count == kEmpty, with all six planes at +inf: a box behind
+/// every ray that has a negative direction component, and at entry and exit distance +inf for
+/// the others, which the box test's far limit kBoxFar rejects; so no mask of used slots is
+/// needed, and a slot that is hit anyway, by a degenerate direction, is skipped by its count).
 struct alignas(64) BvhWideNode {
     float lo_x[kBvhWidth], lo_y[kBvhWidth], lo_z[kBvhWidth];  ///< child box minima
     float hi_x[kBvhWidth], hi_y[kBvhWidth], hi_z[kBvhWidth];  ///< child box maxima
@@ -122,6 +123,13 @@ struct BvhBuildOptions {
 /// takes three roundings, so it is within gamma(3) of the exact distance, and a box the ray
 /// meets is never missed (Ize 2013, "Robust BVH Ray Traversal"; pbrt's Bounds3::IntersectP).
 inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
+
+/// The farthest exit distance a box test accepts, 2^127 (boxes beyond it are missed): an unused
+/// slot (all planes at +inf) has entry and exit +inf for a ray whose direction components are
+/// all positive, which a ray with tmax = inf accepted until 2026-12-23 (then skipped by the
+/// slot's count, after pushing it or counting it among the hit children). 2^127 x kBoxWiden is
+/// finite, so +inf stays above it.
+inline constexpr float kBoxFar = 0x1p127f;
 
 /// Precomputed per-ray data for box tests. The slab distance (plane - o) * (1 / d) is computed
 /// as (o - plane) * neg_inv_d, the same bits (negation is exact), so the plane can be the

@@ -39,6 +39,12 @@
         // prefetch was 1 % faster on the bench's 1M and 100k meshes, the same on 4M, and renders
         // within 0.5 %: docs/performance-log.md.)
         auto push = [&](const Entry& e) __attribute__((always_inline)) { stack[sp++] = e; };
+        // The box tests' far limit: the ray's tmax, at most kBoxFar, so that an unused slot is
+        // never hit (bvh.h), updated where a leaf shrinks tmax. Bench, pinned, one thread,
+        // against no limit: 1M incoherent closest hit 5.26 -> 5.42 Mrays/s, any hit 5.95 ->
+        // 6.22 (a ray whose direction components are all positive, an eighth of them, met
+        // every unused slot until its first hit); per-ray results identical.
+        float box_tmax = std::min(ray.tmax, kBoxFar);
         uint32_t cur = 0;
         for (;;) {
             const BvhWideNode& n = wide[cur];
@@ -46,7 +52,7 @@
             int mask;
 #if NT_TRAVERSE_AVX
             {
-                const __m256 tmax8 = _mm256_set1_ps(ray.tmax);
+                const __m256 tmax8 = _mm256_set1_ps(box_tmax);
                 const __m256 x0 = _mm256_mul_ps(_mm256_sub_ps(ox8, _mm256_load_ps(n.lo_x)), nix8);
                 const __m256 x1 = _mm256_mul_ps(_mm256_sub_ps(ox8, _mm256_load_ps(n.hi_x)), nix8);
                 const __m256 y0 = _mm256_mul_ps(_mm256_sub_ps(oy8, _mm256_load_ps(n.lo_y)), niy8);
@@ -63,7 +69,7 @@
                 _mm256_store_ps(d, enter);
             }
 #else
-            const __m128 tmax = _mm_set1_ps(ray.tmax);
+            const __m128 tmax = _mm_set1_ps(box_tmax);
             mask = 0;
             for (int h = 0; h < kBvhWidth; h += 4) {  // two SSE halves
                 // Slabs; the min / max operand order (the AVX2 test's as well) makes a NaN (0 *
@@ -185,6 +191,7 @@
                 if (next_count != BvhWideNode::kEmpty) {
                     if (call_leaf<NT_TRAVERSE_ISA>(leaf, next_child, next_child + next_count, ray)) {
                         found = true;
+                        box_tmax = std::min(ray.tmax, kBoxFar);
                         if constexpr (AnyHit) return true;
                     }
                 }
