@@ -23,6 +23,7 @@
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
+#include "ntraycer/core/uninit_vector.h"
 #include "ntraycer/geometry/triangle.h"
 #include "ntraycer/geometry/triangle4.h"
 #include "ntraycer/io/scene_load.h"
@@ -93,27 +94,6 @@ void add_foliage(ntbench::Mesh& m, uint64_t n, uint64_t seed) {
     }
 }
 
-/// An allocator whose value-less construct() default-initialises: a std::vector of a type with
-/// no initialisers then resizes without writing its new elements first (the triangle blocks,
-/// every lane of which make_blocks writes: the 100k mesh's set-up 0.35 ms shorter, 1.7 -> 1.35
-/// ms for the blocks).
-template <typename T>
-struct DefaultInitAllocator : std::allocator<T> {
-    template <typename U>
-    struct rebind {
-        using other = DefaultInitAllocator<U>;
-    };
-    using std::allocator<T>::allocator;
-    template <typename U>
-    void construct(U* p) noexcept(std::is_nothrow_default_constructible_v<U>) {
-        ::new (static_cast<void*>(p)) U;
-    }
-    template <typename U, typename... A>
-    void construct(U* p, A&&... a) {
-        ::new (static_cast<void*>(p)) U(std::forward<A>(a)...);
-    }
-};
-
 struct Tracer {
     std::vector<Triangle> tris;  // in BVH leaf order
     std::vector<uint32_t> ids;   // leaf slot -> original primID
@@ -126,7 +106,9 @@ struct Tracer {
     // triangle's primID here: the hit's primID is then read from the cache line its test
     // loaded, as Embree reads it from its leaf, instead of from a table of slots (a cache miss
     // per hit ray: 1.6 % of the samples of the 1M mesh's incoherent rays that hit, perf).
-    std::vector<TriangleBlock, DefaultInitAllocator<TriangleBlock>> blocks;
+    // Resized without zeroing (every lane is written by make_blocks' leaf loop or its padding):
+    // the 100k mesh's set-up 0.35 ms shorter, 1.7 -> 1.35 ms for the blocks.
+    UninitVector<TriangleBlock> blocks;
     /// The blocks from the triangles in their original order and bvh.order (then freed).
     void make_blocks(const std::vector<Triangle>& by_prim) {
         const std::vector<BvhLeafRef> leaves = bvh.leaves();
