@@ -285,46 +285,111 @@ private:
                     opt_.traversal_cost + (parent_area > 0.f ? best_cost / parent_area : opt_.leaf_cost(n));
                 if (!opt_.collapse_leaves && n <= opt_.max_leaf_size && opt_.leaf_cost(n) <= split_cost)
                     return make_leaf(node, begin, end);
-                // Left: the centroid's bin on the split axis is best_bin or lower (all three
-                // axes compared at once, the split axis's bit taken).
+                // Left: the centroid's bin on the split axis is best_bin or lower, so the left
+                // side's size is known from the bins. std::partition (libstdc++, bidirectional)
+                // swaps the k-th right-goer of [begin, mid) with the k-th left-goer of
+                // [mid, end) counted from the back; that order is kept (the leaf order is the
+                // reference's) without its unpredictable branch per primitive: one branch-free
+                // pass classifies every primitive once, adds it to its side's bounds under a
+                // mask and lists the misplaced positions, then the listed pairs are swapped.
+                uint32_t nl = 0;
+                for (int b = 0; b <= best_bin; ++b) nl += bin_count[best_axis * kBins + b];
+                mid = begin + nl;
                 const __m128i best = _mm_set1_epi32(best_bin);
-                const int ax_bit = 1 << best_axis;
-                auto goes_left = [&](const BuildBox& b) NT_PART_INLINE {
-                    const __m128i k = bin_of(centroid(b), vclo, scale);
-                    return !(_mm_movemask_ps(_mm_castsi128_ps(_mm_cmpgt_epi32(k, best))) & ax_bit);
+                // pshufb control that copies the split axis's lane to all four.
+                const __m128i bcast = _mm_set1_epi32(0x03020100 + 0x04040404 * best_axis);
+                const __m128 ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
+                // Classifies primitive ord[i], adds it to its side's bounds and returns 1 if it
+                // goes right. Masked: both sides' bounds take it under a mask (its values OR
+                // all-ones bits are NaN, and min / max return their second operand, the bound,
+                // on NaN), without a branch; else a branch on the side picks the bounds.
+                auto classify = [&](uint32_t i, auto masked) NT_PART_INLINE {
+                    const BuildBox& b = pb[ord[i]];
+                    const __m128 c = centroid(b);
+                    const __m128i k = _mm_shuffle_epi8(bin_of(c, vclo, scale), bcast);
+                    const __m128 r = _mm_castsi128_ps(_mm_cmpgt_epi32(k, best));  // all lanes: goes right
+                    if constexpr (decltype(masked)::value) {
+                        const __m128 l = _mm_xor_ps(r, ones);
+                        left.lo = _mm_min_ps(_mm_or_ps(b.lo, r), left.lo);
+                        left.hi = _mm_max_ps(_mm_or_ps(b.hi, r), left.hi);
+                        left.clo = _mm_min_ps(_mm_or_ps(c, r), left.clo);
+                        left.chi = _mm_max_ps(_mm_or_ps(c, r), left.chi);
+                        right.lo = _mm_min_ps(_mm_or_ps(b.lo, l), right.lo);
+                        right.hi = _mm_max_ps(_mm_or_ps(b.hi, l), right.hi);
+                        right.clo = _mm_min_ps(_mm_or_ps(c, l), right.clo);
+                        right.chi = _mm_max_ps(_mm_or_ps(c, l), right.chi);
+                        return uint32_t(_mm_movemask_ps(r) & 1);
+                    } else {
+                        const uint32_t goes_right = uint32_t(_mm_movemask_ps(r) & 1);
+                        if (goes_right)  // (a reference chosen by ?: kept both sides in memory)
+                            right.add(b, c);
+                        else
+                            left.add(b, c);
+                        return goes_right;
+                    }
                 };
-                // std::partition's algorithm (libstdc++, bidirectional), so the leaf order is
-                // the earlier builder's; each primitive is classified once and added to its
-                // side's bounds.
-                uint32_t* first = ord + begin;
-                uint32_t* last = ord + end;
+                // The front [begin, mid) and the back [mid, end) are classified in blocks of
+                // kPartBlock positions, front to back and back to front, each block listing its
+                // misplaced positions; listed pairs are swapped in order as both sides have them
+                // (BlockQuicksort's scheme, Edelkamp and Weiss 2016). The lists stay in L1.
+                // A block is classified with the branch on the side where the block before it
+                // on its side changed sides at most kPartBlock / 8 times (coherent input, as a
+                // mesh in its own order near the root, where the branch is predicted and
+                // cheaper), else masked.
+                constexpr uint32_t kPartBlock = 64;
+                uint32_t fl[kPartBlock], bl[kPartBlock];
+                uint32_t fi = begin, bi = end;  // next front position; one past the next back one
+                uint32_t fs = 0, fn = 0, bs = 0, bn = 0;  // listed: fl[fs, fn), bl[bs, bn)
+                uint32_t f_changes = kPartBlock, b_changes = kPartBlock, f_last = 0, b_last = 1;
+                auto fill_front = [&](auto masked) NT_PART_INLINE {
+                    uint32_t changes = 0, last = f_last;
+                    for (const uint32_t lim = std::min(mid, fi + kPartBlock); fi < lim; ++fi) {
+                        fl[fn] = fi;
+                        const uint32_t r = classify(fi, masked);
+                        fn += r;
+                        changes += r ^ last;
+                        last = r;
+                    }
+                    f_changes = changes;
+                    f_last = last;
+                };
+                auto fill_back = [&](auto masked) NT_PART_INLINE {
+                    uint32_t changes = 0, last = b_last;
+                    for (const uint32_t lim = std::max(mid, bi - std::min(bi, kPartBlock)); bi > lim;) {
+                        --bi;
+                        bl[bn] = bi;
+                        const uint32_t r = classify(bi, masked);
+                        bn += r ^ 1u;
+                        changes += r ^ last;
+                        last = r;
+                    }
+                    b_changes = changes;
+                    b_last = last;
+                };
                 for (;;) {
-                    for (;;) {
-                        if (first == last) goto done;
-                        const BuildBox& b = pb[*first];
-                        if (!goes_left(b)) {
-                            right.add(b, centroid(b));
-                            break;
-                        }
-                        left.add(b, centroid(b));
-                        ++first;
+                    if (fs == fn && fi < mid) {
+                        fs = fn = 0;
+                        if (f_changes <= kPartBlock / 8)
+                            fill_front(std::false_type{});
+                        else
+                            fill_front(std::true_type{});
                     }
-                    --last;
-                    for (;;) {
-                        if (first == last) goto done;
-                        const BuildBox& b = pb[*last];
-                        if (goes_left(b)) {
-                            left.add(b, centroid(b));
-                            break;
-                        }
-                        right.add(b, centroid(b));
-                        --last;
+                    if (bs == bn && bi > mid) {
+                        bs = bn = 0;
+                        if (b_changes <= kPartBlock / 8)
+                            fill_back(std::false_type{});
+                        else
+                            fill_back(std::true_type{});
                     }
-                    std::iter_swap(first, last);
-                    ++first;
+                    const uint32_t k = std::min(fn - fs, bn - bs);
+                    for (uint32_t j = 0; j < k; ++j) std::swap(ord[fl[fs + j]], ord[bl[bs + j]]);
+                    fs += k;
+                    bs += k;
+                    if (fi == mid && bi == mid && fs == fn && bs == bn) break;
+                    // A side with listed positions waits for the other, which must have some
+                    // left to classify (the bins' count of the left side is exact).
+                    NT_CHECK(!((fs != fn && bs == bn && bi == mid) || (bs != bn && fs == fn && fi == mid)));
                 }
-            done:
-                mid = uint32_t(first - ord);
                 split_found = mid > begin && mid < end;
             }
         }

@@ -803,10 +803,13 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
     Rng rng(99);
     struct Case {
         int n;
-        int shape;  // 0 random, 1 flat (z = 0), 2 all centroids on a line, 3 all identical, 4 few distinct
+        // 0 random, 1 flat (z = 0), 2 all centroids on a line, 3 all identical, 4 few distinct,
+        // 5 in order along a curve, as a mesh's triangles come (long runs of one side in the
+        // partition: its branch on the side is taken there, masked elsewhere)
+        int shape;
     };
     const Case cases[] = {{2, 0}, {5, 0}, {9, 0}, {40, 0}, {64, 0}, {65, 0}, {300, 0}, {5000, 0},
-                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}};
+                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}, {5000, 5}, {20000, 5}};
     int trial = 0;
     for (const Case& c : cases)
         for (int variant = 0; variant < 6; ++variant, ++trial) {
@@ -817,6 +820,10 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
                 if (c.shape == 2) p = Vec3(p.x, 0.f, 0.f);
                 if (c.shape == 3) p = Vec3(1.f, 2.f, 3.f);
                 if (c.shape == 4) p = Vec3(float(rng.next_u32() % 3), 0.f, float(rng.next_u32() % 2));
+                if (c.shape == 5) {
+                    const float u = float(i) / float(c.n);
+                    p = Vec3(20.f * u - 10.f, 8.f * std::sin(40.f * u), 0.2f * p.z);
+                }
                 const Vec3 h = Vec3(rng.next_float(), rng.next_float(), c.shape == 1 ? 0.f : rng.next_float()) *
                                (0.01f + rng.next_float());
                 boxes.push_back(Aabb{p - h, p + h});
