@@ -288,10 +288,11 @@ private:
                 // Left: the centroid's bin on the split axis is best_bin or lower, so the left
                 // side's size is known from the bins. std::partition (libstdc++, bidirectional)
                 // swaps the k-th right-goer of [begin, mid) with the k-th left-goer of
-                // [mid, end) counted from the back; that order is kept (the leaf order is the
-                // reference's) without its unpredictable branch per primitive: one branch-free
-                // pass classifies every primitive once, adds it to its side's bounds under a
-                // mask and lists the misplaced positions, then the listed pairs are swapped.
+                // [mid, end) counted from the back. That order is kept (the leaf order is the
+                // reference's), without std::partition's branch on every primitive's side,
+                // which the 100k mesh's random foliage mispredicts: each primitive is classified
+                // once and added to its side's bounds, its position listed if misplaced, and the
+                // listed pairs swapped (below).
                 uint32_t nl = 0;
                 for (int b = 0; b <= best_bin; ++b) nl += bin_count[best_axis * kBins + b];
                 mid = begin + nl;
