@@ -46,6 +46,15 @@ struct Bounds {
         clo = _mm_min_ps(c, clo);
         chi = _mm_max_ps(c, chi);
     }
+    /// add(b, c) where `skip` is all zeros, nothing where it is all ones, without a branch: a
+    /// value OR all-ones bits is NaN, and min / max return their second operand (the bound) on
+    /// NaN; the operand order is add's, so the same bits.
+    [[gnu::always_inline]] void add_unless(const BuildBox& b, __m128 c, __m128 skip) {
+        lo = _mm_min_ps(_mm_or_ps(b.lo, skip), lo);
+        hi = _mm_max_ps(_mm_or_ps(b.hi, skip), hi);
+        clo = _mm_min_ps(_mm_or_ps(c, skip), clo);
+        chi = _mm_max_ps(_mm_or_ps(c, skip), chi);
+    }
 };
 
 inline Vec3 to_vec3(__m128 v) {
@@ -301,24 +310,16 @@ private:
                 const __m128i bcast = _mm_set1_epi32(0x03020100 + 0x04040404 * best_axis);
                 const __m128 ones = _mm_castsi128_ps(_mm_set1_epi32(-1));
                 // Classifies primitive ord[i], adds it to its side's bounds and returns 1 if it
-                // goes right. Masked: both sides' bounds take it under a mask (its values OR
-                // all-ones bits are NaN, and min / max return their second operand, the bound,
-                // on NaN), without a branch; else a branch on the side picks the bounds.
+                // goes right. Masked: both sides' bounds take it under a mask (add_unless),
+                // without a branch; else a branch on the side picks the bounds.
                 auto classify = [&](uint32_t i, auto masked) NT_PART_INLINE {
                     const BuildBox& b = pb[ord[i]];
                     const __m128 c = centroid(b);
                     const __m128i k = _mm_shuffle_epi8(bin_of(c, vclo, scale), bcast);
                     const __m128 r = _mm_castsi128_ps(_mm_cmpgt_epi32(k, best));  // all lanes: goes right
                     if constexpr (decltype(masked)::value) {
-                        const __m128 l = _mm_xor_ps(r, ones);
-                        left.lo = _mm_min_ps(_mm_or_ps(b.lo, r), left.lo);
-                        left.hi = _mm_max_ps(_mm_or_ps(b.hi, r), left.hi);
-                        left.clo = _mm_min_ps(_mm_or_ps(c, r), left.clo);
-                        left.chi = _mm_max_ps(_mm_or_ps(c, r), left.chi);
-                        right.lo = _mm_min_ps(_mm_or_ps(b.lo, l), right.lo);
-                        right.hi = _mm_max_ps(_mm_or_ps(b.hi, l), right.hi);
-                        right.clo = _mm_min_ps(_mm_or_ps(c, l), right.clo);
-                        right.chi = _mm_max_ps(_mm_or_ps(c, l), right.chi);
+                        left.add_unless(b, c, r);
+                        right.add_unless(b, c, _mm_xor_ps(r, ones));
                         return uint32_t(_mm_movemask_ps(r) & 1);
                     } else {
                         const uint32_t goes_right = uint32_t(_mm_movemask_ps(r) & 1);
@@ -336,7 +337,7 @@ private:
                 // A block is classified with the branch on the side where the block before it
                 // on its side changed sides at most kPartBlock / 8 times (coherent input, as a
                 // mesh in its own order near the root, where the branch is predicted and
-                // cheaper), else masked.
+                // cheaper), else masked (so the first block of each side is masked).
                 constexpr uint32_t kPartBlock = 64;
                 uint32_t fl[kPartBlock], bl[kPartBlock];
                 uint32_t fi = begin, bi = end;  // next front position; one past the next back one
