@@ -86,7 +86,8 @@ endif()
 configure_file(include/ntraycer/version.h.in ${CMAKE_BINARY_DIR}/generated/ntraycer/version.h @ONLY)
 
 file(GLOB_RECURSE NT_LIB_SOURCES CONFIGURE_DEPENDS src/core/*.cpp src/geometry/*.cpp src/accel/*.cpp
-     src/material/*.cpp src/scene/*.cpp src/io/*.cpp src/render/*.cpp)
+     src/material/*.cpp src/scene/*.cpp src/io/*.cpp src/render/*.cpp
+     src/job/*.cpp)
 add_library(ntraycer_lib STATIC ${NT_LIB_SOURCES})
 target_include_directories(ntraycer_lib PUBLIC include ${CMAKE_BINARY_DIR}/generated)
 target_compile_definitions(ntraycer_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EXPERIMENTAL)
@@ -117,7 +118,9 @@ if(NOT NT_SANITIZE AND NOT NT_FUZZ)
   target_sources(ntraycer_lib INTERFACE ${CMAKE_SOURCE_DIR}/src/alloc/huge_pages.cpp)
 endif()
 
-add_executable(ntraycer src/app/main.cpp)
+# The command line: one file per subcommand over the library (src/app/).
+file(GLOB NT_APP_SOURCES CONFIGURE_DEPENDS src/app/*.cpp)
+add_executable(ntraycer ${NT_APP_SOURCES})
 target_link_libraries(ntraycer PRIVATE ntraycer_lib CLI11::CLI11)
 
 add_executable(ntraycer_bench bench/bench.cpp)

@@ -264,7 +264,7 @@ int bench_kernels(const std::vector<std::string>& scenes, int spp, int reps, int
         RenderStats st[2];
         for (int r = 0; r < reps; ++r)
             for (int g = 0; g < 2; ++g) {
-                opt.generic = g == 1;
+                opt.specialise = g != 1;
                 render(s, cam, opt, st[g]);
                 best[g] = std::min(best[g], st[g].seconds);
             }

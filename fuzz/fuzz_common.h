@@ -42,10 +42,7 @@ inline void write_file(const std::string& path, const uint8_t* data, size_t size
 /// keep the fuzzer from spending its time on legitimately huge scenes.
 inline void load_and_build(const std::string& path) {
     try {
-        ntraycer::SceneDesc desc = ntraycer::is_model_file(path)
-                                       ? ntraycer::scene_for_model_file(path)
-                                       : ntraycer::parse_scene_file(path);
-        ntraycer::load_external_files(desc, 64.0 * 1024 * 1024);
+        ntraycer::SceneDesc desc = ntraycer::load_scene_file(path, {.max_file_bytes = 64.0 * 1024 * 1024});
         if (ntraycer::RenderScene::estimate_build_bytes(desc) > 256.0 * 1024 * 1024) return;
         ntraycer::RenderScene scene = ntraycer::RenderScene::build(desc);
         (void)scene;

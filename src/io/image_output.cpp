@@ -46,19 +46,20 @@ bool is_display_format(const std::string& path) {
 
 bool write_needs_image_module(const std::string& path) { return lower_extension(path) != ".pfm"; }
 
-std::string output_problem(const std::string& path) {
+void check_output_path(const std::string& path) {
     std::string e = lower_extension(path);
     if (!is_display_format(path) && e != ".exr" && e != ".hdr" && e != ".pfm")
-        return "unsupported output format \"" + (e.empty() ? std::string("(no extension)") : e) +
-               "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)";
+        throw UsageError(path + ": unsupported output format \"" +
+                         (e.empty() ? std::string("(no extension)") : e) +
+                         "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)");
     fs::path dir = fs::path(path).parent_path();
     if (dir.empty()) dir = ".";
     std::error_code ec;
-    if (!fs::is_directory(dir, ec)) return "output folder \"" + dir.string() + "\" does not exist";
+    if (!fs::is_directory(dir, ec))
+        throw IoError(path + ": output folder \"" + dir.string() + "\" does not exist");
     if (access(dir.c_str(), W_OK) != 0)
-        return "output folder \"" + dir.string() + "\" is not writable";
-    if (fs::is_directory(path, ec)) return "\"" + path + "\" is a folder";
-    return "";
+        throw IoError(path + ": output folder \"" + dir.string() + "\" is not writable");
+    if (fs::is_directory(path, ec)) throw IoError(path + ": \"" + path + "\" is a folder");
 }
 
 float srgb_encode(float x) {
@@ -68,8 +69,7 @@ float srgb_encode(float x) {
 
 void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
                  const ImageMetadata& meta, float exposure_stops) {
-    std::string problem = output_problem(path);
-    if (!problem.empty()) throw IoError(path + ": " + problem);
+    check_output_path(path);
     const bool display = is_display_format(path);
     AtomicFile file(path);
     const fs::path tmp(file.temp_path());

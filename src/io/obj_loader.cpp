@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/texture_file.h"
 #include "ntraycer/io/import.h"
 
 namespace ntraycer {

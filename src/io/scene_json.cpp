@@ -14,18 +14,6 @@
 
 namespace ntraycer {
 
-const char* integrator_name(Integrator i) {
-    switch (i) {
-        case Integrator::Bsdf:
-            return "bsdf";
-        case Integrator::Nee:
-            return "nee";
-        case Integrator::Mis:
-            return "mis";
-    }
-    return "?";
-}
-
 uint64_t fnv1a64(const std::string& bytes) {
     uint64_t h = 0xcbf29ce484222325ull;
     for (unsigned char c : bytes) {
@@ -95,11 +83,8 @@ private:
             r.number("max_depth", s.max_depth, Range{.min = 1, .max = 100000, .integer = true}));
         s.seed = uint64_t(
             r.number("seed", 0, Range{.min = 0, .max = 9007199254740992.0, .integer = true}));
-        std::string integ = r.choice("integrator", {"bsdf", "nee", "mis"}, "mis");
-        s.sobol = r.choice("sampler", {"independent", "sobol"}, "independent") == "sobol";
-        s.integrator = integ == "bsdf"  ? Integrator::Bsdf
-                       : integ == "nee" ? Integrator::Nee
-                                        : Integrator::Mis;
+        s.integrator = r.choice_of("integrator", s.integrator);
+        s.sampler = r.choice_of("sampler", s.sampler);
         r.finish();
     }
 

@@ -1,7 +1,8 @@
 #include "ntraycer/io/scene_load.h"
 
-#include <filesystem>
 #include <algorithm>
+#include <chrono>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -11,6 +12,7 @@
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
 #include "ntraycer/io/scene_json.h"
+#include "ntraycer/scene/scene_validate.h"
 
 namespace ntraycer {
 
@@ -176,8 +178,6 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
             }
         }
     }
-    if (d.objects.empty())
-        throw SceneError(d.file + ": the scene has no geometry after loading its model files");
     if (d.auto_camera) {
         d.camera = framing_camera(d);
         d.has_camera = true;
@@ -196,9 +196,18 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
     }
 }
 
-SceneDesc load_scene_file(const std::string& path) {
+SceneDesc load_scene_file(const std::string& path, const LoadOptions& opt, LoadTimings* timings) {
+    using clock = std::chrono::steady_clock;
+    const auto t0 = clock::now();
     SceneDesc d = is_model_file(path) ? scene_for_model_file(path) : parse_scene_file(path);
-    load_external_files(d);
+    const auto t1 = clock::now();
+    load_external_files(d, opt.max_file_bytes);
+    const auto t2 = clock::now();
+    validate_scene(d);
+    if (timings) {
+        timings->parse_seconds = std::chrono::duration<double>(t1 - t0).count();
+        timings->load_seconds = std::chrono::duration<double>(t2 - t1).count();
+    }
     return d;
 }
 

@@ -8,8 +8,8 @@
 #include <optional>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/core/sampler.h"
 #include "ntraycer/render/path_tracer.h"
-#include "ntraycer/scene/features.h"
 
 namespace ntraycer {
 
@@ -126,9 +126,9 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
 }
 
 /// The strategy whose kernel runs: the requested one, or bsdf in a scene without emitters (where
-/// nee and mis would sample no light and give the same image) unless the generic kernel is forced.
+/// nee and mis would sample no light and give the same image) unless opt.specialise is off.
 Integrator kernel_strategy(const RenderScene& scene, const RenderOptions& opt) {
-    if (!opt.generic && !(scene_feature_mask(scene) & feature::kLights)) return Integrator::Bsdf;
+    if (opt.specialise && scene.lights.empty()) return Integrator::Bsdf;
     return opt.integrator;
 }
 
@@ -223,7 +223,7 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
     auto t0 = std::chrono::steady_clock::now();
     // Choose the kernel once per render. Without emitters every strategy gives the bsdf
-    // image (no light sampling happens), so the bsdf kernel runs unless --generic.
+    // image (no light sampling happens), so the bsdf kernel runs unless opt.specialise is off.
     const Integrator mode = kernel_strategy(scene, opt);
     tbb::task_arena arena(threads);
     RenderStats pass_stats;
@@ -259,15 +259,6 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     stats.samples += uint64_t(film.width()) * film.height() * uint64_t(s_end - s_begin);
     stats.threads = threads;
     return true;
-}
-
-std::string render_settings_key(const RenderOptions& opt) {
-    return "width=" + std::to_string(opt.width) + " height=" + std::to_string(opt.height) +
-           " max_depth=" + std::to_string(opt.max_depth) + " seed=" + std::to_string(opt.seed) +
-           " integrator=" + integrator_name(opt.integrator) + " sampler=" +
-           sampler_name(opt.sampler) + " caustics=" + (opt.effects.caustics ? "on" : "off") +
-           " indirect=" + (opt.effects.indirect ? "on" : "off") +
-           " max_specular_depth=" + std::to_string(opt.effects.max_specular_depth);
 }
 
 Film render(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,

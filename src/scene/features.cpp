@@ -8,19 +8,6 @@
 
 namespace ntraycer {
 
-uint32_t scene_feature_mask(const RenderScene& s) {
-    bool textures = false;
-    for (const auto& m : s.materials)
-        std::visit(
-            [&](const auto& x) {
-                if constexpr (requires { x.texture; }) textures = textures || x.texture >= 0;
-            },
-            m);
-    return (s.triangle_count == 0 ? 0u : feature::kTriangles) | (s.quads.empty() ? 0u : feature::kQuads) |
-           (s.spheres.empty() ? 0u : feature::kSpheres) | (s.lights.empty() ? 0u : feature::kLights) |
-           (textures ? feature::kTextures : 0u);
-}
-
 SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float aperture) {
     SceneFeatures f;
     f.triangles = s.triangle_count;
@@ -70,20 +57,19 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
     for (const auto& sh : s.tri_shading) f.shading_normals = f.shading_normals || sh.has_normals;
     bool light_source = f.emitters > 0 || !f.background_black;
     f.caustics_possible = any_delta && any_non_delta && light_source;
-    f.mask = scene_feature_mask(s);
     return f;
 }
 
-std::string kernel_description(Integrator requested, bool has_emitters, bool generic) {
-    std::string r = integrator_name(requested);
-    if (generic) return r + " (generic: --generic)";
+std::string kernel_description(Integrator requested, bool has_emitters, bool specialise) {
+    std::string r = name_of(requested);
+    if (!specialise) return r + " (generic: --generic)";
     if (!has_emitters && requested != Integrator::Bsdf)
         return std::string("bsdf (specialised: no emitters, so the light-sampling code of ") + r +
                " has nothing to do; same image)";
     return r;
 }
 
-std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, bool generic) {
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, bool specialise) {
     std::vector<std::string> on, off;
     auto plural = [](size_t n, const char* what) { return std::to_string(n) + " " + what; };
     if (f.emitters)
@@ -136,7 +122,7 @@ std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator in
     };
     list("effects on:  ", on);
     list("effects off: ", off);
-    os << "kernel:      " << kernel_description(integ, f.emitters > 0, generic) << "\n";
+    os << "kernel:      " << kernel_description(integ, f.emitters > 0, specialise) << "\n";
     return os.str();
 }
 

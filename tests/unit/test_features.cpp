@@ -55,7 +55,7 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
     CHECK(f.unused_emissive == 1);
     CHECK(f.metal_rough == 1);
     CHECK(f.dielectric == 1);
-    CHECK(f.mask == feature::kSpheres);
+    CHECK((f.spheres == 2 && f.quads == 0 && f.triangles == 0));
     CHECK_FALSE(f.caustics_possible);  // no diffuse surface, no light
     CHECK(f.background_black);
     CHECK(f.background_seen > 0.5);
@@ -71,18 +71,18 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
     SceneFeatures fr = analyse(room);
     CHECK(fr.background_seen == 0.0);
     CHECK(fr.emitters == 1);
-    CHECK(fr.mask == (feature::kQuads | feature::kLights));
+    CHECK((fr.quads == 6 && fr.spheres == 0 && fr.triangles == 0));
     CHECK_FALSE(fr.caustics_possible);  // nothing specular
-    std::string plan = explain_plan(fr, Effects{}, Integrator::Mis, false);
+    std::string plan = explain_plan(fr, Effects{}, Integrator::Mis);
     CHECK(plan.find("closed scene") != std::string::npos);
     CHECK(plan.find("direct light from 1 emitter") != std::string::npos);
     // The shipped Cornell box: everything but textures and depth of field.
     SceneFeatures fc = analyse(load_scene_file(nt_test::src_path("scenes/cornell.json")));
     CHECK(fc.caustics_possible);
-    CHECK(fc.mask == (feature::kPrims | feature::kLights));
+    CHECK((fc.triangles > 0 && fc.quads > 0 && fc.spheres > 0 && fc.emitters > 0));
     // No emitters: the plan names the bsdf kernel whatever strategy was asked for.
-    CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("bsdf (specialised: no emitters") != std::string::npos);
-    CHECK(explain_plan(f, Effects{}, Integrator::Mis, true).find("mis (generic") != std::string::npos);
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis).find("bsdf (specialised: no emitters") != std::string::npos);
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("mis (generic") != std::string::npos);
 }
 
 TEST_CASE("features: specialised kernels give bit-identical images to the generic kernel on every scene") {
@@ -97,9 +97,9 @@ TEST_CASE("features: specialised kernels give bit-identical images to the generi
         for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
             RenderOptions opt = nt_test::options(24, 16, 3, 8, 9, mode, 0);
             std::vector<float> spec = render_with(d, opt).pixels();
-            opt.generic = true;
+            opt.specialise = false;
             std::vector<float> gen = render_with(d, opt).pixels();
-            INFO(path.filename().string() << " with " << integrator_name(mode));
+            INFO(path.filename().string() << " with " << name_of(mode));
             CHECK(spec == gen);
         }
     }
@@ -125,7 +125,7 @@ TEST_CASE("features: the AVX2 tile kernel gives the baseline kernel's bits on ev
                 const Film avx2 = render_with(d, opt);
                 opt.baseline_isa = true;
                 const Film base = render_with(d, opt);
-                INFO(path.filename().string() << " with " << integrator_name(mode) << ", " << sampler_name(sampler));
+                INFO(path.filename().string() << " with " << name_of(mode) << ", " << name_of(sampler));
                 CHECK(avx2.pixels() == base.pixels());
                 ++compared;
             }
@@ -161,7 +161,7 @@ TEST_CASE("features: with caustics off, a floor lit only through glass is exactl
         double on = mean_luminance(render_with(d, opt));
         opt.effects.caustics = false;
         double off = mean_luminance(render_with(d, opt));
-        INFO(integrator_name(mode) << ": caustics on " << on << ", off " << off);
+        INFO(name_of(mode) << ": caustics on " << on << ", off " << off);
         CHECK(off == 0.0);
         if (mode != Integrator::Nee) CHECK(on > 0.01);  // nee cannot find a caustic through glass
     }
@@ -174,7 +174,7 @@ TEST_CASE("features: indirect off leaves exactly direct light (furnace: E + aE i
         opt.effects.indirect = false;
         double se = 0;
         double m = mean_luminance(render_with(d, opt), &se);
-        INFO(integrator_name(mode) << ": " << m << " +- " << se);
+        INFO(name_of(mode) << ": " << m << " +- " << se);
         CHECK(std::abs(m - 1.5) < 5 * se + 1e-6);  // 5 sigma over 3 tests
     }
 }

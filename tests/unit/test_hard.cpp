@@ -123,7 +123,7 @@ TEST_CASE("hard: glass conserves energy in a white furnace (sphere with an air b
             CHECK(r.stats.bad_samples == 0);
             const auto m_se = image_mean(r.film, 1);
             const auto m = m_se.first, se = m_se.second;  // clang 14: no lambda capture of bindings
-            INFO(std::string(name) << " " << std::string(integrator_name(mode)) << ": " << m << " +- " << se);
+            INFO(std::string(name) << " " << std::string(name_of(mode)) << ": " << m << " +- " << se);
             CHECK(std::abs(m - 1.0) < 4.5 * se + 1e-4);
             CHECK(se < 0.02);
         }
@@ -151,7 +151,7 @@ TEST_CASE("hard: tiny, huge, edge-on and point-like lights: the strategies agree
         for (size_t a = 0; a < est.size(); ++a)
             for (size_t b = a + 1; b < est.size(); ++b) {
                 double se = std::hypot(est[a].second, est[b].second);
-                INFO(std::string(c.name) << ": " << std::string(integrator_name(modes[a])) << " " << est[a].first << " vs " << std::string(integrator_name(modes[b]))
+                INFO(std::string(c.name) << ": " << std::string(name_of(modes[a])) << " " << est[a].first << " vs " << std::string(name_of(modes[b]))
                             << " " << est[b].first << " (se " << se << ")");
                 CHECK(std::abs(est[a].first - est[b].first) < 4.5 * se);
                 CHECK(est[a].first > 0.0);

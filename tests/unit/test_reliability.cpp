@@ -6,13 +6,13 @@
 #include <filesystem>
 #include <fstream>
 
-#include "ntraycer/io/checkpoint.h"
 #include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
-#include "ntraycer/material/texture.h"
-#include "ntraycer/io/part_file.h"
-#include "ntraycer/render/merge.h"
-#include "ntraycer/render/render_job.h"
+#include "ntraycer/io/texture_file.h"
+#include "ntraycer/job/checkpoint.h"
+#include "ntraycer/job/merge.h"
+#include "ntraycer/job/part_file.h"
+#include "ntraycer/job/render_job.h"
 #include "test_util.h"
 
 using namespace ntraycer;

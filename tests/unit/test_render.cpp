@@ -37,7 +37,7 @@ TEST_CASE("render: furnace - inside an emitting sphere of albedo a every pixel s
                 if (std::abs(m - 2.0) > 5 * se + 1e-6) ++outside;
                 worst = std::max(worst, std::abs(m - 2.0));
             }
-        INFO(std::string(integrator_name(mode)) << ": largest deviation " << worst);
+        INFO(std::string(name_of(mode)) << ": largest deviation " << worst);
         CHECK(outside == 0);
         CHECK(worst < 0.2);
     }

@@ -1,5 +1,6 @@
 #pragma once
-/// User-facing errors (SceneError) and internal invariant checks (NT_CHECK).
+/// The kinds of error a command reports, each a type that decides the exit code (bad input and
+/// unreadable or unwritable files 1, usage 2, internal 3), and internal invariant checks (NT_CHECK).
 #include <stdexcept>
 #include <string>
 
@@ -14,6 +15,13 @@ public:
 
 /// A file could not be read or written (output image, mesh, ...); the message names the file.
 class IoError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+/// A command used wrongly: an unknown or out-of-range value, flags that do not combine, an
+/// output format that does not exist (exit code 2).
+class UsageError : public std::runtime_error {
 public:
     using std::runtime_error::runtime_error;
 };

@@ -12,12 +12,6 @@
 
 namespace ntraycer {
 
-/// Which sample generator a render uses.
-enum class SamplerKind { Independent, Sobol };
-
-/// Name as written in scene files and on the command line.
-inline const char* sampler_name(SamplerKind k) { return k == SamplerKind::Sobol ? "sobol" : "independent"; }
-
 /// Independent random samples (PCG32).
 class IndependentSampler {
 public:

@@ -19,8 +19,10 @@ struct ImageMetadata {
     std::string settings;         ///< render settings key (merged images)
 };
 
-/// "" if `path` can be written (known extension, existing writable folder), else the reason.
-std::string output_problem(const std::string& path);
+/// Checks that an image can be written to `path` before any work is done: throws UsageError for
+/// an unknown extension, IoError for a folder that is missing or not writable, or a path that
+/// is a folder. Each message starts with the path.
+void check_output_path(const std::string& path);
 /// True if the extension is one of the 8-bit display formats.
 bool is_display_format(const std::string& path);
 /// True if write_image needs an image module for path (all but .pfm, which ntraycer writes

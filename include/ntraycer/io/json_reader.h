@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "ntraycer/core/math.h"
+#include "ntraycer/core/names.h"
 
 namespace ntraycer {
 
@@ -93,6 +94,12 @@ public:
     /// One of the choices (error lists them); required unless def is given.
     std::string choice(const std::string& key, const std::vector<std::string>& choices,
                        const std::optional<std::string>& def = std::nullopt);
+    /// One of the names of enumeration E (its NameTable, core/names.h); def when absent.
+    template <typename E>
+    E choice_of(const std::string& key, E def) {
+        const std::string name = choice(key, names_of<E>().names(), std::string(name_of(def)));
+        return parse_name<E>(name).value_or(def);
+    }
     /// Three numbers in range.
     Vec3 vec3(const std::string& key, Vec3 def, const Range& r = {}, bool required = false);
     /// Reports keys that were present but never asked for.

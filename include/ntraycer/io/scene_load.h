@@ -19,7 +19,19 @@ void load_external_files(SceneDesc& desc, double max_file_bytes = 1e18);
 /// FNV-1a hash over the bytes of every input file of a loaded scene (the scene file, model
 /// files, buffers, images, .mtl): parts and checkpoints of a changed asset do not match.
 uint64_t scene_inputs_hash(const SceneDesc& desc);
-/// parse (JSON) or wrap (model file), then load: the whole scene, ready to flatten.
-SceneDesc load_scene_file(const std::string& path);
+/// Settings of a scene load.
+struct LoadOptions {
+    double max_file_bytes = 1e18;  ///< refuse model, buffer and image files larger than this
+};
+/// Where a load's time went.
+struct LoadTimings {
+    double parse_seconds = 0;  ///< reading and parsing the scene file (or wrapping a model file)
+    double load_seconds = 0;   ///< importing the model files it references
+};
+/// The one way every command reads a scene: parse (JSON) or wrap (model file), load the model
+/// files, validate (scene_validate.h). The result is ready to flatten. Throws SceneError or
+/// IoError naming the file.
+SceneDesc load_scene_file(const std::string& path, const LoadOptions& opt = {},
+                          LoadTimings* timings = nullptr);
 
 }  // namespace ntraycer

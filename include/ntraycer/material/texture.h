@@ -33,7 +33,5 @@ float srgb_to_linear(float encoded);
 /// `srgb` decodes the sRGB curve (colour textures), otherwise values are taken as linear.
 Texture texture_from_8bit(const unsigned char* pixels, int width, int height, int channels, bool srgb,
                           std::string name);
-/// Loads an image file through OpenImageIO (the image module). Throws IoError naming the file.
-Texture load_texture_file(const std::string& path, bool srgb);
 
 }  // namespace ntraycer

@@ -13,7 +13,6 @@
 #include "ntraycer/core/sampler.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
-#include "ntraycer/scene/features.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace ntraycer {

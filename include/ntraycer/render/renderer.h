@@ -6,27 +6,12 @@
 #include <cstdio>
 #include <string>
 
-#include "ntraycer/core/sampler.h"
 #include "ntraycer/render/camera.h"
 #include "ntraycer/render/film.h"
+#include "ntraycer/render/render_options.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace ntraycer {
-
-/// What to render.
-struct RenderOptions {
-    int width = 512;                          ///< pixels
-    int height = 512;                         ///< pixels
-    int spp = 64;                             ///< samples per pixel
-    int max_depth = 16;                       ///< path segments
-    uint64_t seed = 0;                        ///< random seed
-    Integrator integrator = Integrator::Mis;  ///< strategy
-    int threads = 0;                          ///< 0 = all cores
-    Effects effects;                          ///< effect switches
-    SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
-    bool generic = false;                     ///< force the generic kernel instead of the specialised one
-    bool baseline_isa = false;                ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
-};
 
 /// Live counters a progress display may read while rendering.
 struct RenderProgress {
@@ -62,10 +47,6 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
 /// radiance (non-finite ones marked), for replaying a NaN or firefly. Returns the bad count.
 int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
                 std::FILE* out);
-
-/// Every setting that changes a pixel's samples, as one canonical string (image size, depth,
-/// seed, strategy, sampler, effects): parts and checkpoints must agree on it to be combined.
-std::string render_settings_key(const RenderOptions& opt);
 
 /// Side length of a square render tile.
 inline constexpr int kTileSize = 16;

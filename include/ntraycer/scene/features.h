@@ -4,7 +4,6 @@
 #include <cstdint>
 #include <string>
 
-#include "ntraycer/scene/feature_bits.h"
 #include "ntraycer/scene/render_scene.h"
 
 namespace ntraycer {
@@ -22,16 +21,14 @@ struct SceneFeatures {
     bool textures = false;        ///< a material in use has a texture
     bool shading_normals = false; ///< some triangle has interpolated normals
     bool caustics_possible = false;  ///< a specular surface can be seen from a diffuse one, with light
-    uint32_t mask = 0;            ///< feature bits the scene needs (feature::*)
 };
 
-/// Feature bits of a flattened scene (primitive kinds, emitters, textures) without probing.
-uint32_t scene_feature_mask(const RenderScene& s);
 /// Analyses a flattened scene seen by a camera at camera_pos (aperture as given).
 SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float aperture);
 /// The render plan in words: effects on and off, and the kernel.
-std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integrator, bool generic);
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integrator,
+                         bool specialise = true);
 /// Which kernel runs for a requested strategy, e.g. "bsdf (specialised: no emitters, ...)".
-std::string kernel_description(Integrator requested, bool has_emitters, bool generic);
+std::string kernel_description(Integrator requested, bool has_emitters, bool specialise = true);
 
 }  // namespace ntraycer

@@ -9,32 +9,9 @@
 #include "ntraycer/core/math.h"
 #include "ntraycer/material/material.h"
 #include "ntraycer/material/texture.h"
+#include "ntraycer/scene/settings.h"
 
 namespace ntraycer {
-
-/// Light transport strategy.
-enum class Integrator { Bsdf, Nee, Mis };
-
-/// Name of an integrator as written in scene files and on the command line.
-const char* integrator_name(Integrator i);
-
-/// The "render" block.
-struct RenderSettings {
-    int width = 512;     ///< image width in pixels
-    int height = 512;    ///< image height in pixels
-    int spp = 64;        ///< samples per pixel
-    int max_depth = 16;  ///< maximum path segments (1 = emitters seen directly only)
-    uint64_t seed = 0;   ///< random seed
-    Integrator integrator = Integrator::Mis;  ///< strategy
-    bool sobol = false;                       ///< Owen-scrambled Sobol samples instead of independent ones
-};
-
-/// Effect switches (scene "effects" block and command line). Each may bias the image.
-struct Effects {
-    bool caustics = true;         ///< paths that went diffuse may continue through specular bounces
-    bool indirect = true;         ///< light may bounce off more than one non-specular surface
-    int max_specular_depth = -1;  ///< maximum specular bounces per path, -1 = unlimited
-};
 
 /// The "camera" block.
 struct CameraDesc {

@@ -1,4 +1,4 @@
-#include "ntraycer/io/checkpoint.h"
+#include "ntraycer/job/checkpoint.h"
 
 #include <cstdio>
 #include <cstring>

@@ -1,4 +1,4 @@
-#include "ntraycer/render/render_job.h"
+#include "ntraycer/job/render_job.h"
 
 #include <algorithm>
 #include <cmath>

@@ -5,7 +5,7 @@
 #include <string>
 #include <vector>
 
-#include "ntraycer/io/part_file.h"
+#include "ntraycer/job/part_file.h"
 
 namespace ntraycer {
 

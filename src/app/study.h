@@ -9,6 +9,15 @@
 
 namespace ntraycer {
 
+/// A value of the study's effect-switch axis: the scene's effects, caustics off, or direct
+/// light only.
+enum class StudyEffects { Default, NoCaustics, DirectOnly };
+/// Names of the axis values: "default", "no-caustics", "direct-only".
+inline constexpr NameTable<StudyEffects, 3> kStudyEffectsNames{{{{StudyEffects::Default, "default"},
+                                                                 {StudyEffects::NoCaustics, "no-caustics"},
+                                                                 {StudyEffects::DirectOnly, "direct-only"}}}};
+constexpr const auto& name_table(StudyEffects) { return kStudyEffectsNames; }
+
 /// What to study.
 struct StudyOptions {
     std::string out_dir;                        ///< output folder (created)
@@ -16,8 +25,7 @@ struct StudyOptions {
     int spp_max = 256;                          ///< last rung of the doubling ladder
     std::vector<Integrator> integrators = {Integrator::Bsdf, Integrator::Nee, Integrator::Mis};  ///< axis
     std::vector<SamplerKind> samplers = {SamplerKind::Independent, SamplerKind::Sobol};         ///< axis
-    /// Effect-switch axis: "default" (the scene's effects), "no-caustics", "direct-only".
-    std::vector<std::string> effects = {"default"};
+    std::vector<StudyEffects> effects = {StudyEffects::Default};  ///< effect-switch axis
     std::vector<int> depths = {1, 2, 3, 4, 6, 8, 16};  ///< max_depth axis (mis, independent, spp_max/4 spp)
     std::string reference;                      ///< user reference EXR ("" = render one)
     int reference_spp = 4096;                   ///< spp of a rendered reference

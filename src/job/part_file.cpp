@@ -1,4 +1,4 @@
-#include "ntraycer/io/part_file.h"
+#include "ntraycer/job/part_file.h"
 
 #include <cmath>
 #include <cstdlib>

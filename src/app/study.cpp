@@ -1,4 +1,4 @@
-#include "ntraycer/render/study.h"
+#include "study.h"
 
 #include <tbb/info.h>
 
@@ -65,7 +65,7 @@ std::string time_to(const std::vector<StudyRow>& rows, const Fit& fit, double re
 }
 
 std::string config_name(Integrator i, SamplerKind s) {
-    return std::string(integrator_name(i)) + "/" + sampler_name(s);
+    return std::string(name_of(i)) + "/" + name_of(s);
 }
 
 }  // namespace
@@ -77,17 +77,15 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     RenderScene scene = RenderScene::build(desc);
     Camera cam(desc.camera, so.width, so.height);
     auto base = [&](int spp, Integrator integ, SamplerKind smp, int depth) {
-        RenderOptions o;
-        o.width = so.width;
-        o.height = so.height;
-        o.spp = spp;
-        o.max_depth = depth;
-        o.seed = desc.render.seed;
-        o.integrator = integ;
-        o.sampler = smp;
-        o.threads = so.threads;
-        o.effects = desc.effects;
-        return o;
+        RenderOverrides over;
+        over.width = so.width;
+        over.height = so.height;
+        over.spp = spp;
+        over.max_depth = depth;
+        over.integrator = integ;
+        over.sampler = smp;
+        over.threads = so.threads;
+        return resolve_render_options(desc, over);
     };
     auto say = [&](const std::string& s) {
         if (!so.quiet) std::fprintf(stderr, "study: %s\n", s.c_str());
@@ -149,16 +147,15 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     };
     for (Integrator integ : so.integrators)
         for (SamplerKind smp : so.samplers)
-            for (const std::string& fx : so.effects) {
-                std::string name = config_name(integ, smp) + (fx == "default" ? "" : "/" + fx);
+            for (const StudyEffects fx : so.effects) {
+                std::string name =
+                    config_name(integ, smp) + (fx == StudyEffects::Default ? "" : std::string("/") + name_of(fx));
                 RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
-                if (fx == "no-caustics")
-                    o.effects.caustics = false;
-                else if (fx == "direct-only")
-                    o.effects.indirect = false;
-                else if (fx != "default")
-                    throw IoError("unknown effects axis value \"" + fx +
-                                  "\" (default, no-caustics, direct-only)");
+                switch (fx) {
+                    case StudyEffects::Default: break;
+                    case StudyEffects::NoCaustics: o.effects.caustics = false; break;
+                    case StudyEffects::DirectOnly: o.effects.indirect = false; break;
+                }
                 Film film(so.width, so.height);
                 RenderStats st;
                 for (int done = 0, next = 1; done < so.spp_max;

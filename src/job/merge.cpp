@@ -1,4 +1,4 @@
-#include "ntraycer/render/merge.h"
+#include "ntraycer/job/merge.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,0 +1,47 @@
+#pragma once
+/// What a render does: the scene's render settings with the command line's overrides applied,
+/// resolved in one place for every command (render, plan, study, parts, checkpoints).
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "ntraycer/scene/scene_desc.h"
+
+namespace ntraycer {
+
+/// What to render.
+struct RenderOptions {
+    int width = 512;                                 ///< pixels
+    int height = 512;                                ///< pixels
+    int spp = 64;                                    ///< samples per pixel
+    int max_depth = 16;                              ///< path segments
+    uint64_t seed = 0;                               ///< random seed
+    Integrator integrator = Integrator::Mis;         ///< strategy
+    int threads = 0;                                 ///< 0 = all cores
+    Effects effects;                                 ///< effect switches
+    SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
+    /// Run the bsdf kernel in a scene without emitters, where every strategy gives its image
+    /// (false: the requested strategy's kernel runs anyway, for checking; `--generic`).
+    bool specialise = true;
+    bool baseline_isa = false;  ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
+};
+
+/// Values the command line sets over the scene's; an empty one keeps the scene's.
+struct RenderOverrides {
+    std::optional<int> width, height, spp, max_depth, threads;  ///< sizes and counts
+    std::optional<uint64_t> seed;                               ///< random seed
+    std::optional<Integrator> integrator;                       ///< strategy
+    std::optional<SamplerKind> sampler;                         ///< sample generator
+    std::optional<bool> caustics, indirect;                     ///< effect switches
+    std::optional<int> max_specular_depth;                      ///< effect switch
+    bool generic = false;                                       ///< RenderOptions::specialise off
+};
+
+/// The scene's render settings and effects with the overrides applied.
+RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverrides& over = {});
+
+/// Every setting that changes a pixel's samples, as one canonical string (image size, depth,
+/// seed, strategy, sampler, effects): parts and checkpoints must agree on it to be combined.
+std::string render_settings_key(const RenderOptions& opt);
+
+}  // namespace ntraycer

@@ -1,0 +1,33 @@
+#include "ntraycer/render/render_options.h"
+
+namespace ntraycer {
+
+RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverrides& over) {
+    const RenderSettings& rs = desc.render;
+    RenderOptions opt;
+    opt.width = over.width.value_or(rs.width);
+    opt.height = over.height.value_or(rs.height);
+    opt.spp = over.spp.value_or(rs.spp);
+    opt.max_depth = over.max_depth.value_or(rs.max_depth);
+    opt.seed = over.seed.value_or(rs.seed);
+    opt.integrator = over.integrator.value_or(rs.integrator);
+    opt.sampler = over.sampler.value_or(rs.sampler);
+    opt.threads = over.threads.value_or(0);
+    opt.effects = desc.effects;
+    opt.effects.caustics = over.caustics.value_or(opt.effects.caustics);
+    opt.effects.indirect = over.indirect.value_or(opt.effects.indirect);
+    opt.effects.max_specular_depth = over.max_specular_depth.value_or(opt.effects.max_specular_depth);
+    opt.specialise = !over.generic;
+    return opt;
+}
+
+std::string render_settings_key(const RenderOptions& opt) {
+    return "width=" + std::to_string(opt.width) + " height=" + std::to_string(opt.height) +
+           " max_depth=" + std::to_string(opt.max_depth) + " seed=" + std::to_string(opt.seed) +
+           " integrator=" + name_of(opt.integrator) + " sampler=" + name_of(opt.sampler) +
+           " caustics=" + (opt.effects.caustics ? "on" : "off") +
+           " indirect=" + (opt.effects.indirect ? "on" : "off") +
+           " max_specular_depth=" + std::to_string(opt.effects.max_specular_depth);
+}
+
+}  // namespace ntraycer
