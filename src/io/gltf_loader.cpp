@@ -490,7 +490,7 @@ private:
         std::string desc;
         if (max_component(emission) > 0.f) {
             Emissive e;
-            e.emission = emission;
+            e.radiance = emission;
             e.albedo = base;
             e.texture = base_tex;
             // A doubleSided material renders its back faces like its front ones, so it emits

@@ -134,29 +134,40 @@ private:
     std::optional<Material> parse_material(const Json& j, const std::string& p) {
         ObjectReader r(ctx_, j, p);
         if (!r.ok()) return std::nullopt;
-        std::string type = r.choice("type", {"lambertian", "metal", "dielectric", "emissive"});
+        std::string type = r.choice("type", material_type_names());
         if (type.empty()) return std::nullopt;
         size_t before = ctx_.error_count();
+        // The alternative whose kName is `type`, read by its read_material overload below (a
+        // material without one fails to compile).
         Material m;
-        if (type == "lambertian") {
-            m = Lambertian{r.vec3("albedo", Color(0.8f), kUnit, true)};
-        } else if (type == "metal") {
-            Metal mt;
-            mt.albedo = r.vec3("albedo", mt.albedo, kUnit, true);
-            mt.fuzz = float(r.number("fuzz", 0.0, kUnit));
-            m = mt;
-        } else if (type == "dielectric") {
-            m = Dielectric{float(r.number("ior", 1.5, kPositive, true))};
-        } else {
-            Emissive e;
-            e.emission = r.vec3("emission", e.emission, kNonNeg, true);
-            e.two_sided = r.boolean("two_sided", false);
-            e.albedo = r.vec3("albedo", e.albedo, kUnit);
-            m = e;
-        }
+        [&]<size_t... I>(std::index_sequence<I...>) {
+            ((type == std::variant_alternative_t<I, Material>::kName
+                  ? (m = read_material(r, std::variant_alternative_t<I, Material>{}), true)
+                  : false) ||
+             ...);
+        }(std::make_index_sequence<std::variant_size_v<Material>>{});
         r.finish();
         if (ctx_.error_count() != before) return std::nullopt;
         return m;
+    }
+
+    // One reader per material type: its keys, ranges and defaults as the schema states them.
+    static Material read_material(ObjectReader& r, Lambertian) {
+        return Lambertian{r.vec3("albedo", Color(0.8f), kUnit, true)};
+    }
+    static Material read_material(ObjectReader& r, Metal mt) {
+        mt.albedo = r.vec3("albedo", mt.albedo, kUnit, true);
+        mt.fuzz = float(r.number("fuzz", 0.0, kUnit));
+        return mt;
+    }
+    static Material read_material(ObjectReader& r, Dielectric) {
+        return Dielectric{float(r.number("ior", 1.5, kPositive, true))};
+    }
+    static Material read_material(ObjectReader& r, Emissive e) {
+        e.radiance = r.vec3("emission", e.radiance, kNonNeg, true);
+        e.two_sided = r.boolean("two_sided", false);
+        e.albedo = r.vec3("albedo", e.albedo, kUnit);
+        return e;
     }
 
     void parse_materials(const Json& j, const std::string& p) {

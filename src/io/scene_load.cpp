@@ -8,6 +8,7 @@
 #include <map>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/core/overloaded.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
@@ -23,23 +24,29 @@ namespace {
 Aabb object_bounds(const ObjectDesc& o) {
     Aabb b;
     auto P = [&](const Vec3& p) { b.extend(Vec3(o.transform * glm::vec4(p, 1.f))); };
-    if (auto* s = std::get_if<SphereShape>(&o.shape)) {
-        float r = s->radius * glm::length(Vec3(o.transform[0]));
-        Vec3 c(o.transform * glm::vec4(s->center, 1.f));
-        b.extend(c - Vec3(r));
-        b.extend(c + Vec3(r));
-    } else if (auto* q = std::get_if<QuadShape>(&o.shape)) {
-        P(q->origin);
-        P(q->origin + q->u);
-        P(q->origin + q->v);
-        P(q->origin + q->u + q->v);
-    } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
-        P(t->p0);
-        P(t->p1);
-        P(t->p2);
-    } else if (auto* m = std::get_if<MeshShape>(&o.shape)) {
-        for (const Vec3& p : m->data->positions) P(p);
-    }
+    std::visit(Overloaded{
+                   [&](const SphereShape& s) {
+                       float r = s.radius * glm::length(Vec3(o.transform[0]));
+                       Vec3 c(o.transform * glm::vec4(s.center, 1.f));
+                       b.extend(c - Vec3(r));
+                       b.extend(c + Vec3(r));
+                   },
+                   [&](const QuadShape& q) {
+                       P(q.origin);
+                       P(q.origin + q.u);
+                       P(q.origin + q.v);
+                       P(q.origin + q.u + q.v);
+                   },
+                   [&](const TriangleShape& t) {
+                       P(t.p0);
+                       P(t.p1);
+                       P(t.p2);
+                   },
+                   [&](const MeshShape& m) {
+                       for (const Vec3& p : m.data->positions) P(p);
+                   },
+               },
+               o.shape);
     return b;
 }
 
@@ -185,9 +192,7 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
     // A model rendered directly with no emitter of its own is lit by a sky.
     if (d.file == (d.externals.empty() ? std::string() : d.externals.front().path)) {
         bool emitters = false;
-        for (const auto& m : d.materials)
-            if (auto* em = std::get_if<Emissive>(&m.material))
-                emitters = emitters || max_component(em->emission) > 0.f;
+        for (const auto& m : d.materials) emitters = emitters || max_component(emission(m.material).radiance) > 0.f;
         if (!emitters) {
             d.background.gradient = true;
             d.background.horizon = Color(1.f);

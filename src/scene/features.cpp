@@ -3,6 +3,7 @@
 #include <set>
 #include <sstream>
 
+#include "ntraycer/core/overloaded.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 
@@ -24,16 +25,18 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
         const Material& mat = s.materials[m];
         bool in_use = used.count(m) > 0;
         if (!in_use) {
-            if (std::holds_alternative<Emissive>(mat)) f.unused_emissive++;
+            if (max_component(emission(mat).radiance) > 0.f) f.unused_emissive++;
             continue;
         }
+        std::visit(Overloaded{
+                       [&](const Lambertian&) { f.lambertian++; },
+                       [&](const Metal& x) { (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++; },
+                       [&](const Dielectric&) { f.dielectric++; },
+                       [&](const Emissive&) { f.emissive++; },
+                   },
+                   mat);
         std::visit(
             [&](const auto& x) {
-                using T = std::decay_t<decltype(x)>;
-                if constexpr (std::is_same_v<T, Lambertian>) f.lambertian++;
-                else if constexpr (std::is_same_v<T, Metal>) (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++;
-                else if constexpr (std::is_same_v<T, Dielectric>) f.dielectric++;
-                else f.emissive++;
                 if constexpr (requires { x.texture; }) f.textures = f.textures || x.texture >= 0;
             },
             mat);

@@ -8,6 +8,7 @@
 #include <chrono>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/core/overloaded.h"
 
 namespace ntraycer {
 
@@ -15,15 +16,6 @@ namespace {
 
 Vec3 xform_point(const Mat4& m, const Vec3& p) { return Vec3(m * glm::vec4(p, 1.f)); }
 Vec3 xform_vector(const Mat4& m, const Vec3& v) { return Vec3(m * glm::vec4(v, 0.f)); }
-
-bool emissive_material(const Material& m, Color& emission, bool& two_sided) {
-    if (auto* e = std::get_if<Emissive>(&m)) {
-        emission = e->emission;
-        two_sided = e->two_sided;
-        return max_component(e->emission) > 0.f;
-    }
-    return false;
-}
 
 /// Stable compaction in parallel: `keep(i)` is asked once for each i in [0, n) (in blocks, in
 /// parallel), `sized(kept)` is told how many were kept, then `put(i, slot, kept_i)` sees every i
@@ -149,17 +141,24 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     std::atomic<size_t> bad_normals{0};
     for (const auto& o : desc.objects) {
         const Mat4& x = o.transform;
-        if (auto* sp = std::get_if<SphereShape>(&o.shape)) {
-            float scale = glm::length(Vec3(x[0]));
-            s.spheres.push_back({xform_point(x, sp->center), sp->radius * scale, o.material, -1});
-        } else if (auto* q = std::get_if<QuadShape>(&o.shape)) {
-            s.quads.push_back({xform_point(x, q->origin), xform_vector(x, q->u),
-                               xform_vector(x, q->v), o.material, -1});
-        } else if (auto* t = std::get_if<TriangleShape>(&o.shape)) {
-            tris.push_back({xform_point(x, t->p0), xform_point(x, t->p1), xform_point(x, t->p2), o.material, -1});
-        } else if (auto* ms = std::get_if<MeshShape>(&o.shape)) {
-            add_mesh(s, tris, *ms->data, x, o.material, degenerate, bad_normals);
-        }
+        std::visit(Overloaded{
+                       [&](const SphereShape& sp) {
+                           float scale = glm::length(Vec3(x[0]));
+                           s.spheres.push_back({xform_point(x, sp.center), sp.radius * scale, o.material, -1});
+                       },
+                       [&](const QuadShape& q) {
+                           s.quads.push_back({xform_point(x, q.origin), xform_vector(x, q.u),
+                                              xform_vector(x, q.v), o.material, -1});
+                       },
+                       [&](const TriangleShape& t) {
+                           tris.push_back({xform_point(x, t.p0), xform_point(x, t.p1), xform_point(x, t.p2),
+                                           o.material, -1});
+                       },
+                       [&](const MeshShape& ms) {
+                           add_mesh(s, tris, *ms.data, x, o.material, degenerate, bad_normals);
+                       },
+                   },
+                   o.shape);
     }
     if (degenerate)
         s.warnings.push_back(std::to_string(degenerate) + " zero-area mesh triangles skipped");
@@ -176,9 +175,10 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
     std::vector<float> power;
     auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot) {
-        Color e;
-        bool two;
-        if (!emissive_material(s.materials[mat], e, two) || !(area > 0.f)) return;
+        const Emission em = emission(s.materials[mat]);
+        const Color e = em.radiance;
+        const bool two = em.two_sided;
+        if (!(max_component(e) > 0.f) || !(area > 0.f)) return;
         light_slot = int32_t(s.lights.size());
         s.lights.push_back({ref, e, two, area, normal});
         power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi *
@@ -212,10 +212,12 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         refs.push_back(PrimRef::make(PrimKind::Sphere, i));
     std::vector<Aabb> boxes(refs.size());
     tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
-        PrimRef r = refs[i];
-        boxes[i] = r.kind() == PrimKind::Triangle ? tris[r.index()].bounds()
-                   : r.kind() == PrimKind::Quad   ? s.quads[r.index()].bounds()
-                                                  : s.spheres[r.index()].bounds();
+        const PrimRef r = refs[i];
+        switch (r.kind()) {
+            case PrimKind::Triangle: boxes[i] = tris[r.index()].bounds(); break;
+            case PrimKind::Quad: boxes[i] = s.quads[r.index()].bounds(); break;
+            case PrimKind::Sphere: boxes[i] = s.spheres[r.index()].bounds(); break;
+        }
     });
     for (const auto& b : boxes) s.bounds.extend(b);
     auto t0 = std::chrono::steady_clock::now();
@@ -275,16 +277,14 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
 
 double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitives) {
     double tris = 0, quads = 0, spheres = 0;
-    for (const auto& o : desc.objects) {
-        if (auto* m = std::get_if<MeshShape>(&o.shape))
-            tris += double(m->data->indices.size() / 3);
-        else if (std::holds_alternative<TriangleShape>(o.shape))
-            tris += 1;
-        else if (std::holds_alternative<QuadShape>(o.shape))
-            quads += 1;
-        else
-            spheres += 1;
-    }
+    for (const auto& o : desc.objects)
+        std::visit(Overloaded{
+                       [&](const SphereShape&) { spheres += 1; },
+                       [&](const QuadShape&) { quads += 1; },
+                       [&](const TriangleShape&) { tris += 1; },
+                       [&](const MeshShape& m) { tris += double(m.data->indices.size() / 3); },
+                   },
+                   o.shape);
     if (primitives) primitives[0] = size_t(tris + quads + spheres);
     // Per primitive: its record and PrimRef, at most two binary BVH nodes (leaves hold >= 1),
     // and the larger of the builder's temporaries (boxes, 32-byte build records, index arrays:

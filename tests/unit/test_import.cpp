@@ -60,7 +60,7 @@ TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the fi
         Vec3 dir = m.cameras[0].camera.look_at - m.cameras[0].camera.position;
         CHECK(dir.z == doctest::Approx(-1.f).epsilon(1e-4));
         const auto& light = std::get<Emissive>(material_named(m, "light"));
-        CHECK(light.emission == Color(15.f));  // emission shader strength 15 via KHR_materials_emissive_strength
+        CHECK(light.radiance == Color(15.f));  // emission shader strength 15 via KHR_materials_emissive_strength
         CHECK(light.two_sided);  // doubleSided, like Cycles' emission (both sides)
         CHECK(std::get<Lambertian>(material_named(m, "red")).albedo.x == doctest::Approx(0.65f));
     }
@@ -76,7 +76,7 @@ TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
     CHECK(gold.fuzz == doctest::Approx(0.09f));  // roughness 0.3 squared
     CHECK(gold.albedo.y == doctest::Approx(0.77f).epsilon(1e-3));
     CHECK(std::get<Dielectric>(material_named(m, "glass")).ior == doctest::Approx(1.5f));
-    CHECK(std::get<Emissive>(material_named(m, "lamp")).emission.y == doctest::Approx(2.4f).epsilon(1e-3));
+    CHECK(std::get<Emissive>(material_named(m, "lamp")).radiance.y == doctest::Approx(2.4f).epsilon(1e-3));
     CHECK(m.report.lights == 1);
     size_t spheres = 0;
     for (const auto& o : m.objects)
@@ -132,7 +132,7 @@ TEST_CASE("import: Blender's OBJ exports: planar quads become Quads, MTL maps as
     const auto& gold = std::get<Metal>(material_named(s, "gold"));  // illum 3, Ns 490
     CHECK(gold.fuzz == doctest::Approx(0.09f).epsilon(1e-3));
     CHECK(gold.albedo.y == doctest::Approx(0.77f));
-    CHECK(std::get<Emissive>(material_named(s, "lamp")).emission.x == doctest::Approx(4.f));
+    CHECK(std::get<Emissive>(material_named(s, "lamp")).radiance.x == doctest::Approx(4.f));
     for (const char* f : {"assets/blender/cornell.obj", "assets/blender/spheres.obj", "assets/blender/hierarchy.obj"}) {
         INFO(f);
         SceneDesc d = load_scene_file(nt_test::src_path(f));

@@ -6,6 +6,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/json_reader.h"
+#include "ntraycer/scene/scene_validate.h"
 #include "test_util.h"
 
 using namespace ntraycer;
@@ -28,7 +29,7 @@ TEST_CASE("scene_json: the contract scene parses with the values written in it")
         FAIL("no material " << name);
         return d.materials[0].material;
     };
-    CHECK(std::get<Emissive>(find("light")).emission == Color(15.f));
+    CHECK(std::get<Emissive>(find("light")).radiance == Color(15.f));
     CHECK(std::get<Metal>(find("steel")).fuzz == doctest::Approx(0.05));
     CHECK(std::get<Dielectric>(find("glass")).ior == doctest::Approx(1.5));
     RenderScene s = RenderScene::build(d);
@@ -99,4 +100,47 @@ TEST_CASE("scene_json: did-you-mean suggests only plausible keys") {
     CHECK(closest_match("radus", {"radius", "center"}) == "radius");
     CHECK(closest_match("xyzzy", {"radius", "center"}).empty());
     CHECK(edit_distance("kitten", "sitting") == 3);
+}
+
+TEST_CASE("scene_validate: a loaded scene's indices, counts and numbers are checked before flattening") {
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0] },
+      "materials": { "w": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } },
+      "objects": [ { "type": "sphere", "center": [0, 0, 0], "radius": 1, "material": "w" } ] })");
+    CHECK_NOTHROW(validate_scene(d));
+    auto problems = [&](SceneDesc bad) -> std::string {
+        try {
+            validate_scene(bad);
+        } catch (const SceneError& e) {
+            return e.what();
+        }
+        return "";
+    };
+    SceneDesc m = d;
+    m.objects[0].material = 7;
+    CHECK(problems(m).find("its material index 7 is not below 1") != std::string::npos);
+    SceneDesc r = d;
+    std::get<SphereShape>(r.objects[0].shape).radius = std::nanf("");
+    CHECK(problems(r).find("radius is not a positive finite number") != std::string::npos);
+    SceneDesc t = d;
+    t.objects[0].transform[3][0] = INFINITY;
+    CHECK(problems(t).find("its transform is not finite") != std::string::npos);
+    SceneDesc tex = d;
+    std::get<Lambertian>(tex.materials[0].material).texture = 2;
+    CHECK(problems(tex).find("material \"w\" names texture 2 of 0") != std::string::npos);
+    // A mesh: an index past the vertices, normals that do not match, a NaN position; all three
+    // reported at once, each naming the object.
+    SceneDesc mesh = d;
+    auto data = std::make_shared<MeshData>();
+    data->positions = {Vec3(0.f), Vec3(1.f, 0.f, 0.f), Vec3(0.f, std::nanf(""), 0.f)};
+    data->normals = {Vec3(0.f, 0.f, 1.f)};
+    data->indices = {0, 1, 3};
+    mesh.objects[0].shape = MeshShape{data};
+    const std::string p = problems(mesh);
+    CHECK(p.find("/objects/0: a vertex index (3) is not below the vertex count 3") != std::string::npos);
+    CHECK(p.find("the mesh has 1 normals for 3 vertices") != std::string::npos);
+    CHECK(p.find("a vertex position is not finite") != std::string::npos);
+    SceneDesc empty = d;
+    empty.objects.clear();
+    CHECK(problems(empty).find("the scene has no geometry") != std::string::npos);
 }

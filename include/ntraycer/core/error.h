@@ -36,6 +36,9 @@ public:
 
 }  // namespace ntraycer
 
+/// After a switch that returns in the case of every enumerator: the value is one of them.
+#define NT_UNREACHABLE() __builtin_unreachable()
+
 /// Internal invariant, checked in every build type.
 #define NT_CHECK(x) ((x) ? (void)0 : ::ntraycer::check_failed(#x, __FILE__, __LINE__))
 #ifndef NDEBUG

@@ -1,48 +1,20 @@
 #pragma once
-/// The four materials as a closed set (std::variant) with free functions eval / sample / pdf.
+/// The materials as a closed set: each is a small struct with the same members (its name in
+/// scene files, sample, eval, pdf, is_delta, emission), the Material variant lists them all, and
+/// the free functions below dispatch with std::visit, so a material that lacks a member, or a
+/// variant alternative that is not a material, fails to compile.
+///
 /// All directions are in the local shading frame (normal = +z) with wo.z > 0: the caller flips
 /// the frame to the side the ray arrives from and says whether that side is the front.
 #include <cstdint>
+#include <string>
+#include <string_view>
 #include <variant>
+#include <vector>
 
 #include "ntraycer/core/math.h"
 
 namespace ntraycer {
-
-/// Ideal diffuse reflector; reflects on both sides.
-struct Lambertian {
-    Color albedo{0.8f};    ///< reflectance in [0,1]
-    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
-};
-
-/// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
-/// with roughness alpha = fuzz, sampled by visible normals (Heitz 2018). Fresnel: Schlick with
-/// F0 = albedo. Sampled directions below the surface are discarded (absorbed: energy is lost,
-/// never gained).
-struct Metal {
-    Color albedo{0.9f};  ///< F0 reflectance in [0,1]
-    float fuzz = 0.f;    ///< GGX alpha in [0,1]
-    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
-};
-
-/// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
-struct Dielectric {
-    float ior = 1.5f;  ///< index of refraction inside relative to outside, > 0
-};
-
-/// Diffuse area light: emits `emission` from its front side (both with two_sided), and
-/// reflects diffusely with `albedo` (default black).
-struct Emissive {
-    Color emission{1.f};     ///< emitted radiance, linear RGB, >= 0
-    bool two_sided = false;  ///< emit from the back side too
-    Color albedo{0.f};       ///< diffuse reflectance in [0,1]
-    int32_t texture = -1;    ///< texture multiplying albedo, -1 for none
-};
-
-/// Any material.
-using Material = std::variant<Lambertian, Metal, Dielectric, Emissive>;
-
-inline constexpr float kDeltaFuzz = 1e-3f;  ///< fuzz below this is a perfect mirror
 
 /// Result of sampling a material.
 struct BsdfSample {
@@ -52,15 +24,89 @@ struct BsdfSample {
     bool delta = false;  ///< wi came from a delta (specular) lobe
 };
 
+/// What a material emits: radiance from its front side, and from its back side too if two-sided.
+struct Emission {
+    Color radiance{0.f};     ///< emitted radiance, linear RGB, >= 0
+    bool two_sided = false;  ///< emits from the back side too
+};
+
+/// Ideal diffuse reflector; reflects on both sides.
+struct Lambertian {
+    static constexpr std::string_view kName = "lambertian";  ///< type in scene files
+    Color albedo{0.8f};    ///< reflectance in [0,1]
+    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
+
+    bool is_delta() const { return false; }
+    inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
+    inline Color eval(const Vec3& wo, const Vec3& wi) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi) const;
+    Emission emission() const { return {}; }
+};
+
+/// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
+/// with roughness alpha = fuzz, sampled by visible normals (Heitz 2018). Fresnel: Schlick with
+/// F0 = albedo. Sampled directions below the surface are discarded (absorbed: energy is lost,
+/// never gained).
+struct Metal {
+    static constexpr std::string_view kName = "metal";  ///< type in scene files
+    Color albedo{0.9f};    ///< F0 reflectance in [0,1]
+    float fuzz = 0.f;      ///< GGX alpha in [0,1]
+    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
+
+    inline bool is_delta() const;
+    inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
+    inline Color eval(const Vec3& wo, const Vec3& wi) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi) const;
+    Emission emission() const { return {}; }
+};
+
+/// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
+struct Dielectric {
+    static constexpr std::string_view kName = "dielectric";  ///< type in scene files
+    float ior = 1.5f;  ///< index of refraction inside relative to outside, > 0
+
+    bool is_delta() const { return true; }
+    inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
+    Color eval(const Vec3&, const Vec3&) const { return Color(0.f); }
+    float pdf(const Vec3&, const Vec3&) const { return 0.f; }
+    Emission emission() const { return {}; }
+};
+
+/// Diffuse area light: emits `emission` from its front side (both with two_sided), and
+/// reflects diffusely with `albedo` (default black).
+struct Emissive {
+    static constexpr std::string_view kName = "emissive";  ///< type in scene files
+    Color radiance{1.f};     ///< emitted radiance, linear RGB, >= 0
+    bool two_sided = false;  ///< emit from the back side too
+    Color albedo{0.f};       ///< diffuse reflectance in [0,1]
+    int32_t texture = -1;    ///< texture multiplying albedo, -1 for none
+
+    bool is_delta() const { return false; }
+    inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
+    inline Color eval(const Vec3& wo, const Vec3& wi) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi) const;
+    Emission emission() const { return {radiance, two_sided}; }
+};
+
+/// Any material: the closed set every dispatch covers.
+using Material = std::variant<Lambertian, Metal, Dielectric, Emissive>;
+
+/// Type names of the materials in variant order ("lambertian", ...), as scene files write them.
+std::vector<std::string> material_type_names();
+
+inline constexpr float kDeltaFuzz = 1e-3f;  ///< fuzz below this is a perfect mirror
+
 /// True if every lobe of m is a delta distribution (light sampling cannot help).
 inline bool is_delta(const Material& m);
 /// Samples wi given wo (local, wo.z > 0); `front` says wo is on the primitive's front side.
 /// Returns false when no direction is produced (absorption).
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out);
-/// f(wo, wi) * |cos wi| for non-delta lobes.
+/// f(wo, wi) * |cos wi| for non-delta lobes (0 where wo or wi is below the surface).
 inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi);
 /// Solid-angle density with which sample() produces wi (non-delta lobes only).
 inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi);
+/// What m emits.
+inline Emission emission(const Material& m);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.
 inline Color emitted(const Material& m, bool front);
 

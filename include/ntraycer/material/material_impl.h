@@ -59,6 +59,7 @@ inline Color schlick(const Color& f0, float cos_theta) {
     return f0 + (Color(1.f) - f0) * m5;
 }
 
+/// The diffuse lobe of Lambertian and Emissive.
 inline bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSample& out) {
     if (is_black(albedo) || wo.z <= 0.f) return false;
     out.wi = sample_cosine_hemisphere(u);
@@ -68,103 +69,116 @@ inline bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSamp
     out.delta = false;
     return true;
 }
-
-struct SampleVisitor {
-    const Vec3& wo;
-    bool front;
-    Vec2 u;
-    float uc;
-    BsdfSample& out;
-
-    bool operator()(const Lambertian& m) const { return sample_diffuse(m.albedo, wo, u, out); }
-    bool operator()(const Emissive& m) const { return sample_diffuse(m.albedo, wo, u, out); }
-    bool operator()(const Metal& m) const {
-        if (wo.z <= 0.f) return false;
-        if (m.fuzz < kDeltaFuzz) {
-            out.wi = Vec3(-wo.x, -wo.y, wo.z);
-            out.weight = schlick(m.albedo, wo.z);
-            out.pdf = 1.f;
-            out.delta = true;
-            return true;
-        }
-        Vec3 wm = ggx::sample_visible_normal(wo, m.fuzz, u);
-        float wo_m = glm::dot(wo, wm);
-        if (wo_m <= 0.f) return false;
-        Vec3 wi = 2.f * wo_m * wm - wo;
-        if (wi.z <= 0.f) return false;  // below the surface: absorbed
-        float lo = ggx::lambda(wo, m.fuzz), li = ggx::lambda(wi, m.fuzz);
-        out.wi = wi;
-        out.pdf = ggx::d(wm, m.fuzz) / ((1.f + lo) * 4.f * wo.z);
-        out.weight = schlick(m.albedo, wo_m) * ((1.f + lo) / (1.f + lo + li));
-        out.delta = false;
-        return out.pdf > 0.f && std::isfinite(out.pdf);
-    }
-    bool operator()(const Dielectric& m) const {
-        float cos_o = wo.z;
-        if (cos_o <= 0.f) return false;
-        float eta = front ? m.ior : 1.f / m.ior;
-        float f = fresnel_dielectric(cos_o, eta);
-        out.delta = true;
-        if (uc < f) {
-            out.wi = Vec3(-wo.x, -wo.y, wo.z);
-            out.weight = Color(1.f);
-            out.pdf = f;
-            return true;
-        }
-        float sin2_t = (1.f - cos_o * cos_o) / (eta * eta);
-        float cos_t = safe_sqrt(1.f - sin2_t);
-        out.wi = glm::normalize(Vec3(-wo.x / eta, -wo.y / eta, -cos_t));
-        out.weight = Color(1.f / (eta * eta));  // radiance scales with 1/eta^2 across the interface
-        out.pdf = 1.f - f;
-        return out.pdf > 0.f;
-    }
-};
-
-inline Color eval_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
-    if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
-    Vec3 wm = glm::normalize(wo + wi);
-    float g = 1.f / (1.f + ggx::lambda(wo, m.fuzz) + ggx::lambda(wi, m.fuzz));
-    float dm = ggx::d(wm, m.fuzz);
-    return schlick(m.albedo, glm::dot(wo, wm)) * (dm * g / (4.f * wo.z));
-}
-
-inline float pdf_metal(const Metal& m, const Vec3& wo, const Vec3& wi) {
-    if (m.fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return 0.f;
-    Vec3 wm = glm::normalize(wo + wi);
-    return ggx::d(wm, m.fuzz) / ((1.f + ggx::lambda(wo, m.fuzz)) * 4.f * wo.z);
-}
+inline Color eval_diffuse(const Color& albedo, const Vec3& wi) { return albedo * (kInvPi * wi.z); }
+inline float pdf_diffuse(const Color& albedo, const Vec3& wi) { return is_black(albedo) ? 0.f : wi.z * kInvPi; }
 
 }  // namespace material_detail
 
+// Lambertian
+
+inline bool Lambertian::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
+    return material_detail::sample_diffuse(albedo, wo, u, out);
+}
+inline Color Lambertian::eval(const Vec3&, const Vec3& wi) const { return material_detail::eval_diffuse(albedo, wi); }
+inline float Lambertian::pdf(const Vec3&, const Vec3& wi) const { return material_detail::pdf_diffuse(albedo, wi); }
+
+// Metal
+
+inline bool Metal::is_delta() const { return fuzz < kDeltaFuzz; }
+
+inline bool Metal::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
+    if (wo.z <= 0.f) return false;
+    if (fuzz < kDeltaFuzz) {
+        out.wi = Vec3(-wo.x, -wo.y, wo.z);
+        out.weight = material_detail::schlick(albedo, wo.z);
+        out.pdf = 1.f;
+        out.delta = true;
+        return true;
+    }
+    Vec3 wm = ggx::sample_visible_normal(wo, fuzz, u);
+    float wo_m = glm::dot(wo, wm);
+    if (wo_m <= 0.f) return false;
+    Vec3 wi = 2.f * wo_m * wm - wo;
+    if (wi.z <= 0.f) return false;  // below the surface: absorbed
+    float lo = ggx::lambda(wo, fuzz), li = ggx::lambda(wi, fuzz);
+    out.wi = wi;
+    out.pdf = ggx::d(wm, fuzz) / ((1.f + lo) * 4.f * wo.z);
+    out.weight = material_detail::schlick(albedo, wo_m) * ((1.f + lo) / (1.f + lo + li));
+    out.delta = false;
+    return out.pdf > 0.f && std::isfinite(out.pdf);
+}
+
+inline Color Metal::eval(const Vec3& wo, const Vec3& wi) const {
+    if (fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
+    Vec3 wm = glm::normalize(wo + wi);
+    float g = 1.f / (1.f + ggx::lambda(wo, fuzz) + ggx::lambda(wi, fuzz));
+    float dm = ggx::d(wm, fuzz);
+    return material_detail::schlick(albedo, glm::dot(wo, wm)) * (dm * g / (4.f * wo.z));
+}
+
+inline float Metal::pdf(const Vec3& wo, const Vec3& wi) const {
+    if (fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return 0.f;
+    Vec3 wm = glm::normalize(wo + wi);
+    return ggx::d(wm, fuzz) / ((1.f + ggx::lambda(wo, fuzz)) * 4.f * wo.z);
+}
+
+// Dielectric
+
+inline bool Dielectric::sample(const Vec3& wo, bool front, Vec2, float uc, BsdfSample& out) const {
+    float cos_o = wo.z;
+    if (cos_o <= 0.f) return false;
+    float eta = front ? ior : 1.f / ior;
+    float f = fresnel_dielectric(cos_o, eta);
+    out.delta = true;
+    if (uc < f) {
+        out.wi = Vec3(-wo.x, -wo.y, wo.z);
+        out.weight = Color(1.f);
+        out.pdf = f;
+        return true;
+    }
+    float sin2_t = (1.f - cos_o * cos_o) / (eta * eta);
+    float cos_t = safe_sqrt(1.f - sin2_t);
+    out.wi = glm::normalize(Vec3(-wo.x / eta, -wo.y / eta, -cos_t));
+    out.weight = Color(1.f / (eta * eta));  // radiance scales with 1/eta^2 across the interface
+    out.pdf = 1.f - f;
+    return out.pdf > 0.f;
+}
+
+// Emissive
+
+inline bool Emissive::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
+    return material_detail::sample_diffuse(albedo, wo, u, out);
+}
+inline Color Emissive::eval(const Vec3&, const Vec3& wi) const { return material_detail::eval_diffuse(albedo, wi); }
+inline float Emissive::pdf(const Vec3&, const Vec3& wi) const { return material_detail::pdf_diffuse(albedo, wi); }
+
+// Dispatch over the closed set
+
 inline bool is_delta(const Material& m) {
-    if (auto* mt = std::get_if<Metal>(&m)) return mt->fuzz < kDeltaFuzz;
-    return std::holds_alternative<Dielectric>(m);
+    return std::visit([](const auto& x) { return x.is_delta(); }, m);
 }
 
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) {
-    return std::visit(material_detail::SampleVisitor{wo, front, u, uc, out}, m);
+    return std::visit([&](const auto& x) { return x.sample(wo, front, u, uc, out); }, m);
 }
 
 inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi) {
     if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
-    if (auto* l = std::get_if<Lambertian>(&m)) return l->albedo * (kInvPi * wi.z);
-    if (auto* e = std::get_if<Emissive>(&m)) return e->albedo * (kInvPi * wi.z);
-    if (auto* mt = std::get_if<Metal>(&m)) return material_detail::eval_metal(*mt, wo, wi);
-    return Color(0.f);
+    return std::visit([&](const auto& x) { return x.eval(wo, wi); }, m);
 }
 
 inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
     if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
-    if (auto* l = std::get_if<Lambertian>(&m)) return is_black(l->albedo) ? 0.f : wi.z * kInvPi;
-    if (auto* e = std::get_if<Emissive>(&m)) return is_black(e->albedo) ? 0.f : wi.z * kInvPi;
-    if (auto* mt = std::get_if<Metal>(&m)) return material_detail::pdf_metal(*mt, wo, wi);
-    return 0.f;
+    return std::visit([&](const auto& x) { return x.pdf(wo, wi); }, m);
+}
+
+inline Emission emission(const Material& m) {
+    return std::visit([](const auto& x) { return x.emission(); }, m);
 }
 
 inline Color emitted(const Material& m, bool front) {
-    if (auto* e = std::get_if<Emissive>(&m))
-        return (front || e->two_sided) ? e->emission : Color(0.f);
-    return Color(0.f);
+    const Emission e = emission(m);
+    return (front || e.two_sided) ? e.radiance : Color(0.f);
 }
 
 }  // namespace ntraycer

@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "ntraycer/accel/bvh.h"
+#include "ntraycer/core/error.h"
 #include "ntraycer/core/uninit_vector.h"
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/sphere.h"
@@ -172,8 +173,9 @@ public:
         switch (p.kind()) {
             case PrimKind::Triangle: return triangle(p.index()).intersect(sr, r, h);
             case PrimKind::Quad: return intersect_quad(quad_corners[p.index()], sr, r, h);
-            default: return spheres[p.index()].intersect(r, h);
+            case PrimKind::Sphere: return spheres[p.index()].intersect(r, h);
         }
+        NT_UNREACHABLE();
     }
     /// Full surface point of a hit of ray.
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;

@@ -73,6 +73,27 @@ inline Material RenderScene::shading_material(const SurfacePoint& sp) const {
     return m;
 }
 
+namespace scene_detail {
+
+/// A point of a planar light (a triangle or quad), uniform by area, with its solid-angle density
+/// from ref (0 if ref lies in its plane or on it).
+template <typename Planar>
+inline void sample_planar_light(const Planar& prim, const Light& l, const Vec3& ref, Vec2 u, LightSample& ls) {
+    ls.p = prim.sample_area(u, &ls.err);
+    ls.n = l.normal;
+    Vec3 d = ls.p - ref;
+    float dist2 = glm::dot(d, d);
+    ls.dist = std::sqrt(dist2);
+    ls.pdf = 0.f;
+    if (ls.dist > 0.f) {
+        ls.wi = d / ls.dist;
+        float cosl = std::abs(glm::dot(ls.n, ls.wi));
+        ls.pdf = cosl > 0.f ? dist2 / (cosl * l.area) : 0.f;
+    }
+}
+
+}  // namespace scene_detail
+
 inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls,
                                Color& le) const {
     if (lights.empty()) return false;
@@ -83,26 +104,11 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
         --idx;  // never pick a zero-probability slot
     const Light& l = lights[idx];
     float pick = light_cdf[idx + 1] - light_cdf[idx];
-    PrimRef r = l.prim;
-    if (r.kind() == PrimKind::Sphere) {
-        ls = spheres[r.index()].sample(ref, u);
-    } else {
-        if (r.kind() == PrimKind::Triangle) {
-            ls.p = triangle(r.index()).sample_area(u, &ls.err);
-        } else {
-            const Quad& q = quads[r.index()];
-            ls.p = q.sample_area(u, &ls.err);
-        }
-        ls.n = l.normal;
-        Vec3 d = ls.p - ref;
-        float dist2 = glm::dot(d, d);
-        ls.dist = std::sqrt(dist2);
-        ls.pdf = 0.f;
-        if (ls.dist > 0.f) {
-            ls.wi = d / ls.dist;
-            float cosl = std::abs(glm::dot(ls.n, ls.wi));
-            ls.pdf = cosl > 0.f ? dist2 / (cosl * l.area) : 0.f;
-        }
+    const PrimRef r = l.prim;
+    switch (r.kind()) {
+        case PrimKind::Sphere: ls = spheres[r.index()].sample(ref, u); break;
+        case PrimKind::Triangle: scene_detail::sample_planar_light(triangle(r.index()), l, ref, u, ls); break;
+        case PrimKind::Quad: scene_detail::sample_planar_light(quads[r.index()], l, ref, u, ls); break;
     }
     if (!(ls.pdf > 0.f) || !std::isfinite(ls.pdf)) return false;
     ls.pdf *= pick;
@@ -114,7 +120,11 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
 inline float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, const Vec3& n) const {
     const Light& l = lights[size_t(light)];
     float pick = light_pick_probability(light);
-    if (l.prim.kind() == PrimKind::Sphere) return pick * spheres[l.prim.index()].pdf(ref, p, n);
+    switch (l.prim.kind()) {
+        case PrimKind::Sphere: return pick * spheres[l.prim.index()].pdf(ref, p, n);
+        case PrimKind::Triangle:
+        case PrimKind::Quad: break;  // planar: uniform by area
+    }
     Vec3 d = p - ref;
     float dist2 = glm::dot(d, d);
     float cosl = std::abs(glm::dot(n, d)) / std::sqrt(dist2);
