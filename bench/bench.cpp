@@ -18,6 +18,7 @@
 #ifdef NT_HAVE_EMBREE
 #include "embree_backend.h"
 #endif
+#include "ntraycer/core/inline.h"
 #include "ntraycer/accel/bvh.h"
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
@@ -155,7 +156,7 @@ struct Tracer {
     /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) that
     /// hits, in the layout chosen (with AnyHit, only for the first); returns whether any did.
     template <bool AnyHit, bool Blocks, typename Isa, typename Group>
-    [[gnu::always_inline]] bool leaf_groups(Isa isa, uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
+    NT_ALWAYS_INLINE bool leaf_groups(Isa isa, uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
                                             Group&& group) const {
         if constexpr (Blocks) {
             return intersect_triangle_slots<AnyHit>(isa, blocks.data(), b, e, sr, r, group);  // the renderer's loop
@@ -178,8 +179,8 @@ struct Tracer {
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
         const ShearedRay sr(ray);
-        bool hit = bvh.traverse<false>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            return leaf_groups<false, Blocks>(isa, b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
+        bool hit = bvh.traverse<false>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
+            return leaf_groups<false, Blocks>(isa, b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
                 r.tmax = h.t = h4.t;
                 slot = base + uint32_t(h4.lane);
             });
@@ -192,8 +193,8 @@ struct Tracer {
     void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         const ShearedRay sr(ray);
-        bool occ = bvh.traverse<true>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
-            return leaf_groups<true, Blocks>(isa, b, e, sr, r, [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
+        bool occ = bvh.traverse<true>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
+            return leaf_groups<true, Blocks>(isa, b, e, sr, r, [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
         });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
     }

@@ -141,10 +141,10 @@ private:
         // material without one fails to compile).
         Material m;
         [&]<size_t... I>(std::index_sequence<I...>) {
-            ((type == std::variant_alternative_t<I, Material>::kName
-                  ? (m = read_material(r, std::variant_alternative_t<I, Material>{}), true)
-                  : false) ||
-             ...);
+            (void)((type == std::variant_alternative_t<I, Material>::kName
+                        ? (m = read_material(r, std::variant_alternative_t<I, Material>{}), true)
+                        : false) ||
+                   ...);
         }(std::make_index_sequence<std::variant_size_v<Material>>{});
         r.finish();
         if (ctx_.error_count() != before) return std::nullopt;

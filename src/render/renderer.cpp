@@ -1,3 +1,4 @@
+#include "ntraycer/core/inline.h"
 #include "ntraycer/render/renderer.h"
 
 #include <tbb/info.h>
@@ -19,7 +20,7 @@ namespace {
 /// s_end) each, into the film; returns the samples dropped as non-finite or negative (the first
 /// one's key, (pixel << 24) + sample, kept in first_bad).
 template <Integrator Mode, typename Sampler>
-[[gnu::always_inline]] inline uint64_t tile_pixels(const RenderScene& scene, const Camera& camera,
+NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Camera& camera,
                                                    const RenderOptions& opt, int x0, int y0, int x1,
                                                    int y1, int s_begin, int s_end, Film& film,
                                                    bool replace, PathStats& st,
@@ -76,7 +77,7 @@ template <Integrator Mode, typename Sampler>
                                       replace, st, first_bad);
 }
 template <Integrator Mode, typename Sampler>
-[[gnu::noinline, gnu::flatten, gnu::target("avx2")]] uint64_t tile_pixels_avx2(
+[[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 uint64_t tile_pixels_avx2(
     const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0, int y0,
     int x1, int y1, int s_begin, int s_end, Film& film, bool replace, PathStats& st,
     std::atomic<uint64_t>& first_bad) {

@@ -263,7 +263,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         const BvhLeafRef& leaf = leaves[k];
         for (uint32_t i = leaf.first; i < leaf.first + leaf.count; ++i)
             if (s.prims[i].kind() != PrimKind::Triangle) return;
-        s.bvh.wide[leaf.node].child[leaf.c] = kTriangleLeaf | slot_at[leaf.first];
+        s.bvh.set_leaf_first(leaf, kTriangleLeaf | slot_at[leaf.first]);
     });
     tris = {};
     slot_at = {};

@@ -11,6 +11,7 @@
 #include <limits>
 #include <string>
 
+#include "ntraycer/accel/bvh_build.h"
 #include "ntraycer/core/rng.h"
 #include "test_util.h"
 
@@ -845,4 +846,130 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
             CHECK(tree_differences(bvh, 0, ref, 0) == 0);
             CHECK(bvh.order == ref.order);
         }
+}
+
+namespace {
+
+/// n random boxes for the builder's stages: small boxes scattered in a 10-unit cube, some
+/// sharing a centroid coordinate (equal bins), some degenerate (points).
+std::vector<bvh_build::BuildBox> stage_boxes(Rng& rng, int n) {
+    std::vector<bvh_build::BuildBox> pb(static_cast<size_t>(n));
+    for (int i = 0; i < n; ++i) {
+        Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        if (i % 7 == 0) c.y = 3.f;
+        const Vec3 e = (i % 11 == 0) ? Vec3(0.f) : 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        pb[size_t(i)].lo = _mm_setr_ps(c.x - e.x, c.y - e.y, c.z - e.z, 0.f);
+        pb[size_t(i)].hi = _mm_setr_ps(c.x + e.x, c.y + e.y, c.z + e.z, 0.f);
+    }
+    return pb;
+}
+
+Vec3 centroid3(const bvh_build::BuildBox& b) { return bvh_build::to_vec3(bvh_build::centroid(b)); }
+
+}  // namespace
+
+TEST_CASE("bvh build stages: binning, split search and partition against plain references") {
+    using namespace bvh_build;
+    Rng rng(99);
+    for (int trial = 0; trial < 40; ++trial) {
+        const int n = 2 + int(rng.next_u32() % 3000);
+        const std::vector<BuildBox> pb = stage_boxes(rng, n);
+        std::vector<uint32_t> ord(static_cast<size_t>(n));
+        for (int i = 0; i < n; ++i) ord[size_t(i)] = uint32_t(i);
+        Bounds all;
+        for (const BuildBox& b : pb) all.add(b, centroid(b));
+        const Vec3 clo = to_vec3(all.clo), ext = to_vec3(all.chi) - clo;
+        const BinFrame f = BinFrame::of(clo, ext);
+
+        // Binning: every primitive in one bin per axis, the bin's box holding it; binning in two
+        // halves and merging gives the same bins, bit for bit.
+        Bins bins = Bins::empty();
+        bins.add(pb.data(), ord.data(), 0, uint32_t(n), f);
+        Bins halves = Bins::empty(), second = Bins::empty();
+        halves.add(pb.data(), ord.data(), 0, uint32_t(n / 2), f);
+        second.add(pb.data(), ord.data(), uint32_t(n / 2), uint32_t(n), f);
+        halves.merge(second);
+        CHECK(std::memcmp(&halves, &bins, sizeof(Bins)) == 0);
+        for (int a = 0; a < 3; ++a) {
+            uint32_t total = 0;
+            for (int b = 0; b < kBins; ++b) total += bins.count[a * kBins + b];
+            CHECK(total == uint32_t(n));
+        }
+        int outside = 0;
+        for (int i = 0; i < n; ++i) {
+            alignas(16) int k[4];
+            _mm_store_si128(reinterpret_cast<__m128i*>(k), bin_of(centroid(pb[size_t(i)]), f));
+            for (int a = 0; a < 3; ++a) {
+                const BuildBox& bb = bins.box[a * kBins + k[a]];
+                const Vec3 lo = to_vec3(bb.lo), hi = to_vec3(bb.hi);
+                const Vec3 plo = to_vec3(pb[size_t(i)].lo), phi = to_vec3(pb[size_t(i)].hi);
+                outside += !(lo.x <= plo.x && lo.y <= plo.y && lo.z <= plo.z && hi.x >= phi.x && hi.y >= phi.y &&
+                             hi.z >= phi.z);
+            }
+        }
+        CHECK(outside == 0);
+
+        // Split search: the brute-force minimum over every boundary between bins on every ok
+        // axis (empty bins included), costed from the primitives themselves.
+        const LeafCost cost(trial % 2 ? 8 : 1);
+        const Split s = find_split(bins, f, cost);
+        float best = kInfinity;
+        for (int a = 0; a < 3; ++a) {
+            if (!f.axis_ok[a]) continue;
+            for (int b = 0; b + 1 < kBins; ++b) {
+                Aabb l, r;
+                uint32_t nl = 0, nr = 0;
+                for (int i = 0; i < n; ++i) {
+                    alignas(16) int k[4];
+                    _mm_store_si128(reinterpret_cast<__m128i*>(k), bin_of(centroid(pb[size_t(i)]), f));
+                    const Aabb box{to_vec3(pb[size_t(i)].lo), to_vec3(pb[size_t(i)].hi)};
+                    (k[a] <= b ? l : r).extend(box);
+                    (k[a] <= b ? nl : nr)++;
+                }
+                if (nl == 0 || nr == 0) continue;
+                best = std::min(best, l.half_area() * cost(nl) + r.half_area() * cost(nr));
+            }
+        }
+        REQUIRE(s.axis >= 0);
+        CHECK(s.cost == doctest::Approx(best).epsilon(1e-5));
+
+        // Partition: std::partition's order, and each side's bounds as recomputed.
+        std::vector<uint32_t> ref = ord;
+        auto goes_left = [&](uint32_t i) {
+            alignas(16) int k[4];
+            _mm_store_si128(reinterpret_cast<__m128i*>(k), bin_of(centroid(pb[i]), f));
+            return k[s.axis] <= s.bin;
+        };
+        const uint32_t ref_mid = uint32_t(std::partition(ref.begin(), ref.end(), goes_left) - ref.begin());
+        Bounds left, right;
+        const uint32_t mid = partition(pb.data(), ord.data(), 0, uint32_t(n), bins, f, s, left, right);
+        CHECK(mid == ref_mid);
+        CHECK(ord == ref);
+        Aabb lb, rb;
+        for (uint32_t i = 0; i < uint32_t(n); ++i)
+            (i < mid ? lb : rb).extend(Aabb{to_vec3(pb[ord[i]].lo), to_vec3(pb[ord[i]].hi)});
+        CHECK((to_vec3(left.lo) == lb.lo && to_vec3(left.hi) == lb.hi));
+        CHECK((to_vec3(right.lo) == rb.lo && to_vec3(right.hi) == rb.hi));
+    }
+}
+
+TEST_CASE("bvh build stages: the median split halves a node along its largest centroid axis") {
+    using namespace bvh_build;
+    Rng rng(5);
+    std::vector<BuildBox> pb = stage_boxes(rng, 501);
+    std::vector<uint32_t> ord(pb.size());
+    for (size_t i = 0; i < ord.size(); ++i) ord[i] = uint32_t(i);
+    Bounds all;
+    for (const BuildBox& b : pb) all.add(b, centroid(b));
+    const Vec3 clo = to_vec3(all.clo), ext = to_vec3(all.chi) - clo;
+    const int axis = Aabb{clo, clo + ext}.largest_axis();
+    Bounds left, right;
+    const uint32_t mid = median_split(pb.data(), ord.data(), 0, uint32_t(pb.size()), clo, ext, left, right);
+    CHECK(mid == 250);
+    float left_max = -kInfinity, right_min = kInfinity;
+    for (uint32_t i = 0; i < uint32_t(pb.size()); ++i) {
+        const float c = centroid3(pb[ord[i]])[axis];
+        (i < mid ? left_max : right_min) = i < mid ? std::max(left_max, c) : std::min(right_min, c);
+    }
+    CHECK(left_max <= right_min);
 }

@@ -7,6 +7,7 @@
 #include <limits>
 #include <functional>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/frame.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
@@ -335,14 +336,14 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
 namespace {
 
 /// The AVX2 tests, called from code compiled for AVX2.
-[[gnu::noinline, gnu::target("avx2")]] Hit4 blocks8_avx2(const TriangleBlock* b, int live, const ShearedRay& sr,
+[[gnu::noinline]] NT_TARGET_AVX2 Hit4 blocks8_avx2(const TriangleBlock* b, int live, const ShearedRay& sr,
                                                        const Ray& ray, bool any_hit) {
     return any_hit ? intersect_triangle_blocks8<true>(b, live, sr, ray) : intersect_triangle_blocks8<false>(b, live, sr, ray);
 }
 /// The last hit reported by intersect_triangle_slots (the closest), as slot and Hit4, with the
 /// AVX2 loop or the baseline's.
 template <typename Isa>
-[[gnu::noinline, gnu::target("avx2")]] bool slots_with(Isa isa, const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
+[[gnu::noinline]] NT_TARGET_AVX2 bool slots_with(Isa isa, const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
                                                      const ShearedRay& sr, const Ray& ray, bool any_hit,
                                                      uint32_t& slot, Hit4& h) {
     slot = ~0u;

@@ -12,6 +12,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/simd.h"
 
@@ -27,9 +28,6 @@ struct BvhNode {
 };
 static_assert(sizeof(BvhNode) == 32, "BvhNode must stay compact");
 
-/// Put after a leaf lambda's parameter list: the lambda is inlined into both traversal variants
-/// (with two callers GCC stopped inlining it: 12 % of the bench's time went to the call).
-#define NT_LEAF_INLINE __attribute__((always_inline))
 
 /// Children per node of the wide BVH that traversal uses.
 inline constexpr int kBvhWidth = 8;
@@ -176,6 +174,9 @@ public:
     int depth() const;
     /// Every leaf of the wide tree, in slot order.
     std::vector<BvhLeafRef> leaves() const;
+    /// Renumbers a leaf: traversal passes [first, first + count) to the leaf callback, whose
+    /// meaning is the owner's (RenderScene names a leaf of triangles by its first triangle slot).
+    void set_leaf_first(const BvhLeafRef& leaf, uint32_t first) { wide[leaf.node].child[leaf.c] = first; }
     /// Bytes of memory used by nodes and order.
     size_t memory_bytes() const {
         return wide.size() * sizeof(BvhWideNode) + nodes.size() * sizeof(BvhNode) + order.size() * 4;
@@ -203,24 +204,23 @@ public:
         return on;
     }
 
-    // traverse_sse and traverse_avx2: the same traversal for each instruction set (public for
-    // the test that compares them ray by ray). Never inlined: each is already compiled for its
-    // instruction set, and inlined into the flattened AVX2 render kernel (renderer.cpp) they made
-    // that file take 43 s instead of 20 s to compile.
-#define NT_TRAVERSE_FN traverse_sse
-#define NT_TRAVERSE_ATTR [[gnu::noinline]]
-#define NT_TRAVERSE_AVX 0
-#define NT_TRAVERSE_ISA SimdSse
-#include "ntraycer/accel/bvh_traverse.inc"
-#define NT_TRAVERSE_FN traverse_avx2
-#define NT_TRAVERSE_ATTR [[gnu::noinline, gnu::flatten, gnu::target("avx2")]]
-#define NT_TRAVERSE_AVX 1
-#define NT_TRAVERSE_ISA SimdAvx2
-#include "ntraycer/accel/bvh_traverse.inc"
+    /// The traversal for the baseline instruction set (public for the test that compares the
+    /// two ray by ray). Never inlined: inlined into the flattened AVX2 render kernel
+    /// (renderer.cpp), it doubled that file's compile time.
+    template <bool AnyHit, typename LeafFn>
+    [[gnu::noinline]] bool traverse_sse(Ray& ray, LeafFn&& leaf) const {
+        return traverse_body<SimdSse, AnyHit>(ray, leaf);
+    }
+    /// The traversal compiled for AVX2, with everything it calls inlined into it (gnu::flatten):
+    /// the box test and the leaf callback become AVX2 code.
+    template <bool AnyHit, typename LeafFn>
+    [[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 bool traverse_avx2(Ray& ray, LeafFn&& leaf) const {
+        return traverse_body<SimdAvx2, AnyHit>(ray, leaf);
+    }
 
     /// Calls leaf(Isa{}, b, e, r) when the callback takes an instruction-set tag, else leaf(b, e, r).
     template <typename Isa, typename LeafFn>
-    [[gnu::always_inline]] static bool call_leaf(LeafFn& leaf, uint32_t b, uint32_t e, Ray& r) {
+    NT_ALWAYS_INLINE static bool call_leaf(LeafFn& leaf, uint32_t b, uint32_t e, Ray& r) {
         if constexpr (std::is_invocable_v<LeafFn&, Isa, uint32_t, uint32_t, Ray&>)
             return leaf(Isa{}, b, e, r);
         else
@@ -231,6 +231,13 @@ public:
     /// binary depth, and so the wide depth, below 128).
     static constexpr int kStackSize = (kBvhWidth - 1) * 128 + 1;
     static constexpr int kMaxSahDepth = 64;  ///< below this depth splits are median splits
+
+private:
+    /// The traversal, for instruction set Isa (bvh_traverse.h).
+    template <typename Isa, bool AnyHit, typename LeafFn>
+    NT_ALWAYS_INLINE bool traverse_body(Ray& ray, LeafFn& leaf) const;
 };
 
 }  // namespace ntraycer
+
+#include "ntraycer/accel/bvh_traverse.h"

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/ray.h"
 
 namespace ntraycer {
@@ -20,7 +21,7 @@ inline constexpr float gamma_bound(int n) {
 
 /// The next float above v (std::nextafter(v, +inf) for every non-NaN v, as a bit increment:
 /// the libm call took 1.9 % of a render's time in perf, with offset_ray_origin around it 4.9 %).
-[[gnu::always_inline]] inline float next_float_up(float v) {
+NT_ALWAYS_INLINE inline float next_float_up(float v) {
     if (std::isinf(v) && v > 0.f) return v;
     if (v == 0.f) v = 0.f;  // -0 -> +0, whose successor is the smallest denormal
     uint32_t b = std::bit_cast<uint32_t>(v);
@@ -28,7 +29,7 @@ inline constexpr float gamma_bound(int n) {
     return std::bit_cast<float>(b);
 }
 /// The next float below v (std::nextafter(v, -inf) for every non-NaN v).
-[[gnu::always_inline]] inline float next_float_down(float v) {
+NT_ALWAYS_INLINE inline float next_float_down(float v) {
     if (std::isinf(v) && v < 0.f) return v;
     if (v == 0.f) v = -0.f;
     uint32_t b = std::bit_cast<uint32_t>(v);
@@ -42,7 +43,7 @@ inline constexpr float gamma_bound(int n) {
 /// was then read back 16 bytes at a time, which a store cannot forward to (perf put 20 % of
 /// trace_path's samples on the instructions after those loads); inlined, the Cycles scene
 /// renders 5-7 % faster.
-[[gnu::always_inline]] inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
+NT_ALWAYS_INLINE inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
     // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
     // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a
     // zero bound, yet a ray leaving it could still report a tiny positive t).
@@ -60,13 +61,13 @@ inline constexpr float gamma_bound(int n) {
 }
 
 /// Ray leaving surface point p (error bound err, geometric normal ng) in direction d.
-[[gnu::always_inline]] inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng, const Vec3& d) {
+NT_ALWAYS_INLINE inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng, const Vec3& d) {
     return Ray{offset_ray_origin(p, err, ng, d), d, 0.f, kInfinity};
 }
 
 /// Shadow segment from surface point p to point q on a light; both ends are moved off their
 /// surfaces toward each other by their error bounds, and the segment is t in (0, 1 - 1e-4].
-[[gnu::always_inline]] inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q,
+NT_ALWAYS_INLINE inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q,
                          const Vec3& qerr, const Vec3& nq) {
     Vec3 o = offset_ray_origin(p, perr, ng, q - p);
     Vec3 e = offset_ray_origin(q, qerr, nq, o - q);

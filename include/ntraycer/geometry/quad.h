@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <array>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/spawn.h"
 #include "ntraycer/geometry/hit.h"
@@ -39,7 +40,7 @@ struct Quad {
     /// (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point.
     bool intersect(const Ray& ray, Hit& hit) const { return intersect(ShearedRay(ray), ray, hit); }
     /// The same with the ray's shear computed once per ray (traversal).
-    [[gnu::always_inline]] bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
+    NT_ALWAYS_INLINE bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         if (!sr.valid) return false;
         const std::array<Vec3, 4> p = corners();
         const Vec3 a = sr.project(p[0]), b = sr.project(p[1]), c = sr.project(p[2]), d = sr.project(p[3]);
@@ -58,7 +59,7 @@ struct Quad {
     /// The rest of the test for a ray inside all four edges (or on them): the diagonal A-C's
     /// edge function picks the half (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point, and
     /// t and (s, t) come from it. Shared by intersect and the four-lane intersect_quad.
-    [[gnu::always_inline]] static bool hit_inside(const Vec3& a, const Vec3& b, const Vec3& c,
+    NT_ALWAYS_INLINE static bool hit_inside(const Vec3& a, const Vec3& b, const Vec3& c,
                                                   const Vec3& d, float e1, float e2, float e3,
                                                   float e4, bool pos, const ShearedRay& sr,
                                                   const Ray& ray, Hit& hit) {
@@ -122,13 +123,13 @@ struct alignas(16) QuadCorners {
 /// (callgrind, scenes/cornell.json: the projections and edge functions 23 % of instructions),
 /// and most quads a ray meets fail the sign test, which this version reaches in a few
 /// instructions.
-[[gnu::always_inline]] inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,
+NT_ALWAYS_INLINE inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,
                                                   const Ray& ray, Hit& hit) {
     if (!sr.valid) return false;
     // Projection: (q[kx] - o[kx]) - sx * (q[kz] - o[kz]), and so on, per corner, computed in
     // the cyclic order (rows at the ray's byte offsets, no branch on its axes) and then swapped
     // into the ray's x and y where they are swapped: the same values.
-    auto row = [&](int a) __attribute__((always_inline)) {
+    auto row = [&](int a) NT_ALWAYS_INLINE {
         const char* base = reinterpret_cast<const char*>(qc.row);
         return _mm_load_ps(reinterpret_cast<const float*>(base + sr.row_bytes[a]));
     };

@@ -2,6 +2,7 @@
 /// Triangle: intersection, surface point and uniform area sampling, all in one place.
 #include <optional>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
@@ -36,7 +37,7 @@ struct Triangle {
     /// watertight along shared edges and vertices.
     bool intersect(const Ray& ray, Hit& hit) const { return intersect(ShearedRay(ray), ray, hit); }
     /// The same with the ray's shear computed once per ray (traversal).
-    [[gnu::always_inline]] bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
+    NT_ALWAYS_INLINE bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         float t, b1, b2;
         if (!intersect_watertight(p0, p1, p2, sr, ray, t, b1, b2)) return false;
         hit.t = t;

@@ -11,6 +11,7 @@
 
 #include <type_traits>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/simd.h"
 #include "ntraycer/geometry/triangle.h"
 
@@ -22,7 +23,6 @@ struct Hit4 {
     float t = 0.f, b1 = 0.f, b2 = 0.f;
 };
 
-#define NT_ROWS_INLINE __attribute__((always_inline))
 
 /// Four triangles in one 192-byte block, three cache lines: the vertex coordinates
 /// pre-transposed, v[vertex][axis][lane], so the group test loads its twelve rows without
@@ -65,7 +65,7 @@ struct alignas(64) TriangleBlock {
 static_assert(sizeof(TriangleBlock) == 192, "TriangleBlock is three cache lines");
 
 /// Vertex k's row of the axis at byte offset `axis_bytes` (axis * 16) of block b.
-[[gnu::always_inline]] inline const float* block_row(const TriangleBlock& b, int k, uint32_t axis_bytes) {
+NT_ALWAYS_INLINE inline const float* block_row(const TriangleBlock& b, int k, uint32_t axis_bytes) {
     return reinterpret_cast<const float*>(reinterpret_cast<const char*>(b.v[k]) + axis_bytes);
 }
 
@@ -134,7 +134,7 @@ template <bool AnyHit>
 /// order, with no branch on kz (a coin toss on incoherent rays: 1.3 mispredictions per ray
 /// there, cachegrind, 1M bounce rays; closest hit about 5 % faster without it, any hit 8 %).
 template <typename Fn>
-[[gnu::always_inline]] inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
+NT_ALWAYS_INLINE inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;
     using I1 = std::integral_constant<int, 1>;
     using I2 = std::integral_constant<int, 2>;
@@ -146,10 +146,16 @@ template <typename Fn>
 }
 
 // The group test from transposed vertex rows: intersect_triangles4_rows (SSE, four lanes) and
-// intersect_triangles8_rows (AVX2, eight lanes), one body (triangle_rows.inc).
+// intersect_triangles8_rows (AVX2, eight lanes), one body (triangle_rows.inc) instantiated twice
+// with the register type and intrinsic prefix as macro parameters. This is the one body written
+// so: it is vector code from end to end, and GCC and clang compile AVX2 intrinsics only inside a
+// function that carries the AVX2 target attribute, which a template cannot take from its
+// parameters; wrappers per instruction set would pass vector values across functions compiled
+// for different sets, whose calling conventions differ. (The traversal's instruction-set part
+// is small enough to be a function of its own, so the traversal is a template: bvh_traverse.h.)
 #define NT_ROWS_FN intersect_triangles4_rows
-#define NT_ROWS_ATTR [[gnu::always_inline]] inline
-#define NT_ROWS_LAMBDA __attribute__((always_inline))
+#define NT_ROWS_ATTR NT_ALWAYS_INLINE inline
+#define NT_ROWS_LAMBDA NT_ALWAYS_INLINE
 #define NT_ROWS_W 4
 #define NT_V __m128
 #define NT_OP(name) _mm_##name
@@ -160,8 +166,8 @@ template <typename Fn>
 #define NT_CMP_GT(a, b) _mm_cmpgt_ps(a, b)
 #include "ntraycer/geometry/triangle_rows.inc"
 #define NT_ROWS_FN intersect_triangles8_rows
-#define NT_ROWS_ATTR [[gnu::always_inline, gnu::target("avx2")]] inline
-#define NT_ROWS_LAMBDA __attribute__((always_inline, target("avx2")))
+#define NT_ROWS_ATTR NT_ALWAYS_INLINE NT_TARGET_AVX2 inline
+#define NT_ROWS_LAMBDA NT_ALWAYS_INLINE NT_TARGET_AVX2
 #define NT_ROWS_W 8
 #define NT_V __m256
 #define NT_OP(name) _mm256_##name
@@ -176,9 +182,9 @@ template <typename Fn>
 /// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
 /// AnyHit, any hit is returned. tri(l) gives lane l's triangle.
 template <bool AnyHit, typename Tri>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const ShearedRay& sr, const Ray& ray) {
+NT_ALWAYS_INLINE inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const ShearedRay& sr, const Ray& ray) {
     if (!sr.valid) return Hit4{};
-    return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ROWS_INLINE {
+    return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ALWAYS_INLINE {
         // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing
         // lanes repeat the last triangle and are masked off.
         __m128 v[3][4];
@@ -197,8 +203,8 @@ template <bool AnyHit, typename Tri>
             P[k][2] = r2;
         }
         return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
-            [&](int k, int a) NT_ROWS_INLINE { return P[k][a]; },
-            [&]() NT_ROWS_INLINE {
+            [&](int k, int a) NT_ALWAYS_INLINE { return P[k][a]; },
+            [&]() NT_ALWAYS_INLINE {
                 const Triangle* t[4];
                 for (int l = 0; l < 4; ++l) t[l] = &tri(l < n ? l : n - 1);
                 return intersect_triangles4_scalar<AnyHit>(t, (1 << n) - 1, sr, ray);
@@ -209,30 +215,30 @@ template <bool AnyHit, typename Tri>
 
 /// The group test of tri[0..n), any four triangles.
 template <bool AnyHit = false>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
+NT_ALWAYS_INLINE inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
                                                         const ShearedRay& sr, const Ray& ray) {
-    return intersect_triangles4_by<AnyHit>([&](int l) NT_ROWS_INLINE -> const Triangle& { return *tri[l]; }, n,
+    return intersect_triangles4_by<AnyHit>([&](int l) NT_ALWAYS_INLINE -> const Triangle& { return *tri[l]; }, n,
                                            sr, ray);
 }
 
 /// The group test of the consecutive triangles first[0..n): as above, without a table of
 /// pointers.
 template <bool AnyHit = false>
-[[gnu::always_inline]] inline Hit4 intersect_triangles4(const Triangle* first, int n, const ShearedRay& sr,
+NT_ALWAYS_INLINE inline Hit4 intersect_triangles4(const Triangle* first, int n, const ShearedRay& sr,
                                                         const Ray& ray) {
-    return intersect_triangles4_by<AnyHit>([&](int l) NT_ROWS_INLINE -> const Triangle& { return first[l]; }, n,
+    return intersect_triangles4_by<AnyHit>([&](int l) NT_ALWAYS_INLINE -> const Triangle& { return first[l]; }, n,
                                            sr, ray);
 }
 
 /// The same test on the lanes in `live` of a block (lane l of the result is the block's lane).
 template <bool AnyHit = false>
-[[gnu::always_inline]] inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
+NT_ALWAYS_INLINE inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
                                                             const Ray& ray) {
     if (!sr.valid) return Hit4{};
     // The rows of the ray's axes at their byte offsets (sr.row_bytes): no branch on sr.kz().
     return intersect_triangles4_rows<AnyHit, -1, -1, -1>(
-        [&](int k, int a) NT_ROWS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
-        [&]() NT_ROWS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
+        [&](int k, int a) NT_ALWAYS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
+        [&]() NT_ALWAYS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
 }
 
 /// The triangles of the consecutive slots [s0, s1) of `blocks` (slot i: lane i % 4 of block
@@ -241,7 +247,7 @@ template <bool AnyHit = false>
 /// ray.tmax there; with AnyHit, the first hit ends the test. Returns whether any block hit.
 /// This is the baseline's loop; the AVX2 overload below takes runs over two blocks at once.
 template <bool AnyHit = false, typename OnHit>
-[[gnu::always_inline]] inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
+NT_ALWAYS_INLINE inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
                                                             uint32_t s1, const ShearedRay& sr, const Ray& ray,
                                                             OnHit&& on_hit) {
     bool any = false;
@@ -263,18 +269,18 @@ template <bool AnyHit = false, typename OnHit>
 /// test (lane l of the result is bit l of `live`; equal distances: the later lane wins). Where an
 /// edge function is exactly 0 in a live lane, both blocks go to the scalar test.
 template <bool AnyHit = false>
-[[gnu::always_inline, gnu::target("avx2")]] inline Hit4 intersect_triangle_blocks8(const TriangleBlock* b, int live,
+NT_ALWAYS_INLINE NT_TARGET_AVX2 inline Hit4 intersect_triangle_blocks8(const TriangleBlock* b, int live,
                                                                                  const ShearedRay& sr,
                                                                                  const Ray& ray) {
     if (!sr.valid) return Hit4{};
     // Each row: lanes 0-3 from b[0], 4-7 from b[1] (a load and a load-insert), at the ray's
     // axes' byte offsets.
-    auto rows = [b, &sr](int k, int a) __attribute__((always_inline, target("avx2"))) {
+    auto rows = [b, &sr](int k, int a) NT_ALWAYS_INLINE NT_TARGET_AVX2 {
         const uint32_t off = sr.row_bytes[a];
         return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_load_ps(block_row(b[0], k, off))),
                                     _mm_load_ps(block_row(b[1], k, off)), 1);
     };
-    auto fallback = [&]() NT_ROWS_INLINE {
+    auto fallback = [&]() NT_ALWAYS_INLINE {
         const Hit4 h0 = (live & 15) ? intersect_block_scalar<AnyHit>(b[0], live & 15, sr, ray) : Hit4{};
         if (AnyHit && h0.lane >= 0) return h0;
         Hit4 h1 = (live >> 4) ? intersect_block_scalar<AnyHit>(b[1], live >> 4, sr, ray) : Hit4{};
@@ -291,7 +297,7 @@ template <bool AnyHit = false>
 /// without AVX2 (a leaf callback) could not inline it; Bvh::traverse_avx2, which is flattened,
 /// inlines it.
 template <bool AnyHit = false, typename OnHit>
-[[gnu::target("avx2")]] inline bool intersect_triangle_slots(SimdAvx2, const TriangleBlock* blocks, uint32_t s0,
+NT_TARGET_AVX2 inline bool intersect_triangle_slots(SimdAvx2, const TriangleBlock* blocks, uint32_t s0,
                                                              uint32_t s1, const ShearedRay& sr, const Ray& ray,
                                                              OnHit&& on_hit) {
     bool any = false;
@@ -316,6 +322,5 @@ template <bool AnyHit = false, typename OnHit>
     return any;
 }
 
-#undef NT_ROWS_INLINE
 
 }  // namespace ntraycer

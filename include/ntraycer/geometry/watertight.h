@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/ray.h"
 #include "ntraycer/core/spawn.h"
 
@@ -105,7 +106,7 @@ struct ShearedRay {
     float sx_cyclic() const { return shear[0]; }         ///< d[kz + 1] / d[kz]
     float sy_cyclic() const { return shear[1]; }         ///< d[kz + 2] / d[kz]
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
-    [[gnu::always_inline]] Vec3 project(const Vec3& p) const {
+    NT_ALWAYS_INLINE Vec3 project(const Vec3& p) const {
         // Raw component access: glm's operator[] with a run-time index is slow (measured).
         const float* q = &p.x;
         const int i = swapped ? 1 : 0, j = 1 - i;  // the cyclic lanes of x and y
@@ -118,12 +119,12 @@ struct ShearedRay {
 /// The 2D edge function P x Q of sheared points (px, py), (qx, qy) computed in double and rounded
 /// to float: the value where the float computation gives exactly 0 (edge_function, and the
 /// four-lane quad test's lanes).
-[[gnu::always_inline]] inline float edge_function_double(float px, float py, float qx, float qy) {
+NT_ALWAYS_INLINE inline float edge_function_double(float px, float py, float qx, float qy) {
     return float(double(px) * double(qy) - double(py) * double(qx));
 }
 
 /// 2D edge function P x Q of sheared points, recomputed in double when the float result is 0.
-[[gnu::always_inline]] inline float edge_function(const Vec3& p, const Vec3& q) {
+NT_ALWAYS_INLINE inline float edge_function(const Vec3& p, const Vec3& q) {
     float e = p.x * q.y - p.y * q.x;
     return e != 0.f ? e : edge_function_double(p.x, p.y, q.x, q.y);
 }
@@ -135,7 +136,7 @@ struct ShearedRay {
 /// 1.5e-6 above it was reported hitting it at t = 7.8e-7 (the spawn offset covers the point's
 /// error, not the test's rounding over the whole primitive). Written with the four-wide test's
 /// operations in the same order.
-[[gnu::always_inline]] inline float watertight_t_error(float max_x, float max_y, float max_z,
+NT_ALWAYS_INLINE inline float watertight_t_error(float max_x, float max_y, float max_z,
                                                        float max_e, float inv) {
     constexpr float g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
     const float dz = g3 * max_z;
@@ -145,12 +146,12 @@ struct ShearedRay {
 }
 
 /// Largest magnitude of three floats.
-[[gnu::always_inline]] inline float max_abs3(float a, float b, float c) {
+NT_ALWAYS_INLINE inline float max_abs3(float a, float b, float c) {
     return std::max(std::max(std::abs(a), std::abs(b)), std::abs(c));
 }
 
 /// Hit of ray with triangle (p0, p1, p2) in (ray.tmin, ray.tmax]: t and barycentrics of p1, p2.
-[[gnu::always_inline]] inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
+NT_ALWAYS_INLINE inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
                                                        const ShearedRay& sr, const Ray& ray,
                                                        float& t_out, float& b1_out, float& b2_out) {
     if (!sr.valid) return false;

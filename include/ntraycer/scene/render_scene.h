@@ -3,6 +3,7 @@
 /// light list with its power distribution, and the BVH. Immutable once built.
 #include <vector>
 
+#include "ntraycer/core/inline.h"
 #include "ntraycer/accel/bvh.h"
 #include "ntraycer/core/error.h"
 #include "ntraycer/core/uninit_vector.h"
@@ -66,11 +67,11 @@ public:
     /// The leaf callback of intersect (for Bvh::traverse): the closest hit in leaf [b, e) goes to
     /// hit. Public for the test that compares the instruction sets' traversals.
     auto closest_leaf(const ShearedRay& sr, Hit& hit) const {
-        return [this, &sr, &hit](auto isa, uint32_t b, uint32_t e, Ray& r) NT_LEAF_INLINE {
+        return [this, &sr, &hit](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
                 return intersect_triangle_slots(isa, tri_blocks.data(), s0, s0 + (e - b), sr, r,
-                                                [&](const Hit4& h4, uint32_t base) NT_LEAF_INLINE {
+                                                [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
                                                     r.tmax = hit.t = h4.t;
                                                     hit.u = h4.b1;
                                                     hit.v = h4.b2;
@@ -105,11 +106,11 @@ public:
     }
     /// occluded's leaf callback: whether anything in leaf [b, e) blocks the ray.
     auto occluded_leaf(const ShearedRay& sr) const {
-        return [this, &sr](auto isa, uint32_t b, uint32_t e, Ray& rr) NT_LEAF_INLINE {
+        return [this, &sr](auto isa, uint32_t b, uint32_t e, Ray& rr) NT_ALWAYS_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
                 return intersect_triangle_slots<true>(isa, tri_blocks.data(), s0, s0 + (e - b), sr, rr,
-                                                      [](const Hit4&, uint32_t) NT_LEAF_INLINE {});
+                                                      [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
             }
             Hit h;
             for (uint32_t i = b; i < e;) {
@@ -131,7 +132,7 @@ public:
     }
     /// The ray's shear for the triangle and quad tests, or an invalid one (never read) in a
     /// scene of spheres only.
-    [[gnu::always_inline]] ShearedRay sheared(const Ray& ray) const {
+    NT_ALWAYS_INLINE ShearedRay sheared(const Ray& ray) const {
         return triangle_count + quads.size() > 0 ? ShearedRay(ray) : ShearedRay();
     }
     /// True if anything blocks ray in (tmin, tmax]. The ray is taken by value and traversed as
@@ -146,7 +147,7 @@ public:
     /// kind, at the block's end or where the next triangle does not take the next lane; prims[i]
     /// must be a triangle): advances i past them and returns their mask of block lanes. build()
     /// places a leaf's triangles in its slot order, so a run is usually a whole group of four.
-    [[gnu::always_inline]] int triangle_run(uint32_t& i, uint32_t e) const {
+    NT_ALWAYS_INLINE int triangle_run(uint32_t& i, uint32_t e) const {
         const uint32_t t0 = prims[i].index(), lane0 = t0 & 3u;
         uint32_t n = 0;
         do {
@@ -168,7 +169,7 @@ public:
     Triangle triangle(uint32_t i) const { return tri_blocks[i >> 2].triangle(int(i & 3u)); }
     /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
     /// measured 0.90-1.00x the speed of this switch and removed; see README.)
-    [[gnu::always_inline]] bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
+    NT_ALWAYS_INLINE bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
                                                Hit& h) const {
         switch (p.kind()) {
             case PrimKind::Triangle: return triangle(p.index()).intersect(sr, r, h);
