@@ -106,9 +106,8 @@ struct Tracer {
     // A block's per-triangle index, which the renderer uses for the material, holds the
     // triangle's primID here: the hit's primID is then read from the cache line its test
     // loaded, as Embree reads it from its leaf, instead of from a table of slots (a cache miss
-    // per hit ray: 1.6 % of the samples of the 1M mesh's incoherent rays that hit, perf).
-    // Resized without zeroing (every lane is written by make_blocks' leaf loop or its padding):
-    // the 100k mesh's set-up 0.35 ms shorter, 1.7 -> 1.35 ms for the blocks.
+    // per hit ray). Resized without zeroing (every lane is written by make_blocks' leaf loop or
+    // its padding).
     UninitVector<TriangleBlock> blocks;
     /// The blocks from the triangles in their original order and bvh.order (then freed).
     void make_blocks(const std::vector<Triangle>& by_prim) {
@@ -143,7 +142,7 @@ struct Tracer {
 
     static Ray to_ray(const ntbench::RayRec& r) {
         // Valid hits satisfy tnear <= t <= tfar; the intersectors accept (tmin, tmax]. (The
-        // bit step, not the libm call: std::nextafter took 3.8 % of the bench's samples in perf.)
+        // bit step, not the libm call std::nextafter, which is slow on this path.)
         return Ray{Vec3(r.o[0], r.o[1], r.o[2]), Vec3(r.d[0], r.d[1], r.d[2]),
                    next_float_down(r.tnear), r.tfar};
     }
@@ -437,9 +436,9 @@ int main(int argc, char** argv) {
             return 1e3 * std::chrono::duration<double>(Clock::now() - t0).count();
         };
         // Builds are timed `repeats` times too, alternating with Embree's and in alternating
-        // order (ours first in even rounds): on this project's VM the first touch of memory the
-        // host has reclaimed costs about 4 ms per 2 MiB page, so a build that runs right after
-        // another one's memory was freed is faster; alternating gives both the same share.
+        // order (ours first in even rounds): on a virtual machine the first touch of memory the
+        // host has reclaimed is slow, so a build that runs right after another one's memory was
+        // freed is faster; alternating gives both the same share.
         std::vector<double> our_build, em_build, build_ratio;
 #ifdef NT_HAVE_EMBREE
         std::unique_ptr<ntbench::EmbreeTracer> em;

@@ -20,10 +20,9 @@ namespace {
 /// builder's leaves (BvhBuildOptions::collapse_leaves off) a merged leaf never wins, since the
 /// builder split only where the split was cheaper by a node visit; with collapse_leaves the
 /// builder splits down to single primitives and the leaves are chosen here, where a split into
-/// a wide node's free slots costs no visit (scenes/cornell.json: three walls had shared a leaf
-/// whose box is the whole room, tested by every ray). The greedy collapse this replaces (open
-/// the largest inner child until eight) left 47 % of the slots empty on 1M triangles; the
-/// optimal one needs 35 % fewer nodes (docs/performance-log.md).
+/// a wide node's free slots costs no visit (so that the walls of a room do not share one leaf
+/// whose box is the whole room, tested by every ray). A greedy collapse (open the largest inner
+/// child until eight) leaves many more slots empty.
 class Collapser {
 public:
     Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)

@@ -1,13 +1,11 @@
 // Large allocations on transparent huge pages.
 //
 // The renderer's big arrays (primitives, BVH nodes, the builder's records, films) are written
-// once right after they are allocated, so every 4 KiB page costs a page fault; on the project's
-// VM the faults took 19 % of a 1M-triangle BVH build (perf: pvm_irq_enable under
-// exc_page_fault). Allocations of 2 MiB and more are therefore placed at 2 MiB alignment and
-// marked MADV_HUGEPAGE, so one fault maps 2 MiB (Linux with THP in "madvise" or "always" mode;
-// elsewhere the advice is ignored and nothing changes). Everything else is plain malloc.
-// Measured (ntraycer_bench, 1M triangles, 2 threads): build 957 -> 687 ms. This file replaces
-// the global operator new/delete and is compiled into each executable (an INTERFACE source of
+// once right after they are allocated, so every 4 KiB page costs a page fault, a large part of
+// a big BVH build on a virtual machine. Allocations of 2 MiB and more are therefore placed at
+// 2 MiB alignment and marked MADV_HUGEPAGE, so one fault maps 2 MiB (Linux with THP in
+// "madvise" or "always" mode; elsewhere the advice is ignored and nothing changes). Everything
+// else is plain malloc. This file replaces the global operator new/delete and is compiled into each executable (an INTERFACE source of
 // ntraycer_lib); sanitizer and fuzz builds keep their own allocators and skip it.
 #include <sys/mman.h>
 

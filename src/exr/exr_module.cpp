@@ -1,6 +1,6 @@
 // libntraycer_exr.so: .exr files through the OpenEXR library itself (see image_module.h). Its
-// 10 shared libraries load in a few milliseconds; OpenImageIO's 261 took 0.36 s of CPU, which on
-// two cores came out of the render it was preloaded beside.
+// ten shared libraries load in milliseconds, where OpenImageIO's load would take CPU time from
+// the render it is preloaded beside.
 #include <ImfChannelList.h>
 #include <ImfCompressionAttribute.h>
 #include <ImfFloatAttribute.h>

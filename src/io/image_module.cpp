@@ -72,7 +72,7 @@ std::thread* g_thread[kModules] = {};  ///< joined by finish_image_module_loads,
 
 void start(int m) {
     std::call_once(g_once[m], [m] {
-        // dlopen holds the dynamic loader's lock for all of its 0.4 s, and oneTBB dlopens its
+        // dlopen holds the dynamic loader's lock for the whole load, and oneTBB dlopens its
         // allocator and thread pool libraries on first use: start TBB first, or the main
         // thread's first parallel loop waits for the whole preload (seen with strace).
         tbb::parallel_for(0, 1, [](int) {});

@@ -92,7 +92,7 @@ uint64_t scene_inputs_hash(const SceneDesc& d) {
         std::string key = fs::weakly_canonical(fs::path(f)).string();
         if (std::find(seen.begin(), seen.end(), key) != seen.end()) continue;
         seen.push_back(key);
-        // Read in one call (an istreambuf_iterator copy took ~0.1 s for a 24 MB .glb).
+        // Read in one call (an istreambuf_iterator copy is slow on large files).
         std::ifstream in(f, std::ios::binary | std::ios::ate);
         std::string bytes;
         if (in) {

@@ -66,8 +66,7 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
 /// that all of it is VEX-encoded three-operand code. Only AVX2 is enabled — no FMA, and
 /// contraction is off — so both run the same IEEE operations and give the same bits (test:
 /// every shipped scene). The AVX2 one runs where Bvh::simd_avx2() does (NTRAYCER_SIMD=sse forces
-/// the baseline); on the Cycles comparison scene it executes 16 % fewer instructions (callgrind)
-/// and renders about 1.14x as fast (README, Performance).
+/// the baseline); it executes fewer instructions (docs/performance-log.md).
 template <Integrator Mode, typename Sampler>
 [[gnu::noinline]] uint64_t tile_pixels_base(const RenderScene& scene, const Camera& camera,
                                             const RenderOptions& opt, int x0, int y0, int x1, int y1,
@@ -231,7 +230,7 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     if (cancel) {
         // A cancellable pass renders into its own buffer (every pixel written once, so no
         // clearing) and is added only when complete: the same sums as adding in place. Reusing
-        // the caller's scratch film avoids faulting in fresh pages every pass (5% measured).
+        // the caller's scratch film avoids faulting in fresh pages every pass.
         std::optional<Film> own;
         if (!scratch || scratch->width() != film.width() || scratch->height() != film.height())
             scratch = &own.emplace(film.width(), film.height(), film.x0(), film.y0(), s_begin);

@@ -223,10 +223,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     auto t0 = std::chrono::steady_clock::now();
     BvhBuildOptions bopt = BvhBuildOptions::for_primitives(boxes.size());
     // Leaves chosen by the collapse in scenes made mostly of quads and spheres, which leaves
-    // test one at a time, as its SAH costs them: scenes/cornell.json rendered 1.18x as fast
-    // (three walls had shared a leaf whose box is the whole room). Not where triangles dominate:
-    // they are tested four or eight at a time, which the costs do not know, and the bench's
-    // meshes of 64 to 60,000 triangles traced 4-23 % slower with such leaves.
+    // test one at a time, as its SAH costs them (the walls of a room then do not share a leaf).
+    // Not where triangles dominate: they are tested four or eight at a time, which the costs do
+    // not know, and meshes trace slower with such leaves.
     bopt.collapse_leaves = tris.size() < s.quads.size() + s.spheres.size();
     s.bvh = Bvh::build(boxes, bopt);
     s.bvh_build_seconds =
@@ -235,7 +234,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // Primitives in leaf order, and the triangles too, in blocks of four: a leaf's triangles
     // then sit together in memory, pre-transposed for the four-wide test (lights are renumbered).
     // Only the placement is serial (a pass over the leaf order); the scattered reads and writes
-    // run in parallel (done serially they made the 4M-triangle flatten 0.25 -> 0.55 s).
+    // run in parallel.
     const size_t n = refs.size();
     NT_CHECK(n < kTriangleLeaf);  // a leaf's first prim must not read as a triangle leaf
     s.prims.resize(n);

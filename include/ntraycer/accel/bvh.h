@@ -68,10 +68,7 @@ struct BvhBuildOptions {
     float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one leaf test (of cost_block primitives)
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
     /// Nodes of at least this many primitives are binned in parallel, with the same bins, so the
-    /// same tree: the top of the tree, which one thread would otherwise bin while the others
-    /// wait (two threads, alternating runs, medians: the 100k mesh with foliage 17.9-18.0 ms
-    /// against 17.9-18.7 in four runs of 21 builds, the 1M mesh 145.5-145.7 against 147.5-148.6
-    /// in two runs of 7; docs/performance-log.md).
+    /// same tree: the top of the tree, which one thread would otherwise bin while the others wait.
     uint32_t parallel_binning = 65536;
     bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
     uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
@@ -86,18 +83,11 @@ struct BvhBuildOptions {
 
     /// The settings for n primitives. From 65,536 primitives on, leaves are costed in groups of
     /// eight (the AVX2 traversal tests up to eight triangles, two blocks, at once), a node visit
-    /// as one group test: the tree no longer fits in cache, so fewer, fuller nodes pay (1M
-    /// triangles, bench, one thread: incoherent rays 4-26 % and primary rays 1-4 % faster than
-    /// groups of four, 63.4 -> 60.5 bytes per triangle; groups of four had been 5 % faster to
-    /// render and 99 -> 67 bytes per triangle against one); in smaller scenes one node visit =
-    /// one primitive test renders faster (the Cornell box 20 %, the 4,003-primitive imported
-    /// scene 10-20 %). Measured again with tools/leaf_group_scenes.py, 8k to 1M triangles: a
-    /// Cornell box around a mesh renders faster with groups of one at every size (by 11 % down to
-    /// 2.5 %), the mesh alone under the sky faster with groups of eight at every size (by 6-11 %):
-    /// the better one depends on how many rays escape. The threshold stays for the bench's speed
-    /// against Embree, memory and build time (README, Performance). The environment variable
-    /// NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the group size for every n, to measure one
-    /// against the other. docs/performance-log.md.
+    /// as one group test: such a tree no longer fits in cache, so fewer, fuller nodes pay, and
+    /// it takes less memory. In smaller scenes one node visit costs one primitive test. Which is
+    /// faster depends on how many rays escape (tools/leaf_group_scenes.py measures both); the
+    /// environment variable NTRAYCER_BVH_LEAF_GROUP (1 to 64) overrides the group size for every
+    /// n, to measure one against the other (docs/performance-log.md has the figures).
     static BvhBuildOptions for_primitives(size_t n) {
         BvhBuildOptions o;
         if (n >= 65536) o.cost_block = 8;
@@ -124,9 +114,9 @@ inline constexpr float kBoxWiden = 1.f + 4.f * 0x1p-23f;
 
 /// The farthest exit distance a box test accepts, 2^127 (boxes beyond it are missed): an unused
 /// slot (all planes at +inf) has entry and exit +inf for a ray whose direction components are
-/// all positive, which a ray with tmax = inf accepted until 2026-12-23 (then skipped by the
-/// slot's count, after pushing it or counting it among the hit children). 2^127 x kBoxWiden is
-/// finite, so +inf stays above it.
+/// all positive, which a far limit of +inf would accept (and then skip by the slot's count,
+/// after pushing it or counting it among the hit children). 2^127 x kBoxWiden is finite, so
+/// +inf stays above it.
 inline constexpr float kBoxFar = 0x1p127f;
 
 /// Precomputed per-ray data for box tests. The slab distance (plane - o) * (1 / d) is computed
@@ -146,9 +136,8 @@ struct RayBoxData {
     Vec3 o;  ///< origin
     /// -1 / direction in lanes 0-2, the negated 1 / d (+inf for a zero component); lane 3 unused
     alignas(16) float neg_inv_d[4];
-    /// The three divisions as one SSE division, the scalar bits per lane (IEEE). Three scalar
-    /// divisions in a row wait on the divider in turn; the render of scenes/cornell.json took
-    /// only 0.3 % fewer instructions (callgrind) but ran 1.1 % faster.
+    /// The three divisions as one SSE division, the scalar bits per lane (IEEE): three scalar
+    /// divisions in a row would wait on the divider in turn.
     explicit RayBoxData(const Ray& r) : o(r.o) {
         const __m128 n = _mm_div_ps(_mm_set1_ps(-1.f), _mm_setr_ps(r.d.x, r.d.y, r.d.z, 1.f));
         // An infinite quotient (+-inf) loses its sign bit: +inf.

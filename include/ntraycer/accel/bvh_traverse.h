@@ -102,16 +102,11 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
     // The nearest hit child is visited next without going through the stack; the others
     // are pushed farthest first. The visit order is that of pushing all hit children and
     // popping the top (ties: the later child first).
-    // Pushes a hit child that is not visited next. (Pushed inner nodes were prefetched until
-    // 2026-12-23; with the switch below and one path for one or two children, dropping the
-    // prefetch was 1 % faster on the bench's 1M and 100k meshes, the same on 4M, and renders
-    // within 0.5 %: docs/performance-log.md.)
+    // Pushes a hit child that is not visited next (no prefetch: the switch below already starts
+    // the next node's loads early).
     auto push = [&](const Entry& e) NT_ALWAYS_INLINE { stack[sp++] = e; };
     // The box tests' far limit: the ray's tmax, at most kBoxFar, so that an unused slot is
-    // never hit (bvh.h), updated where a leaf shrinks tmax. Bench, pinned, one thread,
-    // against no limit: 1M incoherent closest hit 5.26 -> 5.42 Mrays/s, any hit 5.95 ->
-    // 6.22 (a ray whose direction components are all positive, an eighth of them, met
-    // every unused slot until its first hit); per-ray results identical.
+    // never hit (bvh.h), updated where a leaf shrinks tmax.
     float box_tmax = std::min(ray.tmax, kBoxFar);
     uint32_t cur = 0;
     for (;;) {
@@ -127,9 +122,7 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
         // on the box test's distances and mask (a data dependency); through the switch it
         // is one of eight fixed loads, which the core starts as soon as it predicts the
         // jump, on the node's fourth cache line already there, so the next node's box test
-        // can begin before this one's is finished. Per-ray results are the same. The bench,
-        // one thread, pinned, against the index form: 1M primary rays closest hit 1.21x,
-        // any hit 1.27x; incoherent rays closest hit 1.00x, any hit 1.05x (README).
+        // can begin before this one's is finished.
         static_assert(kBvhWidth == 8, "take() names eight slots");
         auto take = [&](int c) NT_ALWAYS_INLINE {
             switch (c) {
@@ -175,11 +168,7 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
             // `other` is that child, the entry written is not counted (sp grows by
             // rest != 0), and the exchange leaves c as it is. Whether a node has one hit
             // child or two is a coin toss on incoherent rays, found out only when the box
-            // test is done. (A prefetch of the entry here cost small scenes 0.7-0.9 % and
-            // gained nothing on the bench.) Bench, pinned, one thread, against the branch
-            // on `rest`: incoherent closest hit 1M 4.80 -> 5.1-5.3 Mrays/s, 100k 4.38 ->
-            // 4.70; primary 1 % slower (10.7 -> 10.6); renders: the 1M mesh under the sky
-            // 1.030, in the Cornell box 1.018, the Cycles scene 1.007, `imported.json` 1.003.
+            // test is done, so a branch on it would often mispredict.
             int c = __builtin_ctz(unsigned(mask));
             int other = rest ? __builtin_ctz(unsigned(rest)) : c;
             if (AnyHit || d[other] <= d[c]) std::swap(c, other);  // visit c1, push c0

@@ -21,10 +21,10 @@ inline constexpr float kInfinity = std::numeric_limits<float>::infinity();  ///<
 /// Largest component of v.
 inline float max_component(const Vec3& v) { return std::max(v.x, std::max(v.y, v.z)); }
 /// |v| per component by clearing the sign bits (std::fabs). glm::abs computes x >= 0 ? x : -x,
-/// which keeps -0 and flips a NaN's sign, so GCC cannot make it one AND: it compiled to a
-/// compare and a blend per vector, and the error bounds and ray spawning that take it were 10 %
-/// of the render kernel's instructions (callgrind, scenes/imported.json). Only the sign of a
-/// zero differs, which no error bound changes by (a -0 term adds as +0 to positive ones).
+/// which keeps -0 and flips a NaN's sign, so GCC cannot make it one AND: it compiles to a
+/// compare and a blend per vector, on the hot path of error bounds and ray spawning. Only the
+/// sign of a zero differs, which no error bound changes by (a -0 term adds as +0 to positive
+/// ones).
 inline Vec3 abs3(const Vec3& v) { return Vec3(std::fabs(v.x), std::fabs(v.y), std::fabs(v.z)); }
 /// Rec. 709 luminance of a linear RGB colour.
 inline float luminance(const Color& c) { return 0.2126f * c.x + 0.7152f * c.y + 0.0722f * c.z; }

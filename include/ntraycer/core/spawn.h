@@ -19,8 +19,8 @@ inline constexpr float gamma_bound(int n) {
     return float(n) * eps / (1.f - float(n) * eps);
 }
 
-/// The next float above v (std::nextafter(v, +inf) for every non-NaN v, as a bit increment:
-/// the libm call took 1.9 % of a render's time in perf, with offset_ray_origin around it 4.9 %).
+/// The next float above v (std::nextafter(v, +inf) for every non-NaN v), as a bit increment
+/// instead of a libm call on the hot path.
 NT_ALWAYS_INLINE inline float next_float_up(float v) {
     if (std::isinf(v) && v > 0.f) return v;
     if (v == 0.f) v = 0.f;  // -0 -> +0, whose successor is the smallest denormal
@@ -39,10 +39,8 @@ NT_ALWAYS_INLINE inline float next_float_down(float v) {
 
 /// p (with per-axis absolute error bound err) moved off its surface (unit normal n) to the side
 /// that direction w points to. Always inlined, as are the two spawns below: as a call, its Vec3
-/// result came back in two registers, was stored in two pieces into the new Ray, and the Ray
-/// was then read back 16 bytes at a time, which a store cannot forward to (perf put 20 % of
-/// trace_path's samples on the instructions after those loads); inlined, the Cycles scene
-/// renders 5-7 % faster.
+/// result comes back in two registers, is stored in two pieces into the new Ray, and the Ray
+/// is then read back 16 bytes at a time, which a store cannot forward to.
 NT_ALWAYS_INLINE inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
     // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
     // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a

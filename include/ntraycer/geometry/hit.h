@@ -38,8 +38,8 @@ struct SurfacePoint {
     Vec3 ns;                ///< unit shading normal, same hemisphere as ng
     Vec2 uv{0.f};   ///< texture coordinates (not set on a sphere: see sphere_uv)
     /// A sphere's point: its texture coordinates are not stored but computed from ng by
-    /// RenderScene::texture_uv when a texture is looked up (the atan2 and acos they take were
-    /// 2.4 % of a render of scenes/cornell.json, and no untextured material reads them).
+    /// RenderScene::texture_uv when a texture is looked up (they take an atan2 and an acos, and
+    /// no untextured material reads them).
     bool sphere_uv = false;
     uint32_t material = 0;  ///< index into the material table
     int32_t light = -1;     ///< index into the light list, -1 if not emissive

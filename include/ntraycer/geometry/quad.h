@@ -47,9 +47,8 @@ struct Quad {
         // Edge functions of A-B, B-C, C-D, D-A.
         const float e1 = edge_function(b, a), e2 = edge_function(c, b), e3 = edge_function(d, c),
                     e4 = edge_function(a, d);
-        // The sign test without short-circuit branches (| and & on the comparisons): with them it
-        // was the largest source of mispredictions in renders of scenes made of quads (cachegrind,
-        // a Cornell box around a 128k-triangle mesh: 1.65M of the render's 15.1M; 0.79M now).
+        // The sign test without short-circuit branches (| and & on the comparisons): with them
+        // it is the largest source of mispredictions in renders of scenes made of quads.
         const bool neg = (e1 < 0.f) | (e2 < 0.f) | (e3 < 0.f) | (e4 < 0.f);
         const bool pos = (e1 > 0.f) | (e2 > 0.f) | (e3 > 0.f) | (e4 > 0.f);
         if (neg & pos) return false;
@@ -119,8 +118,7 @@ struct alignas(16) QuadCorners {
 
 /// Quad::intersect with the four corners projected and the four edge functions computed in
 /// SSE lanes: the same operations per lane, so the same bits (test_geometry.cpp compares them).
-/// In renders of scenes made of quads the scalar test was the largest cost after the traversal
-/// (callgrind, scenes/cornell.json: the projections and edge functions 23 % of instructions),
+/// In renders of scenes made of quads the scalar test is the largest cost after the traversal,
 /// and most quads a ray meets fail the sign test, which this version reaches in a few
 /// instructions.
 NT_ALWAYS_INLINE inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,

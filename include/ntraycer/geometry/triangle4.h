@@ -73,7 +73,7 @@ NT_ALWAYS_INLINE inline const float* block_row(const TriangleBlock& b, int k, ui
 /// slot `next_free` in blocks of four: the next free slot, unless the run would then take more
 /// group tests than ceil(n / 4), which it takes from a block's lane 0; else the next block's
 /// lane 0. A run of one never pads, a run of n pads by at most n - 1 slots, so the slots never
-/// reach twice the triangles (1M-triangle meshes: 4 % padding).
+/// reach twice the triangles.
 inline size_t triangle_run_start(size_t next_free, size_t n) {
     return (next_free % 4 + n + 3) / 4 > (n + 3) / 4 ? (next_free + 3) / 4 * 4 : next_free;
 }
@@ -117,22 +117,19 @@ template <bool AnyHit>
 
 /// Calls fn(KX, KY, KZ) with KZ = sr.kz() and KX, KY the next two axes in cyclic order, as
 /// compile-time constants (std::integral_constant). With the axes known, a row of a given axis
-/// is a register: picked at run time, the twelve transposed rows went through the stack and
-/// the ray's origin and axes were reloaded at every group (callgrind, 1M triangles, incoherent
-/// rays: 57 of the group test's 224 instructions, with the table of pointers it read them from).
+/// is a register; picked at run time, the twelve transposed rows would go through the stack and
+/// the ray's origin and axes be reloaded at every group.
 /// Where the ray's sr.kx() and sr.ky() are these two swapped (a negative direction along kz), the
 /// test works in the cyclic order all the same, with the matching shears (sx_cyclic,
 /// sy_cyclic): every sheared x becomes the y and back, so each edge function comes out exactly
 /// negated (p.y q.x - p.x q.y = -(p.x q.y - p.y q.x) in IEEE arithmetic), and so does det and
 /// t's numerator; the sign test is symmetric, and t = tt / det and the barycentrics v / det,
 /// w / det are the same bits (the error bound, which is not symmetric, swaps its x and y back).
-/// Three cases instead of six, with the scalar fallback out of line, keep the compile time down
-/// (clang's sanitizer build of renderer.cpp: 14 s before the dispatch, 42 s with six cases and
-/// the fallback inline, 19 s then). Only the test of Triangle records (intersect_triangles4_by),
-/// whose rows are registers after the transpose, still dispatches here: blocks, whose rows are
-/// in memory, load them at the ray's byte offsets (ShearedRay::row_bytes) in the same cyclic
-/// order, with no branch on kz (a coin toss on incoherent rays: 1.3 mispredictions per ray
-/// there, cachegrind, 1M bounce rays; closest hit about 5 % faster without it, any hit 8 %).
+/// Three cases instead of six, with the scalar fallback out of line, keep the compile time down.
+/// Only the test of Triangle records (intersect_triangles4_by), whose rows are registers after
+/// the transpose, dispatches here: blocks, whose rows are in memory, load them at the ray's byte
+/// offsets (ShearedRay::row_bytes) in the same cyclic order, with no branch on kz (a coin toss
+/// on incoherent rays).
 template <typename Fn>
 NT_ALWAYS_INLINE inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I0 = std::integral_constant<int, 0>;

@@ -49,10 +49,8 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     const int su = NT_OP(movemask_ps)(u), sv = NT_OP(movemask_ps)(vv), sw = NT_OP(movemask_ps)(w);
     int mask = ~((su ^ sv) | (su ^ sw)) & live;
     // No early return here or after det's test: whether some lane passes the edges is a coin
-    // toss (a third of the group tests of incoherent rays), and most lanes that do fail on t's
-    // sign below, where the early return is then predictable (cachegrind, 100k incoherent rays
-    // on 1M triangles: 0.2M fewer mispredictions for 3.7M more instructions; closest hit 4-7 %
-    // faster on 1M and 100k incoherent rays, primary rays 1-2 % slower).
+    // toss on incoherent rays, and most lanes that do fail on t's sign below, where the early
+    // return is then predictable.
     const NT_V det = NT_OP(add_ps)(NT_OP(add_ps)(u, vv), w);
     // det != 0 and finite: |det| < inf (false for NaN).
     const NT_V absdet = NT_OP(andnot_ps)(NT_OP(set1_ps)(-0.f), det);
@@ -62,9 +60,9 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
         NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])), NT_OP(mul_ps)(w, Z[2])));
     // t = tt / det comes out > 0 only where tt and det have the same sign, and only a t > 0
     // can pass the error bound's test below (t > err, with err >= 0 or NaN), so lanes whose
-    // signs differ are dropped before the division: the same lanes pass. (Incoherent rays from
-    // a surface, 1M triangles: 86 % of the group tests that got this far failed on t, all on a
-    // t < 0, mostly their own triangle behind the origin.)
+    // signs differ are dropped before the division: the same lanes pass. (For rays leaving a
+    // surface, most group tests that get this far fail on t < 0: their own triangle, behind
+    // the origin.)
     mask &= ~NT_OP(movemask_ps)(NT_OP(xor_ps)(tt, det));
     if (!mask) return out;
     const NT_V inv = NT_OP(div_ps)(NT_OP(set1_ps)(1.f), det);
@@ -106,13 +104,10 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     NT_OP(store_ps)(b2s, NT_OP(mul_ps)(w, inv));
     // The closest lane, the later one of equal distances (as the scalar loop's `t <= tmax`
     // takes it); with AnyHit the first. Eight lanes (leaves of five to eight triangles, the
-    // large-scene tree's): from the mask's set bits, a data dependency. The loop over every
-    // lane below, testing its bit, mispredicted at the hit's lane, a coin toss among eight,
-    // and found out only at the end of the test: 1M primary rays, closest hit 9.16 -> 10.3
-    // Mrays/s, incoherent 4.73 -> 4.89 (bench, pinned, one thread). Four lanes (the renderer's
-    // small-scene leaves of one to four): the loop, whose predicted lane lets the caller's
-    // shading start before the test's last steps are done; from the set bits there, the Cycles
-    // comparison's scene rendered 1.4-1.8 % slower, `imported.json` 1.7-2.6 % slower.
+    // large-scene tree's): from the mask's set bits, a data dependency; a loop over every lane
+    // testing its bit would mispredict at the hit's lane, a coin toss among eight. Four lanes
+    // (the small-scene leaves of one to four): the loop, whose predicted lane lets the caller's
+    // shading start before the test's last steps are done.
 #if NT_ROWS_W == 8
     int best = __builtin_ctz(unsigned(mask));
     if constexpr (!AnyHit)

@@ -47,11 +47,8 @@ inline constexpr ShearedAxes kShearedAxes[8] = {sheared_axes(0), sheared_axes(1)
 /// Only the cyclic form is stored: the axes kz + 1, kz + 2, kz (mod 3), which the group tests
 /// work in (see with_ray_axes). The ray's own x and y axes (kx, ky) are those two, swapped
 /// where the direction along kz is negative (`swapped`), and so are their shears and origin
-/// components; the accessors derive them. Storing both forms took the constructor about 88
-/// instructions per ray, twice per bounce (callgrind, scenes/cornell.json: 8.4 % of a render's
-/// instructions); built in SSE lanes in the cyclic form only, the render takes 6.3 % fewer
-/// instructions in all (2.802 G -> 2.625 G, `ntraycer render scenes/cornell.json --width 64
-/// --spp 16 --threads 1`), the quad test's swap back included.
+/// components; the accessors derive them. The constructor builds the cyclic form in SSE lanes:
+/// it runs twice per bounce, and storing both forms would double its work.
 struct ShearedRay {
     alignas(16) float o_cyclic[4] = {0.f, 0.f, 0.f, 0.f};  ///< origin along kz + 1, kz + 2, kz (lane 3 unused)
     /// d[kz + 1] / dz, d[kz + 2] / dz and 1 / dz, with dz = d[kz] (lane 3 unused)
@@ -64,21 +61,18 @@ struct ShearedRay {
     bool valid = false;    ///< false for a direction whose major component is 0
 
     /// A ray no triangle or quad test accepts (valid is false), for scenes that have none:
-    /// spheres take the ray itself (the shear was 6 % of the instructions of a render of
-    /// spheres.json; without it 1.012x samples/s, ten alternating pinned rounds).
+    /// spheres take the ray itself, and the shear is not computed.
     ShearedRay() = default;
     explicit ShearedRay(const Ray& ray) {
         // Lanes x, y, z of the direction and the origin, gathered from the components: a
         // 16-byte load of a ray just written in pieces (spawn_ray) cannot be forwarded from
-        // those stores and waits for them (perf, scenes/imported.json: 4.5 % of the render
-        // kernel's samples on the two such loads).
+        // those stores and waits for them.
         const __m128 d = _mm_setr_ps(ray.d.x, ray.d.y, ray.d.z, 0.f),
                      o = _mm_setr_ps(ray.o.x, ray.o.y, ray.o.z, 0.f);
         const __m128 a = _mm_andnot_ps(_mm_set1_ps(-0.f), d);
         // c = (|x| > |y|) | (|x| > |z|) << 1 | (|y| > |z|) << 2, in one comparison of lanes
         // (x, x, y) against (y, z, z); the tables then give the axes without a branch (a ray's
-        // major axis is a coin toss for the branch predictor on incoherent rays: cachegrind, 1M
-        // bounce rays, one misprediction per ray for a chain of comparisons).
+        // major axis is a coin toss for the branch predictor on incoherent rays).
         const __m128 xxy = _mm_shuffle_ps(a, a, _MM_SHUFFLE(3, 1, 0, 0)),
                      yzz = _mm_shuffle_ps(a, a, _MM_SHUFFLE(3, 2, 2, 1));
         const unsigned c = unsigned(_mm_movemask_ps(_mm_cmpgt_ps(xxy, yzz))) & 7u;
@@ -107,7 +101,7 @@ struct ShearedRay {
     float sy_cyclic() const { return shear[1]; }         ///< d[kz + 2] / d[kz]
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     NT_ALWAYS_INLINE Vec3 project(const Vec3& p) const {
-        // Raw component access: glm's operator[] with a run-time index is slow (measured).
+        // Raw component access: glm's operator[] with a run-time index compiles to a branch.
         const float* q = &p.x;
         const int i = swapped ? 1 : 0, j = 1 - i;  // the cyclic lanes of x and y
         const float ax = q[row_bytes[i] >> 4] - o_cyclic[i], ay = q[row_bytes[j] >> 4] - o_cyclic[j],

@@ -1,9 +1,9 @@
 #pragma once
 /// Image files through OpenImageIO (and .exr through OpenEXR), loaded on demand.
 ///
-/// Debian's OpenImageIO brings 264 shared libraries (OpenCV, FFmpeg, LibRaw, ...) whose loading
-/// and symbol binding took 0.4 s of every process start (`ntraycer --version`: 470 ms, perf: 53 %
-/// in ld.so). So the renderer does not link OpenImageIO: the few calls it makes live in a small
+/// Debian's OpenImageIO brings over 260 shared libraries (OpenCV, FFmpeg, LibRaw, ...) whose
+/// loading and symbol binding would add a noticeable delay to every process start. So the
+/// renderer does not link OpenImageIO: the few calls it makes live in a small
 /// module, libntraycer_oiio.so, next to the executable, loaded by dlopen the first time an image
 /// is read or written, or in the background (preload) as soon as a command knows it will need
 /// one, while it parses, loads and builds the scene. Commands that write no image (plan,

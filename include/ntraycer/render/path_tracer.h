@@ -122,8 +122,8 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
 
         // Russian roulette (unbiased: survivors are reweighted by 1/q). The survival probability
         // is the square root of the throughput's largest component, as Cycles uses: with q =
-        // throughput, paths in a 0.73-albedo Cornell box died so early that relMSE at equal time
-        // was 1.3x higher (measured on the Cornell box and the Cycles comparison scene).
+        // the throughput itself, paths in bright diffuse scenes end so early that the error at
+        // equal time is higher.
         if (depth >= kRouletteDepth) {
             float q = std::min(std::sqrt(max_component(beta)), 0.95f);
             if (rng.next_float() >= q) break;

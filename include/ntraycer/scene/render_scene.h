@@ -136,9 +136,8 @@ public:
         return triangle_count + quads.size() > 0 ? ShearedRay(ray) : ShearedRay();
     }
     /// True if anything blocks ray in (tmin, tmax]. The ray is taken by value and traversed as
-    /// it is: a copy of the caller's ray (`Ray r = ray`) was built by GCC from two 8-byte stores
-    /// and read back with one 16-byte load, which the store cannot forward to (4 % of the
-    /// samples of a render of scenes/imported.json on that load, in perf).
+    /// it is: a local copy (`Ray r = ray`) is built by GCC from two 8-byte stores and read back
+    /// with one 16-byte load, which the stores cannot forward to.
     bool occluded(Ray ray) const {
         const ShearedRay sr = sheared(ray);
         return bvh.traverse<true>(ray, occluded_leaf(sr));
@@ -167,8 +166,8 @@ public:
     }
     /// The triangle of slot i.
     Triangle triangle(uint32_t i) const { return tri_blocks[i >> 2].triangle(int(i & 3u)); }
-    /// Primitive test by reference. (Kernels specialised on the primitive kinds present were
-    /// measured 0.90-1.00x the speed of this switch and removed; see README.)
+    /// Primitive test by reference: a switch on the kind (a kernel specialised on the kinds a
+    /// scene has is no faster; docs/performance-log.md).
     NT_ALWAYS_INLINE bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
                                                Hit& h) const {
         switch (p.kind()) {
