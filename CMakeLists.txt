@@ -171,6 +171,11 @@ find_program(NT_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 if(NOT NT_PYTHON)
   find_program(NT_PYTHON NAMES python3 REQUIRED)
 endif()
+# Every C++ file as clang-format (the repository's .clang-format) writes it.
+find_program(NT_CLANG_FORMAT NAMES clang-format)
+if(NT_CLANG_FORMAT)
+  add_test(NAME style.clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/tests/check_format.sh ${CMAKE_SOURCE_DIR})
+endif()
 add_test(NAME schema.scenes_validate
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/validate_scenes.py ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.exit_codes_and_outputs

@@ -9,18 +9,18 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
-#include <filesystem>
-#include <memory>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <memory>
 
 #include "ntformats.h"
 #ifdef NT_HAVE_EMBREE
 #include "embree_backend.h"
 #endif
-#include "ntraycer/core/inline.h"
 #include "ntraycer/accel/bvh.h"
 #include "ntraycer/core/frame.h"
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
@@ -96,9 +96,9 @@ void add_foliage(ntbench::Mesh& m, uint64_t n, uint64_t seed) {
 }
 
 struct Tracer {
-    std::vector<Triangle> tris;  // in BVH leaf order
-    std::vector<uint32_t> ids;   // leaf slot -> original primID
-    std::vector<Triangle> by_id; // original order (for ray generation)
+    std::vector<Triangle> tris;   // in BVH leaf order
+    std::vector<uint32_t> ids;    // leaf slot -> original primID
+    std::vector<Triangle> by_id;  // original order (for ray generation)
     Bvh bvh;
     // The renderer's layout (default; --leaf-layout blocks): the triangles in 192-byte blocks
     // of four (TriangleBlock), each leaf's run placed by triangle_run_start, the leaves' slots in
@@ -155,14 +155,16 @@ struct Tracer {
     /// Calls group(hit4, first slot of the group) for each group test of leaf slots [b, e) that
     /// hits, in the layout chosen (with AnyHit, only for the first); returns whether any did.
     template <bool AnyHit, bool Blocks, typename Isa, typename Group>
-    NT_ALWAYS_INLINE bool leaf_groups(Isa isa, uint32_t b, uint32_t e, const ShearedRay& sr, const Ray& r,
-                                            Group&& group) const {
+    NT_ALWAYS_INLINE bool leaf_groups(Isa isa, uint32_t b, uint32_t e, const ShearedRay& sr,
+                                      const Ray& r, Group&& group) const {
         if constexpr (Blocks) {
-            return intersect_triangle_slots<AnyHit>(isa, blocks.data(), b, e, sr, r, group);  // the renderer's loop
+            return intersect_triangle_slots<AnyHit>(isa, blocks.data(), b, e, sr, r,
+                                                    group);  // the renderer's loop
         } else {
             bool any = false;
             for (uint32_t i = b; i < e; i += 4) {
-                const Hit4 h4 = intersect_triangles4<AnyHit>(&tris[i], int(std::min(e - i, 4u)), sr, r);
+                const Hit4 h4 =
+                    intersect_triangles4<AnyHit>(&tris[i], int(std::min(e - i, 4u)), sr, r);
                 if (h4.lane >= 0) {
                     group(h4, i);
                     any = true;
@@ -178,12 +180,14 @@ struct Tracer {
         Hit h;
         uint32_t slot = 0xFFFFFFFFu;
         const ShearedRay sr(ray);
-        bool hit = bvh.traverse<false>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
-            return leaf_groups<false, Blocks>(isa, b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
-                r.tmax = h.t = h4.t;
-                slot = base + uint32_t(h4.lane);
+        bool hit = bvh.traverse<false>(
+            ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
+                return leaf_groups<false, Blocks>(
+                    isa, b, e, sr, r, [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
+                        r.tmax = h.t = h4.t;
+                        slot = base + uint32_t(h4.lane);
+                    });
             });
-        });
         out.flags = (out.flags & ~1u) | (hit ? 1u : 0u);
         out.t = hit ? h.t : kInfinity;
         out.prim = !hit ? 0xFFFFFFFFu : Blocks ? blocks[slot / 4].material[slot % 4] : ids[slot];
@@ -192,9 +196,11 @@ struct Tracer {
     void any_in(const ntbench::RayRec& rec, ntbench::HitRec& out) const {
         Ray ray = to_ray(rec);
         const ShearedRay sr(ray);
-        bool occ = bvh.traverse<true>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
-            return leaf_groups<true, Blocks>(isa, b, e, sr, r, [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
-        });
+        bool occ =
+            bvh.traverse<true>(ray, [&](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
+                return leaf_groups<true, Blocks>(isa, b, e, sr, r,
+                                                 [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
+            });
         out.flags = (out.flags & ~2u) | (occ ? 2u : 0u);
     }
 };
@@ -231,21 +237,27 @@ int bench_model(const std::string& path, int threads) {
     double build_ms = 1e3 * std::chrono::duration<double>(Clock::now() - t1).count();
     double total_ms = load_ms + build_ms;
     size_t tris = std::max<size_t>(1, s.triangle_count);
-    std::printf("model %s: %zu triangles, %zu quads, %zu spheres\n", path.c_str(), s.triangle_count, s.quads.size(),
-                s.spheres.size());
-    std::printf("load %.0f ms, flatten %.0f ms, bvh build %.0f ms (%d threads), load+flatten+bvh %.0f ms\n", load_ms,
-                build_ms - 1e3 * s.bvh_build_seconds, 1e3 * s.bvh_build_seconds, threads, total_ms);
-    std::printf("render-ready memory %.1f MiB = %.1f bytes per triangle (triangles %.1f B with block padding, "
-                "shading data %zu B, BVH nodes)\n",
-                double(s.memory_bytes()) / (1 << 20), double(s.memory_bytes()) / double(tris),
-                double(s.tri_blocks.size() * sizeof(TriangleBlock)) / double(tris), sizeof(TriangleShading));
+    std::printf("model %s: %zu triangles, %zu quads, %zu spheres\n", path.c_str(), s.triangle_count,
+                s.quads.size(), s.spheres.size());
+    std::printf(
+        "load %.0f ms, flatten %.0f ms, bvh build %.0f ms (%d threads), load+flatten+bvh %.0f ms\n",
+        load_ms, build_ms - 1e3 * s.bvh_build_seconds, 1e3 * s.bvh_build_seconds, threads,
+        total_ms);
+    std::printf(
+        "render-ready memory %.1f MiB = %.1f bytes per triangle (triangles %.1f B with block "
+        "padding, "
+        "shading data %zu B, BVH nodes)\n",
+        double(s.memory_bytes()) / (1 << 20), double(s.memory_bytes()) / double(tris),
+        double(s.tri_blocks.size() * sizeof(TriangleBlock)) / double(tris),
+        sizeof(TriangleShading));
     return 0;
 }
 
 /// Kernel benchmark: each scene rendered by its specialised and by the generic kernel,
 /// alternating, `reps` times each at `spp` samples; prints the best times and their ratio.
 int bench_kernels(const std::vector<std::string>& scenes, int spp, int reps, int threads) {
-    std::printf("%-28s %-52s %10s %10s %8s\n", "scene", "specialised kernel", "spec s", "generic s", "gen/spec");
+    std::printf("%-28s %-52s %10s %10s %8s\n", "scene", "specialised kernel", "spec s", "generic s",
+                "gen/spec");
     for (const auto& path : scenes) {
         SceneDesc d = load_scene_file(path);
         RenderScene s;
@@ -268,9 +280,11 @@ int bench_kernels(const std::vector<std::string>& scenes, int spp, int reps, int
                 render(s, cam, opt, st[g]);
                 best[g] = std::min(best[g], st[g].seconds);
             }
-        std::string kernel = kernel_description(opt.integrator, !s.lights.empty(), false).substr(0, 52);
-        std::printf("%-28s %-52s %10.3f %10.3f %8.3f\n", std::filesystem::path(path).filename().c_str(), kernel.c_str(),
-                    best[0], best[1], best[1] / best[0]);
+        std::string kernel =
+            kernel_description(opt.integrator, !s.lights.empty(), false).substr(0, 52);
+        std::printf("%-28s %-52s %10.3f %10.3f %8.3f\n",
+                    std::filesystem::path(path).filename().c_str(), kernel.c_str(), best[0],
+                    best[1], best[1] / best[0]);
     }
     return 0;
 }
@@ -322,7 +336,8 @@ int main(int argc, char** argv) {
     app.add_option("--mesh", mesh_path, "NTMESH1 input (default: procedural bumpy sphere)");
     app.add_option("--rays", rays_path, "NTRAYS1 input (default: procedural rays)");
     app.add_option("--out", out_path, "Write per-ray results as NTHITS1");
-    app.add_option("--embree-out", embree_out_path, "With --embree, write Embree's per-ray results as NTHITS1");
+    app.add_option("--embree-out", embree_out_path,
+                   "With --embree, write Embree's per-ray results as NTHITS1");
     app.add_option("--triangles", ntri, "Procedural mesh size")
         ->check(CLI::Range(uint64_t(2), uint64_t(1) << 28));
     app.add_option("--ray-count", nrays, "Procedural ray count")
@@ -333,38 +348,46 @@ int main(int argc, char** argv) {
     std::string ray_kind = "shell", embree_quality = "medium";
     double foliage = 0.0;
     bool embree = false, renderer = false, embree_tree = false, embree_robust_too = false;
-    app.add_option("--ray-kind", ray_kind,
-                   "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
-                   "incoherent (cosine bounce rays from the surface points primary rays hit)")
+    app.add_option(
+           "--ray-kind", ray_kind,
+           "Procedural rays: shell (from a shell around the mesh), primary (pinhole camera), "
+           "incoherent (cosine bounce rays from the surface points primary rays hit)")
         ->check(CLI::IsMember({"shell", "primary", "incoherent"}));
-    app.add_option("--foliage", foliage,
-                   "Fraction of the procedural triangles that are random small triangles ('foliage')")
+    app.add_option(
+           "--foliage", foliage,
+           "Fraction of the procedural triangles that are random small triangles ('foliage')")
         ->check(CLI::Range(0.0, 1.0));
-    app.add_flag("--renderer", renderer,
-                 "Also trace the same rays through the renderer's own queries (RenderScene::intersect and "
-                 "occluded, on a scene flattened from the mesh) and print their speed and agreement");
-    CLI::Option* embree_opt = app.add_flag("--embree", embree,
-                 "Also trace the same rays with Embree (when built with libembree-dev) and print "
-                 "ratios and a ray-by-ray agreement count");
-    app.add_flag("--embree-robust-too", embree_robust_too,
-                 "With --embree, also trace with a second Embree scene in its robust mode "
-                 "(RTC_SCENE_FLAG_ROBUST), timed in the same rounds: prints what robustness costs Embree "
-                 "and ours / robust Embree, measured in one process")
+    app.add_flag(
+        "--renderer", renderer,
+        "Also trace the same rays through the renderer's own queries (RenderScene::intersect and "
+        "occluded, on a scene flattened from the mesh) and print their speed and agreement");
+    CLI::Option* embree_opt = app.add_flag(
+        "--embree", embree,
+        "Also trace the same rays with Embree (when built with libembree-dev) and print "
+        "ratios and a ray-by-ray agreement count");
+    app.add_flag(
+           "--embree-robust-too", embree_robust_too,
+           "With --embree, also trace with a second Embree scene in its robust mode "
+           "(RTC_SCENE_FLAG_ROBUST), timed in the same rounds: prints what robustness costs Embree "
+           "and ours / robust Embree, measured in one process")
         ->needs(embree_opt);
-    app.add_flag("--embree-tree", embree_tree,
-                 "Trace with our traversal over a tree from Embree's SAH builder (rtcBuildBVH, MEDIUM, "
-                 "8 children, leaves of up to 8 costed in groups of 8) instead of ours (when built with "
-                 "libembree-dev): the same traversal and leaves on either tree");
+    app.add_flag(
+        "--embree-tree", embree_tree,
+        "Trace with our traversal over a tree from Embree's SAH builder (rtcBuildBVH, MEDIUM, "
+        "8 children, leaves of up to 8 costed in groups of 8) instead of ours (when built with "
+        "libembree-dev): the same traversal and leaves on either tree");
     std::string leaf_layout = "blocks";
-    app.add_option("--leaf-layout", leaf_layout,
-                   "Leaf triangles as the renderer stores them, in pre-transposed blocks of four (blocks, "
-                   "the default), or as 48-byte Triangle records in leaf order (triangles, the layout "
-                   "before 2026-12-17; same per-ray results)")
+    app.add_option(
+           "--leaf-layout", leaf_layout,
+           "Leaf triangles as the renderer stores them, in pre-transposed blocks of four (blocks, "
+           "the default), or as 48-byte Triangle records in leaf order (triangles, the layout "
+           "before 2026-12-17; same per-ray results)")
         ->check(CLI::IsMember({"triangles", "blocks"}));
     int repeats = 1;
-    app.add_option("--repeats", repeats,
-                   "Time each traversal this many times, ours and Embree's alternating, and print medians; "
-                   "with --embree, build both BVHs this many times too (alternating, in alternating order)")
+    app.add_option(
+           "--repeats", repeats,
+           "Time each traversal this many times, ours and Embree's alternating, and print medians; "
+           "with --embree, build both BVHs this many times too (alternating, in alternating order)")
         ->check(CLI::Range(1, 100));
     app.add_option("--embree-quality", embree_quality, "Embree build quality")
         ->check(CLI::IsMember({"low", "medium", "high"}));
@@ -373,18 +396,25 @@ int main(int argc, char** argv) {
     std::string model;
     std::vector<std::string> kernel_scenes;
     int kernel_spp = 8, kernel_reps = 3;
-    app.add_option("--kernels", kernel_scenes, "Kernel benchmark: specialised vs generic render time per scene");
-    app.add_option("--kernel-spp", kernel_spp, "Samples per pixel for --kernels")->check(CLI::Range(1, 1 << 20));
-    app.add_option("--kernel-reps", kernel_reps, "Repetitions for --kernels (best time is kept)")->check(CLI::Range(1, 100));
-    app.add_option("--model", model, "Import benchmark: time loading this .glb/.gltf/.obj/.json and building its BVH");
+    app.add_option("--kernels", kernel_scenes,
+                   "Kernel benchmark: specialised vs generic render time per scene");
+    app.add_option("--kernel-spp", kernel_spp, "Samples per pixel for --kernels")
+        ->check(CLI::Range(1, 1 << 20));
+    app.add_option("--kernel-reps", kernel_reps, "Repetitions for --kernels (best time is kept)")
+        ->check(CLI::Range(1, 100));
+    app.add_option(
+        "--model", model,
+        "Import benchmark: time loading this .glb/.gltf/.obj/.json and building its BVH");
     CLI11_PARSE(app, argc, argv);
     try {
         if (!model.empty()) return bench_model(model, threads);
-        if (!kernel_scenes.empty()) return bench_kernels(kernel_scenes, kernel_spp, kernel_reps, threads);
+        if (!kernel_scenes.empty())
+            return bench_kernels(kernel_scenes, kernel_spp, kernel_reps, threads);
 #ifndef NT_HAVE_EMBREE
         if (embree || embree_tree) {
-            std::fprintf(stderr, "ntraycer_bench: built without Embree (install libembree-dev "
-                                 "and reconfigure)\n");
+            std::fprintf(stderr,
+                         "ntraycer_bench: built without Embree (install libembree-dev "
+                         "and reconfigure)\n");
             return 2;
         }
 #endif
@@ -421,7 +451,7 @@ int main(int argc, char** argv) {
                     tr.bvh = ntbench::embree_built_bvh(boxes, threads, 8, 8, 1.f, 1.f);
                 else
 #endif
-                tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
+                    tr.bvh = Bvh::build(boxes, BvhBuildOptions::for_primitives(boxes.size()));
             });
             tbb::task_arena(threads).execute([&] {
                 if (leaf_layout == "blocks") {
@@ -429,7 +459,8 @@ int main(int argc, char** argv) {
                     return;
                 }
                 tr.tris.resize(tris.size());
-                tbb::parallel_for(size_t(0), tris.size(), [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
+                tbb::parallel_for(size_t(0), tris.size(),
+                                  [&](size_t i) { tr.tris[i] = tris[tr.bvh.order[i]]; });
                 tr.ids = std::move(tr.bvh.order);  // the leaf order is kept once, as the ids
                 tr.bvh.order = {};
             });
@@ -467,8 +498,12 @@ int main(int argc, char** argv) {
             const size_t m = v.size() / 2;
             return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
         };
-        [[maybe_unused]] auto low = [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); };
-        [[maybe_unused]] auto high = [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); };
+        [[maybe_unused]] auto low = [](const std::vector<double>& v) {
+            return *std::min_element(v.begin(), v.end());
+        };
+        [[maybe_unused]] auto high = [](const std::vector<double>& v) {
+            return *std::max_element(v.begin(), v.end());
+        };
         const double build_ms = median(our_build);
         tr.by_id = std::move(tris);
         // --renderer: the mesh flattened as the renderer flattens a scene (untimed).
@@ -476,50 +511,56 @@ int main(int argc, char** argv) {
         if (renderer) {
             auto md = std::make_shared<MeshData>();
             for (uint32_t k = 0; k < mesh.positions.size(); ++k) md->positions.push_back(P(k));
-            for (const auto& t : mesh.triangles) md->indices.insert(md->indices.end(), t.begin(), t.end());
+            for (const auto& t : mesh.triangles)
+                md->indices.insert(md->indices.end(), t.begin(), t.end());
             SceneDesc desc;
             desc.materials.push_back({"mesh", "", Lambertian{}});
             ObjectDesc o;
             o.shape = MeshShape{md};
             desc.objects.push_back(o);
-            tbb::task_arena(threads).execute([&] { rs = std::make_unique<RenderScene>(RenderScene::build(desc)); });
+            tbb::task_arena(threads).execute(
+                [&] { rs = std::make_unique<RenderScene>(RenderScene::build(desc)); });
         }
-        std::vector<ntbench::RayRec> rays = !rays_path.empty()        ? ntbench::read_rays(rays_path)
-                                            : ray_kind == "primary"    ? primary_rays(nrays, seed)
-                                            : ray_kind == "incoherent" ? bounce_rays(tr, nrays, seed)
-                                                                       : procedural_rays(nrays, seed);
+        std::vector<ntbench::RayRec> rays = !rays_path.empty()      ? ntbench::read_rays(rays_path)
+                                            : ray_kind == "primary" ? primary_rays(nrays, seed)
+                                            : ray_kind == "incoherent"
+                                                ? bounce_rays(tr, nrays, seed)
+                                                : procedural_rays(nrays, seed);
         if (!save_rays.empty()) ntbench::write_rays(save_rays, rays);
         std::printf("mesh: %zu vertices, %zu triangles; rays: %zu (%s)\n", mesh.positions.size(),
                     mesh.triangles.size(), rays.size(),
                     rays_path.empty() ? ray_kind.c_str() : rays_path.c_str());
         const double our_bytes =
             tr.blocks.empty()
-                ? double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) + tr.ids.size() * sizeof(uint32_t))
+                ? double(tr.bvh.memory_bytes() + tr.tris.size() * sizeof(Triangle) +
+                         tr.ids.size() * sizeof(uint32_t))
                 : double(tr.bvh.memory_bytes() + tr.blocks.size() * sizeof(TriangleBlock));
-        std::printf("bvh build: %.1f ms on %d threads (%zu 8-wide nodes, depth %d, %.1f MiB; %.1f bytes "
-                    "per triangle with the triangles)\n",
-                    build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
-                    double(tr.bvh.memory_bytes()) / (1 << 20),
-                    our_bytes / double(std::max<size_t>(1, mesh.triangles.size())));
+        std::printf(
+            "bvh build: %.1f ms on %d threads (%zu 8-wide nodes, depth %d, %.1f MiB; %.1f bytes "
+            "per triangle with the triangles)\n",
+            build_ms, threads, tr.bvh.wide.size(), tr.bvh.depth(),
+            double(tr.bvh.memory_bytes()) / (1 << 20),
+            our_bytes / double(std::max<size_t>(1, mesh.triangles.size())));
 
         std::vector<ntbench::HitRec> hits(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
         const double mr = double(rays.size()) / 1e6;
         size_t embree_other = 0;  // disagreements with Embree that are not ties
-        bool renderer_differs = false;  // --renderer: RenderScene disagrees with the tracer on a ray
+        bool renderer_differs =
+            false;  // --renderer: RenderScene disagrees with the tracer on a ray
 #ifdef NT_HAVE_EMBREE
         std::vector<ntbench::HitRec> ehits, rhits;  // Embree's default and robust scenes' results
         if (embree) {
             ehits.assign(rays.size(), ntbench::HitRec{0, kInfinity, 0xFFFFFFFFu});
             if (emr) rhits = ehits;
-            std::printf("embree build (%s): %.1f ms on %d threads, %.1f MiB (%.1f bytes per "
-                        "triangle); ours / embree build time %.2f",
-                        embree_quality.c_str(), median(em_build), threads,
-                        em->memory_bytes() / (1 << 20),
-                        em->memory_bytes() / double(std::max<size_t>(1, mesh.triangles.size())),
-                        median(build_ratio));
+            std::printf(
+                "embree build (%s): %.1f ms on %d threads, %.1f MiB (%.1f bytes per "
+                "triangle); ours / embree build time %.2f",
+                embree_quality.c_str(), median(em_build), threads, em->memory_bytes() / (1 << 20),
+                em->memory_bytes() / double(std::max<size_t>(1, mesh.triangles.size())),
+                median(build_ratio));
             if (repeats > 1)
-                std::printf(" (medians of %d alternating builds; ratios %.2f-%.2f)", repeats, low(build_ratio),
-                            high(build_ratio));
+                std::printf(" (medians of %d alternating builds; ratios %.2f-%.2f)", repeats,
+                            low(build_ratio), high(build_ratio));
             std::printf("\n");
         }
 #endif
@@ -536,7 +577,8 @@ int main(int argc, char** argv) {
             std::vector<double> bc, ba, cost_c, cost_a, vs_c, vs_a;  // the robust scene's
 #endif
             for (int rep = 0; rep < repeats; ++rep) {
-                tc.push_back(timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); }));
+                tc.push_back(
+                    timed(th, rays.size(), [&](size_t i) { tr.closest(rays[i], hits[i]); }));
                 ta.push_back(timed(th, rays.size(), [&](size_t i) { tr.any(rays[i], hits[i]); }));
                 if (rs) {
                     sc.push_back(timed(th, rays.size(), [&](size_t i) {
@@ -544,19 +586,24 @@ int main(int argc, char** argv) {
                         Hit h;
                         rs_t[i] = rs->intersect(r, h) ? h.t : kInfinity;
                     }));
-                    sa.push_back(timed(th, rays.size(),
-                                       [&](size_t i) { rs_occ[i] = rs->occluded(Tracer::to_ray(rays[i])); }));
+                    sa.push_back(timed(th, rays.size(), [&](size_t i) {
+                        rs_occ[i] = rs->occluded(Tracer::to_ray(rays[i]));
+                    }));
                 }
 #ifdef NT_HAVE_EMBREE
                 if (em) {
-                    ec.push_back(timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); }));
-                    ea.push_back(timed(th, rays.size(), [&](size_t i) { em->any(rays[i], ehits[i]); }));
+                    ec.push_back(
+                        timed(th, rays.size(), [&](size_t i) { em->closest(rays[i], ehits[i]); }));
+                    ea.push_back(
+                        timed(th, rays.size(), [&](size_t i) { em->any(rays[i], ehits[i]); }));
                     rc.push_back(ec.back() / tc.back());
                     ra.push_back(ea.back() / ta.back());
                 }
                 if (emr) {
-                    bc.push_back(timed(th, rays.size(), [&](size_t i) { emr->closest(rays[i], rhits[i]); }));
-                    ba.push_back(timed(th, rays.size(), [&](size_t i) { emr->any(rays[i], rhits[i]); }));
+                    bc.push_back(
+                        timed(th, rays.size(), [&](size_t i) { emr->closest(rays[i], rhits[i]); }));
+                    ba.push_back(
+                        timed(th, rays.size(), [&](size_t i) { emr->any(rays[i], rhits[i]); }));
                     cost_c.push_back(ec.back() / bc.back());  // robust speed / default speed
                     cost_a.push_back(ea.back() / ba.back());
                     vs_c.push_back(bc.back() / tc.back());  // ours / robust
@@ -568,29 +615,36 @@ int main(int argc, char** argv) {
             std::printf("threads %d: closest hit %.2f Mrays/s, any hit %.2f Mrays/s%s\n", th,
                         mr / median(tc), mr / median(ta), of);
             if (rs)
-                std::printf("threads %d: renderer (RenderScene::intersect, occluded) closest hit %.2f Mrays/s, "
-                            "any hit %.2f Mrays/s%s\n",
-                            th, mr / median(sc), mr / median(sa), of);
+                std::printf(
+                    "threads %d: renderer (RenderScene::intersect, occluded) closest hit %.2f "
+                    "Mrays/s, "
+                    "any hit %.2f Mrays/s%s\n",
+                    th, mr / median(sc), mr / median(sa), of);
 #ifdef NT_HAVE_EMBREE
             if (em) {
-                std::printf("threads %d: embree closest %.2f Mrays/s, any %.2f Mrays/s; "
-                            "ours / embree: closest %.2f, any %.2f",
-                            th, mr / median(ec), mr / median(ea), median(rc), median(ra));
+                std::printf(
+                    "threads %d: embree closest %.2f Mrays/s, any %.2f Mrays/s; "
+                    "ours / embree: closest %.2f, any %.2f",
+                    th, mr / median(ec), mr / median(ea), median(rc), median(ra));
                 if (repeats > 1)
-                    std::printf(" (%d rounds: closest %.2f-%.2f, any %.2f-%.2f)", repeats, low(rc), high(rc),
-                                low(ra), high(ra));
+                    std::printf(" (%d rounds: closest %.2f-%.2f, any %.2f-%.2f)", repeats, low(rc),
+                                high(rc), low(ra), high(ra));
                 std::printf("\n");
             }
             if (emr) {
-                std::printf("threads %d: robust embree closest %.2f Mrays/s, any %.2f Mrays/s; robust / default "
-                            "embree: closest %.2f, any %.2f; ours / robust embree: closest %.2f, any %.2f",
-                            th, mr / median(bc), mr / median(ba), median(cost_c), median(cost_a), median(vs_c),
-                            median(vs_a));
+                std::printf(
+                    "threads %d: robust embree closest %.2f Mrays/s, any %.2f Mrays/s; robust / "
+                    "default "
+                    "embree: closest %.2f, any %.2f; ours / robust embree: closest %.2f, any %.2f",
+                    th, mr / median(bc), mr / median(ba), median(cost_c), median(cost_a),
+                    median(vs_c), median(vs_a));
                 if (repeats > 1)
-                    std::printf(" (%d rounds: robust / default %.2f-%.2f and %.2f-%.2f, ours / robust %.2f-%.2f "
-                                "and %.2f-%.2f)",
-                                repeats, low(cost_c), high(cost_c), low(cost_a), high(cost_a), low(vs_c),
-                                high(vs_c), low(vs_a), high(vs_a));
+                    std::printf(
+                        " (%d rounds: robust / default %.2f-%.2f and %.2f-%.2f, ours / robust "
+                        "%.2f-%.2f "
+                        "and %.2f-%.2f)",
+                        repeats, low(cost_c), high(cost_c), low(cost_a), high(cost_a), low(vs_c),
+                        high(vs_c), low(vs_a), high(vs_a));
                 std::printf("\n");
             }
 #endif
@@ -607,7 +661,8 @@ int main(int argc, char** argv) {
                 const auto &a = hits[i], &b = eh[i];
                 bool ha = a.flags & 1u, hb = b.flags & 1u;
                 occl_agree += ((a.flags & 2u) != 0) == ((b.flags & 2u) != 0);
-                bool same_t = ha && hb && std::abs(a.t - b.t) <= 1e-4f * std::max(std::abs(b.t), 1e-3f);
+                bool same_t =
+                    ha && hb && std::abs(a.t - b.t) <= 1e-4f * std::max(std::abs(b.t), 1e-3f);
                 if (ha == hb && (!ha || (a.prim == b.prim && same_t)))
                     ++agree;
                 else if (same_t)
@@ -616,13 +671,14 @@ int main(int argc, char** argv) {
                     bad.push_back(i);
             }
             const size_t other = rays.size() - agree - ties;
-            std::printf("agreement with %s: %zu of %zu rays identical, %zu ties (other "
-                        "primitive at the same t), %zu other; any hit agrees on %zu\n",
-                        name, agree, rays.size(), ties, other, occl_agree);
+            std::printf(
+                "agreement with %s: %zu of %zu rays identical, %zu ties (other "
+                "primitive at the same t), %zu other; any hit agrees on %zu\n",
+                name, agree, rays.size(), ties, other, occl_agree);
             for (size_t i : bad)
                 std::printf("  ray %zu: ours hit=%u t=%.9g prim=%u, %s hit=%u t=%.9g prim=%u\n", i,
-                            hits[i].flags & 1u, hits[i].t, hits[i].prim, name, eh[i].flags & 1u, eh[i].t,
-                            eh[i].prim);
+                            hits[i].flags & 1u, hits[i].t, hits[i].prim, name, eh[i].flags & 1u,
+                            eh[i].t, eh[i].prim);
             return other;
         };
         if (em) embree_other = agreement("embree", ehits);
@@ -634,8 +690,9 @@ int main(int argc, char** argv) {
             for (size_t i = 0; i < rays.size(); ++i)
                 same += (hits[i].flags & 1u ? hits[i].t : kInfinity) == rs_t[i] &&
                         ((hits[i].flags & 2u) != 0) == (rs_occ[i] != 0);
-            std::printf("renderer agrees with the bench's tracer (hit, t, blocked) on %zu of %zu rays\n", same,
-                        rays.size());
+            std::printf(
+                "renderer agrees with the bench's tracer (hit, t, blocked) on %zu of %zu rays\n",
+                same, rays.size());
             renderer_differs = same != rays.size();
         }
         size_t nhit = 0, inconsistent = 0;
@@ -649,7 +706,8 @@ int main(int argc, char** argv) {
 #ifdef NT_HAVE_EMBREE
         if (em && !embree_out_path.empty()) ntbench::write_hits(embree_out_path, ehits);
 #endif
-        return inconsistent == 0 && embree_other * 10000 <= rays.size() && !renderer_differs ? 0 : 1;
+        return inconsistent == 0 && embree_other * 10000 <= rays.size() && !renderer_differs ? 0
+                                                                                             : 1;
     } catch (const std::exception& e) {
         std::fprintf(stderr, "ntraycer_bench: error: %s\n", e.what());
         return 1;

@@ -1,12 +1,11 @@
 #include "embree_backend.h"
 
-#include <cstdlib>
-
 #include <embree3/rtcore.h>
 
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -36,7 +35,8 @@ EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& qua
     std::string cfg = "threads=" + std::to_string(threads);
     // More device settings from the environment, e.g. NT_EMBREE_CONFIG=isa=avx2 to compare at the
     // instruction set our traversal uses (Embree picks AVX-512 where the CPU has it).
-    if (const char* extra = std::getenv("NT_EMBREE_CONFIG"); extra && *extra) cfg += std::string(",") + extra;
+    if (const char* extra = std::getenv("NT_EMBREE_CONFIG"); extra && *extra)
+        cfg += std::string(",") + extra;
     impl_->device = rtcNewDevice(cfg.c_str());
     if (!impl_->device) throw std::runtime_error("Embree: rtcNewDevice failed");
     rtcSetDeviceMemoryMonitorFunction(impl_->device, &Impl::monitor, impl_.get());
@@ -52,13 +52,13 @@ EmbreeTracer::EmbreeTracer(const Mesh& mesh, int threads, const std::string& qua
         rtcSetSceneFlags(impl_->scene, RTC_SCENE_FLAG_ROBUST);
     RTCGeometry g = rtcNewGeometry(impl_->device, RTC_GEOMETRY_TYPE_TRIANGLE);
     rtcSetGeometryBuildQuality(g, q);
-    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0,
-                                                          RTC_FORMAT_FLOAT3, 3 * sizeof(float),
-                                                          mesh.positions.size()));
+    auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+        g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), mesh.positions.size()));
     for (size_t i = 0; i < mesh.positions.size(); ++i)
         for (int c = 0; c < 3; ++c) v[3 * i + c] = mesh.positions[i][c];
-    auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-        g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), mesh.triangles.size()));
+    auto* idx = static_cast<unsigned*>(
+        rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+                                mesh.triangles.size()));
     for (size_t i = 0; i < mesh.triangles.size(); ++i)
         for (int c = 0; c < 3; ++c) idx[3 * i + c] = mesh.triangles[i][c];
     rtcCommitGeometry(g);
@@ -139,8 +139,8 @@ struct ENode {
 inline uint32_t* leaf_ids(EHead* h) { return reinterpret_cast<uint32_t*>(h + 1); }
 }  // namespace
 
-ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads, unsigned block,
-                               unsigned max_leaf, float trav_cost, float int_cost) {
+ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads,
+                               unsigned block, unsigned max_leaf, float trav_cost, float int_cost) {
     RTCDevice dev = rtcNewDevice(("threads=" + std::to_string(threads)).c_str());
     if (!dev) throw std::runtime_error("Embree: rtcNewDevice failed");
     RTCBVH ebvh = rtcNewBVH(dev);
@@ -179,7 +179,8 @@ ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int thr
         auto* n = static_cast<ENode*>(np);
         for (unsigned i = 0; i < cnt; ++i) n->b[i] = *b[i];
     };
-    a.createLeaf = [](RTCThreadLocalAllocator al, const RTCBuildPrimitive* p, size_t cnt, void*) -> void* {
+    a.createLeaf = [](RTCThreadLocalAllocator al, const RTCBuildPrimitive* p, size_t cnt,
+                      void*) -> void* {
         auto* l = static_cast<EHead*>(rtcThreadLocalAlloc(al, sizeof(EHead) + 4 * cnt, 16));
         *l = {true, unsigned(cnt)};
         for (size_t i = 0; i < cnt; ++i) leaf_ids(l)[i] = p[i].primID;
@@ -199,7 +200,8 @@ ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int thr
         for (int c = int(n->h.n); c < ntraycer::kBvhWidth; ++c) w.set_empty(c);
         for (int c = 0; c < int(n->h.n); ++c) {
             const RTCBounds& b = n->b[c];
-            const ntraycer::Vec3 lo(b.lower_x, b.lower_y, b.lower_z), hi(b.upper_x, b.upper_y, b.upper_z);
+            const ntraycer::Vec3 lo(b.lower_x, b.lower_y, b.lower_z),
+                hi(b.upper_x, b.upper_y, b.upper_z);
             auto* head = static_cast<EHead*>(n->child[c]);
             if (head->leaf) {
                 w.set_slot(c, lo, hi, uint32_t(out.order.size()), head->n);

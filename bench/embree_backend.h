@@ -5,9 +5,8 @@
 #include <string>
 #include <vector>
 
-#include "ntraycer/accel/bvh.h"
-
 #include "ntformats.h"
+#include "ntraycer/accel/bvh.h"
 
 namespace ntbench {
 
@@ -21,8 +20,8 @@ public:
     ~EmbreeTracer();
     EmbreeTracer(const EmbreeTracer&) = delete;
     EmbreeTracer& operator=(const EmbreeTracer&) = delete;
-    double build_ms() const;       ///< rtcCommitScene time
-    double memory_bytes() const;   ///< peak bytes Embree allocated (BVH and its copies of data)
+    double build_ms() const;      ///< rtcCommitScene time
+    double memory_bytes() const;  ///< peak bytes Embree allocated (BVH and its copies of data)
     /// rtcIntersect1: fills flags bit 0, t and prim.
     void closest(const RayRec& r, HitRec& out) const;
     /// rtcOccluded1: fills flags bit 1.
@@ -36,6 +35,6 @@ private:
 /// Our 8-wide tree, built by Embree's SAH builder (rtcBuildBVH, MEDIUM quality, 8 children per
 /// node, leaves of up to max_leaf primitives costed in groups of `block`): for tracing the same
 /// rays with our traversal over Embree's tree (ntraycer_bench --embree-tree).
-ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads, unsigned block,
-                               unsigned max_leaf, float trav_cost, float int_cost);
+ntraycer::Bvh embree_built_bvh(const std::vector<ntraycer::Aabb>& boxes, int threads,
+                               unsigned block, unsigned max_leaf, float trav_cost, float int_cost);
 }  // namespace ntbench

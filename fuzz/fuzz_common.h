@@ -23,7 +23,8 @@ class TempFile {
 public:
     explicit TempFile(const char* ext) {
         const char* dir = std::getenv("TMPDIR");
-        path_ = std::string(dir && *dir ? dir : "/tmp") + "/ntraycer-fuzz-" + std::to_string(getpid()) + ext;
+        path_ = std::string(dir && *dir ? dir : "/tmp") + "/ntraycer-fuzz-" +
+                std::to_string(getpid()) + ext;
     }
     TempFile(const TempFile&) = delete;
     TempFile& operator=(const TempFile&) = delete;
@@ -35,14 +36,16 @@ private:
 };
 
 inline void write_file(const std::string& path, const uint8_t* data, size_t size) {
-    std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(data), std::streamsize(size));
+    std::ofstream(path, std::ios::binary)
+        .write(reinterpret_cast<const char*>(data), std::streamsize(size));
 }
 
 /// Loads and flattens; SceneError / IoError are the expected outcome of bad input. Limits
 /// keep the fuzzer from spending its time on legitimately huge scenes.
 inline void load_and_build(const std::string& path) {
     try {
-        ntraycer::SceneDesc desc = ntraycer::load_scene_file(path, {.max_file_bytes = 64.0 * 1024 * 1024});
+        ntraycer::SceneDesc desc =
+            ntraycer::load_scene_file(path, {.max_file_bytes = 64.0 * 1024 * 1024});
         if (ntraycer::RenderScene::estimate_build_bytes(desc) > 256.0 * 1024 * 1024) return;
         ntraycer::RenderScene scene = ntraycer::RenderScene::build(desc);
         (void)scene;

@@ -2,7 +2,7 @@
 # Installs the Debian 12 packages ntraycer builds and tests with (nothing else is downloaded).
 set -euo pipefail
 packages=(
-  cmake g++ make pkg-config clang libclang-rt-14-dev
+  cmake g++ make pkg-config clang libclang-rt-14-dev clang-format
   nlohmann-json3-dev libglm-dev libopenimageio-dev libopenexr-dev libtbb-dev libcli11-dev doctest-dev
   libtinygltf-dev libtinyobjloader-dev
   openimageio-tools  # OpenImageIO's CMake config refuses to load without /usr/bin/iconvert (Debian 12)

@@ -49,7 +49,8 @@ std::vector<BvhLeafRef> Bvh::leaves() const {
             out.push_back({node, c, n.child[c], n.count[c]});
     }
     auto by_first = [](const BvhLeafRef& a, const BvhLeafRef& b) { return a.first < b.first; };
-    if (!std::is_sorted(out.begin(), out.end(), by_first)) std::sort(out.begin(), out.end(), by_first);
+    if (!std::is_sorted(out.begin(), out.end(), by_first))
+        std::sort(out.begin(), out.end(), by_first);
     return out;
 }
 

@@ -50,8 +50,10 @@ Split find_split(const Bins& bins, const BinFrame& f, const LeafCost& leaf_cost)
     uint32_t bin_used[3] = {0, 0, 0};  // bit b: bin b of the axis is not empty
     for (int a = 0; a < 3; ++a)
         for (int q = 0; q < kBins; q += 4) {
-            const __m128i c = _mm_load_si128(reinterpret_cast<const __m128i*>(bin_count + a * kBins + q));
-            const int empty = _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(c, _mm_setzero_si128())));
+            const __m128i c =
+                _mm_load_si128(reinterpret_cast<const __m128i*>(bin_count + a * kBins + q));
+            const int empty =
+                _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(c, _mm_setzero_si128())));
             bin_used[a] |= uint32_t(~empty & 15) << q;
         }
     Split best;
@@ -86,8 +88,9 @@ Split find_split(const Bins& bins, const BinFrame& f, const LeafCost& leaf_cost)
     return best;
 }
 
-uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end, const Bins& bins,
-                   const BinFrame& f, const Split& split, Bounds& left_out, Bounds& right_out) {
+uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end,
+                   const Bins& bins, const BinFrame& f, const Split& split, Bounds& left_out,
+                   Bounds& right_out) {
     // The bounds are gathered in locals (registers) and stored at the end: through the
     // references, every box load might alias them (__m128 may alias anything).
     Bounds left = left_out, right = right_out;
@@ -133,7 +136,7 @@ uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t e
     // predicted and cheaper), else masked (so the first block of each side is masked).
     constexpr uint32_t kPartBlock = 64;
     uint32_t fl[kPartBlock], bl[kPartBlock];
-    uint32_t fi = begin, bi = end;             // next front position; one past the next back one
+    uint32_t fi = begin, bi = end;            // next front position; one past the next back one
     uint32_t fs = 0, fn = 0, bs = 0, bn = 0;  // listed: fl[fs, fn), bl[bs, bn)
     uint32_t f_changes = kPartBlock, b_changes = kPartBlock, f_last = 0, b_last = 1;
     auto fill_front = [&](auto masked) NT_ALWAYS_INLINE {
@@ -190,8 +193,8 @@ uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t e
     return mid;
 }
 
-uint32_t median_split(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end, const Vec3& clo,
-                      const Vec3& ext, Bounds& left, Bounds& right) {
+uint32_t median_split(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end,
+                      const Vec3& clo, const Vec3& ext, Bounds& left, Bounds& right) {
     // Along the largest centroid axis (or by index if all coincide).
     const int axis = Aabb{clo, clo + ext}.largest_axis();
     const uint32_t mid = begin + (end - begin) / 2;
@@ -200,7 +203,8 @@ uint32_t median_split(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_
         _mm_store_ps(c, centroid(pb[i]));
         return c[axis];
     };
-    std::nth_element(ord + begin, ord + mid, ord + end, [&](uint32_t a, uint32_t b) { return cen(a) < cen(b); });
+    std::nth_element(ord + begin, ord + mid, ord + end,
+                     [&](uint32_t a, uint32_t b) { return cen(a) < cen(b); });
     left = right = Bounds();
     for (uint32_t i = begin; i < mid; ++i) left.add(pb[ord[i]], centroid(pb[ord[i]]));
     for (uint32_t i = mid; i < end; ++i) right.add(pb[ord[i]], centroid(pb[ord[i]]));
@@ -271,7 +275,8 @@ private:
             return bins;
         }
         return tbb::parallel_reduce(
-            tbb::blocked_range<uint32_t>(begin, end, std::max(opt_.parallel_binning / 4, 64u)), Bins::empty(),
+            tbb::blocked_range<uint32_t>(begin, end, std::max(opt_.parallel_binning / 4, 64u)),
+            Bins::empty(),
             [&](const tbb::blocked_range<uint32_t>& r, Bins acc) {
                 acc.add(pb, ord, r.begin(), r.end(), f);
                 return acc;
@@ -284,7 +289,8 @@ private:
 
     /// Node idx over primitives [begin, end) with bounds bd: a leaf, or split and recursed into
     /// (children of more than parallel_threshold primitives as tasks).
-    void build(uint32_t idx, uint32_t begin, uint32_t end, const Bounds& bd, int depth, tbb::task_group& tg) {
+    void build(uint32_t idx, uint32_t begin, uint32_t end, const Bounds& bd, int depth,
+               tbb::task_group& tg) {
         BvhNode& node = nodes_[idx];
         const Aabb box{to_vec3(bd.lo), to_vec3(bd.hi)};
         const Vec3 clo = to_vec3(bd.clo), ext = to_vec3(bd.chi) - clo;
@@ -311,9 +317,11 @@ private:
             if (split.axis >= 0) {
                 const float parent_area = box.half_area();
                 const float split_cost =
-                    opt_.traversal_cost + (parent_area > 0.f ? split.cost / parent_area : opt_.leaf_cost(n));
+                    opt_.traversal_cost +
+                    (parent_area > 0.f ? split.cost / parent_area : opt_.leaf_cost(n));
                 if (may_be_leaf && opt_.leaf_cost(n) <= split_cost) return make_leaf();
-                mid = partition(pb_.get(), order_.data(), begin, end, bins, frame, split, left, right);
+                mid = partition(pb_.get(), order_.data(), begin, end, bins, frame, split, left,
+                                right);
                 split_found = mid > begin && mid < end;
             }
         }

@@ -25,7 +25,8 @@ namespace {
 /// child until eight) leaves many more slots empty.
 class Collapser {
 public:
-    Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide)
+    Collapser(const BvhNode* bin, size_t count, const BvhBuildOptions& opt,
+              std::vector<BvhWideNode>& wide)
         : bin_(bin), count_(count), opt_(opt), wide_(wide) {}
 
     /// The plan runs bottom-up and the wide nodes are written top-down, both as parallel tasks
@@ -62,7 +63,8 @@ private:
         uint32_t wide_count;
         uint32_t prims;
     };
-    static_assert(sizeof(Plan) == 44, "RenderScene::estimate_build_bytes counts 44 bytes per binary node");
+    static_assert(sizeof(Plan) == 44,
+                  "RenderScene::estimate_build_bytes counts 44 bytes per binary node");
     /// Binary (plan) and wide (write) depths above which subtrees run as parallel tasks.
     static constexpr int kPlanTaskDepth = 8, kWriteTaskDepth = 3;
 
@@ -103,7 +105,8 @@ private:
             return;
         }
         if (depth < kPlanTaskDepth)
-            tbb::parallel_invoke([&] { plan(b.first, depth + 1); }, [&] { plan(b.first + 1, depth + 1); });
+            tbb::parallel_invoke([&] { plan(b.first, depth + 1); },
+                                 [&] { plan(b.first + 1, depth + 1); });
         else {
             plan(b.first, depth + 1);
             plan(b.first + 1, depth + 1);
@@ -208,7 +211,8 @@ private:
 
 }  // namespace
 
-void collapse(const BvhNode* binary, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide) {
+void collapse(const BvhNode* binary, size_t count, const BvhBuildOptions& opt,
+              std::vector<BvhWideNode>& wide) {
     Collapser(binary, count, opt, wide).run();
 }
 

@@ -14,6 +14,7 @@ namespace ntraycer::bvh_internal {
 std::unique_ptr<BvhNode[]> build_binary(std::span<const Aabb> boxes, const BvhBuildOptions& opt,
                                         std::vector<uint32_t>& order, size_t& count);
 /// The SAH-optimal collapse of the binary tree into wide nodes (root first).
-void collapse(const BvhNode* binary, size_t count, const BvhBuildOptions& opt, std::vector<BvhWideNode>& wide);
+void collapse(const BvhNode* binary, size_t count, const BvhBuildOptions& opt,
+              std::vector<BvhWideNode>& wide);
 
 }  // namespace ntraycer::bvh_internal

@@ -5,8 +5,9 @@
 // a big BVH build on a virtual machine. Allocations of 2 MiB and more are therefore placed at
 // 2 MiB alignment and marked MADV_HUGEPAGE, so one fault maps 2 MiB (Linux with THP in
 // "madvise" or "always" mode; elsewhere the advice is ignored and nothing changes). Everything
-// else is plain malloc. This file replaces the global operator new/delete and is compiled into each executable (an INTERFACE source of
-// ntraycer_lib); sanitizer and fuzz builds keep their own allocators and skip it.
+// else is plain malloc. This file replaces the global operator new/delete and is compiled into each
+// executable (an INTERFACE source of ntraycer_lib); sanitizer and fuzz builds keep their own
+// allocators and skip it.
 #include <sys/mman.h>
 
 #include <cstddef>
@@ -38,7 +39,9 @@ void* allocate(std::size_t size, std::size_t align) {
 void* operator new(std::size_t size) { return allocate(size, alignof(std::max_align_t)); }
 void* operator new[](std::size_t size) { return allocate(size, alignof(std::max_align_t)); }
 void* operator new(std::size_t size, std::align_val_t a) { return allocate(size, std::size_t(a)); }
-void* operator new[](std::size_t size, std::align_val_t a) { return allocate(size, std::size_t(a)); }
+void* operator new[](std::size_t size, std::align_val_t a) {
+    return allocate(size, std::size_t(a));
+}
 void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
     try {
         return allocate(size, alignof(std::max_align_t));

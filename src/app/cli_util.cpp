@@ -21,7 +21,11 @@ std::string printable(const std::string& s) {
     };
     for (size_t i = 0; i < s.size();) {
         unsigned char c = (unsigned char)s[i];
-        size_t len = c < 0x80 ? 1 : (c >> 5) == 0x6 ? 2 : (c >> 4) == 0xE ? 3 : (c >> 3) == 0x1E ? 4 : 0;
+        size_t len = c < 0x80           ? 1
+                     : (c >> 5) == 0x6  ? 2
+                     : (c >> 4) == 0xE  ? 3
+                     : (c >> 3) == 0x1E ? 4
+                                        : 0;
         bool ok = len > 0 && i + len <= s.size() && !(len == 2 && c < 0xC2);
         for (size_t k = 1; ok && k < len; ++k) ok = ((unsigned char)s[i + k] >> 6) == 0x2;
         if (!ok) {
@@ -155,8 +159,7 @@ Rect parse_tile(const std::string& t, int w, int h) {
     std::istringstream ss(t);
     if (!(ss >> i >> slash >> n) || slash != '/' || (ss >> extra) || n < 1 || i < 0 || i >= n ||
         n > h)
-        throw UsageError("--tile expects I/N with 0 <= I < N <= image height, found \"" + t +
-                         "\"");
+        throw UsageError("--tile expects I/N with 0 <= I < N <= image height, found \"" + t + "\"");
     return Rect{0, int(int64_t(h) * i / n), w, int(int64_t(h) * (i + 1) / n)};
 }
 

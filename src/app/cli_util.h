@@ -55,7 +55,8 @@ std::vector<E> parse_name_list(const std::string& flag, const std::string& list)
     std::vector<E> out;
     for (const auto& item : split_list(list)) {
         auto v = parse_name<E>(item);
-        if (!v) throw UsageError(flag + ": unknown \"" + item + "\" (" + names_of<E>().list() + ")");
+        if (!v)
+            throw UsageError(flag + ": unknown \"" + item + "\" (" + names_of<E>().list() + ")");
         out.push_back(*v);
     }
     return out;

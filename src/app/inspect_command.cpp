@@ -16,13 +16,15 @@ Subcommand add_inspect_command(CLI::App& app) {
                 for (const auto& w : desc.warnings) std::cout << w << "\n";
                 size_t tris = 0;
                 for (const auto& o : desc.objects)
-                    if (auto* m = std::get_if<MeshShape>(&o.shape)) tris += m->data->indices.size() / 3;
+                    if (auto* m = std::get_if<MeshShape>(&o.shape))
+                        tris += m->data->indices.size() / 3;
                 const CameraDesc& cam = desc.camera;
-                std::cout << "scene " << *path << ": " << desc.objects.size() << " objects (" << tris
-                          << " mesh triangles), " << desc.materials.size() << " materials, " << desc.textures.size()
-                          << " textures; camera at (" << cam.position.x << ", " << cam.position.y << ", "
-                          << cam.position.z << ") looking at (" << cam.look_at.x << ", " << cam.look_at.y << ", "
-                          << cam.look_at.z << "), fov " << cam.fov << "\n";
+                std::cout << "scene " << *path << ": " << desc.objects.size() << " objects ("
+                          << tris << " mesh triangles), " << desc.materials.size() << " materials, "
+                          << desc.textures.size() << " textures; camera at (" << cam.position.x
+                          << ", " << cam.position.y << ", " << cam.position.z << ") looking at ("
+                          << cam.look_at.x << ", " << cam.look_at.y << ", " << cam.look_at.z
+                          << "), fov " << cam.fov << "\n";
                 return 0;
             }};
 }

@@ -17,8 +17,8 @@ Subcommand add_plan_command(CLI::App& app) {
                 SceneDesc desc = load_scene_file(*path);
                 RenderScene scene = RenderScene::build(desc);
                 const RenderOptions opt = resolve_render_options(desc);
-                SceneFeatures f =
-                    analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+                SceneFeatures f = analyse_scene(scene, desc.camera.position,
+                                                desc.camera.thin_lens ? desc.camera.aperture : 0.f);
                 std::cout << explain_plan(f, opt.effects, opt.integrator, opt.specialise);
                 return 0;
             }};

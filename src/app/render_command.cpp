@@ -46,12 +46,12 @@ struct RenderArgs {
 
 /// What the arguments ask for, checked before anything is loaded.
 struct RenderRequest {
-    bool part = false;              ///< --samples, --region or --tile: write a part file
-    bool checkpointing = false;     ///< --checkpoint or --resume
-    std::string checkpoint_path;    ///< where the checkpoint goes
-    double checkpoint_every = 0;    ///< seconds between checkpoints (0: only at the end)
-    double max_memory = 0;          ///< bytes the render may use
-    double time_budget = -1;        ///< --time in seconds, or -1
+    bool part = false;                ///< --samples, --region or --tile: write a part file
+    bool checkpointing = false;       ///< --checkpoint or --resume
+    std::string checkpoint_path;      ///< where the checkpoint goes
+    double checkpoint_every = 0;      ///< seconds between checkpoints (0: only at the end)
+    double max_memory = 0;            ///< bytes the render may use
+    double time_budget = -1;          ///< --time in seconds, or -1
     bool needs_image_module = false;  ///< the output goes through an image module
 };
 
@@ -63,11 +63,13 @@ RenderRequest check_request(const RenderArgs& a) {
     q.needs_image_module = write_needs_image_module(a.output);
     if (q.needs_image_module) check_image_module(a.output);
     if (q.part && lower_extension(a.output) != ".exr")
-        throw UsageError("--samples, --region and --tile write a part file for `ntraycer merge`, "
-                         "which is OpenEXR: name the output .exr");
+        throw UsageError(
+            "--samples, --region and --tile write a part file for `ntraycer merge`, "
+            "which is OpenEXR: name the output .exr");
     if (a.samples && a.samples->find(':') != std::string::npos && a.over.spp)
-        throw UsageError("--samples BEGIN:END gives the sample range itself; it cannot be "
-                         "combined with --spp (I/N shares can)");
+        throw UsageError(
+            "--samples BEGIN:END gives the sample range itself; it cannot be "
+            "combined with --spp (I/N shares can)");
     if (a.samples && (a.time_budget || a.target_error))
         throw UsageError("--samples cannot be combined with --time or --target-error");
     if (a.region && a.tile) throw UsageError("give either --region or --tile, not both");
@@ -126,7 +128,8 @@ Share render_share(const RenderArgs& a, const RenderOptions& opt, const RenderRe
 }
 
 /// Refuses, before allocating, a render whose counts imply more memory than allowed.
-void check_memory(const RenderArgs& a, const SceneDesc& desc, const Share& sh, const RenderRequest& q) {
+void check_memory(const RenderArgs& a, const SceneDesc& desc, const Share& sh,
+                  const RenderRequest& q) {
     size_t prims = 0;
     const Rect& r = sh.rect;
     const double region_px = double(r.x1 - r.x0) * double(r.y1 - r.y0);
@@ -136,10 +139,11 @@ void check_memory(const RenderArgs& a, const SceneDesc& desc, const Share& sh, c
         Film::bytes_for(region_px) * (q.checkpointing ? 3.0 : 2.0) + region_px * 7 * sizeof(float);
     if (scene_bytes + film_bytes > q.max_memory)
         throw IoError(a.scene + ": the render needs an estimated " + gib(scene_bytes + film_bytes) +
-                      " (" + std::to_string(prims) + " primitives after instancing: " + gib(scene_bytes) +
-                      "; " + std::to_string(r.x1 - r.x0) + "x" + std::to_string(r.y1 - r.y0) +
-                      " film: " + gib(film_bytes) + "), over the memory limit of " + gib(q.max_memory) +
-                      " (--max-memory; default 90% of this machine's memory)");
+                      " (" + std::to_string(prims) +
+                      " primitives after instancing: " + gib(scene_bytes) + "; " +
+                      std::to_string(r.x1 - r.x0) + "x" + std::to_string(r.y1 - r.y0) +
+                      " film: " + gib(film_bytes) + "), over the memory limit of " +
+                      gib(q.max_memory) + " (--max-memory; default 90% of this machine's memory)");
 }
 
 /// Replays one pixel (--debug-pixel x,y).
@@ -148,14 +152,16 @@ void run_debug_pixel(const std::string& where, const RenderScene& scene, const C
     int x = -1, y = -1;
     char comma = 0;
     std::istringstream ps(where);
-    if (!(ps >> x >> comma >> y) || comma != ',' || x < 0 || y < 0 || x >= opt.width || y >= opt.height)
+    if (!(ps >> x >> comma >> y) || comma != ',' || x < 0 || y < 0 || x >= opt.width ||
+        y >= opt.height)
         throw UsageError("--debug-pixel expects x,y inside the " + std::to_string(opt.width) + "x" +
                          std::to_string(opt.height) + " image");
     debug_pixel(scene, camera, opt, x, y, stdout);
 }
 
 /// The film: fresh, or the checkpoint's state after checking it belongs to this render.
-Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh, const CheckpointInfo& expect) {
+Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh,
+                const CheckpointInfo& expect) {
     const Rect& r = sh.rect;
     if (!a.resume) return Film(r.x1 - r.x0, r.y1 - r.y0, r.x0, r.y0, sh.s_begin);
     CheckpointInfo ci;
@@ -164,7 +170,8 @@ Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh, co
         throw IoError(q.checkpoint_path + ": cannot resume: the checkpoint is of " + what +
                       "; delete it or render without --resume");
     };
-    if (ci.scene_hash != expect.scene_hash) refuse("a different scene (its files or assets changed since)");
+    if (ci.scene_hash != expect.scene_hash)
+        refuse("a different scene (its files or assets changed since)");
     if (ci.settings != expect.settings) refuse("other settings (" + ci.settings + ")");
     if (ci.version != expect.version) refuse("ntraycer " + ci.version);
     if (f.x0() != r.x0 || f.y0() != r.y0 || f.width() != r.x1 - r.x0 || f.height() != r.y1 - r.y0 ||
@@ -174,8 +181,8 @@ Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh, co
         refuse(std::to_string(f.samples()) + " samples, more than the " +
                std::to_string(sh.s_end - sh.s_begin) + " asked for");
     if (!a.quiet)
-        std::cerr << "resume: " << q.checkpoint_path << " holds " << f.samples() << " spp; rendering up to "
-                  << sh.s_end - sh.s_begin << "\n";
+        std::cerr << "resume: " << q.checkpoint_path << " holds " << f.samples()
+                  << " spp; rendering up to " << sh.s_end - sh.s_begin << "\n";
     return f;
 }
 
@@ -185,25 +192,27 @@ struct PhaseTimes {
     double build = 0, write = 0, first_sample = 0;
 };
 
-void print_summary(const RenderArgs& a, const RenderOptions& opt, const RenderScene& scene, const Film& film,
-                   const RenderStats& stats, const PhaseTimes& t) {
+void print_summary(const RenderArgs& a, const RenderOptions& opt, const RenderScene& scene,
+                   const Film& film, const RenderStats& stats, const PhaseTimes& t) {
     rusage ru{};
     getrusage(RUSAGE_SELF, &ru);
     std::fprintf(stderr,
                  "wrote %s (%dx%d, %d spp, %s, %s sampler, max depth %d, seed %llu)\n"
                  "scene: %zu primitives (%zu triangles, %zu quads, %zu spheres), %zu lights, %zu "
                  "materials\n"
-                 "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 8-wide nodes, depth %d), "
+                 "time: parse %.3fs, load %.3fs, flatten %.3fs, bvh build %.3fs (%zu 8-wide nodes, "
+                 "depth %d), "
                  "render %.3fs, write %.3fs; first sample %.3fs after start\n"
                  "kernel: %s\n"
                  "speed: %.3g samples/s, %.3g rays/s on %d threads\n"
                  "memory: scene %.1f KiB, peak resident %.1f MiB\n",
                  a.output.c_str(), film.width(), film.height(), opt.spp, name_of(opt.integrator),
-                 name_of(opt.sampler), opt.max_depth, (unsigned long long)opt.seed, scene.primitive_count(),
-                 scene.triangle_count, scene.quads.size(), scene.spheres.size(), scene.lights.size(),
-                 scene.materials.size(), t.load.parse_seconds, t.load.load_seconds,
-                 t.build - scene.bvh_build_seconds, scene.bvh_build_seconds, scene.bvh.wide.size(),
-                 scene.bvh.depth(), stats.seconds, t.write, t.first_sample,
+                 name_of(opt.sampler), opt.max_depth, (unsigned long long)opt.seed,
+                 scene.primitive_count(), scene.triangle_count, scene.quads.size(),
+                 scene.spheres.size(), scene.lights.size(), scene.materials.size(),
+                 t.load.parse_seconds, t.load.load_seconds, t.build - scene.bvh_build_seconds,
+                 scene.bvh_build_seconds, scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds,
+                 t.write, t.first_sample,
                  kernel_description(opt.integrator, !scene.lights.empty(), opt.specialise).c_str(),
                  double(stats.samples) / std::max(stats.seconds, 1e-9),
                  double(stats.rays) / std::max(stats.seconds, 1e-9), stats.threads,
@@ -227,9 +236,11 @@ int run_render(RenderArgs a) {
 
     RenderOptions opt = resolve_render_options(desc, a.over);
     const int threads = opt.threads > 0 ? opt.threads : tbb::info::default_concurrency();
-    if (desc.camera_aspect > 0.f && std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
-        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect << " differs from the image's "
-                  << float(opt.width) / float(opt.height) << "; keeping its vertical field of view\n";
+    if (desc.camera_aspect > 0.f &&
+        std::abs(desc.camera_aspect - float(opt.width) / float(opt.height)) > 1e-3f)
+        std::cerr << "warning: the file camera's aspect ratio " << desc.camera_aspect
+                  << " differs from the image's " << float(opt.width) / float(opt.height)
+                  << "; keeping its vertical field of view\n";
     const Share sh = render_share(a, opt, q);
     check_memory(a, desc, sh, q);
 
@@ -246,8 +257,8 @@ int run_render(RenderArgs a) {
         return signal_exit_code();
     }
     if (a.explain) {
-        SceneFeatures f =
-            analyse_scene(scene, desc.camera.position, desc.camera.thin_lens ? desc.camera.aperture : 0.f);
+        SceneFeatures f = analyse_scene(scene, desc.camera.position,
+                                        desc.camera.thin_lens ? desc.camera.aperture : 0.f);
         std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.specialise);
     }
     for (const auto& w : scene.warnings) std::cerr << "warning: " << w << "\n";
@@ -305,8 +316,9 @@ int run_render(RenderArgs a) {
         pi.render_seconds = stats.seconds;
         write_part(a.output, film, pi);
     } else {
-        ImageMetadata meta{opt.spp,    opt.seed, name_of(opt.integrator), stats.seconds,
-                           scene_hash, a.scene,  interrupted,             settings};
+        ImageMetadata meta{opt.spp,       opt.seed,   name_of(opt.integrator),
+                           stats.seconds, scene_hash, a.scene,
+                           interrupted,   settings};
         write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure);
     }
     times.write = seconds_since(t_write);
@@ -315,25 +327,29 @@ int run_render(RenderArgs a) {
         print_summary(a, opt, scene, film, stats, times);
         const Rect& r = sh.rect;
         if (q.part)
-            std::fprintf(stderr, "part: pixels (%d, %d)-(%d, %d), samples [%d, %d)\n", r.x0, r.y0, r.x1, r.y1,
-                         film.sample_begin(), film.sample_end());
+            std::fprintf(stderr, "part: pixels (%d, %d)-(%d, %d), samples [%d, %d)\n", r.x0, r.y0,
+                         r.x1, r.y1, film.sample_begin(), film.sample_end());
         if (outcome.estimate >= 0)
-            std::fprintf(stderr, "progressive: %d spp reached; estimated relative error %.4g (half-buffer)\n",
-                         opt.spp, outcome.estimate);
+            std::fprintf(
+                stderr,
+                "progressive: %d spp reached; estimated relative error %.4g (half-buffer)\n",
+                opt.spp, outcome.estimate);
         if (stats.bad_samples)
             std::fprintf(stderr,
                          "warning: %llu non-finite or negative samples were dropped; the first at "
                          "pixel (%d, %d), sample %d: replay with --debug-pixel %d,%d\n",
-                         (unsigned long long)stats.bad_samples, stats.bad_x, stats.bad_y, stats.bad_sample,
-                         stats.bad_x, stats.bad_y);
+                         (unsigned long long)stats.bad_samples, stats.bad_x, stats.bad_y,
+                         stats.bad_sample, stats.bad_x, stats.bad_y);
         if (q.checkpointing)
-            std::fprintf(stderr, "checkpoint: %s (%d spp; continue with --resume)\n", q.checkpoint_path.c_str(),
-                         film.samples());
+            std::fprintf(stderr, "checkpoint: %s (%d spp; continue with --resume)\n",
+                         q.checkpoint_path.c_str(), film.samples());
     }
     if (interrupted) {
-        std::fprintf(stderr, "ntraycer: interrupted: %s holds the %d completed samples per pixel%s\n",
+        std::fprintf(stderr,
+                     "ntraycer: interrupted: %s holds the %d completed samples per pixel%s\n",
                      a.output.c_str(), film.samples(),
-                     q.checkpointing ? "; continue with --resume" : " (render with --checkpoint to be able to resume)");
+                     q.checkpointing ? "; continue with --resume"
+                                     : " (render with --checkpoint to be able to resume)");
         return signal_exit_code();
     }
     return 0;
@@ -345,45 +361,65 @@ Subcommand add_render_command(CLI::App& app) {
     auto a = std::make_shared<RenderArgs>();
     CLI::App* c = app.add_subcommand("render", "Render a scene file to an image");
     c->add_option("scene", a->scene, "Scene (.json) or model file (.gltf, .glb, .obj)")->required();
-    c->add_option("-o,--output", a->output, "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
+    c->add_option("-o,--output", a->output,
+                  "Output image: .png .jpg .tif (8-bit sRGB) or .exr .hdr .pfm (float)")
         ->required();
-    c->add_option("--spp", a->over.spp, "Samples per pixel (overrides the scene)")->check(CLI::Range(1, 1 << 24));
+    c->add_option("--spp", a->over.spp, "Samples per pixel (overrides the scene)")
+        ->check(CLI::Range(1, 1 << 24));
     c->add_option("--width", a->over.width, "Image width in pixels")->check(CLI::Range(1, 65536));
-    c->add_option("--height", a->over.height, "Image height in pixels")->check(CLI::Range(1, 65536));
-    c->add_option("--threads", a->over.threads, "Worker threads (default: all cores)")->check(CLI::Range(1, 4096));
+    c->add_option("--height", a->over.height, "Image height in pixels")
+        ->check(CLI::Range(1, 65536));
+    c->add_option("--threads", a->over.threads, "Worker threads (default: all cores)")
+        ->check(CLI::Range(1, 4096));
     c->add_option("--seed", a->over.seed, "Random seed");
-    c->add_option("--max-depth", a->over.max_depth, "Maximum path segments")->check(CLI::Range(1, 100000));
+    c->add_option("--max-depth", a->over.max_depth, "Maximum path segments")
+        ->check(CLI::Range(1, 100000));
     c->add_option("--integrator", a->integrator, "Light transport strategy")
         ->check(CLI::IsMember(names_of<Integrator>().names()));
-    c->add_option("--exposure", a->exposure, "Exposure in stops for 8-bit outputs")->check(CLI::Range(-64.0, 64.0));
+    c->add_option("--exposure", a->exposure, "Exposure in stops for 8-bit outputs")
+        ->check(CLI::Range(-64.0, 64.0));
     c->add_flag("-q,--quiet", a->quiet, "No progress or summary on stderr");
-    c->add_flag("--explain", a->explain, "Print the render plan (effects on/off and kernel) before rendering");
+    c->add_flag("--explain", a->explain,
+                "Print the render plan (effects on/off and kernel) before rendering");
     c->add_flag("--generic", a->over.generic,
-                "Run the requested integrator's kernel even where the scene lets a cheaper one give the same "
+                "Run the requested integrator's kernel even where the scene lets a cheaper one "
+                "give the same "
                 "image");
-    c->add_option("--caustics", a->caustics, "Caustic paths (overrides effects.caustics; off is biased)")
+    c->add_option("--caustics", a->caustics,
+                  "Caustic paths (overrides effects.caustics; off is biased)")
         ->check(CLI::IsMember({"on", "off"}));
-    c->add_option("--indirect", a->indirect, "Indirect light (overrides effects.indirect; off is biased)")
+    c->add_option("--indirect", a->indirect,
+                  "Indirect light (overrides effects.indirect; off is biased)")
         ->check(CLI::IsMember({"on", "off"}));
-    c->add_option("--max-specular-depth", a->over.max_specular_depth, "Maximum specular bounces per path")
+    c->add_option("--max-specular-depth", a->over.max_specular_depth,
+                  "Maximum specular bounces per path")
         ->check(CLI::Range(0, 100000));
     c->add_option("--sampler", a->sampler, "Sample generator (overrides the scene)")
         ->check(CLI::IsMember(names_of<SamplerKind>().names()));
     c->add_option("--time", a->time_budget,
                   "Render whole sample passes until this much render time is spent (e.g. 30s, 2m)");
-    c->add_option("--target-error", a->target_error,
-                  "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
+    c->add_option(
+         "--target-error", a->target_error,
+         "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
         ->check(CLI::Range(1e-6, 10.0));
-    c->add_option("--debug-pixel", a->debug_pixel, "Replay one pixel: print each of its samples (x,y), write no image");
-    c->add_option("--checkpoint", a->checkpoint,
-                  "Save the exact render state this often (e.g. 5m), on Ctrl-C and at the end, for --resume");
-    c->add_option("--checkpoint-file", a->checkpoint_file, "Checkpoint path (default: OUTPUT.ntckpt)");
-    c->add_flag("--resume", a->resume, "Continue from the checkpoint (same scene and settings; --spp may grow)");
+    c->add_option("--debug-pixel", a->debug_pixel,
+                  "Replay one pixel: print each of its samples (x,y), write no image");
+    c->add_option(
+        "--checkpoint", a->checkpoint,
+        "Save the exact render state this often (e.g. 5m), on Ctrl-C and at the end, for --resume");
+    c->add_option("--checkpoint-file", a->checkpoint_file,
+                  "Checkpoint path (default: OUTPUT.ntckpt)");
+    c->add_flag("--resume", a->resume,
+                "Continue from the checkpoint (same scene and settings; --spp may grow)");
     c->add_option("--samples", a->samples,
-                  "Render only sample indices BEGIN:END of every pixel, or share I/N of the spp (a part for merge)");
-    c->add_option("--region", a->region, "Render only pixels X0,Y0,X1,Y1 (exclusive ends; a part for merge)");
-    c->add_option("--tile", a->tile, "Render only row band I of N (I/N, 0-based; a part for merge)");
-    c->add_option("--max-memory", a->max_memory, "Refuse renders estimated to need more (e.g. 8G; default 90% of RAM)");
+                  "Render only sample indices BEGIN:END of every pixel, or share I/N of the spp (a "
+                  "part for merge)");
+    c->add_option("--region", a->region,
+                  "Render only pixels X0,Y0,X1,Y1 (exclusive ends; a part for merge)");
+    c->add_option("--tile", a->tile,
+                  "Render only row band I of N (I/N, 0-based; a part for merge)");
+    c->add_option("--max-memory", a->max_memory,
+                  "Refuse renders estimated to need more (e.g. 8G; default 90% of RAM)");
     return {c, [a] { return run_render(*a); }};
 }
 

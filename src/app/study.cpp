@@ -121,7 +121,8 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
             RenderStats st;
             ref = render(scene, cam, o, st).pixels();
             write_image(cached.string(), ref, so.width, so.height,
-                        ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file, false, ""});
+                        ImageMetadata{so.reference_spp, o.seed, "mis", st.seconds, "", desc.file,
+                                      false, ""});
             ref_note = "rendered reference " + cached.filename().string();
         }
     }
@@ -149,12 +150,18 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         for (SamplerKind smp : so.samplers)
             for (const StudyEffects fx : so.effects) {
                 std::string name =
-                    config_name(integ, smp) + (fx == StudyEffects::Default ? "" : std::string("/") + name_of(fx));
+                    config_name(integ, smp) +
+                    (fx == StudyEffects::Default ? "" : std::string("/") + name_of(fx));
                 RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
                 switch (fx) {
-                    case StudyEffects::Default: break;
-                    case StudyEffects::NoCaustics: o.effects.caustics = false; break;
-                    case StudyEffects::DirectOnly: o.effects.indirect = false; break;
+                    case StudyEffects::Default:
+                        break;
+                    case StudyEffects::NoCaustics:
+                        o.effects.caustics = false;
+                        break;
+                    case StudyEffects::DirectOnly:
+                        o.effects.indirect = false;
+                        break;
                 }
                 Film film(so.width, so.height);
                 RenderStats st;
@@ -261,9 +268,9 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         first = false;
         std::string file = "equal_time_" + name + ".png";
         std::replace(file.begin(), file.end(), '/', '_');
-        write_image((fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width,
-                    so.height,
-                    ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file, false, ""});
+        write_image(
+            (fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width, so.height,
+            ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file, false, ""});
     }
     write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width,
                 so.height, ImageMetadata{});

@@ -13,32 +13,35 @@ namespace ntraycer {
 /// light only.
 enum class StudyEffects { Default, NoCaustics, DirectOnly };
 /// Names of the axis values: "default", "no-caustics", "direct-only".
-inline constexpr NameTable<StudyEffects, 3> kStudyEffectsNames{{{{StudyEffects::Default, "default"},
-                                                                 {StudyEffects::NoCaustics, "no-caustics"},
-                                                                 {StudyEffects::DirectOnly, "direct-only"}}}};
+inline constexpr NameTable<StudyEffects, 3> kStudyEffectsNames{
+    {{{StudyEffects::Default, "default"},
+      {StudyEffects::NoCaustics, "no-caustics"},
+      {StudyEffects::DirectOnly, "direct-only"}}}};
 constexpr const auto& name_table(StudyEffects) { return kStudyEffectsNames; }
 
 /// What to study.
 struct StudyOptions {
-    std::string out_dir;                        ///< output folder (created)
-    int width = 128, height = 128;              ///< image size
-    int spp_max = 256;                          ///< last rung of the doubling ladder
-    std::vector<Integrator> integrators = {Integrator::Bsdf, Integrator::Nee, Integrator::Mis};  ///< axis
-    std::vector<SamplerKind> samplers = {SamplerKind::Independent, SamplerKind::Sobol};         ///< axis
+    std::string out_dir;            ///< output folder (created)
+    int width = 128, height = 128;  ///< image size
+    int spp_max = 256;              ///< last rung of the doubling ladder
+    std::vector<Integrator> integrators = {Integrator::Bsdf, Integrator::Nee,
+                                           Integrator::Mis};                             ///< axis
+    std::vector<SamplerKind> samplers = {SamplerKind::Independent, SamplerKind::Sobol};  ///< axis
     std::vector<StudyEffects> effects = {StudyEffects::Default};  ///< effect-switch axis
-    std::vector<int> depths = {1, 2, 3, 4, 6, 8, 16};  ///< max_depth axis (mis, independent, spp_max/4 spp)
-    std::string reference;                      ///< user reference EXR ("" = render one)
-    int reference_spp = 4096;                   ///< spp of a rendered reference
-    int threads = 0;                            ///< 0 = all cores
-    bool quiet = false;                         ///< no progress on stderr
+    std::vector<int> depths = {1, 2, 3, 4,
+                               6, 8, 16};  ///< max_depth axis (mis, independent, spp_max/4 spp)
+    std::string reference;                 ///< user reference EXR ("" = render one)
+    int reference_spp = 4096;              ///< spp of a rendered reference
+    int threads = 0;                       ///< 0 = all cores
+    bool quiet = false;                    ///< no progress on stderr
 };
 
 /// One row of study.csv.
 struct StudyRow {
-    std::string axis;        ///< "spp" or "depth"
-    std::string config;      ///< e.g. "mis/sobol" or "mis/independent/depth=3"
+    std::string axis;    ///< "spp" or "depth"
+    std::string config;  ///< e.g. "mis/sobol" or "mis/independent/depth=3"
     int spp = 0, max_depth = 0;
-    double seconds = 0;      ///< cumulative render time of this configuration
+    double seconds = 0;  ///< cumulative render time of this configuration
     double rmse = 0, rel_mse = 0, mae = 0, bias = 0, est_rel_mse = -1;  ///< metrics (-1 = n/a)
 };
 

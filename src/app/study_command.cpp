@@ -14,8 +14,8 @@ namespace {
 struct StudyArgs {
     std::string scene;
     StudyOptions study;
-    std::string integrators = "bsdf,nee,mis", samplers = "independent,sobol", depths = "1,2,3,4,6,8,16",
-                effects = "default";
+    std::string integrators = "bsdf,nee,mis", samplers = "independent,sobol",
+                depths = "1,2,3,4,6,8,16", effects = "default";
 };
 
 int run_study_command(StudyArgs& a) {
@@ -36,7 +36,8 @@ int run_study_command(StudyArgs& a) {
     preload_image_module("reference.exr");   // the cached reference
     preload_image_module("equal_time.png");  // the equal-time images
     run_study(desc, so);
-    if (!so.quiet) std::cerr << "study: wrote " << so.out_dir << "/README.md, study.csv, study.json\n";
+    if (!so.quiet)
+        std::cerr << "study: wrote " << so.out_dir << "/README.md, study.csv, study.json\n";
     return 0;
 }
 
@@ -45,19 +46,25 @@ int run_study_command(StudyArgs& a) {
 Subcommand add_study_command(CLI::App& app) {
     auto a = std::make_shared<StudyArgs>();
     StudyOptions& so = a->study;
-    CLI::App* c = app.add_subcommand("study", "Measure error against render time per configuration");
+    CLI::App* c =
+        app.add_subcommand("study", "Measure error against render time per configuration");
     c->add_option("scene", a->scene, "Scene (.json) or model file")->required();
     c->add_option("--out", so.out_dir, "Output folder")->required();
     c->add_option("--width", so.width, "Image width")->check(CLI::Range(1, 4096));
     c->add_option("--height", so.height, "Image height")->check(CLI::Range(1, 4096));
-    c->add_option("--spp-max", so.spp_max, "Last rung of the 1, 2, 4, ... spp ladder")->check(CLI::Range(1, 1 << 20));
-    c->add_option("--integrators", a->integrators, "Comma-separated: " + names_of<Integrator>().list());
+    c->add_option("--spp-max", so.spp_max, "Last rung of the 1, 2, 4, ... spp ladder")
+        ->check(CLI::Range(1, 1 << 20));
+    c->add_option("--integrators", a->integrators,
+                  "Comma-separated: " + names_of<Integrator>().list());
     c->add_option("--samplers", a->samplers, "Comma-separated: " + names_of<SamplerKind>().list());
     c->add_option("--effects", a->effects,
                   "Comma-separated effect-switch axis: " + names_of<StudyEffects>().list());
-    c->add_option("--depths", a->depths, "Comma-separated max_depth values for the depth axis (empty: none)");
-    c->add_option("--reference", so.reference, "Reference EXR of the same size (default: render one and cache it)");
-    c->add_option("--reference-spp", so.reference_spp, "Samples of a rendered reference")->check(CLI::Range(1, 1 << 24));
+    c->add_option("--depths", a->depths,
+                  "Comma-separated max_depth values for the depth axis (empty: none)");
+    c->add_option("--reference", so.reference,
+                  "Reference EXR of the same size (default: render one and cache it)");
+    c->add_option("--reference-spp", so.reference_spp, "Samples of a rendered reference")
+        ->check(CLI::Range(1, 1 << 24));
     c->add_option("--threads", so.threads, "Worker threads")->check(CLI::Range(1, 4096));
     c->add_flag("-q,--quiet", so.quiet, "No progress");
     return {c, [a] { return run_study_command(*a); }};

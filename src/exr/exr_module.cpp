@@ -28,15 +28,18 @@ using ntraycer::ImageData;
 /// OpenEXR compresses and decompresses lines on a thread pool (as OpenImageIO set it up).
 void start_threads() {
     static std::once_flag once;
-    std::call_once(once, [] { Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency()))); });
+    std::call_once(once, [] {
+        Imf::setGlobalThreadCount(int(std::max(1u, std::thread::hardware_concurrency())));
+    });
 }
 
 bool compression_from_name(const std::string& s, Imf::Compression& c) {
     static const std::pair<const char*, Imf::Compression> names[] = {
-        {"none", Imf::NO_COMPRESSION}, {"rle", Imf::RLE_COMPRESSION},   {"zips", Imf::ZIPS_COMPRESSION},
-        {"zip", Imf::ZIP_COMPRESSION}, {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
-        {"b44", Imf::B44_COMPRESSION}, {"b44a", Imf::B44A_COMPRESSION}, {"dwaa", Imf::DWAA_COMPRESSION},
-        {"dwab", Imf::DWAB_COMPRESSION}};
+        {"none", Imf::NO_COMPRESSION},   {"rle", Imf::RLE_COMPRESSION},
+        {"zips", Imf::ZIPS_COMPRESSION}, {"zip", Imf::ZIP_COMPRESSION},
+        {"piz", Imf::PIZ_COMPRESSION},   {"pxr24", Imf::PXR24_COMPRESSION},
+        {"b44", Imf::B44_COMPRESSION},   {"b44a", Imf::B44A_COMPRESSION},
+        {"dwaa", Imf::DWAA_COMPRESSION}, {"dwab", Imf::DWAB_COMPRESSION}};
     for (const auto& [n, v] : names)
         if (s == n) {
             c = v;
@@ -48,7 +51,8 @@ bool compression_from_name(const std::string& s, Imf::Compression& c) {
 /// Float slices for interleaved pixels `data` of a width-wide data window starting at (x, y),
 /// one per name in order. The frame buffer's base is the address of pixel (0, 0), outside the
 /// data when the window does not start at the origin (OpenEXR's convention).
-Imf::FrameBuffer frame_buffer(char* data, int x, int y, int width, const std::vector<std::string>& names) {
+Imf::FrameBuffer frame_buffer(char* data, int x, int y, int width,
+                              const std::vector<std::string>& names) {
     const size_t xs = sizeof(float) * names.size(), ys = xs * size_t(width);
     char* base = data - ptrdiff_t(x) * ptrdiff_t(xs) - ptrdiff_t(y) * ptrdiff_t(ys);
     Imf::FrameBuffer fb;
@@ -96,8 +100,8 @@ std::string write(const std::string& file, const std::string&, const ImageData& 
         for (const std::string& n : names) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
         Imf::OutputFile out(file.c_str(), h);
         // OpenEXR only reads through an output frame buffer's slices.
-        out.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(const_cast<float*>(img.f32.data())), img.x,
-                                        img.y, img.width, names));
+        out.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(const_cast<float*>(img.f32.data())),
+                                        img.x, img.y, img.width, names));
         out.writePixels(img.height);
         return std::string();
     } catch (const std::exception& e) {
@@ -126,8 +130,8 @@ std::string read(const std::string& path, bool, double max_values, ImageData& ou
         if (!(w > 0 && hh > 0) || names.empty() || names.size() > 64 ||
             w * hh * double(names.size()) > max_values) {
             char msg[160];
-            std::snprintf(msg, sizeof msg, "unsupported image size %.0fx%.0f with %zu channels", w, hh,
-                          names.size());
+            std::snprintf(msg, sizeof msg, "unsupported image size %.0fx%.0f with %zu channels", w,
+                          hh, names.size());
             return msg;
         }
         out.width = int(w);
@@ -144,12 +148,16 @@ std::string read(const std::string& path, bool, double max_values, ImageData& ou
         out.channel_names = names;
         for (auto it = h.begin(); it != h.end(); ++it) {
             const Imf::Attribute& a = it.attribute();
-            if (auto* i = dynamic_cast<const Imf::IntAttribute*>(&a)) out.set(it.name(), i->value());
-            else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a)) out.set(it.name(), f->value());
-            else if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&a)) out.set(it.name(), s->value());
+            if (auto* i = dynamic_cast<const Imf::IntAttribute*>(&a))
+                out.set(it.name(), i->value());
+            else if (auto* f = dynamic_cast<const Imf::FloatAttribute*>(&a))
+                out.set(it.name(), f->value());
+            else if (auto* s = dynamic_cast<const Imf::StringAttribute*>(&a))
+                out.set(it.name(), s->value());
         }
         out.f32.assign(size_t(out.width) * size_t(out.height) * names.size(), 0.f);
-        in.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(out.f32.data()), out.x, out.y, out.width, names));
+        in.setFrameBuffer(
+            frame_buffer(reinterpret_cast<char*>(out.f32.data()), out.x, out.y, out.width, names));
         in.readPixels(dw.min.y, dw.max.y);
         return std::string();
     } catch (const std::exception& e) {
@@ -161,6 +169,7 @@ const ntraycer::ImageModule kModule = {ntraycer::kImageModuleAbi, write, read};
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const ntraycer::ImageModule* ntraycer_image_module() {
+extern "C" __attribute__((visibility("default"))) const ntraycer::ImageModule*
+ntraycer_image_module() {
     return &kModule;
 }

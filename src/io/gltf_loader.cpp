@@ -89,8 +89,7 @@ struct FileAccess {
         self->files.push_back(f);
         return tinygltf::ReadWholeFile(out, err, f, nullptr);
     }
-    static bool write(std::string*, const std::string&, const std::vector<unsigned char>&,
-                      void*) {
+    static bool write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) {
         return false;
     }
 };

@@ -49,9 +49,10 @@ bool write_needs_image_module(const std::string& path) { return lower_extension(
 void check_output_path(const std::string& path) {
     std::string e = lower_extension(path);
     if (!is_display_format(path) && e != ".exr" && e != ".hdr" && e != ".pfm")
-        throw UsageError(path + ": unsupported output format \"" +
-                         (e.empty() ? std::string("(no extension)") : e) +
-                         "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)");
+        throw UsageError(
+            path + ": unsupported output format \"" +
+            (e.empty() ? std::string("(no extension)") : e) +
+            "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)");
     fs::path dir = fs::path(path).parent_path();
     if (dir.empty()) dir = ".";
     std::error_code ec;

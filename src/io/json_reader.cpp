@@ -252,7 +252,8 @@ std::string Range::describe_failed(double x) const {
     if (std::isfinite(x) && x < min && !states_min()) unsaid = -min;
     if (unsaid > 0.0) {
         const bool bare = !integer && !states_min() && !states_max();  // describe() says "a number"
-        want += std::string(bare ? " of" : ", and of") + " magnitude at most " + format_bound(unsaid);
+        want +=
+            std::string(bare ? " of" : ", and of") + " magnitude at most " + format_bound(unsaid);
     }
     return want;
 }

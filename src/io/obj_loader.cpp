@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
-#include "ntraycer/io/texture_file.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/texture_file.h"
 
 namespace ntraycer {
 

@@ -145,7 +145,8 @@ private:
                         ? (m = read_material(r, std::variant_alternative_t<I, Material>{}), true)
                         : false) ||
                    ...);
-        }(std::make_index_sequence<std::variant_size_v<Material>>{});
+        }
+        (std::make_index_sequence<std::variant_size_v<Material>>{});
         r.finish();
         if (ctx_.error_count() != before) return std::nullopt;
         return m;

@@ -192,7 +192,8 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
     // A model rendered directly with no emitter of its own is lit by a sky.
     if (d.file == (d.externals.empty() ? std::string() : d.externals.front().path)) {
         bool emitters = false;
-        for (const auto& m : d.materials) emitters = emitters || max_component(emission(m.material).radiance) > 0.f;
+        for (const auto& m : d.materials)
+            emitters = emitters || max_component(emission(m.material).radiance) > 0.f;
         if (!emitters) {
             d.background.gradient = true;
             d.background.horizon = Color(1.f);

@@ -14,11 +14,13 @@ namespace {
 void check_provenance(const Part& a, const Part& b) {
     auto refuse = [&](const std::string& what, const std::string& va, const std::string& vb) {
         throw IoError(b.file + ": cannot merge with " + a.file + ": different " + what + " (\"" +
-                      vb + "\" vs \"" + va + "\"); parts must come from the same scene files, "
+                      vb + "\" vs \"" + va +
+                      "\"); parts must come from the same scene files, "
                       "settings and ntraycer version");
     };
     const PartInfo &x = a.info, &y = b.info;
-    if (x.scene_hash != y.scene_hash) refuse("scene (hash of the scene and its assets)", x.scene_hash, y.scene_hash);
+    if (x.scene_hash != y.scene_hash)
+        refuse("scene (hash of the scene and its assets)", x.scene_hash, y.scene_hash);
     if (x.settings != y.settings) refuse("render settings", x.settings, y.settings);
     if (x.version != y.version) refuse("ntraycer version", x.version, y.version);
     if (x.image_width != y.image_width || x.image_height != y.image_height)
@@ -130,7 +132,8 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 for (int c = 0; c < 3; ++c) {
                     double m = p.rgb[li * 3 + c];
                     double other = (S[gi * 3 + c] - n * m) / no;
-                    double vo = std::max(0.0, W[gi * 3 + c] - n * n * p.var[li * 3 + c]) / (no * no);
+                    double vo =
+                        std::max(0.0, W[gi * 3 + c] - n * n * p.var[li * 3 + c]) / (no * no);
                     yp += wY[c] * m;
                     yo += wY[c] * other;
                     sdp += wY[c] * std::sqrt(double(p.var[li * 3 + c]));
@@ -143,16 +146,16 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 ++k;
             }
         if (k == 0) {
-            r.checked.push_back(p.file + ": not checked (no other part shares its pixels, or a "
+            r.checked.push_back(p.file +
+                                ": not checked (no other part shares its pixels, or a "
                                 "part there has fewer than 2 samples per pixel)");
             continue;
         }
         double z = vsum > 0 ? dsum / std::sqrt(vsum) : (dsum == 0 ? 0.0 : INFINITY);
-        r.checked.push_back(p.file + ": mean luminance " + std::to_string(mp / double(k)) +
-                            " vs " + std::to_string(mo / double(k)) + " in the others over " +
+        r.checked.push_back(p.file + ": mean luminance " + std::to_string(mp / double(k)) + " vs " +
+                            std::to_string(mo / double(k)) + " in the others over " +
                             std::to_string(k) + " pixels, z = " + std::to_string(z));
-        if (std::abs(z) > sigma)
-            r.outliers.push_back({p.file, z, mp / double(k), mo / double(k)});
+        if (std::abs(z) > sigma) r.outliers.push_back({p.file, z, mp / double(k), mo / double(k)});
     }
     return r;
 }

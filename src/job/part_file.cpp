@@ -11,7 +11,7 @@
 namespace ntraycer {
 
 namespace {
-const std::vector<std::string> kChannels = {"R", "G", "B", "samples",
+const std::vector<std::string> kChannels = {"R",          "G",          "B",         "samples",
                                             "variance.R", "variance.G", "variance.B"};
 }
 
@@ -58,7 +58,9 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
 }
 
 Part read_part(const std::string& path) {
-    auto bad = [&](const std::string& what) { return IoError(path + ": not a usable part file: " + what); };
+    auto bad = [&](const std::string& what) {
+        return IoError(path + ": not a usable part file: " + what);
+    };
     ImageData spec;
     std::string err = image_module(path).read(path, false, double(1 << 30), spec);
     if (!err.empty()) throw IoError(path + ": cannot read: " + err);
@@ -89,8 +91,7 @@ Part read_part(const std::string& path) {
         pi.image_height > 65536 || spec.full_x != 0 || spec.full_y != 0)
         throw bad("its display window is not a valid image size");
     if (pi.width < 1 || pi.height < 1 || pi.x0 < 0 || pi.y0 < 0 ||
-        pi.x0 + pi.width > pi.image_width || pi.y0 + pi.height > pi.image_height ||
-        spec.depth != 1)
+        pi.x0 + pi.width > pi.image_width || pi.y0 + pi.height > pi.image_height || spec.depth != 1)
         throw bad("its data window is not inside its display window");
     int idx[7];
     for (size_t k = 0; k < kChannels.size(); ++k) {

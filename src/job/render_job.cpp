@@ -46,8 +46,8 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
                 // Fit the pass to what remains of the budget.
                 double spent = stats.seconds - start_seconds;
                 double per_sample = spent / rendered;
-                double fit_d = per_sample > 0 ? std::floor((policy.time_budget - spent) / per_sample)
-                                              : 1e9;
+                double fit_d =
+                    per_sample > 0 ? std::floor((policy.time_budget - spent) / per_sample) : 1e9;
                 if (!(fit_d >= 1)) break;
                 int fit = int(std::min(fit_d, 1e9));
                 next = std::min(next, done + fit);
@@ -59,8 +59,8 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
         } else {
             next = next_pass_end(begin, done, policy.s_end, chunk);
         }
-        if (!render_pass(scene, camera, opt, film, next, stats, control.progress,
-                         control.cancel, scratch ? &*scratch : nullptr)) {
+        if (!render_pass(scene, camera, opt, film, next, stats, control.progress, control.cancel,
+                         scratch ? &*scratch : nullptr)) {
             out.cancelled = true;
             break;
         }

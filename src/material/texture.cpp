@@ -7,19 +7,23 @@
 
 namespace ntraycer {
 
-float srgb_to_linear(float v) { return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f); }
+float srgb_to_linear(float v) {
+    return v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+}
 
 namespace {
 
 int wrap_index(int i, int n, Wrap w) {
     switch (w) {
-        case Wrap::Clamp: return std::clamp(i, 0, n - 1);
+        case Wrap::Clamp:
+            return std::clamp(i, 0, n - 1);
         case Wrap::Mirror: {
             int period = 2 * n;
             int m = ((i % period) + period) % period;
             return m < n ? m : period - 1 - m;
         }
-        default: return ((i % n) + n) % n;
+        default:
+            return ((i % n) + n) % n;
     }
 }
 
@@ -37,7 +41,8 @@ Color Texture::lookup(Vec2 uv) const {
     int x0 = int(fx), y0 = int(fy);
     float tx = x - std::floor(x), ty = y - std::floor(y);
     auto at = [&](int xi, int yi) {
-        return texels[size_t(wrap_index(yi, height, wrap_t)) * size_t(width) + size_t(wrap_index(xi, width, wrap_s))];
+        return texels[size_t(wrap_index(yi, height, wrap_t)) * size_t(width) +
+                      size_t(wrap_index(xi, width, wrap_s))];
     };
     return (1.f - ty) * ((1.f - tx) * at(x0, y0) + tx * at(x0 + 1, y0)) +
            ty * ((1.f - tx) * at(x0, y0 + 1) + tx * at(x0 + 1, y0 + 1));
@@ -51,7 +56,8 @@ void Texture::update_mean() {
     mean = texels.empty() ? Color(1.f) : Color(float(s[0] / n), float(s[1] / n), float(s[2] / n));
 }
 
-Texture texture_from_8bit(const unsigned char* px, int width, int height, int channels, bool srgb, std::string name) {
+Texture texture_from_8bit(const unsigned char* px, int width, int height, int channels, bool srgb,
+                          std::string name) {
     NT_CHECK(width > 0 && height > 0 && channels >= 1 && channels <= 4);
     Texture t;
     t.name = std::move(name);
@@ -59,7 +65,8 @@ Texture texture_from_8bit(const unsigned char* px, int width, int height, int ch
     t.height = height;
     t.texels.resize(size_t(width) * size_t(height));
     float lut[256];
-    for (int i = 0; i < 256; ++i) lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
+    for (int i = 0; i < 256; ++i)
+        lut[i] = srgb ? srgb_to_linear(float(i) / 255.f) : float(i) / 255.f;
     for (size_t i = 0; i < t.texels.size(); ++i) {
         const unsigned char* p = px + i * size_t(channels);
         t.texels[i] = channels >= 3 ? Color(lut[p[0]], lut[p[1]], lut[p[2]]) : Color(lut[p[0]]);

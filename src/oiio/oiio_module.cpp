@@ -25,13 +25,17 @@ std::string write(const std::string& file, const std::string& format_path, const
         spec.full_height = img.full_height;
     }
     for (const ImageAttr& a : img.attrs) {
-        if (a.kind == ImageAttr::Int) spec.attribute(a.name, a.i);
-        else if (a.kind == ImageAttr::Float) spec.attribute(a.name, a.f);
-        else spec.attribute(a.name, a.s);
+        if (a.kind == ImageAttr::Int)
+            spec.attribute(a.name, a.i);
+        else if (a.kind == ImageAttr::Float)
+            spec.attribute(a.name, a.f);
+        else
+            spec.attribute(a.name, a.s);
     }
     bool ok = out->open(file, spec);
-    if (ok) ok = out->write_image(type, img.uint8 ? static_cast<const void*>(img.u8.data())
-                                                  : static_cast<const void*>(img.f32.data()));
+    if (ok)
+        ok = out->write_image(type, img.uint8 ? static_cast<const void*>(img.u8.data())
+                                              : static_cast<const void*>(img.f32.data()));
     ok = out->close() && ok;
     return ok ? std::string() : "cannot write image: " + out->geterror();
 }
@@ -59,21 +63,23 @@ std::string read(const std::string& path, bool want_u8, double max_values, Image
     out.channel_names = spec.channelnames;
     for (const OIIO::ParamValue& p : spec.extra_attribs) {
         if (p.nvalues() != 1) continue;
-        if (p.type() == OIIO::TypeDesc::INT) out.set(p.name().string(), p.get_int());
-        else if (p.type() == OIIO::TypeDesc::FLOAT) out.set(p.name().string(), p.get_float());
-        else if (p.type() == OIIO::TypeDesc::STRING) out.set(p.name().string(), p.get_string());
+        if (p.type() == OIIO::TypeDesc::INT)
+            out.set(p.name().string(), p.get_int());
+        else if (p.type() == OIIO::TypeDesc::FLOAT)
+            out.set(p.name().string(), p.get_float());
+        else if (p.type() == OIIO::TypeDesc::STRING)
+            out.set(p.name().string(), p.get_string());
     }
     if (spec.width <= 0 || spec.height <= 0 || spec.depth <= 0 || spec.nchannels <= 0 ||
         spec.nchannels > 64 ||
-        double(spec.width) * spec.height * spec.depth * spec.nchannels > max_values)
-    {
+        double(spec.width) * spec.height * spec.depth * spec.nchannels > max_values) {
         char msg[160];
         std::snprintf(msg, sizeof msg, "unsupported image size %dx%dx%d with %d channels",
                       spec.width, spec.height, spec.depth, spec.nchannels);
         return msg;
     }
-    const size_t n = size_t(spec.width) * size_t(spec.height) * size_t(spec.depth) *
-                     size_t(spec.nchannels);
+    const size_t n =
+        size_t(spec.width) * size_t(spec.height) * size_t(spec.depth) * size_t(spec.nchannels);
     bool ok;
     if (want_u8 && out.file_uint8) {
         out.uint8 = true;
@@ -92,6 +98,7 @@ const ntraycer::ImageModule kModule = {ntraycer::kImageModuleAbi, write, read};
 
 }  // namespace
 
-extern "C" __attribute__((visibility("default"))) const ntraycer::ImageModule* ntraycer_image_module() {
+extern "C" __attribute__((visibility("default"))) const ntraycer::ImageModule*
+ntraycer_image_module() {
     return &kModule;
 }

@@ -1,6 +1,5 @@
 #include "ntraycer/render/camera.h"
 
-
 namespace ntraycer {
 
 Camera::Camera(const CameraDesc& d, int width, int height) {

@@ -23,7 +23,8 @@ double rmse(const std::vector<float>& img, const std::vector<float>& ref) {
 }
 
 double rel_mse(const std::vector<float>& img, const std::vector<float>& ref, double eps) {
-    return mean_over(img, ref, [eps](double a, double r) { return (a - r) * (a - r) / (r * r + eps); });
+    return mean_over(img, ref,
+                     [eps](double a, double r) { return (a - r) * (a - r) / (r * r + eps); });
 }
 
 double mae(const std::vector<float>& img, const std::vector<float>& ref) {

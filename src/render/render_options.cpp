@@ -16,7 +16,8 @@ RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverride
     opt.effects = desc.effects;
     opt.effects.caustics = over.caustics.value_or(opt.effects.caustics);
     opt.effects.indirect = over.indirect.value_or(opt.effects.indirect);
-    opt.effects.max_specular_depth = over.max_specular_depth.value_or(opt.effects.max_specular_depth);
+    opt.effects.max_specular_depth =
+        over.max_specular_depth.value_or(opt.effects.max_specular_depth);
     opt.specialise = !over.generic;
     return opt;
 }

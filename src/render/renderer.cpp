@@ -1,4 +1,3 @@
-#include "ntraycer/core/inline.h"
 #include "ntraycer/render/renderer.h"
 
 #include <tbb/info.h>
@@ -9,6 +8,7 @@
 #include <optional>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/sampler.h"
 #include "ntraycer/render/path_tracer.h"
 
@@ -21,10 +21,10 @@ namespace {
 /// one's key, (pixel << 24) + sample, kept in first_bad).
 template <Integrator Mode, typename Sampler>
 NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Camera& camera,
-                                                   const RenderOptions& opt, int x0, int y0, int x1,
-                                                   int y1, int s_begin, int s_end, Film& film,
-                                                   bool replace, PathStats& st,
-                                                   std::atomic<uint64_t>& first_bad) {
+                                             const RenderOptions& opt, int x0, int y0, int x1,
+                                             int y1, int s_begin, int s_end, Film& film,
+                                             bool replace, PathStats& st,
+                                             std::atomic<uint64_t>& first_bad) {
     const int fx0 = film.x0(), fy0 = film.y0();
     uint64_t local_bad = 0;
     for (int y = y0; y < y1; ++y)
@@ -35,8 +35,8 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
                 Sampler rng(opt.seed, pixel, uint32_t(s));
                 float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
                 Vec2 ul(rng.next_float(), rng.next_float());
-                Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st,
-                                           opt.effects);
+                Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth,
+                                           st, opt.effects);
                 // NaN/Inf firewall: a bad sample never reaches the film.
                 if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                     ++local_bad;
@@ -69,17 +69,18 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
 /// the baseline); it executes fewer instructions (docs/performance-log.md).
 template <Integrator Mode, typename Sampler>
 [[gnu::noinline]] uint64_t tile_pixels_base(const RenderScene& scene, const Camera& camera,
-                                            const RenderOptions& opt, int x0, int y0, int x1, int y1,
-                                            int s_begin, int s_end, Film& film, bool replace,
-                                            PathStats& st, std::atomic<uint64_t>& first_bad) {
+                                            const RenderOptions& opt, int x0, int y0, int x1,
+                                            int y1, int s_begin, int s_end, Film& film,
+                                            bool replace, PathStats& st,
+                                            std::atomic<uint64_t>& first_bad) {
     return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
                                       replace, st, first_bad);
 }
 template <Integrator Mode, typename Sampler>
-[[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 uint64_t tile_pixels_avx2(
-    const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0, int y0,
-    int x1, int y1, int s_begin, int s_end, Film& film, bool replace, PathStats& st,
-    std::atomic<uint64_t>& first_bad) {
+[[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 uint64_t
+tile_pixels_avx2(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0,
+                 int y0, int x1, int y1, int s_begin, int s_end, Film& film, bool replace,
+                 PathStats& st, std::atomic<uint64_t>& first_bad) {
     return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
                                       replace, st, first_bad);
 }
@@ -105,12 +106,14 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                     y0 = fy0 + (tile / tiles_x) * kTileSize;
                 int x1 = std::min(x0 + kTileSize, fx0 + film.width()),
                     y1 = std::min(y0 + kTileSize, fy0 + film.height());
-                local_bad += (avx2 ? tile_pixels_avx2<Mode, Sampler> : tile_pixels_base<Mode, Sampler>)(
-                    scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film, replace, st, first_bad);
+                local_bad += (avx2 ? tile_pixels_avx2<Mode, Sampler>
+                                   : tile_pixels_base<Mode, Sampler>)(scene, camera, opt, x0, y0,
+                                                                      x1, y1, s_begin, s_end, film,
+                                                                      replace, st, first_bad);
                 if (progress)
-                    progress->done.fetch_add(uint64_t(x1 - x0) * uint64_t(y1 - y0) *
-                                                 uint64_t(s_end - s_begin),
-                                             std::memory_order_relaxed);
+                    progress->done.fetch_add(
+                        uint64_t(x1 - x0) * uint64_t(y1 - y0) * uint64_t(s_end - s_begin),
+                        std::memory_order_relaxed);
             }
             rays.fetch_add(st.rays, std::memory_order_relaxed);
             bad.fetch_add(local_bad, std::memory_order_relaxed);
@@ -138,16 +141,16 @@ void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& came
                    RenderStats& stats, RenderProgress* progress, const std::atomic<bool>* cancel) {
     switch (mode) {
         case Integrator::Bsdf:
-            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
-                                                    stats, progress, cancel);
+            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film,
+                                                    replace, stats, progress, cancel);
             break;
         case Integrator::Nee:
-            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
-                                                    stats, progress, cancel);
+            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film,
+                                                   replace, stats, progress, cancel);
             break;
         case Integrator::Mis:
-            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film, replace,
-                                                    stats, progress, cancel);
+            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film,
+                                                   replace, stats, progress, cancel);
             break;
     }
 }

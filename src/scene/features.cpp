@@ -28,13 +28,14 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
             if (max_component(emission(mat).radiance) > 0.f) f.unused_emissive++;
             continue;
         }
-        std::visit(Overloaded{
-                       [&](const Lambertian&) { f.lambertian++; },
-                       [&](const Metal& x) { (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++; },
-                       [&](const Dielectric&) { f.dielectric++; },
-                       [&](const Emissive&) { f.emissive++; },
-                   },
-                   mat);
+        std::visit(
+            Overloaded{
+                [&](const Lambertian&) { f.lambertian++; },
+                [&](const Metal& x) { (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++; },
+                [&](const Dielectric&) { f.dielectric++; },
+                [&](const Emissive&) { f.emissive++; },
+            },
+            mat);
         std::visit(
             [&](const auto& x) {
                 if constexpr (requires { x.texture; }) f.textures = f.textures || x.texture >= 0;
@@ -43,8 +44,9 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
         (is_delta(mat) ? any_delta : any_non_delta) = true;
     }
     f.all_delta = any_delta && !any_non_delta;
-    f.background_black = s.background.gradient ? (is_black(s.background.horizon) && is_black(s.background.zenith))
-                                               : is_black(s.background.color);
+    f.background_black = s.background.gradient
+                             ? (is_black(s.background.horizon) && is_black(s.background.zenith))
+                             : is_black(s.background.color);
     // Probe: how much of the view from the camera position escapes to the background.
     Rng rng(12345);
     const int probes = 4096;
@@ -72,14 +74,16 @@ std::string kernel_description(Integrator requested, bool has_emitters, bool spe
     return r;
 }
 
-std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ, bool specialise) {
+std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integ,
+                         bool specialise) {
     std::vector<std::string> on, off;
     auto plural = [](size_t n, const char* what) { return std::to_string(n) + " " + what; };
     if (f.emitters)
-        on.push_back("direct light from " + plural(f.emitters, f.emitters == 1 ? "emitter" : "emitters") +
-                     (integ == Integrator::Bsdf ? " (BSDF sampling only)"
-                                                : integ == Integrator::Nee ? " (light sampling, power-weighted)"
-                                                                           : " (NEE+MIS, power-weighted)"));
+        on.push_back("direct light from " +
+                     plural(f.emitters, f.emitters == 1 ? "emitter" : "emitters") +
+                     (integ == Integrator::Bsdf  ? " (BSDF sampling only)"
+                      : integ == Integrator::Nee ? " (light sampling, power-weighted)"
+                                                 : " (NEE+MIS, power-weighted)"));
     else {
         std::string why = "light sampling (no emitters";
         if (f.unused_emissive) why += ", " + plural(f.unused_emissive, "emissive materials unused");
@@ -87,31 +91,40 @@ std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator in
         off.push_back(why);
     }
     if (!f.background_black)
-        on.push_back("background lighting (escaping rays; " + std::to_string(int(100 * f.background_seen + 0.5)) +
+        on.push_back("background lighting (escaping rays; " +
+                     std::to_string(int(100 * f.background_seen + 0.5)) +
                      "% of directions from the camera escape)");
     else
         off.push_back(f.background_seen == 0 ? "background lookups (black background, closed scene)"
-                                              : "background lookups (black background)");
+                                             : "background lookups (black background)");
     if (f.lambertian || f.emissive) {
-        if (e.indirect) on.push_back("diffuse interreflection");
-        else off.push_back("indirect light (effects.indirect = false: direct light only, biased)");
+        if (e.indirect)
+            on.push_back("diffuse interreflection");
+        else
+            off.push_back("indirect light (effects.indirect = false: direct light only, biased)");
     }
     if (f.metal_mirror || f.metal_rough)
-        on.push_back("mirror/fuzzy reflection (" + plural(f.metal_mirror + f.metal_rough, "metal") + ", " +
-                     plural(f.metal_mirror, "sharp") + ")");
+        on.push_back("mirror/fuzzy reflection (" + plural(f.metal_mirror + f.metal_rough, "metal") +
+                     ", " + plural(f.metal_mirror, "sharp") + ")");
     else
         off.push_back("metal reflection (no metals)");
-    if (f.dielectric) on.push_back("refraction (" + plural(f.dielectric, "dielectric") + ")");
-    else off.push_back("refraction (no dielectrics)");
+    if (f.dielectric)
+        on.push_back("refraction (" + plural(f.dielectric, "dielectric") + ")");
+    else
+        off.push_back("refraction (no dielectrics)");
     if (f.caustics_possible) {
-        if (e.caustics) on.push_back("caustics (specular surfaces seen from diffuse ones)");
-        else off.push_back("caustics (effects.caustics = false, biased)");
+        if (e.caustics)
+            on.push_back("caustics (specular surfaces seen from diffuse ones)");
+        else
+            off.push_back("caustics (effects.caustics = false, biased)");
     } else {
         off.push_back("caustics (no specular surface can be seen from a diffuse one)");
     }
     if (e.max_specular_depth >= 0)
-        on.push_back("at most " + std::to_string(e.max_specular_depth) + " specular bounces (biased)");
-    (f.aperture ? on : off).push_back(f.aperture ? "depth of field" : "depth of field (aperture 0)");
+        on.push_back("at most " + std::to_string(e.max_specular_depth) +
+                     " specular bounces (biased)");
+    (f.aperture ? on : off)
+        .push_back(f.aperture ? "depth of field" : "depth of field (aperture 0)");
     (f.textures ? on : off).push_back(f.textures ? "textures" : "textures (none used)");
     if (f.shading_normals) on.push_back("interpolated shading normals");
     if (!f.spheres) off.push_back("sphere intersection (no spheres)");

@@ -47,8 +47,8 @@ size_t compact_in_order(size_t n, Keep&& keep, Sized&& sized, Put&& put) {
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
 /// parallel: vertices (and normals) are transformed once each, degenerate faces are found, then
 /// the kept faces are written in order.
-void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, const Mat4& x, uint32_t material,
-              size_t& degenerate, std::atomic<size_t>& bad_normals) {
+void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, const Mat4& x,
+              uint32_t material, size_t& degenerate, std::atomic<size_t>& bad_normals) {
     const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
     const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
     const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
@@ -72,7 +72,10 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
     };
     const size_t t0 = tris.size(), s0 = s.tri_shading.size();
     const size_t kept = compact_in_order(
-        nf, [&](size_t f) { return glm::length(make(f).cross_normal()) > 0.f; },  // skip degenerate faces
+        nf,
+        [&](size_t f) {
+            return glm::length(make(f).cross_normal()) > 0.f;
+        },  // skip degenerate faces
         [&](size_t count) {
             tris.resize(t0 + count);
             if (has_n || has_uv) s.tri_shading.resize(s0 + count);
@@ -104,7 +107,8 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
 /// slot_at[i] receives the slot of the triangle prims[i] (other kinds are left alone). Each
 /// leaf's runs of consecutive triangles are placed by triangle_run_start. Returns, per block,
 /// the mask of the lanes that hold a triangle (the others are padding).
-std::vector<uint8_t> place_triangle_runs(const std::vector<BvhLeafRef>& leaves, const std::vector<PrimRef>& prims,
+std::vector<uint8_t> place_triangle_runs(const std::vector<BvhLeafRef>& leaves,
+                                         const std::vector<PrimRef>& prims,
                                          UninitVector<uint32_t>& slot_at) {
     std::vector<uint8_t> lanes;
     size_t cur = 0;
@@ -144,15 +148,16 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
         std::visit(Overloaded{
                        [&](const SphereShape& sp) {
                            float scale = glm::length(Vec3(x[0]));
-                           s.spheres.push_back({xform_point(x, sp.center), sp.radius * scale, o.material, -1});
+                           s.spheres.push_back(
+                               {xform_point(x, sp.center), sp.radius * scale, o.material, -1});
                        },
                        [&](const QuadShape& q) {
                            s.quads.push_back({xform_point(x, q.origin), xform_vector(x, q.u),
                                               xform_vector(x, q.v), o.material, -1});
                        },
                        [&](const TriangleShape& t) {
-                           tris.push_back({xform_point(x, t.p0), xform_point(x, t.p1), xform_point(x, t.p2),
-                                           o.material, -1});
+                           tris.push_back({xform_point(x, t.p0), xform_point(x, t.p1),
+                                           xform_point(x, t.p2), o.material, -1});
                        },
                        [&](const MeshShape& ms) {
                            add_mesh(s, tris, *ms.data, x, o.material, degenerate, bad_normals);
@@ -163,8 +168,9 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     if (degenerate)
         s.warnings.push_back(std::to_string(degenerate) + " zero-area mesh triangles skipped");
     if (bad_normals.load())
-        s.warnings.push_back(std::to_string(bad_normals.load()) +
-                             " zero-length or non-finite vertex normals replaced by the face normal");
+        s.warnings.push_back(
+            std::to_string(bad_normals.load()) +
+            " zero-length or non-finite vertex normals replaced by the face normal");
     // Block padding takes fewer slots than triangles (place_triangle_runs).
     NT_CHECK(tris.size() <= PrimRef::kIndexMask / 2 && s.quads.size() <= PrimRef::kIndexMask &&
              s.spheres.size() <= PrimRef::kIndexMask);
@@ -185,8 +191,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
                         (two ? 2.f : 1.f));
     };
     for (uint32_t i = 0; i < tris.size(); ++i)
-        add_light(PrimRef::make(PrimKind::Triangle, i), tris[i].material, tris[i].area(), tris[i].normal(),
-                  tris[i].light);
+        add_light(PrimRef::make(PrimKind::Triangle, i), tris[i].material, tris[i].area(),
+                  tris[i].normal(), tris[i].light);
     for (uint32_t i = 0; i < s.quads.size(); ++i)
         add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(),
                   s.quads[i].normal(), s.quads[i].light);
@@ -205,8 +211,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     // BVH over all primitives.
     std::vector<PrimRef> refs;
     refs.reserve(tris.size() + s.quads.size() + s.spheres.size());
-    for (uint32_t i = 0; i < tris.size(); ++i)
-        refs.push_back(PrimRef::make(PrimKind::Triangle, i));
+    for (uint32_t i = 0; i < tris.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Triangle, i));
     for (uint32_t i = 0; i < s.quads.size(); ++i) refs.push_back(PrimRef::make(PrimKind::Quad, i));
     for (uint32_t i = 0; i < s.spheres.size(); ++i)
         refs.push_back(PrimRef::make(PrimKind::Sphere, i));
@@ -214,9 +219,15 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     tbb::parallel_for(size_t(0), refs.size(), [&](size_t i) {
         const PrimRef r = refs[i];
         switch (r.kind()) {
-            case PrimKind::Triangle: boxes[i] = tris[r.index()].bounds(); break;
-            case PrimKind::Quad: boxes[i] = s.quads[r.index()].bounds(); break;
-            case PrimKind::Sphere: boxes[i] = s.spheres[r.index()].bounds(); break;
+            case PrimKind::Triangle:
+                boxes[i] = tris[r.index()].bounds();
+                break;
+            case PrimKind::Quad:
+                boxes[i] = s.quads[r.index()].bounds();
+                break;
+            case PrimKind::Sphere:
+                boxes[i] = s.spheres[r.index()].bounds();
+                break;
         }
     });
     for (const auto& b : boxes) s.bounds.extend(b);
@@ -245,17 +256,18 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     const std::vector<uint8_t> lanes = place_triangle_runs(leaves, s.prims, slot_at);
     s.tri_blocks.resize(lanes.size());
     s.triangle_count = tris.size();
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1 << 12), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t i = r.begin(); i < r.end(); ++i) {
-            PrimRef& p = s.prims[i];
-            if (p.kind() != PrimKind::Triangle) continue;
-            const uint32_t slot = slot_at[i];
-            const Triangle& t = tris[p.index()];
-            s.tri_blocks[slot >> 2].set(int(slot & 3u), t);  // lanes of a block: distinct
-            p = PrimRef::make(PrimKind::Triangle, slot);
-            if (t.light >= 0) s.lights[size_t(t.light)].prim = p;  // one light per triangle
-        }
-    });
+    tbb::parallel_for(
+        tbb::blocked_range<size_t>(0, n, 1 << 12), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                PrimRef& p = s.prims[i];
+                if (p.kind() != PrimKind::Triangle) continue;
+                const uint32_t slot = slot_at[i];
+                const Triangle& t = tris[p.index()];
+                s.tri_blocks[slot >> 2].set(int(slot & 3u), t);  // lanes of a block: distinct
+                p = PrimRef::make(PrimKind::Triangle, slot);
+                if (t.light >= 0) s.lights[size_t(t.light)].prim = p;  // one light per triangle
+            }
+        });
     // Leaves of triangles only name their first slot (kTriangleLeaf): placed as one run, their
     // slots are consecutive.
     tbb::parallel_for(size_t(0), leaves.size(), [&](size_t k) {
@@ -267,7 +279,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     tris = {};
     slot_at = {};
     tbb::parallel_for(size_t(0), s.tri_blocks.size(), [&](size_t blk) {
-        // Every block has a used lane: a run is moved on only past lanes of a block already started.
+        // Every block has a used lane: a run is moved on only past lanes of a block already
+        // started.
         if (lanes[blk]) s.tri_blocks[blk].pad(lanes[blk]);
     });
     s.bvh.order = {};  // prims holds the leaf order now: 4 bytes per primitive saved
@@ -293,15 +306,15 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     // (4 bytes per primitive) come after both, in that space.
     const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 116.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
-           quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) + spheres * (sizeof(Sphere) + per_prim) +
-           double(desc.textures.size()) * 64.0;
+           quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) +
+           spheres * (sizeof(Sphere) + per_prim) + double(desc.textures.size()) * 64.0;
 }
 
 size_t RenderScene::memory_bytes() const {
-    return tri_blocks.size() * sizeof(TriangleBlock) + quads.size() * (sizeof(Quad) + sizeof(QuadCorners)) +
-           spheres.size() * sizeof(Sphere) + prims.size() * sizeof(PrimRef) +
-           tri_shading.size() * sizeof(TriangleShading) + bvh.memory_bytes() +
-           lights.size() * sizeof(Light);
+    return tri_blocks.size() * sizeof(TriangleBlock) +
+           quads.size() * (sizeof(Quad) + sizeof(QuadCorners)) + spheres.size() * sizeof(Sphere) +
+           prims.size() * sizeof(PrimRef) + tri_shading.size() * sizeof(TriangleShading) +
+           bvh.memory_bytes() + lights.size() * sizeof(Light);
 }
 
 }  // namespace ntraycer

@@ -1,11 +1,10 @@
 // BVH: closest and any hit agree with brute force on random rays over random scenes.
 #include <doctest/doctest.h>
-
 #include <tbb/task_arena.h>
 
 #include <algorithm>
-#include <cmath>
 #include <array>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <limits>
@@ -48,15 +47,19 @@ SceneDesc triangle_soup_desc(Rng& rng, int n, float offset = 0.f, float size = 0
     SceneDesc soup;
     soup.materials.push_back({"m", "", Lambertian{}});
     for (int i = 0; i < n; ++i) {
-        const Vec3 c = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        const Vec3 c =
+            Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
         ObjectDesc o;
-        o.shape = TriangleShape{c, c + size * Vec3(rng.next_float(), 1.f, 0.f), c + size * Vec3(0.f, rng.next_float(), 1.f)};
+        o.shape = TriangleShape{c, c + size * Vec3(rng.next_float(), 1.f, 0.f),
+                                c + size * Vec3(0.f, rng.next_float(), 1.f)};
         soup.objects.push_back(o);
     }
     return soup;
 }
 
-RenderScene random_scene(Rng& rng, int n, bool clustered) { return RenderScene::build(random_scene_desc(rng, n, clustered)); }
+RenderScene random_scene(Rng& rng, int n, bool clustered) {
+    return RenderScene::build(random_scene_desc(rng, n, clustered));
+}
 
 /// How often (0, 1 or 2) the scene's closest-hit and any-hit queries for `ray` disagree with
 /// brute force over every primitive; `hit` is set to whether the closest-hit query hit. With
@@ -78,7 +81,8 @@ int brute_force_mismatches(const RenderScene& s, const Ray& ray, bool& hit, bool
     Hit h;
     hit = s.intersect(r, h);
     int mismatches = 0;
-    if (hit != best.prim.valid() || (hit && (h.t != best.t || (same_prim && h.prim.bits != best.prim.bits))))
+    if (hit != best.prim.valid() ||
+        (hit && (h.t != best.t || (same_prim && h.prim.bits != best.prim.bits))))
         ++mismatches;
     if (s.occluded(ray) != best.prim.valid()) ++mismatches;
     return mismatches;
@@ -111,7 +115,8 @@ TEST_CASE("accel: BVH closest hit and any hit equal brute force on random scenes
     }
 }
 
-TEST_CASE("accel: closest and any hit equal brute force far from the world origin (1e5 and 1e6 away)") {
+TEST_CASE(
+    "accel: closest and any hit equal brute force far from the world origin (1e5 and 1e6 away)") {
     // A soup of triangles 10 units across, moved 1e5 and 1e6 from the origin, and rays from
     // inside it. Slab distances computed as plane / d - o / d lost the distance to cancellation
     // there (2 and 133 of these 10,000 rays missed their closest hit); (plane - o) / d does not.
@@ -120,8 +125,10 @@ TEST_CASE("accel: closest and any hit equal brute force far from the world origi
         const RenderScene s = RenderScene::build(triangle_soup_desc(rng, 5000, offset, 0.4f));
         int mismatches = 0, hits = 0;
         for (int i = 0; i < 10000; ++i) {
-            const Vec3 o = Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
-            const Vec3 dir(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f);
+            const Vec3 o =
+                Vec3(offset) + 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+            const Vec3 dir(rng.next_float() - 0.5f, rng.next_float() - 0.5f,
+                           rng.next_float() - 0.5f);
             bool hit;
             mismatches += brute_force_mismatches(s, Ray{o, dir, 0.f, kInfinity}, hit);
             hits += hit;
@@ -132,7 +139,9 @@ TEST_CASE("accel: closest and any hit equal brute force far from the world origi
     }
 }
 
-TEST_CASE("accel: a ray with a zero direction component meets the boxes whose face planes hold its origin") {
+TEST_CASE(
+    "accel: a ray with a zero direction component meets the boxes whose face planes hold its "
+    "origin") {
     // Unit boxes on an integer grid (and flat ones, lo == hi on one axis), one per leaf, and
     // rays from grid points along directions with +0 or -0 components: the slab distance of a
     // plane through the origin is then 0 * inf = NaN. Each traversal must visit every box the
@@ -144,7 +153,8 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
             for (int k = 0; k < 4; ++k) {
                 const Vec3 lo{float(i), float(j), float(k)};
                 boxes.push_back(Aabb{lo, lo + Vec3(1.f)});
-                if ((i + j + k) % 3 == 0) boxes.push_back(Aabb{lo, lo + Vec3(i % 2 ? 0.f : 1.f, i % 2 ? 1.f : 0.f, 1.f)});
+                if ((i + j + k) % 3 == 0)
+                    boxes.push_back(Aabb{lo, lo + Vec3(i % 2 ? 0.f : 1.f, i % 2 ? 1.f : 0.f, 1.f)});
             }
     BvhBuildOptions opt;
     opt.max_leaf_size = 1;
@@ -190,7 +200,8 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
                                 if (!meets(boxes[i], o, d)) continue;
                                 ++met;
                                 for (int a = 0; a < 3; ++a)
-                                    if (std::fabs(d[a]) < 0x1p-126f && (o[a] == boxes[i].lo[a] || o[a] == boxes[i].hi[a])) {
+                                    if (std::fabs(d[a]) < 0x1p-126f &&
+                                        (o[a] == boxes[i].lo[a] || o[a] == boxes[i].hi[a])) {
                                         ++met_on_plane;
                                         break;
                                     }
@@ -198,21 +209,25 @@ TEST_CASE("accel: a ray with a zero direction component meets the boxes whose fa
                                 missed_avx2 += avx2 && !seen_avx2[i];
                             }
                         }
-    INFO(met << " ray-box meetings, " << met_on_plane << " of them with the origin on a face plane of a zero component");
+    INFO(met << " ray-box meetings, " << met_on_plane
+             << " of them with the origin on a face plane of a zero component");
     CHECK(met_on_plane > 10000);
     CHECK(missed_sse == 0);
     CHECK(missed_avx2 == 0);
 }
 
-TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles and spheres equal brute force") {
-    // The renderer's queries: unit quads, triangles and spheres in the cells of an integer grid, and rays
-    // from grid points along the axes (the other components +0 or -0), so the origin lies in
-    // face planes of many leaf boxes and the rays run along the primitives' edges.
+TEST_CASE(
+    "accel: axis-parallel rays along the edges of grid quads, triangles and spheres equal brute "
+    "force") {
+    // The renderer's queries: unit quads, triangles and spheres in the cells of an integer grid,
+    // and rays from grid points along the axes (the other components +0 or -0), so the origin lies
+    // in face planes of many leaf boxes and the rays run along the primitives' edges.
     Rng rng(5);
     SceneDesc d;
     d.materials.push_back({"m", "", Lambertian{}});
     for (int i = 0; i < 3000; ++i) {
-        const Vec3 c(float(rng.next_u32() % 8), float(rng.next_u32() % 8), float(rng.next_u32() % 8));
+        const Vec3 c(float(rng.next_u32() % 8), float(rng.next_u32() % 8),
+                     float(rng.next_u32() % 8));
         const int a = int(rng.next_u32() % 3);
         Vec3 u(0.f), v(0.f);
         u[(a + 1) % 3] = 1.f;
@@ -232,7 +247,8 @@ TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles an
         Vec3 o(float(rng.next_u32() % 9), float(rng.next_u32() % 9), float(rng.next_u32() % 9));
         const int a = int(rng.next_u32() % 3);
         o[a] = rng.next_u32() % 2 ? -1.f : 9.f;
-        Vec3 dir(rng.next_u32() % 2 ? 0.f : -0.f, rng.next_u32() % 2 ? 0.f : -0.f, rng.next_u32() % 2 ? 0.f : -0.f);
+        Vec3 dir(rng.next_u32() % 2 ? 0.f : -0.f, rng.next_u32() % 2 ? 0.f : -0.f,
+                 rng.next_u32() % 2 ? 0.f : -0.f);
         dir[a] = o[a] < 0.f ? 1.f : -1.f;
         // Half the rays move off the grid lines by half a unit on one other axis.
         if (i % 2) o[(a + 1) % 3] += 0.5f;
@@ -247,7 +263,9 @@ TEST_CASE("accel: axis-parallel rays along the edges of grid quads, triangles an
     CHECK(mismatches == 0);
 }
 
-TEST_CASE("accel: a sphere's box holds the sphere exactly, and short rays find hits at its extreme points") {
+TEST_CASE(
+    "accel: a sphere's box holds the sphere exactly, and short rays find hits at its extreme "
+    "points") {
     // The sphere test works in double on the exact centre +- radius; the box's c - r and c + r
     // in float round to nearest, up to half an ulp inside that, and must be rounded outward.
     Rng rng(21);
@@ -267,7 +285,8 @@ TEST_CASE("accel: a sphere's box holds the sphere exactly, and short rays find h
             outside += double(b.lo[a]) > double(c[a]) - double(r);
             outside += double(b.hi[a]) < double(c[a]) + double(r);
         }
-        if (double(c.x - r) > double(c.x) - double(r) && inward.size() < 200) inward.push_back({c, r});
+        if (double(c.x - r) > double(c.x) - double(r) && inward.size() < 200)
+            inward.push_back({c, r});
     }
     CHECK(outside == 0);
     REQUIRE(inward.size() >= 50);
@@ -314,7 +333,8 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
     for (int n : {6000, 70000}) {
         SceneDesc d = n == 6000 ? random_scene_desc(rng, n, false) : triangle_soup_desc(rng, n);
         RenderScene s = RenderScene::build(d);
-        INFO(n << " primitives, " << s.triangle_count << " triangles, " << s.tri_blocks.size() << " blocks");
+        INFO(n << " primitives, " << s.triangle_count << " triangles, " << s.tri_blocks.size()
+               << " blocks");
         // Every triangle slot named once; the runs of each leaf (consecutive triangles) take
         // ceil(length / 4) blocks each; leaves of triangles only are marked as such.
         std::vector<int> named(s.tri_blocks.size() * 4, 0);
@@ -326,8 +346,9 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
                 const uint32_t b = node.child[c], e = b + node.count[c];
                 std::vector<PrimRef> in_leaf;
                 s.for_each_leaf_prim(b, e, [&](PrimRef p) { in_leaf.push_back(p); });
-                const bool all_triangles = std::all_of(in_leaf.begin(), in_leaf.end(),
-                                                       [](PrimRef p) { return p.kind() == PrimKind::Triangle; });
+                const bool all_triangles =
+                    std::all_of(in_leaf.begin(), in_leaf.end(),
+                                [](PrimRef p) { return p.kind() == PrimKind::Triangle; });
                 CHECK(bool(b & RenderScene::kTriangleLeaf) == all_triangles);
                 triangle_leaves += all_triangles;
                 for (size_t i = 0; i < in_leaf.size();) {
@@ -336,7 +357,9 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
                         continue;
                     }
                     size_t run = 0;
-                    while (i + run < in_leaf.size() && in_leaf[i + run].kind() == PrimKind::Triangle) ++run;
+                    while (i + run < in_leaf.size() &&
+                           in_leaf[i + run].kind() == PrimKind::Triangle)
+                        ++run;
                     const uint32_t s0 = in_leaf[i].index(), s_last = in_leaf[i + run - 1].index();
                     for (size_t k = i; k < i + run; ++k) {
                         CHECK(in_leaf[k].index() == s0 + (k - i));  // consecutive slots
@@ -365,7 +388,8 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
         };
         std::vector<Key> want, got;
         for (const ObjectDesc& o : d.objects)
-            if (auto* t = std::get_if<TriangleShape>(&o.shape)) want.push_back(key(t->p0, t->p1, t->p2));
+            if (auto* t = std::get_if<TriangleShape>(&o.shape))
+                want.push_back(key(t->p0, t->p1, t->p2));
         for (uint32_t slot = 0; slot < named.size(); ++slot)
             if (named[slot]) {
                 const Triangle t = s.triangle(slot);
@@ -377,7 +401,8 @@ TEST_CASE("accel: triangles sit in blocks of four, each leaf's runs in the fewes
         // Closest and any hit through both kinds of leaf equal brute force over every primitive.
         int mismatches = 0, hits = 0;
         for (int i = 0; i < 150; ++i) {
-            const Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+            const Vec3 o =
+                Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
             const Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
             bool hit;
             mismatches += brute_force_mismatches(s, Ray{o, target - o, 0.f, kInfinity}, hit);
@@ -438,17 +463,20 @@ TEST_CASE("accel: the AVX2 traversal returns the SSE traversal's hits, bit for b
         const bool b = s.bvh.traverse_avx2<false>(rb, leaf(hb));
         ++compared;
         hits += a;
-        if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.prim.bits != hb.prim.bits))) ++mismatches;
+        if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.prim.bits != hb.prim.bits)))
+            ++mismatches;
         Ray oa = ray, ob = ray;
         Hit ia, ib;
-        if (s.bvh.traverse_sse<true>(oa, leaf(ia)) != s.bvh.traverse_avx2<true>(ob, leaf(ib))) ++mismatches;
+        if (s.bvh.traverse_sse<true>(oa, leaf(ia)) != s.bvh.traverse_avx2<true>(ob, leaf(ib)))
+            ++mismatches;
     }
     INFO(compared << " rays, " << hits << " hits");
     CHECK(hits > 1000);
     CHECK(mismatches == 0);
 }
 
-TEST_CASE("accel: the renderer's queries return the same hits with the SSE and the AVX2 traversal") {
+TEST_CASE(
+    "accel: the renderer's queries return the same hits with the SSE and the AVX2 traversal") {
     if (!__builtin_cpu_supports("avx2")) {
         MESSAGE("this CPU has no AVX2: only the SSE traversal exists here");
         return;
@@ -458,7 +486,8 @@ TEST_CASE("accel: the renderer's queries return the same hits with the SSE and t
     // eight take two blocks.
     Rng rng(17);
     for (int n : {6000, 70000}) {
-        const RenderScene s = RenderScene::build(n == 6000 ? random_scene_desc(rng, n, false) : triangle_soup_desc(rng, n));
+        const RenderScene s = RenderScene::build(n == 6000 ? random_scene_desc(rng, n, false)
+                                                           : triangle_soup_desc(rng, n));
         size_t two_block_leaves = 0;
         for (const BvhLeafRef& l : s.bvh.leaves())
             if (s.bvh.wide[l.node].child[l.c] & RenderScene::kTriangleLeaf) {
@@ -469,7 +498,8 @@ TEST_CASE("accel: the renderer's queries return the same hits with the SSE and t
         if (n == 70000) CHECK(two_block_leaves > 1000);
         int hits = 0, mismatches = 0;
         for (int i = 0; i < 20000; ++i) {
-            const Vec3 o = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
+            const Vec3 o =
+                Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 14.f - Vec3(2.f);
             const Vec3 target = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * 10.f;
             const Ray ray{o, target - o, 0.f, i % 4 == 0 ? 5.f : kInfinity};
             const ShearedRay sr(ray);
@@ -478,10 +508,12 @@ TEST_CASE("accel: the renderer's queries return the same hits with the SSE and t
             const bool a = s.bvh.traverse_sse<false>(ra, s.closest_leaf(sr, ha));
             const bool b = s.bvh.traverse_avx2<false>(rb, s.closest_leaf(sr, hb));
             hits += a;
-            if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.v != hb.v || ha.prim.bits != hb.prim.bits)))
+            if (a != b || (a && (ha.t != hb.t || ha.u != hb.u || ha.v != hb.v ||
+                                 ha.prim.bits != hb.prim.bits)))
                 ++mismatches;
             Ray oa = ray, ob = ray;
-            if (s.bvh.traverse_sse<true>(oa, s.occluded_leaf(sr)) != s.bvh.traverse_avx2<true>(ob, s.occluded_leaf(sr)))
+            if (s.bvh.traverse_sse<true>(oa, s.occluded_leaf(sr)) !=
+                s.bvh.traverse_avx2<true>(ob, s.occluded_leaf(sr)))
                 ++mismatches;
             Ray oc = ray;
             if (s.bvh.traverse_sse<true>(oc, s.occluded_leaf(sr)) != a) ++mismatches;
@@ -501,8 +533,8 @@ double half_area_of(const Vec3& lo, const Vec3& hi) {
 
 /// SAH cost of a wide tree (a node visit costs c_node, a leaf its blocks, each times its box's
 /// half area); the root's box is the union of its children's.
-double wide_cost(const Bvh& b, const BvhBuildOptions& opt, uint32_t i, const Vec3& lo, const Vec3& hi,
-                 size_t& leaf_prims, uint32_t& largest_leaf) {
+double wide_cost(const Bvh& b, const BvhBuildOptions& opt, uint32_t i, const Vec3& lo,
+                 const Vec3& hi, size_t& leaf_prims, uint32_t& largest_leaf) {
     const BvhWideNode& n = b.wide[i];
     double cost = opt.traversal_cost * half_area_of(lo, hi);
     for (int c = 0; c < kBvhWidth; ++c) {
@@ -527,8 +559,9 @@ struct BruteCollapse {
     std::vector<uint32_t> prims;
 
     uint32_t count_prims(uint32_t n) {
-        return prims[n] = bin[n].count > 0 ? bin[n].count
-                                           : count_prims(bin[n].first) + count_prims(bin[n].first + 1);
+        return prims[n] = bin[n].count > 0
+                              ? bin[n].count
+                              : count_prims(bin[n].first) + count_prims(bin[n].first + 1);
     }
     double area(uint32_t n) const { return half_area_of(bin[n].lo, bin[n].hi); }
     /// Every set of at most eight nodes that covers n's subtree exactly: {n} or a set of its
@@ -550,8 +583,7 @@ struct BruteCollapse {
     /// SAH leaves that never pays, this checks it; with collapse_leaves the collapse does it).
     double slot(uint32_t n) const {
         double best = std::numeric_limits<double>::infinity();
-        if (prims[n] <= opt.max_leaf_size)
-            best = area(n) * double(opt.leaf_cost(prims[n]));
+        if (prims[n] <= opt.max_leaf_size) best = area(n) * double(opt.leaf_cost(prims[n]));
         if (bin[n].count == 0) best = std::min(best, wide(n));
         return best;
     }
@@ -583,7 +615,8 @@ TEST_CASE("accel: the wide tree is the cheapest collapse of the binary tree (bru
         std::vector<Aabb> boxes;
         for (int i = 0; i < n; ++i) {
             const Vec3 c(rng.next_float() * 10.f, rng.next_float() * 10.f, rng.next_float() * 10.f);
-            const Vec3 h = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) * (0.1f + 2.f * rng.next_float());
+            const Vec3 h = Vec3(rng.next_float(), rng.next_float(), rng.next_float()) *
+                           (0.1f + 2.f * rng.next_float());
             boxes.push_back(Aabb{c - h, c + h});
         }
         BvhBuildOptions opt;
@@ -615,10 +648,10 @@ TEST_CASE("accel: with collapse_leaves the Cornell box's walls get leaves of the
     // box is the whole room (every ray inside tests all three), as splitting it would cost a
     // binary node visit; the collapse puts them in the root's free slots, at a lower SAH cost.
     const std::vector<Aabb> boxes = {
-        {Vec3(555, 0, 0), Vec3(555, 555, 555)}, {Vec3(0, 0, 0), Vec3(0, 555, 555)},
-        {Vec3(213, 554, 227), Vec3(343, 554, 332)}, {Vec3(0, 0, 0), Vec3(555, 0, 555)},
-        {Vec3(0, 555, 0), Vec3(555, 555, 555)}, {Vec3(0, 0, 555), Vec3(555, 555, 555)},
-        {Vec3(100, 0, 100), Vec3(280, 180, 280)}, {Vec3(310, 0, 280), Vec3(490, 180, 460)},
+        {Vec3(555, 0, 0), Vec3(555, 555, 555)},      {Vec3(0, 0, 0), Vec3(0, 555, 555)},
+        {Vec3(213, 554, 227), Vec3(343, 554, 332)},  {Vec3(0, 0, 0), Vec3(555, 0, 555)},
+        {Vec3(0, 555, 0), Vec3(555, 555, 555)},      {Vec3(0, 0, 555), Vec3(555, 555, 555)},
+        {Vec3(100, 0, 100), Vec3(280, 180, 280)},    {Vec3(310, 0, 280), Vec3(490, 180, 460)},
         {Vec3(300, 0.5f, 100), Vec3(450, 0.5f, 220)}};
     auto cost_and_room_leaves = [&](bool collapse, int& room_leaves) {
         BvhBuildOptions opt = BvhBuildOptions::for_primitives(boxes.size());
@@ -627,7 +660,8 @@ TEST_CASE("accel: with collapse_leaves the Cornell box's walls get leaves of the
         room_leaves = 0;
         for (const BvhLeafRef& l : b.leaves()) {
             const BvhWideNode& w = b.wide[l.node];
-            const Vec3 lo(w.lo_x[l.c], w.lo_y[l.c], w.lo_z[l.c]), hi(w.hi_x[l.c], w.hi_y[l.c], w.hi_z[l.c]);
+            const Vec3 lo(w.lo_x[l.c], w.lo_y[l.c], w.lo_z[l.c]),
+                hi(w.hi_x[l.c], w.hi_y[l.c], w.hi_z[l.c]);
             room_leaves += l.count > 1 && glm::all(glm::equal(hi - lo, Vec3(555.f)));
         }
         size_t prims = 0;
@@ -679,7 +713,8 @@ TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on seve
     tbb::task_arena(2).execute([&] { many = Bvh::build(boxes, opt); });
     REQUIRE(one.wide.size() == many.wide.size());
     CHECK(one.wide.size() > 1000);
-    CHECK(std::memcmp(one.wide.data(), many.wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
+    CHECK(std::memcmp(one.wide.data(), many.wide.data(), one.wide.size() * sizeof(BvhWideNode)) ==
+          0);
     CHECK(one.order == many.order);
     // Nodes binned in parallel (by default only those of 65,536 primitives or more; here every
     // node of 64 or more) get the same bins, so the same tree, whatever the chunks.
@@ -690,7 +725,8 @@ TEST_CASE("accel: the tree is the same, byte for byte, on one thread and on seve
     tbb::task_arena(2).execute([&] { c2 = Bvh::build(boxes, chunked); });
     for (const Bvh* c : {&c1, &c2}) {
         REQUIRE(c->wide.size() == one.wide.size());
-        CHECK(std::memcmp(one.wide.data(), c->wide.data(), one.wide.size() * sizeof(BvhWideNode)) == 0);
+        CHECK(std::memcmp(one.wide.data(), c->wide.data(), one.wide.size() * sizeof(BvhWideNode)) ==
+              0);
         CHECK(one.order == c->order);
     }
 }
@@ -713,7 +749,9 @@ struct ReferenceBuilder {
     };
     std::vector<Node> nodes;
 
-    static int bin_index(float f) { return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0; }
+    static int bin_index(float f) {
+        return f >= float(kBins - 1) ? kBins - 1 : f > 0.f ? int(f) : 0;
+    }
 
     int build(uint32_t begin, uint32_t end, int depth) {
         Aabb box, cb;
@@ -736,7 +774,9 @@ struct ReferenceBuilder {
                 ok[a] = ext[a] > 0.f && std::isfinite(scale[a]);
                 if (!ok[a]) scale[a] = 0.f;
             }
-            auto bin = [&](uint32_t prim, int a) { return bin_index((boxes[prim].center()[a] - clo[a]) * scale[a]); };
+            auto bin = [&](uint32_t prim, int a) {
+                return bin_index((boxes[prim].center()[a] - clo[a]) * scale[a]);
+            };
             float best = kInfinity;
             int best_axis = -1, best_bin = -1;
             for (int a = 0; a < 3; ++a) {
@@ -753,17 +793,22 @@ struct ReferenceBuilder {
                     for (int k = 0; k <= b; ++k) l.extend(bb[k]), nl += cnt[k];
                     for (int k = kBins - 1; k > b; --k) r.extend(bb[k]), nr += cnt[k];
                     if (nl == 0 || nr == 0) continue;
-                    const float c = l.half_area() * opt.leaf_cost(nl) + r.half_area() * opt.leaf_cost(nr);
+                    const float c =
+                        l.half_area() * opt.leaf_cost(nl) + r.half_area() * opt.leaf_cost(nr);
                     if (c < best) best = c, best_axis = a, best_bin = b;
                 }
             }
             if (best_axis >= 0) {
                 const float pa = box.half_area();
-                const float split_cost = opt.traversal_cost + (pa > 0.f ? best / pa : opt.leaf_cost(n));
-                if (!opt.collapse_leaves && n <= opt.max_leaf_size && opt.leaf_cost(n) <= split_cost) return id;
-                mid = uint32_t(std::partition(order.begin() + begin, order.begin() + end,
-                                              [&](uint32_t p) { return bin(p, best_axis) <= best_bin; }) -
-                               order.begin());
+                const float split_cost =
+                    opt.traversal_cost + (pa > 0.f ? best / pa : opt.leaf_cost(n));
+                if (!opt.collapse_leaves && n <= opt.max_leaf_size &&
+                    opt.leaf_cost(n) <= split_cost)
+                    return id;
+                mid = uint32_t(
+                    std::partition(order.begin() + begin, order.begin() + end,
+                                   [&](uint32_t p) { return bin(p, best_axis) <= best_bin; }) -
+                    order.begin());
                 split_found = mid > begin && mid < end;
             }
         }
@@ -772,7 +817,9 @@ struct ReferenceBuilder {
             const int axis = Aabb{clo, clo + ext}.largest_axis();
             mid = begin + n / 2;
             std::nth_element(order.begin() + begin, order.begin() + mid, order.begin() + end,
-                             [&](uint32_t a, uint32_t b) { return boxes[a].center()[axis] < boxes[b].center()[axis]; });
+                             [&](uint32_t a, uint32_t b) {
+                                 return boxes[a].center()[axis] < boxes[b].center()[axis];
+                             });
         }
         const int l = build(begin, mid, depth + 1);
         const int r = build(mid, end, depth + 1);
@@ -791,7 +838,8 @@ int tree_differences(const Bvh& bvh, uint32_t bn, const ReferenceBuilder& ref, i
     const bool ref_leaf = r.left < 0;
     if ((b.count > 0) != ref_leaf || !same_box) return 1;
     if (ref_leaf) return b.first == r.begin && b.first + b.count == r.end ? 0 : 1;
-    return tree_differences(bvh, b.first, ref, r.left) + tree_differences(bvh, b.first + 1, ref, r.right);
+    return tree_differences(bvh, b.first, ref, r.left) +
+           tree_differences(bvh, b.first + 1, ref, r.right);
 }
 
 }  // namespace
@@ -809,23 +857,27 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
         // partition: its branch on the side is taken there, masked elsewhere)
         int shape;
     };
-    const Case cases[] = {{2, 0}, {5, 0}, {9, 0}, {40, 0}, {64, 0}, {65, 0}, {300, 0}, {5000, 0},
-                          {3000, 1}, {200, 2}, {100, 3}, {1000, 4}, {20000, 0}, {5000, 5}, {20000, 5}};
+    const Case cases[] = {{2, 0},   {5, 0},    {9, 0},     {40, 0},   {64, 0},
+                          {65, 0},  {300, 0},  {5000, 0},  {3000, 1}, {200, 2},
+                          {100, 3}, {1000, 4}, {20000, 0}, {5000, 5}, {20000, 5}};
     int trial = 0;
     for (const Case& c : cases)
         for (int variant = 0; variant < 6; ++variant, ++trial) {
             std::vector<Aabb> boxes;
             for (int i = 0; i < c.n; ++i) {
-                Vec3 p(rng.next_float() * 20.f - 10.f, rng.next_float() * 20.f - 10.f, rng.next_float() * 4.f - 2.f);
+                Vec3 p(rng.next_float() * 20.f - 10.f, rng.next_float() * 20.f - 10.f,
+                       rng.next_float() * 4.f - 2.f);
                 if (c.shape == 1) p.z = 0.f;
                 if (c.shape == 2) p = Vec3(p.x, 0.f, 0.f);
                 if (c.shape == 3) p = Vec3(1.f, 2.f, 3.f);
-                if (c.shape == 4) p = Vec3(float(rng.next_u32() % 3), 0.f, float(rng.next_u32() % 2));
+                if (c.shape == 4)
+                    p = Vec3(float(rng.next_u32() % 3), 0.f, float(rng.next_u32() % 2));
                 if (c.shape == 5) {
                     const float u = float(i) / float(c.n);
                     p = Vec3(20.f * u - 10.f, 8.f * std::sin(40.f * u), 0.2f * p.z);
                 }
-                const Vec3 h = Vec3(rng.next_float(), rng.next_float(), c.shape == 1 ? 0.f : rng.next_float()) *
+                const Vec3 h = Vec3(rng.next_float(), rng.next_float(),
+                                    c.shape == 1 ? 0.f : rng.next_float()) *
                                (0.01f + rng.next_float());
                 boxes.push_back(Aabb{p - h, p + h});
             }
@@ -835,13 +887,15 @@ TEST_CASE("accel: the builder's binary tree is the plain binned-SAH reference's,
             if (variant == 2) opt.max_leaf_size = 3;
             if (variant == 3) opt.traversal_cost = 0.3f;
             if (variant == 4) opt.collapse_leaves = true;
-            if (variant == 5) opt.parallel_binning = 64;  // every node of 64 or more binned in chunks of 64
+            if (variant == 5)
+                opt.parallel_binning = 64;  // every node of 64 or more binned in chunks of 64
             Bvh bvh;
             tbb::task_arena(2).execute([&] { bvh = Bvh::build(boxes, opt); });
             ReferenceBuilder ref{boxes, opt, {}, {}};
             for (uint32_t i = 0; i < uint32_t(c.n); ++i) ref.order.push_back(i);
             ref.build(0, uint32_t(c.n), 1);
-            INFO("trial " << trial << ": " << c.n << " boxes, shape " << c.shape << ", variant " << variant);
+            INFO("trial " << trial << ": " << c.n << " boxes, shape " << c.shape << ", variant "
+                          << variant);
             REQUIRE(bvh.nodes.size() == ref.nodes.size());
             CHECK(tree_differences(bvh, 0, ref, 0) == 0);
             CHECK(bvh.order == ref.order);
@@ -857,7 +911,9 @@ std::vector<bvh_build::BuildBox> stage_boxes(Rng& rng, int n) {
     for (int i = 0; i < n; ++i) {
         Vec3 c = 10.f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
         if (i % 7 == 0) c.y = 3.f;
-        const Vec3 e = (i % 11 == 0) ? Vec3(0.f) : 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
+        const Vec3 e = (i % 11 == 0)
+                           ? Vec3(0.f)
+                           : 0.3f * Vec3(rng.next_float(), rng.next_float(), rng.next_float());
         pb[size_t(i)].lo = _mm_setr_ps(c.x - e.x, c.y - e.y, c.z - e.z, 0.f);
         pb[size_t(i)].hi = _mm_setr_ps(c.x + e.x, c.y + e.y, c.z + e.z, 0.f);
     }
@@ -903,8 +959,8 @@ TEST_CASE("bvh build stages: binning, split search and partition against plain r
                 const BuildBox& bb = bins.box[a * kBins + k[a]];
                 const Vec3 lo = to_vec3(bb.lo), hi = to_vec3(bb.hi);
                 const Vec3 plo = to_vec3(pb[size_t(i)].lo), phi = to_vec3(pb[size_t(i)].hi);
-                outside += !(lo.x <= plo.x && lo.y <= plo.y && lo.z <= plo.z && hi.x >= phi.x && hi.y >= phi.y &&
-                             hi.z >= phi.z);
+                outside += !(lo.x <= plo.x && lo.y <= plo.y && lo.z <= plo.z && hi.x >= phi.x &&
+                             hi.y >= phi.y && hi.z >= phi.z);
             }
         }
         CHECK(outside == 0);
@@ -921,7 +977,8 @@ TEST_CASE("bvh build stages: binning, split search and partition against plain r
                 uint32_t nl = 0, nr = 0;
                 for (int i = 0; i < n; ++i) {
                     alignas(16) int k[4];
-                    _mm_store_si128(reinterpret_cast<__m128i*>(k), bin_of(centroid(pb[size_t(i)]), f));
+                    _mm_store_si128(reinterpret_cast<__m128i*>(k),
+                                    bin_of(centroid(pb[size_t(i)]), f));
                     const Aabb box{to_vec3(pb[size_t(i)].lo), to_vec3(pb[size_t(i)].hi)};
                     (k[a] <= b ? l : r).extend(box);
                     (k[a] <= b ? nl : nr)++;
@@ -940,9 +997,11 @@ TEST_CASE("bvh build stages: binning, split search and partition against plain r
             _mm_store_si128(reinterpret_cast<__m128i*>(k), bin_of(centroid(pb[i]), f));
             return k[s.axis] <= s.bin;
         };
-        const uint32_t ref_mid = uint32_t(std::partition(ref.begin(), ref.end(), goes_left) - ref.begin());
+        const uint32_t ref_mid =
+            uint32_t(std::partition(ref.begin(), ref.end(), goes_left) - ref.begin());
         Bounds left, right;
-        const uint32_t mid = partition(pb.data(), ord.data(), 0, uint32_t(n), bins, f, s, left, right);
+        const uint32_t mid =
+            partition(pb.data(), ord.data(), 0, uint32_t(n), bins, f, s, left, right);
         CHECK(mid == ref_mid);
         CHECK(ord == ref);
         Aabb lb, rb;
@@ -964,7 +1023,8 @@ TEST_CASE("bvh build stages: the median split halves a node along its largest ce
     const Vec3 clo = to_vec3(all.clo), ext = to_vec3(all.chi) - clo;
     const int axis = Aabb{clo, clo + ext}.largest_axis();
     Bounds left, right;
-    const uint32_t mid = median_split(pb.data(), ord.data(), 0, uint32_t(pb.size()), clo, ext, left, right);
+    const uint32_t mid =
+        median_split(pb.data(), ord.data(), 0, uint32_t(pb.size()), clo, ext, left, right);
     CHECK(mid == 250);
     float left_max = -kInfinity, right_min = kInfinity;
     for (uint32_t i = 0; i < uint32_t(pb.size()); ++i) {

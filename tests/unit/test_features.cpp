@@ -14,7 +14,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kCam = R"("camera": { "type": "pinhole", "position": [0, 1, 4], "look_at": [0, 1, 0], "fov": 50 })";
+const char* kCam =
+    R"("camera": { "type": "pinhole", "position": [0, 1, 4], "look_at": [0, 1, 0], "fov": 50 })";
 
 SceneFeatures analyse(const SceneDesc& d) {
     RenderScene s = RenderScene::build(d);
@@ -43,7 +44,8 @@ double mean_luminance(const Film& f, double* se = nullptr) {
 }  // namespace
 
 TEST_CASE("features: the analysis reports what the scene holds, including the edge cases") {
-    // An emissive material nobody uses is not a light; a metal only visible through glass still counts.
+    // An emissive material nobody uses is not a light; a metal only visible through glass still
+    // counts.
     SceneDesc d = nt_test::scene_from(std::string(R"({ "version": 1, )") + kCam + R"(,
       "materials": { "unused_light": { "type": "emissive", "emission": [5, 5, 5] },
                      "steel": { "type": "metal", "albedo": [0.9, 0.9, 0.9], "fuzz": 0.3 },
@@ -81,11 +83,15 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
     CHECK(fc.caustics_possible);
     CHECK((fc.triangles > 0 && fc.quads > 0 && fc.spheres > 0 && fc.emitters > 0));
     // No emitters: the plan names the bsdf kernel whatever strategy was asked for.
-    CHECK(explain_plan(f, Effects{}, Integrator::Mis).find("bsdf (specialised: no emitters") != std::string::npos);
-    CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("mis (generic") != std::string::npos);
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis).find("bsdf (specialised: no emitters") !=
+          std::string::npos);
+    CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("mis (generic") !=
+          std::string::npos);
 }
 
-TEST_CASE("features: specialised kernels give bit-identical images to the generic kernel on every scene") {
+TEST_CASE(
+    "features: specialised kernels give bit-identical images to the generic kernel on every "
+    "scene") {
     int scenes = 0;
     std::vector<fs::path> files;
     for (const char* dir : {"scenes", "scenes/hard"})
@@ -125,7 +131,8 @@ TEST_CASE("features: the AVX2 tile kernel gives the baseline kernel's bits on ev
                 const Film avx2 = render_with(d, opt);
                 opt.baseline_isa = true;
                 const Film base = render_with(d, opt);
-                INFO(path.filename().string() << " with " << name_of(mode) << ", " << name_of(sampler));
+                INFO(path.filename().string()
+                     << " with " << name_of(mode) << ", " << name_of(sampler));
                 CHECK(avx2.pixels() == base.pixels());
                 ++compared;
             }
@@ -139,23 +146,26 @@ TEST_CASE("features: with caustics off, a floor lit only through glass is exactl
     std::string slab;
     const float x0 = -20, x1 = 20, y0 = 2, y1 = 2.3f, z0 = -20, z1 = 20;
     auto q = [&](Vec3 o, Vec3 u, Vec3 v) {
-        slab += R"(, { "type": "quad", "origin": [)" + std::to_string(o.x) + "," + std::to_string(o.y) + "," + std::to_string(o.z) +
-                R"(], "u": [)" + std::to_string(u.x) + "," + std::to_string(u.y) + "," + std::to_string(u.z) + R"(], "v": [)" +
-                std::to_string(v.x) + "," + std::to_string(v.y) + "," + std::to_string(v.z) + R"(], "material": "glass" })";
+        slab += R"(, { "type": "quad", "origin": [)" + std::to_string(o.x) + "," +
+                std::to_string(o.y) + "," + std::to_string(o.z) + R"(], "u": [)" +
+                std::to_string(u.x) + "," + std::to_string(u.y) + "," + std::to_string(u.z) +
+                R"(], "v": [)" + std::to_string(v.x) + "," + std::to_string(v.y) + "," +
+                std::to_string(v.z) + R"(], "material": "glass" })";
     };
     // Six faces with outward normals (u x v points out).
-    q({x0, y0, z0}, {0, 0, z1 - z0}, {x1 - x0, 0, 0});           // bottom, normal -y
-    q({x0, y1, z0}, {x1 - x0, 0, 0}, {0, 0, z1 - z0});           // top, normal +y
-    q({x0, y0, z0}, {x1 - x0, 0, 0}, {0, y1 - y0, 0});           // back, normal -z
-    q({x0, y0, z1}, {0, y1 - y0, 0}, {x1 - x0, 0, 0});           // front, normal +z
-    q({x0, y0, z0}, {0, y1 - y0, 0}, {0, 0, z1 - z0});           // left, normal -x
-    q({x1, y0, z0}, {0, 0, z1 - z0}, {0, y1 - y0, 0});           // right, normal +x
+    q({x0, y0, z0}, {0, 0, z1 - z0}, {x1 - x0, 0, 0});  // bottom, normal -y
+    q({x0, y1, z0}, {x1 - x0, 0, 0}, {0, 0, z1 - z0});  // top, normal +y
+    q({x0, y0, z0}, {x1 - x0, 0, 0}, {0, y1 - y0, 0});  // back, normal -z
+    q({x0, y0, z1}, {0, y1 - y0, 0}, {x1 - x0, 0, 0});  // front, normal +z
+    q({x0, y0, z0}, {0, y1 - y0, 0}, {0, 0, z1 - z0});  // left, normal -x
+    q({x1, y0, z0}, {0, 0, z1 - z0}, {0, y1 - y0, 0});  // right, normal +x
     SceneDesc d = nt_test::scene_from(R"({ "version": 1,
       "camera": { "type": "pinhole", "position": [0, 1.5, 0.01], "look_at": [0, 0, 0], "fov": 40 },
       "materials": { "floor": { "type": "lambertian", "albedo": [0.8, 0.8, 0.8] }, "glass": { "type": "dielectric", "ior": 1.5 },
                      "light": { "type": "emissive", "emission": [50, 50, 50] } },
       "objects": [ { "type": "quad", "origin": [-20, 0, -20], "u": [0, 0, 40], "v": [40, 0, 0], "material": "floor" },
-                   { "type": "sphere", "center": [0, 6, 0], "radius": 0.5, "material": "light" })" + slab + "] }");
+                   { "type": "sphere", "center": [0, 6, 0], "radius": 0.5, "material": "light" })" +
+                                      slab + "] }");
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
         RenderOptions opt = nt_test::options(16, 16, 64, 12, 2, mode, 0);
         double on = mean_luminance(render_with(d, opt));
@@ -167,7 +177,8 @@ TEST_CASE("features: with caustics off, a floor lit only through glass is exactl
     }
 }
 
-TEST_CASE("features: indirect off leaves exactly direct light (furnace: E + aE instead of E/(1-a))") {
+TEST_CASE(
+    "features: indirect off leaves exactly direct light (furnace: E + aE instead of E/(1-a))") {
     SceneDesc d = nt_test::furnace_scene();
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
         RenderOptions opt = nt_test::options(8, 8, 256, 100, 4, mode, 0);
@@ -179,7 +190,9 @@ TEST_CASE("features: indirect off leaves exactly direct light (furnace: E + aE i
     }
 }
 
-TEST_CASE("features: a mirror sphere in a uniform environment returns it; max_specular_depth 0 removes it") {
+TEST_CASE(
+    "features: a mirror sphere in a uniform environment returns it; max_specular_depth 0 removes "
+    "it") {
     SceneDesc d = nt_test::scene_from(R"({ "version": 1,
       "camera": { "type": "pinhole", "position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 10 },
       "background": { "type": "constant", "color": [0.7, 0.7, 0.7] },

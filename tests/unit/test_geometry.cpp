@@ -4,11 +4,11 @@
 
 #include <array>
 #include <bit>
-#include <limits>
 #include <functional>
+#include <limits>
 
-#include "ntraycer/core/inline.h"
 #include "ntraycer/core/frame.h"
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampling.h"
 #include "ntraycer/core/spawn.h"
@@ -204,15 +204,19 @@ namespace {
 
 /// Closed icosphere-like mesh: an octahedron subdivided n times and pushed onto the unit sphere.
 std::vector<Triangle> closed_sphere_mesh(int n) {
-    std::vector<std::array<Vec3, 3>> tris = {
-        {Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)},  {Vec3(0, 1, 0), Vec3(-1, 0, 0), Vec3(0, 0, 1)},
-        {Vec3(-1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, 1)}, {Vec3(0, -1, 0), Vec3(1, 0, 0), Vec3(0, 0, 1)},
-        {Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, -1)},  {Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, -1)},
-        {Vec3(0, -1, 0), Vec3(-1, 0, 0), Vec3(0, 0, -1)}, {Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, -1)}};
+    std::vector<std::array<Vec3, 3>> tris = {{Vec3(1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, 1)},
+                                             {Vec3(0, 1, 0), Vec3(-1, 0, 0), Vec3(0, 0, 1)},
+                                             {Vec3(-1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, 1)},
+                                             {Vec3(0, -1, 0), Vec3(1, 0, 0), Vec3(0, 0, 1)},
+                                             {Vec3(0, 1, 0), Vec3(1, 0, 0), Vec3(0, 0, -1)},
+                                             {Vec3(-1, 0, 0), Vec3(0, 1, 0), Vec3(0, 0, -1)},
+                                             {Vec3(0, -1, 0), Vec3(-1, 0, 0), Vec3(0, 0, -1)},
+                                             {Vec3(1, 0, 0), Vec3(0, -1, 0), Vec3(0, 0, -1)}};
     for (int k = 0; k < n; ++k) {
         std::vector<std::array<Vec3, 3>> next;
         for (auto& t : tris) {
-            Vec3 a = glm::normalize(t[0] + t[1]), b = glm::normalize(t[1] + t[2]), c = glm::normalize(t[2] + t[0]);
+            Vec3 a = glm::normalize(t[0] + t[1]), b = glm::normalize(t[1] + t[2]),
+                 c = glm::normalize(t[2] + t[0]);
             next.push_back({t[0], a, c});
             next.push_back({a, t[1], b});
             next.push_back({c, b, t[2]});
@@ -221,7 +225,9 @@ std::vector<Triangle> closed_sphere_mesh(int n) {
         tris = next;
     }
     std::vector<Triangle> out;
-    for (auto& t : tris) out.push_back(Triangle{t[0] * 3.7f + Vec3(0.3f), t[1] * 3.7f + Vec3(0.3f), t[2] * 3.7f + Vec3(0.3f)});
+    for (auto& t : tris)
+        out.push_back(
+            Triangle{t[0] * 3.7f + Vec3(0.3f), t[1] * 3.7f + Vec3(0.3f), t[2] * 3.7f + Vec3(0.3f)});
     return out;
 }
 
@@ -239,7 +245,8 @@ TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed
     };
     for (size_t i = 0; i < mesh.size(); i += 3) {
         const Triangle& t = mesh[i];
-        const Vec3 targets[] = {t.p0, t.p1, t.p2, 0.5f * (t.p0 + t.p1), t.p1 + 0.25f * (t.p2 - t.p1)};
+        const Vec3 targets[] = {t.p0, t.p1, t.p2, 0.5f * (t.p0 + t.p1),
+                                t.p1 + 0.25f * (t.p2 - t.p1)};
         for (const Vec3& target : targets) {
             // From outside, on a line that crosses the surface at the target and goes on inside
             // (a ray that only grazes a convex surface may legitimately miss it).
@@ -254,9 +261,12 @@ TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed
     INFO(misses << " misses of " << 2 * aimed << " rays");
     CHECK(misses == 0);
     // A closed box of six quads, aimed at its corners and edges from outside and inside.
-    std::vector<Quad> box = {{Vec3(0, 0, 0), Vec3(0, 2, 0), Vec3(2, 0, 0)}, {Vec3(0, 0, 2), Vec3(2, 0, 0), Vec3(0, 2, 0)},
-                             {Vec3(0, 0, 0), Vec3(0, 0, 2), Vec3(0, 2, 0)}, {Vec3(2, 0, 0), Vec3(0, 2, 0), Vec3(0, 0, 2)},
-                             {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 0, 2)}, {Vec3(0, 2, 0), Vec3(0, 0, 2), Vec3(2, 0, 0)}};
+    std::vector<Quad> box = {{Vec3(0, 0, 0), Vec3(0, 2, 0), Vec3(2, 0, 0)},
+                             {Vec3(0, 0, 2), Vec3(2, 0, 0), Vec3(0, 2, 0)},
+                             {Vec3(0, 0, 0), Vec3(0, 0, 2), Vec3(0, 2, 0)},
+                             {Vec3(2, 0, 0), Vec3(0, 2, 0), Vec3(0, 0, 2)},
+                             {Vec3(0, 0, 0), Vec3(2, 0, 0), Vec3(0, 0, 2)},
+                             {Vec3(0, 2, 0), Vec3(0, 0, 2), Vec3(2, 0, 0)}};
     int box_misses = 0;
     for (int i = 0; i < 2000; ++i) {
         Vec3 corner(float(i & 1) * 2.f, float((i >> 1) & 1) * 2.f, float((i >> 2) & 1) * 2.f);
@@ -275,7 +285,9 @@ TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed
     CHECK(box_misses == 0);
 }
 
-TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, bit for bit (also from a block's lanes)") {
+TEST_CASE(
+    "geometry: the four-wide triangle test returns the scalar loop's hit, bit for bit (also from a "
+    "block's lanes)") {
     // Random groups of 1-4 triangles of a closed mesh, rays at random points and exactly at
     // shared vertices and edges (where edge functions come out 0 and the scalar test recomputes
     // them in double), and groups that repeat one triangle (equal distances: the later wins).
@@ -289,9 +301,13 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
         if (i % 7 == 0 && n > 1) g[n - 1] = g[0];
         const Triangle& aim = *g[rng.next_u32() % uint32_t(n)];
         float b1 = rng.next_float(), b2 = rng.next_float() * (1.f - b1);
-        Vec3 target = i % 3 == 0 ? aim.p1 : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p2) : aim.point(b1, b2);
+        Vec3 target = i % 3 == 0   ? aim.p1
+                      : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p2)
+                                   : aim.point(b1, b2);
         if (i % 3 != 2) ++zero_edge_rays;
-        Vec3 o = i % 2 ? Vec3(0.3f) : target * 3.f + 0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+        Vec3 o = i % 2 ? Vec3(0.3f)
+                       : target * 3.f +
+                             0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
         Ray ray{o, target - o, 0.f, i % 5 == 0 ? 0.5f : kInfinity};
         const ShearedRay sr(ray);
         // Scalar loop, as the leaves ran it before: t <= tmax, so the later of equal hits wins.
@@ -327,25 +343,29 @@ TEST_CASE("geometry: the four-wide triangle test returns the scalar loop's hit, 
             CHECK(hb.b1 == best.u);
             CHECK(hb.b2 == best.v);
         }
-        CHECK((intersect_triangle_block<true>(block, ((1 << n) - 1) << l0, sr, ray).lane >= 0) == (lane >= 0));
+        CHECK((intersect_triangle_block<true>(block, ((1 << n) - 1) << l0, sr, ray).lane >= 0) ==
+              (lane >= 0));
     }
-    INFO(compared << " groups, " << hits << " hits, " << zero_edge_rays << " rays at vertices or edges");
+    INFO(compared << " groups, " << hits << " hits, " << zero_edge_rays
+                  << " rays at vertices or edges");
     CHECK(hits > compared / 4);
 }
 
 namespace {
 
 /// The AVX2 tests, called from code compiled for AVX2.
-[[gnu::noinline]] NT_TARGET_AVX2 Hit4 blocks8_avx2(const TriangleBlock* b, int live, const ShearedRay& sr,
-                                                       const Ray& ray, bool any_hit) {
-    return any_hit ? intersect_triangle_blocks8<true>(b, live, sr, ray) : intersect_triangle_blocks8<false>(b, live, sr, ray);
+[[gnu::noinline]] NT_TARGET_AVX2 Hit4 blocks8_avx2(const TriangleBlock* b, int live,
+                                                   const ShearedRay& sr, const Ray& ray,
+                                                   bool any_hit) {
+    return any_hit ? intersect_triangle_blocks8<true>(b, live, sr, ray)
+                   : intersect_triangle_blocks8<false>(b, live, sr, ray);
 }
 /// The last hit reported by intersect_triangle_slots (the closest), as slot and Hit4, with the
 /// AVX2 loop or the baseline's.
 template <typename Isa>
-[[gnu::noinline]] NT_TARGET_AVX2 bool slots_with(Isa isa, const TriangleBlock* blocks, uint32_t s0, uint32_t s1,
-                                                     const ShearedRay& sr, const Ray& ray, bool any_hit,
-                                                     uint32_t& slot, Hit4& h) {
+[[gnu::noinline]] NT_TARGET_AVX2 bool slots_with(Isa isa, const TriangleBlock* blocks, uint32_t s0,
+                                                 uint32_t s1, const ShearedRay& sr, const Ray& ray,
+                                                 bool any_hit, uint32_t& slot, Hit4& h) {
     slot = ~0u;
     Ray r = ray;
     auto on_hit = [&](const Hit4& h4, uint32_t base) {
@@ -359,7 +379,9 @@ template <typename Isa>
 
 }  // namespace
 
-TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar loop's hit, bit for bit") {
+TEST_CASE(
+    "geometry: the eight-wide AVX2 test over two blocks returns the scalar loop's hit, bit for "
+    "bit") {
     if (!__builtin_cpu_supports("avx2")) {
         MESSAGE("this CPU has no AVX2: only the four-wide test runs here");
         return;
@@ -380,8 +402,12 @@ TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar
         const int live = 1 + int(rng.next_u32() % 255u);
         const Triangle& aim = tri[rng.next_u32() % 8];
         float b1 = rng.next_float(), b2 = rng.next_float() * (1.f - b1);
-        Vec3 target = i % 3 == 0 ? aim.p2 : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p1) : aim.point(b1, b2);
-        Vec3 o = i % 2 ? Vec3(0.3f) : target * 3.f + 0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
+        Vec3 target = i % 3 == 0   ? aim.p2
+                      : i % 3 == 1 ? 0.5f * (aim.p0 + aim.p1)
+                                   : aim.point(b1, b2);
+        Vec3 o = i % 2 ? Vec3(0.3f)
+                       : target * 3.f +
+                             0.5f * sample_uniform_sphere(Vec2(rng.next_float(), rng.next_float()));
         Ray ray{o, target - o, 0.f, i % 7 == 0 ? 0.5f : kInfinity};
         const ShearedRay sr(ray);
         Ray r = ray;
@@ -426,8 +452,8 @@ TEST_CASE("geometry: the eight-wide AVX2 test over two blocks returns the scalar
         CHECK(slots_with(SimdAvx2{}, b, s0, s1, sr, ray, true, slot_a, ha) == a);
         CHECK(slots_with(SimdSse{}, b, s0, s1, sr, ray, true, slot_b, hb) == a);
     }
-    INFO(compared << " block pairs, " << hits << " hits (" << second_block_hits << " in the second block), "
-                  << slot_runs << " runs of slots hit");
+    INFO(compared << " block pairs, " << hits << " hits (" << second_block_hits
+                  << " in the second block), " << slot_runs << " runs of slots hit");
     CHECK(hits > compared / 4);
     CHECK(second_block_hits > hits / 4);
     CHECK(slot_runs > compared / 8);
@@ -445,7 +471,9 @@ double ulps(float got, double want) {
 
 }  // namespace
 
-TEST_CASE("sampling: sincos_quarter is within 1.5 ulp of sin and cos, and the disk map keeps its points") {
+TEST_CASE(
+    "sampling: sincos_quarter is within 1.5 ulp of sin and cos, and the disk map keeps its "
+    "points") {
     // The polynomials on [-pi/4, pi/4] against double sin and cos of the same float (measured
     // 0.77 and 1.23 ulp by tools/fit_sincos.py), at 2,000,001 evenly spaced points.
     double worst_s = 0, worst_c = 0;
@@ -505,9 +533,18 @@ TEST_CASE("sampling: sincos_turn is within 2 ulp of sin and cos of 2 pi u, relat
 }
 
 TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of float") {
-    std::vector<float> vals = {0.f, -0.f, 1.f, -1.f, 0x1p-149f, -0x1p-149f, 0x1p-126f, -0x1p-126f,
-                               std::numeric_limits<float>::max(), -std::numeric_limits<float>::max(),
-                               kInfinity, -kInfinity};
+    std::vector<float> vals = {0.f,
+                               -0.f,
+                               1.f,
+                               -1.f,
+                               0x1p-149f,
+                               -0x1p-149f,
+                               0x1p-126f,
+                               -0x1p-126f,
+                               std::numeric_limits<float>::max(),
+                               -std::numeric_limits<float>::max(),
+                               kInfinity,
+                               -kInfinity};
     Rng rng(5);
     while (vals.size() < 200000) {
         const float v = std::bit_cast<float>(rng.next_u32());
@@ -515,8 +552,10 @@ TEST_CASE("geometry: next_float_up/down equal std::nextafter on every kind of fl
     }
     int wrong = 0;
     for (float v : vals) {
-        wrong += std::bit_cast<uint32_t>(next_float_up(v)) != std::bit_cast<uint32_t>(std::nextafter(v, kInfinity));
-        wrong += std::bit_cast<uint32_t>(next_float_down(v)) != std::bit_cast<uint32_t>(std::nextafter(v, -kInfinity));
+        wrong += std::bit_cast<uint32_t>(next_float_up(v)) !=
+                 std::bit_cast<uint32_t>(std::nextafter(v, kInfinity));
+        wrong += std::bit_cast<uint32_t>(next_float_down(v)) !=
+                 std::bit_cast<uint32_t>(std::nextafter(v, -kInfinity));
     }
     CHECK(wrong == 0);
 }
@@ -536,17 +575,22 @@ TEST_CASE("geometry: ShearedRay's branch-free axes and shears equal the branchin
         bool ok = sr.kz() == kz && sr.kx() == kx && sr.ky() == ky && sr.swapped == swapped &&
                   sr.valid == ((&d.x)[kz] != 0.f) && sr.row_bytes[0] == uint32_t(cx) * 16 &&
                   sr.row_bytes[1] == uint32_t(cy) * 16 && sr.row_bytes[2] == uint32_t(kz) * 16 &&
-                  sr.o_cyclic[0] == (&o.x)[cx] && sr.o_cyclic[1] == (&o.x)[cy] && sr.o_cyclic[2] == (&o.x)[kz];
+                  sr.o_cyclic[0] == (&o.x)[cx] && sr.o_cyclic[1] == (&o.x)[cy] &&
+                  sr.o_cyclic[2] == (&o.x)[kz];
         if (sr.valid) {
             const float* c = &d.x;
-            auto same = [](float a, float b) { return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b); };
-            ok = ok && same(sr.sx(), c[kx] / c[kz]) && same(sr.sy(), c[ky] / c[kz]) && same(sr.sz(), 1.f / c[kz]) &&
-                 same(sr.sx_cyclic(), c[cx] / c[kz]) && same(sr.sy_cyclic(), c[cy] / c[kz]);
+            auto same = [](float a, float b) {
+                return std::bit_cast<uint32_t>(a) == std::bit_cast<uint32_t>(b);
+            };
+            ok = ok && same(sr.sx(), c[kx] / c[kz]) && same(sr.sy(), c[ky] / c[kz]) &&
+                 same(sr.sz(), 1.f / c[kz]) && same(sr.sx_cyclic(), c[cx] / c[kz]) &&
+                 same(sr.sy_cyclic(), c[cy] / c[kz]);
         }
         wrong += !ok;
     };
-    const float vals[] = {0.f, -0.f, 1.f, -1.f, 2.f, -2.f, 0x1p-149f, kInfinity, -kInfinity,
-                          std::numeric_limits<float>::quiet_NaN()};
+    const float vals[] = {
+        0.f,  -0.f,      1.f,       -1.f,       2.f,
+        -2.f, 0x1p-149f, kInfinity, -kInfinity, std::numeric_limits<float>::quiet_NaN()};
     int wrong = 0, n = 0;
     for (float x : vals)
         for (float y : vals)
@@ -556,7 +600,8 @@ TEST_CASE("geometry: ShearedRay's branch-free axes and shears equal the branchin
             }
     Rng rng(9);
     for (int i = 0; i < 100000; ++i, ++n)
-        check(Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f), wrong);
+        check(Vec3(rng.next_float() - 0.5f, rng.next_float() - 0.5f, rng.next_float() - 0.5f),
+              wrong);
     INFO(n << " directions");
     CHECK(wrong == 0);
 }
@@ -592,18 +637,26 @@ TEST_CASE("geometry: the four-lane quad test returns the scalar quad test's hit,
         const int aim = int(rng.next_u32() % 5);
         const float s = rnd(0.f, 1.f), t = rnd(0.f, 1.f);
         Vec3 target;
-        if (aim == 0) target = q.point(float(rng.next_u32() % 2), float(rng.next_u32() % 2));  // a corner
-        else if (aim == 1) target = rng.next_u32() % 2 ? q.point(0.5f, float(rng.next_u32() % 2))
-                                                       : q.point(float(rng.next_u32() % 2), 0.5f);
-        else if (aim == 2) target = q.point(0.5f, 0.5f);  // on the diagonal
-        else if (aim == 3) target = q.point(s, t);
-        else target = q.point(rnd(-0.5f, 1.5f), rnd(-0.5f, 1.5f));
+        if (aim == 0)
+            target = q.point(float(rng.next_u32() % 2), float(rng.next_u32() % 2));  // a corner
+        else if (aim == 1)
+            target = rng.next_u32() % 2 ? q.point(0.5f, float(rng.next_u32() % 2))
+                                        : q.point(float(rng.next_u32() % 2), 0.5f);
+        else if (aim == 2)
+            target = q.point(0.5f, 0.5f);  // on the diagonal
+        else if (aim == 3)
+            target = q.point(s, t);
+        else
+            target = q.point(rnd(-0.5f, 1.5f), rnd(-0.5f, 1.5f));
         on_edges += aim <= 1;
         Vec3 o;
         const int from = int(rng.next_u32() % 4);
-        if (from == 0) o = target + Vec3(0.f, 0.f, rnd(1.f, 5.f));           // along z
-        else if (from == 1) o = target + q.u * rnd(-2.f, 2.f) + q.v * 0.5f;  // in the plane
-        else o = target + rvec(5.f);
+        if (from == 0)
+            o = target + Vec3(0.f, 0.f, rnd(1.f, 5.f));  // along z
+        else if (from == 1)
+            o = target + q.u * rnd(-2.f, 2.f) + q.v * 0.5f;  // in the plane
+        else
+            o = target + rvec(5.f);
         Ray ray{o, from == 3 ? Vec3(0.f) + (target - o) * 1e-3f : target - o, 0.f,
                 i % 5 == 0 ? 0.7f : kInfinity};
         if (i % 97 == 0) ray.d = Vec3(0.f);  // invalid ray
@@ -626,8 +679,8 @@ TEST_CASE("geometry: the four-lane quad test returns the scalar quad test's hit,
                 zero_lanes += p[(k + 1) & 3].x * p[k].y - p[(k + 1) & 3].y * p[k].x == 0.f;
         }
     }
-    INFO(compared << " rays, " << hits << " hits, " << on_edges << " at corners or edges, " << zero_lanes
-                  << " edge functions exactly 0 in float");
+    INFO(compared << " rays, " << hits << " hits, " << on_edges << " at corners or edges, "
+                  << zero_lanes << " edge functions exactly 0 in float");
     CHECK(hits > compared / 5);
     CHECK(zero_lanes > 1000);
 }

@@ -60,7 +60,8 @@ TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the fi
         Vec3 dir = m.cameras[0].camera.look_at - m.cameras[0].camera.position;
         CHECK(dir.z == doctest::Approx(-1.f).epsilon(1e-4));
         const auto& light = std::get<Emissive>(material_named(m, "light"));
-        CHECK(light.radiance == Color(15.f));  // emission shader strength 15 via KHR_materials_emissive_strength
+        CHECK(light.radiance ==
+              Color(15.f));      // emission shader strength 15 via KHR_materials_emissive_strength
         CHECK(light.two_sided);  // doubleSided, like Cycles' emission (both sides)
         CHECK(std::get<Lambertian>(material_named(m, "red")).albedo.x == doctest::Approx(0.65f));
     }
@@ -76,7 +77,8 @@ TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
     CHECK(gold.fuzz == doctest::Approx(0.09f));  // roughness 0.3 squared
     CHECK(gold.albedo.y == doctest::Approx(0.77f).epsilon(1e-3));
     CHECK(std::get<Dielectric>(material_named(m, "glass")).ior == doctest::Approx(1.5f));
-    CHECK(std::get<Emissive>(material_named(m, "lamp")).radiance.y == doctest::Approx(2.4f).epsilon(1e-3));
+    CHECK(std::get<Emissive>(material_named(m, "lamp")).radiance.y ==
+          doctest::Approx(2.4f).epsilon(1e-3));
     CHECK(m.report.lights == 1);
     size_t spheres = 0;
     for (const auto& o : m.objects)
@@ -92,7 +94,8 @@ TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
     CHECK(m.cameras[0].aspect == doctest::Approx(1.6f));
     CHECK(m.cameras[0].camera.fov == doctest::Approx(35.f).epsilon(1e-3));
     SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/spheres.glb"));
-    CHECK(d.render.width == 819);  // a model rendered directly keeps its camera's aspect at 512 high
+    CHECK(d.render.width ==
+          819);  // a model rendered directly keeps its camera's aspect at 512 high
     CHECK(tiny_render(d).first == 0);
 }
 
@@ -107,8 +110,8 @@ TEST_CASE("import: parented transforms compose and a reused mesh is stored once"
     int max_uses = 0;
     for (auto& [_, n] : uses) max_uses = std::max(max_uses, n);
     CHECK(max_uses == 3);  // cube_a, cube_b, cube_c share one mesh
-    // cube_c sits at local x = 2 under root (rotated 30 degrees about Blender's z, scaled 2, at z = 1):
-    // world (Blender) = (4 cos 30, 4 sin 30, 1) -> glTF (3.464, 1, -2).
+    // cube_c sits at local x = 2 under root (rotated 30 degrees about Blender's z, scaled 2, at z =
+    // 1): world (Blender) = (4 cos 30, 4 sin 30, 1) -> glTF (3.464, 1, -2).
     bool found = false;
     for (const auto& o : m.objects) {
         Vec3 c(o.transform * glm::vec4(0, 0, 0, 1));
@@ -133,21 +136,24 @@ TEST_CASE("import: Blender's OBJ exports: planar quads become Quads, MTL maps as
     CHECK(gold.fuzz == doctest::Approx(0.09f).epsilon(1e-3));
     CHECK(gold.albedo.y == doctest::Approx(0.77f));
     CHECK(std::get<Emissive>(material_named(s, "lamp")).radiance.x == doctest::Approx(4.f));
-    for (const char* f : {"assets/blender/cornell.obj", "assets/blender/spheres.obj", "assets/blender/hierarchy.obj"}) {
+    for (const char* f : {"assets/blender/cornell.obj", "assets/blender/spheres.obj",
+                          "assets/blender/hierarchy.obj"}) {
         INFO(f);
         SceneDesc d = load_scene_file(nt_test::src_path(f));
         CHECK(tiny_render(d).first == 0);
     }
 }
 
-TEST_CASE("import: strips, fans, u8/u16 indices, normalized texcoords, data-URI textures, cameras") {
+TEST_CASE(
+    "import: strips, fans, u8/u16 indices, normalized texcoords, data-URI textures, cameras") {
     ImportedModel strip = load_gltf(nt_test::src_path("tests/data/gltf/strip_u8.gltf"));
     REQUIRE(strip.objects.size() == 1);
     const MeshData& sm = *std::get<MeshShape>(strip.objects[0].shape).data;
     REQUIRE(sm.indices.size() == 6);
     // Both strip triangles wind the same way (+Z normals).
     for (int t = 0; t < 2; ++t) {
-        Vec3 a = sm.positions[sm.indices[3 * t]], b = sm.positions[sm.indices[3 * t + 1]], c = sm.positions[sm.indices[3 * t + 2]];
+        Vec3 a = sm.positions[sm.indices[3 * t]], b = sm.positions[sm.indices[3 * t + 1]],
+             c = sm.positions[sm.indices[3 * t + 2]];
         CHECK(glm::cross(b - a, c - a).z > 0.f);
     }
     ImportedModel fan = load_gltf(nt_test::src_path("tests/data/gltf/fan_u16_points.gltf"));
@@ -180,8 +186,9 @@ TEST_CASE("import: strips, fans, u8/u16 indices, normalized texcoords, data-URI 
 }
 
 TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {
-    int files = nt_test::check_expected_failures(nt_test::src_path("tests/data/bad_models"),
-                                                 [](const std::string& f) { return load_model(f); });
+    int files =
+        nt_test::check_expected_failures(nt_test::src_path("tests/data/bad_models"),
+                                         [](const std::string& f) { return load_model(f); });
     CHECK(files >= 12);
 }
 

@@ -83,7 +83,8 @@ TEST_CASE("material: sampling matches pdf (chi-square, significance 1% over all 
         {"metal fuzz 0.5", Metal{Color(0.9f), 0.5f}},
         {"metal fuzz 1", Metal{Color(0.9f), 1.f}},
     };
-    const float angles[] = {5.f, 45.f, 80.f, 88.f};  // 88: grazing, many microfacet samples fall below
+    const float angles[] = {5.f, 45.f, 80.f,
+                            88.f};  // 88: grazing, many microfacet samples fall below
     const int tests = int(mats.size()) * 4;
     const double alpha = 0.01 / tests;  // Bonferroni
     uint64_t seed = 1;
@@ -99,7 +100,8 @@ TEST_CASE("material: sampling matches pdf (chi-square, significance 1% over all 
         }
 }
 
-TEST_CASE("material: dielectric reflects with probability F and refracts otherwise (binomial, 5 sigma)") {
+TEST_CASE(
+    "material: dielectric reflects with probability F and refracts otherwise (binomial, 5 sigma)") {
     Rng rng(17);
     for (float ior : {1.5f, 0.75f, 2.4f, 1.f})
         for (bool front : {true, false})
@@ -117,8 +119,8 @@ TEST_CASE("material: dielectric reflects with probability F and refracts otherwi
                 }
                 CHECK(bad == 0);
                 double sigma = std::sqrt(std::max(f * (1 - f), 1e-12) / n);
-                INFO("ior " << ior << (front ? " entering" : " leaving") << " at " << deg << " deg: " << double(reflected) / n
-                            << " vs F = " << f);
+                INFO("ior " << ior << (front ? " entering" : " leaving") << " at " << deg
+                            << " deg: " << double(reflected) / n << " vs F = " << f);
                 CHECK(std::abs(double(reflected) / n - f) <= 5 * sigma + 1e-9);
             }
 }

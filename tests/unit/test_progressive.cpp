@@ -20,7 +20,8 @@ TEST_CASE("metrics: RMSE, relative MSE, MAE and bias on hand-computed images") {
     CHECK(mean_bias(ref, ref) == 0.0);
 }
 
-TEST_CASE("progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sample pass, bit for bit") {
+TEST_CASE(
+    "progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sample pass, bit for bit") {
     SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
     RenderScene s = RenderScene::build(d);
     RenderOptions opt = nt_test::options(24, 20, 16, 8, 3, Integrator::Mis, 0);
@@ -35,7 +36,8 @@ TEST_CASE("progressive: passes of 2, 2, 4, 8 samples give the image of one 16-sa
     CHECK(st2.samples == st.samples);
 }
 
-TEST_CASE("progressive: the half-buffer estimate tracks the true error, and relMSE falls as 1/spp") {
+TEST_CASE(
+    "progressive: the half-buffer estimate tracks the true error, and relMSE falls as 1/spp") {
     // The diffuse Cornell box (caustic fireflies are heavy-tailed, which no variance estimate
     // tracks at low spp). Reference: the same small view at 4096 spp.
     // True relMSE of N-spp images against it, and the half-buffer estimate, at N = 64 and 256.

@@ -61,18 +61,21 @@ CheckpointInfo info_for(const RenderOptions& o) {
 
 }  // namespace
 
-TEST_CASE("schedule: passes of 1, 1, 2, 4 ... chunk, then chunk; the chunk follows the image size") {
+TEST_CASE(
+    "schedule: passes of 1, 1, 2, 4 ... chunk, then chunk; the chunk follows the image size") {
     CHECK(pass_chunk(512, 512) == 16);
     CHECK(pass_chunk(16, 16) == 256);
     CHECK(pass_chunk(8192, 8192) == 1);
     std::vector<int> ends;
-    for (int d = 0; d < 100; d = next_pass_end(0, d, 100, 16)) ends.push_back(next_pass_end(0, d, 100, 16));
+    for (int d = 0; d < 100; d = next_pass_end(0, d, 100, 16))
+        ends.push_back(next_pass_end(0, d, 100, 16));
     CHECK(ends == std::vector<int>{1, 2, 4, 8, 16, 32, 48, 64, 80, 96, 100});
     CHECK(next_pass_end(256, 256, 300, 16) == 257);  // a sample range starts its own schedule
 }
 
-TEST_CASE("resume: a render stopped and resumed from checkpoints three times equals the "
-          "uninterrupted one bit for bit") {
+TEST_CASE(
+    "resume: a render stopped and resumed from checkpoints three times equals the "
+    "uninterrupted one bit for bit") {
     Fixture f(load_scene_file(nt_test::src_path("scenes/cornell.json")));
     TmpDir tmp;
     PassPolicy policy;
@@ -170,8 +173,9 @@ TEST_CASE("checkpoint: truncated, corrupted and foreign files are refused with t
     CHECK_THROWS_AS(read_checkpoint(tmp / "none.ntckpt", ci), IoError);
 }
 
-TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts agree within "
-          "3 float roundings") {
+TEST_CASE(
+    "merge: region parts equal the whole render bit for bit; sample parts agree within "
+    "3 float roundings") {
     Fixture f(nt_test::diffuse_cornell(), 20, 16, 16);
     TmpDir tmp;
     PassPolicy policy;
@@ -191,7 +195,8 @@ TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts 
         return read_part(tmp / name);
     };
     // Regions: an L-shaped split of uneven rectangles.
-    std::vector<Part> regions = {part(0, 0, 7, 16, 0, 16, "a.exr"), part(7, 0, 20, 5, 0, 16, "b.exr"),
+    std::vector<Part> regions = {part(0, 0, 7, 16, 0, 16, "a.exr"),
+                                 part(7, 0, 20, 5, 0, 16, "b.exr"),
                                  part(7, 5, 20, 16, 0, 16, "c.exr")};
     MergeResult m = merge_parts(regions);
     CHECK(m.rgb == ref);
@@ -199,7 +204,8 @@ TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts 
     // Samples: [0, 5), [5, 16). The merge weights the float means by sample counts; each
     // mean and the merged value are rounded to float once (relative 2^-24 each) and the single
     // render's mean once: all samples are >= 0, so |merged - whole| <= 3 * 2^-24 * value.
-    std::vector<Part> ranges = {part(0, 0, 20, 16, 0, 5, "s0.exr"), part(0, 0, 20, 16, 5, 16, "s1.exr")};
+    std::vector<Part> ranges = {part(0, 0, 20, 16, 0, 5, "s0.exr"),
+                                part(0, 0, 20, 16, 5, 16, "s1.exr")};
     MergeResult ms = merge_parts(ranges);
     int differ = 0;
     double worst = 0;
@@ -228,7 +234,8 @@ TEST_CASE("merge: region parts equal the whole render bit for bit; sample parts 
         CHECK_THROWS_WITH_AS(merge_parts({ranges[0], other}),
                              doctest::Contains("different ntraycer version"), IoError);
         // One-sample parts have no variance estimate: not checked, never flagged.
-        MergeResult ones = merge_parts({part(0, 0, 20, 16, 0, 1, "o0.exr"), part(0, 0, 20, 16, 1, 2, "o1.exr")});
+        MergeResult ones =
+            merge_parts({part(0, 0, 20, 16, 0, 1, "o0.exr"), part(0, 0, 20, 16, 1, 2, "o1.exr")});
         CHECK(ones.outliers.empty());
         REQUIRE(ones.checked.size() == 2);
         CHECK(ones.checked[0].find("not checked") != std::string::npos);
@@ -312,9 +319,11 @@ TEST_CASE("images: a file that declares more values than the limit is refused be
     std::filesystem::remove(small);
 }
 
-TEST_CASE("images: .exr through the OpenEXR module keeps windows, channels, metadata and pixels, "
-          "as OpenImageIO reads them") {
-    const std::string path = (std::filesystem::temp_directory_path() / "nt_test_module.exr").string();
+TEST_CASE(
+    "images: .exr through the OpenEXR module keeps windows, channels, metadata and pixels, "
+    "as OpenImageIO reads them") {
+    const std::string path =
+        (std::filesystem::temp_directory_path() / "nt_test_module.exr").string();
     ImageData img;
     img.width = 4;
     img.height = 2;
@@ -348,7 +357,8 @@ TEST_CASE("images: .exr through the OpenEXR module keeps windows, channels, meta
         for (int c = 0; c < 5; ++c) {
             const int k = back.channel_index(img.channel_names[size_t(c)]);
             REQUIRE(k >= 0);
-            for (int p = 0; p < 8; ++p) mismatches += back.f32[size_t(p * 5 + k)] != img.f32[size_t(p * 5 + c)];
+            for (int p = 0; p < 8; ++p)
+                mismatches += back.f32[size_t(p * 5 + k)] != img.f32[size_t(p * 5 + c)];
         }
         CHECK(mismatches == 0);
         CHECK(back.get_int("ntraycer:part", 0) == 1);

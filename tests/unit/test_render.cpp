@@ -93,7 +93,8 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
     CHECK(est[2].var[1] <= std::max(est[0].var[1], est[1].var[1]));
 }
 
-TEST_CASE("render: a textured sphere reads its texture at the hit normal's longitude and colatitude") {
+TEST_CASE(
+    "render: a textured sphere reads its texture at the hit normal's longitude and colatitude") {
     // The sphere's texture coordinates are computed only when a texture is looked up
     // (RenderScene::texture_uv): u = 0.5 + atan2(n.z, n.x) / (2 pi), v = acos(n.y) / pi. A 2 x 1
     // texture, red then green, clamped: the hit at +z (u = 0.75, v = 0.5) is on the green texel's

@@ -21,7 +21,9 @@ TEST_CASE("sampler: Sobol direction numbers match the known first values") {
         for (int d = 0; d < 4; ++d) CHECK(sobol_reversed(i, d) == reverse_bits(sobol(i, d)));
 }
 
-TEST_CASE("sampler: the first two dimensions of every padded group form a (0,8,2)-net: one point per cell") {
+TEST_CASE(
+    "sampler: the first two dimensions of every padded group form a (0,8,2)-net: one point per "
+    "cell") {
     for (uint64_t pixel : {0ull, 12345ull})
         for (int pair : {0, 2, 4}) {
             // Dimensions (4g, 4g+1) are Sobol's first two dimensions, scrambled: fully stratified.

@@ -41,8 +41,9 @@ TEST_CASE("scene_json: the contract scene parses with the values written in it")
 }
 
 TEST_CASE("scene_json: every tests/data/bad file fails with its expected message") {
-    int files = nt_test::check_expected_failures(nt_test::src_path("tests/data/bad"),
-                                                 [](const std::string& f) { return parse_scene_file(f); });
+    int files =
+        nt_test::check_expected_failures(nt_test::src_path("tests/data/bad"),
+                                         [](const std::string& f) { return parse_scene_file(f); });
     CHECK(files >= 20);
 }
 
@@ -102,7 +103,8 @@ TEST_CASE("scene_json: did-you-mean suggests only plausible keys") {
     CHECK(edit_distance("kitten", "sitting") == 3);
 }
 
-TEST_CASE("scene_validate: a loaded scene's indices, counts and numbers are checked before flattening") {
+TEST_CASE(
+    "scene_validate: a loaded scene's indices, counts and numbers are checked before flattening") {
     SceneDesc d = nt_test::scene_from(R"({ "version": 1,
       "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0] },
       "materials": { "w": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } },
@@ -137,7 +139,8 @@ TEST_CASE("scene_validate: a loaded scene's indices, counts and numbers are chec
     data->indices = {0, 1, 3};
     mesh.objects[0].shape = MeshShape{data};
     const std::string p = problems(mesh);
-    CHECK(p.find("/objects/0: a vertex index (3) is not below the vertex count 3") != std::string::npos);
+    CHECK(p.find("/objects/0: a vertex index (3) is not below the vertex count 3") !=
+          std::string::npos);
     CHECK(p.find("the mesh has 1 normals for 3 vertices") != std::string::npos);
     CHECK(p.find("a vertex position is not finite") != std::string::npos);
     SceneDesc empty = d;

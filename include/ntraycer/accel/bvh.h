@@ -7,8 +7,8 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
-#include <string_view>
 #include <span>
+#include <string_view>
 #include <type_traits>
 #include <vector>
 
@@ -27,7 +27,6 @@ struct BvhNode {
     uint32_t count;  ///< number of primitives (leaf), 0 for inner nodes
 };
 static_assert(sizeof(BvhNode) == 32, "BvhNode must stay compact");
-
 
 /// Children per node of the wide BVH that traversal uses.
 inline constexpr int kBvhWidth = 8;
@@ -65,13 +64,14 @@ struct BvhLeafRef {
 /// Build settings.
 struct BvhBuildOptions {
     uint32_t max_leaf_size = 8;   ///< a leaf never holds more
-    float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one leaf test (of cost_block primitives)
+    float traversal_cost = 1.0f;  ///< SAH cost of an 8-wide node visit relative to one leaf test
+                                  ///< (of cost_block primitives)
     uint32_t parallel_threshold = 4096;  ///< subtrees larger than this build as parallel tasks
     /// Nodes of at least this many primitives are binned in parallel, with the same bins, so the
     /// same tree: the top of the tree, which one thread would otherwise bin while the others wait.
     uint32_t parallel_binning = 65536;
-    bool keep_binary = false;            ///< keep the binary tree in Bvh::nodes (tests)
-    uint32_t cost_block = 1;  ///< primitives tested together: a leaf costs ceil(n / cost_block)
+    bool keep_binary = false;  ///< keep the binary tree in Bvh::nodes (tests)
+    uint32_t cost_block = 1;   ///< primitives tested together: a leaf costs ceil(n / cost_block)
     /// The binary build splits every node it can down to single primitives and the collapse
     /// chooses the leaves (a subtree of up to max_leaf_size primitives becomes one where that is
     /// cheaper than a wide node), instead of the binary build's SAH deciding them: a split into
@@ -152,9 +152,10 @@ struct RayBoxData {
 class Bvh {
 public:
     std::vector<BvhWideNode> wide;  ///< 8-wide nodes, root first (what traversal uses)
-    std::vector<uint32_t> order;  ///< leaf slot -> primitive index given at build (owners may free it)
-    std::vector<BvhNode> nodes;   ///< the binary tree (kept only with keep_binary; else empty)
-    size_t binary_nodes = 0;      ///< nodes of the binary tree before collapsing
+    std::vector<uint32_t>
+        order;  ///< leaf slot -> primitive index given at build (owners may free it)
+    std::vector<BvhNode> nodes;  ///< the binary tree (kept only with keep_binary; else empty)
+    size_t binary_nodes = 0;     ///< nodes of the binary tree before collapsing
 
     /// Builds over the given primitive boxes (any order; index i is primitive i).
     static Bvh build(std::span<const Aabb> boxes, const BvhBuildOptions& opt = {});
@@ -165,10 +166,13 @@ public:
     std::vector<BvhLeafRef> leaves() const;
     /// Renumbers a leaf: traversal passes [first, first + count) to the leaf callback, whose
     /// meaning is the owner's (RenderScene names a leaf of triangles by its first triangle slot).
-    void set_leaf_first(const BvhLeafRef& leaf, uint32_t first) { wide[leaf.node].child[leaf.c] = first; }
+    void set_leaf_first(const BvhLeafRef& leaf, uint32_t first) {
+        wide[leaf.node].child[leaf.c] = first;
+    }
     /// Bytes of memory used by nodes and order.
     size_t memory_bytes() const {
-        return wide.size() * sizeof(BvhWideNode) + nodes.size() * sizeof(BvhNode) + order.size() * 4;
+        return wide.size() * sizeof(BvhWideNode) + nodes.size() * sizeof(BvhNode) +
+               order.size() * 4;
     }
 
     /// Traversal. `leaf(begin, end, ray)` tests primitives order[begin..end) against ray, shrinks
@@ -203,11 +207,13 @@ public:
     /// The traversal compiled for AVX2, with everything it calls inlined into it (gnu::flatten):
     /// the box test and the leaf callback become AVX2 code.
     template <bool AnyHit, typename LeafFn>
-    [[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 bool traverse_avx2(Ray& ray, LeafFn&& leaf) const {
+    [[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 bool traverse_avx2(Ray& ray,
+                                                                      LeafFn&& leaf) const {
         return traverse_body<SimdAvx2, AnyHit>(ray, leaf);
     }
 
-    /// Calls leaf(Isa{}, b, e, r) when the callback takes an instruction-set tag, else leaf(b, e, r).
+    /// Calls leaf(Isa{}, b, e, r) when the callback takes an instruction-set tag, else leaf(b, e,
+    /// r).
     template <typename Isa, typename LeafFn>
     NT_ALWAYS_INLINE static bool call_leaf(LeafFn& leaf, uint32_t b, uint32_t e, Ray& r) {
         if constexpr (std::is_invocable_v<LeafFn&, Isa, uint32_t, uint32_t, Ray&>)

@@ -81,9 +81,9 @@ struct Bounds {
 /// An axis whose centroid extent is zero, or so small (denormal) that its scale is infinite,
 /// is binned (bin_of is safe for inf and NaN) but never split (axis_ok).
 struct BinFrame {
-    __m128 lo;          ///< the centroid bounds' low corner
-    __m128 scale;       ///< kBins / extent per axis, 0 on an axis that is not ok
-    bool axis_ok[3];    ///< the axis can be split
+    __m128 lo;        ///< the centroid bounds' low corner
+    __m128 scale;     ///< kBins / extent per axis, 0 on an axis that is not ok
+    bool axis_ok[3];  ///< the axis can be split
     /// The frame of centroid bounds [clo, clo + ext].
     static BinFrame of(const Vec3& clo, const Vec3& ext);
 };
@@ -93,7 +93,8 @@ struct BinFrame {
 /// then truncated. The binning and the partition both use it, so they agree on every primitive.
 NT_ALWAYS_INLINE inline __m128i bin_of(__m128 c, const BinFrame& f) {
     const __m128 x = _mm_mul_ps(_mm_sub_ps(c, f.lo), f.scale);
-    return _mm_cvttps_epi32(_mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps(float(kBins - 1))));
+    return _mm_cvttps_epi32(
+        _mm_min_ps(_mm_max_ps(x, _mm_setzero_ps()), _mm_set1_ps(float(kBins - 1))));
 }
 
 /// Stage 1. The bins of one node on all three axes: per bin the bounds of the boxes whose
@@ -119,7 +120,8 @@ struct alignas(32) Bins {
         for (uint32_t i = begin; i < end; ++i) {
             const BuildBox& b = pb[ord[i]];
             const __m128i k = _mm_add_epi32(bin_of(centroid(b), f), axis_base);
-            const int j[3] = {_mm_cvtsi128_si32(k), _mm_extract_epi32(k, 1), _mm_extract_epi32(k, 2)};
+            const int j[3] = {_mm_cvtsi128_si32(k), _mm_extract_epi32(k, 1),
+                              _mm_extract_epi32(k, 2)};
             for (int a = 0; a < 3; ++a) {
                 box[j[a]].lo = _mm_min_ps(b.lo, box[j[a]].lo);
                 box[j[a]].hi = _mm_max_ps(b.hi, box[j[a]].hi);
@@ -139,7 +141,8 @@ struct alignas(32) Bins {
 struct LeafCost {
     uint32_t block = 1;  ///< primitives tested together
     int shift = 0;       ///< log2(block) if a power of two, else -1
-    explicit LeafCost(uint32_t b) : block(b), shift(b > 0 && (b & (b - 1)) == 0 ? __builtin_ctz(b) : -1) {}
+    explicit LeafCost(uint32_t b)
+        : block(b), shift(b > 0 && (b & (b - 1)) == 0 ? __builtin_ctz(b) : -1) {}
     float operator()(uint32_t n) const {
         return shift >= 0 ? float((n + block - 1) >> shift) : float((n + block - 1) / block);
     }
@@ -161,12 +164,13 @@ Split find_split(const Bins& bins, const BinFrame& f, const LeafCost& leaf_cost)
 /// std::partition's order (libstdc++'s bidirectional one), and gathers each side's box and
 /// centroid bounds on the way. Returns mid, the first primitive of the right side; the left
 /// side's size comes from the bins.
-uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end, const Bins& bins,
-                   const BinFrame& f, const Split& split, Bounds& left, Bounds& right);
+uint32_t partition(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end,
+                   const Bins& bins, const BinFrame& f, const Split& split, Bounds& left,
+                   Bounds& right);
 
 /// Stage 3, the fallback: ord[begin, end) split at its middle along the largest centroid axis
 /// (std::nth_element), each side's bounds gathered. Returns mid.
-uint32_t median_split(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end, const Vec3& clo,
-                      const Vec3& ext, Bounds& left, Bounds& right);
+uint32_t median_split(const BuildBox* pb, uint32_t* ord, uint32_t begin, uint32_t end,
+                      const Vec3& clo, const Vec3& ext, Bounds& left, Bounds& right);
 
 }  // namespace ntraycer::bvh_build

@@ -47,9 +47,11 @@ struct NodeBoxTest<SimdSse> {
             __m128 z0 = _mm_mul_ps(_mm_sub_ps(oz, _mm_load_ps(n.lo_z + h)), niz);
             __m128 z1 = _mm_mul_ps(_mm_sub_ps(oz, _mm_load_ps(n.hi_z + h)), niz);
             __m128 enter =
-                _mm_max_ps(_mm_min_ps(z0, z1), _mm_max_ps(_mm_min_ps(y0, y1), _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
+                _mm_max_ps(_mm_min_ps(z0, z1),
+                           _mm_max_ps(_mm_min_ps(y0, y1), _mm_max_ps(_mm_min_ps(x0, x1), tmin)));
             __m128 exit =
-                _mm_min_ps(_mm_max_ps(z1, z0), _mm_min_ps(_mm_max_ps(y1, y0), _mm_min_ps(_mm_max_ps(x1, x0), tmax)));
+                _mm_min_ps(_mm_max_ps(z1, z0),
+                           _mm_min_ps(_mm_max_ps(y1, y0), _mm_min_ps(_mm_max_ps(x1, x0), tmax)));
             mask |= _mm_movemask_ps(_mm_cmple_ps(enter, _mm_mul_ps(exit, widen))) << h;
             _mm_store_ps(d + h, enter);
         }
@@ -79,10 +81,12 @@ struct NodeBoxTest<SimdAvx2> {
         const __m256 y1 = _mm256_mul_ps(_mm256_sub_ps(oy, _mm256_load_ps(n.hi_y)), niy);
         const __m256 z0 = _mm256_mul_ps(_mm256_sub_ps(oz, _mm256_load_ps(n.lo_z)), niz);
         const __m256 z1 = _mm256_mul_ps(_mm256_sub_ps(oz, _mm256_load_ps(n.hi_z)), niz);
-        const __m256 enter = _mm256_max_ps(_mm256_min_ps(z0, z1),
-                                           _mm256_max_ps(_mm256_min_ps(y0, y1), _mm256_max_ps(_mm256_min_ps(x0, x1), tmin)));
-        const __m256 exit = _mm256_min_ps(_mm256_max_ps(z1, z0),
-                                          _mm256_min_ps(_mm256_max_ps(y1, y0), _mm256_min_ps(_mm256_max_ps(x1, x0), tmax)));
+        const __m256 enter = _mm256_max_ps(
+            _mm256_min_ps(z0, z1),
+            _mm256_max_ps(_mm256_min_ps(y0, y1), _mm256_max_ps(_mm256_min_ps(x0, x1), tmin)));
+        const __m256 exit = _mm256_min_ps(
+            _mm256_max_ps(z1, z0),
+            _mm256_min_ps(_mm256_max_ps(y1, y0), _mm256_min_ps(_mm256_max_ps(x1, x0), tmax)));
         _mm256_store_ps(d, enter);
         return _mm256_movemask_ps(_mm256_cmp_ps(enter, _mm256_mul_ps(exit, widen), _CMP_LE_OQ));
     }
@@ -158,7 +162,8 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
                     next_child = n.child[7];
                     next_count = n.count[7];
                     break;
-                default: __builtin_unreachable();
+                default:
+                    __builtin_unreachable();
             }
         };
         if (mask && !(rest & (rest - 1))) {
@@ -192,7 +197,8 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
                 }
                 // Neighbours a, a + 1 exchanged where a + 1 is farther: equal ones stay.
                 auto cswap = [&](int a) NT_ALWAYS_INLINE {
-                    const unsigned swap = (sl[a] ^ sl[a + 1]) & (0u - unsigned(_mm_comigt_ss(e[a + 1], e[a])));
+                    const unsigned swap =
+                        (sl[a] ^ sl[a + 1]) & (0u - unsigned(_mm_comigt_ss(e[a + 1], e[a])));
                     sl[a] ^= swap;
                     sl[a + 1] ^= swap;
                     const __m128 hi = _mm_max_ss(e[a + 1], e[a]), lo = _mm_min_ss(e[a], e[a + 1]);
@@ -202,7 +208,8 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
                 if constexpr (!AnyHit)  // any-hit rays take the children in slot order
                     for (int pass = K - 1; pass > 0; --pass)
                         for (int a = 0; a < pass; ++a) cswap(a);
-                for (int i = 0; i + 1 < K; ++i) push(Entry{n.child[sl[i]], n.count[sl[i]], d[sl[i]]});
+                for (int i = 0; i + 1 < K; ++i)
+                    push(Entry{n.child[sl[i]], n.count[sl[i]], d[sl[i]]});
                 take(int(sl[K - 1]));
             };
             if (nhit == 3)
@@ -216,7 +223,7 @@ NT_ALWAYS_INLINE inline bool Bvh::traverse_body(Ray& ray, LeafFn& leaf) const {
                 const int c = __builtin_ctz(unsigned(m));
                 hits[k++] = {n.child[c], n.count[c], d[c]};
             }
-            if constexpr (!AnyHit)  // any-hit rays take the children in any order
+            if constexpr (!AnyHit)           // any-hit rays take the children in any order
                 for (int a = 1; a < k; ++a)  // insertion sort, descending distance (stable)
                     for (int b = a; b > 0 && hits[b].dist > hits[b - 1].dist; --b)
                         std::swap(hits[b], hits[b - 1]);

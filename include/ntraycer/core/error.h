@@ -1,6 +1,7 @@
 #pragma once
 /// The kinds of error a command reports, each a type that decides the exit code (bad input and
-/// unreadable or unwritable files 1, usage 2, internal 3), and internal invariant checks (NT_CHECK).
+/// unreadable or unwritable files 1, usage 2, internal 3), and internal invariant checks
+/// (NT_CHECK).
 #include <stdexcept>
 #include <string>
 

@@ -16,7 +16,8 @@ namespace ntraycer {
 class IndependentSampler {
 public:
     /// Stream of sample `index` of `pixel`.
-    IndependentSampler(uint64_t seed, uint64_t pixel, uint32_t index) : rng_(hash3(seed, pixel, index)) {}
+    IndependentSampler(uint64_t seed, uint64_t pixel, uint32_t index)
+        : rng_(hash3(seed, pixel, index)) {}
     /// Next number in [0, 1).
     float next_float() { return rng_.next_float(); }
 
@@ -103,7 +104,8 @@ inline constexpr ByteTables kByteTables{};
 /// reverse_bits(sobol(index, d)), computed directly.
 inline uint32_t sobol_reversed(uint32_t index, int d) {
     const auto& t = kByteTables.t[d];
-    return t[0][index & 0xFFu] ^ t[1][(index >> 8) & 0xFFu] ^ t[2][(index >> 16) & 0xFFu] ^ t[3][index >> 24];
+    return t[0][index & 0xFFu] ^ t[1][(index >> 8) & 0xFFu] ^ t[2][(index >> 16) & 0xFFu] ^
+           t[3][index >> 24];
 }
 
 }  // namespace sobol_detail
@@ -126,7 +128,8 @@ public:
             value_seed_ = uint32_t(h >> 32);
         }
         ++dim_;
-        const uint32_t dim_seed = value_seed_ ^ (0x9e3779b9u * (d + 1));  // mixed by the scramble itself
+        const uint32_t dim_seed =
+            value_seed_ ^ (0x9e3779b9u * (d + 1));  // mixed by the scramble itself
         // nested_uniform_scramble(sobol(i, d)) without the first bit reversal.
         uint32_t v = reverse_bits(laine_karras(sobol_reversed(shuffled_, int(d)), dim_seed));
         return float(v >> 8) * 0x1p-24f;

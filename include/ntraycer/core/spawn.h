@@ -41,7 +41,8 @@ NT_ALWAYS_INLINE inline float next_float_down(float v) {
 /// that direction w points to. Always inlined, as are the two spawns below: as a call, its Vec3
 /// result comes back in two registers, is stored in two pieces into the new Ray, and the Ray
 /// is then read back 16 bytes at a time, which a store cannot forward to.
-NT_ALWAYS_INLINE inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n, const Vec3& w) {
+NT_ALWAYS_INLINE inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, const Vec3& n,
+                                               const Vec3& w) {
     // The bound covers the point; the floor of a few ULPs of |p| also covers the rounding of the
     // intersection routines themselves (a point that lies exactly on an axis-aligned plane has a
     // zero bound, yet a ray leaving it could still report a tiny positive t).
@@ -59,14 +60,15 @@ NT_ALWAYS_INLINE inline Vec3 offset_ray_origin(const Vec3& p, const Vec3& err, c
 }
 
 /// Ray leaving surface point p (error bound err, geometric normal ng) in direction d.
-NT_ALWAYS_INLINE inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng, const Vec3& d) {
+NT_ALWAYS_INLINE inline Ray spawn_ray(const Vec3& p, const Vec3& err, const Vec3& ng,
+                                      const Vec3& d) {
     return Ray{offset_ray_origin(p, err, ng, d), d, 0.f, kInfinity};
 }
 
 /// Shadow segment from surface point p to point q on a light; both ends are moved off their
 /// surfaces toward each other by their error bounds, and the segment is t in (0, 1 - 1e-4].
-NT_ALWAYS_INLINE inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng, const Vec3& q,
-                         const Vec3& qerr, const Vec3& nq) {
+NT_ALWAYS_INLINE inline Ray spawn_segment(const Vec3& p, const Vec3& perr, const Vec3& ng,
+                                          const Vec3& q, const Vec3& qerr, const Vec3& nq) {
     Vec3 o = offset_ray_origin(p, perr, ng, q - p);
     Vec3 e = offset_ray_origin(q, qerr, nq, o - q);
     // Stop a little short of the moved end as well (pbrt's ShadowEpsilon, relative to the

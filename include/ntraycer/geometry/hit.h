@@ -32,10 +32,10 @@ struct Hit {
 
 /// Full description of a hit surface point, computed once after the closest hit.
 struct SurfacePoint {
-    Vec3 p;                 ///< position
-    Vec3 err{0.f};          ///< per-axis absolute error bound of p
-    Vec3 ng;                ///< unit geometric normal (the primitive's front side)
-    Vec3 ns;                ///< unit shading normal, same hemisphere as ng
+    Vec3 p;         ///< position
+    Vec3 err{0.f};  ///< per-axis absolute error bound of p
+    Vec3 ng;        ///< unit geometric normal (the primitive's front side)
+    Vec3 ns;        ///< unit shading normal, same hemisphere as ng
     Vec2 uv{0.f};   ///< texture coordinates (not set on a sphere: see sphere_uv)
     /// A sphere's point: its texture coordinates are not stored but computed from ng by
     /// RenderScene::texture_uv when a texture is looked up (they take an atan2 and an acos, and

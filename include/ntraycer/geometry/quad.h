@@ -43,7 +43,8 @@ struct Quad {
     NT_ALWAYS_INLINE bool intersect(const ShearedRay& sr, const Ray& ray, Hit& hit) const {
         if (!sr.valid) return false;
         const std::array<Vec3, 4> p = corners();
-        const Vec3 a = sr.project(p[0]), b = sr.project(p[1]), c = sr.project(p[2]), d = sr.project(p[3]);
+        const Vec3 a = sr.project(p[0]), b = sr.project(p[1]), c = sr.project(p[2]),
+                   d = sr.project(p[3]);
         // Edge functions of A-B, B-C, C-D, D-A.
         const float e1 = edge_function(b, a), e2 = edge_function(c, b), e3 = edge_function(d, c),
                     e4 = edge_function(a, d);
@@ -59,9 +60,9 @@ struct Quad {
     /// edge function picks the half (o, o+u, o+u+v) or (o, o+u+v, o+v) that holds the point, and
     /// t and (s, t) come from it. Shared by intersect and the four-lane intersect_quad.
     NT_ALWAYS_INLINE static bool hit_inside(const Vec3& a, const Vec3& b, const Vec3& c,
-                                                  const Vec3& d, float e1, float e2, float e3,
-                                                  float e4, bool pos, const ShearedRay& sr,
-                                                  const Ray& ray, Hit& hit) {
+                                            const Vec3& d, float e1, float e2, float e3, float e4,
+                                            bool pos, const ShearedRay& sr, const Ray& ray,
+                                            Hit& hit) {
         const float diag = edge_function(a, c);
         float t, s_out, t_out, t_err;
         const float sz = std::abs(sr.sz());
@@ -108,7 +109,8 @@ struct Quad {
 /// A quad's corners (Quad::corners) as rows of x, y and z over the four corners: the four-lane
 /// test projects them at once.
 struct alignas(16) QuadCorners {
-    float row[3][4];  ///< row[axis][corner], corners A, B, C, D (axis a at byte a * 16: ShearedRay::row_bytes)
+    float row[3][4];  ///< row[axis][corner], corners A, B, C, D (axis a at byte a * 16:
+                      ///< ShearedRay::row_bytes)
     explicit QuadCorners(const Quad& q) {
         const std::array<Vec3, 4> p = q.corners();
         for (int axis = 0; axis < 3; ++axis)
@@ -122,7 +124,7 @@ struct alignas(16) QuadCorners {
 /// and most quads a ray meets fail the sign test, which this version reaches in a few
 /// instructions.
 NT_ALWAYS_INLINE inline bool intersect_quad(const QuadCorners& qc, const ShearedRay& sr,
-                                                  const Ray& ray, Hit& hit) {
+                                            const Ray& ray, Hit& hit) {
     if (!sr.valid) return false;
     // Projection: (q[kx] - o[kx]) - sx * (q[kz] - o[kz]), and so on, per corner, computed in
     // the cyclic order (rows at the ray's byte offsets, no branch on its axes) and then swapped

@@ -60,8 +60,7 @@ struct Sphere {
     /// Error bound of a point produced by surface_point() or sample(): the re-projection is
     /// accurate to a few ULPs of the radius, plus the rounding of adding the centre.
     Vec3 point_error(const Vec3& p) const {
-        return gamma_bound(6) * (abs3(center) + abs3(p - center)) +
-               gamma_bound(2) * abs3(p);
+        return gamma_bound(6) * (abs3(center) + abs3(p - center)) + gamma_bound(2) * abs3(p);
     }
     /// Hit position re-projected onto the surface (removes most of the error in o + t*d).
     Vec3 surface_point(const Vec3& p_approx) const {

@@ -49,8 +49,7 @@ struct Triangle {
     Vec3 point(float b1, float b2) const { return (1.f - b1 - b2) * p0 + b1 * p1 + b2 * p2; }
     /// Error bound of point(b1, b2).
     Vec3 point_error(float b1, float b2) const {
-        return gamma_bound(7) *
-               (abs3((1.f - b1 - b2) * p0) + abs3(b1 * p1) + abs3(b2 * p2));
+        return gamma_bound(7) * (abs3((1.f - b1 - b2) * p0) + abs3(b1 * p1) + abs3(b2 * p2));
     }
     /// Uniformly distributed point on the triangle (and its error bound); pdf per area = 1/area.
     Vec3 sample_area(Vec2 u, Vec3* err = nullptr) const {

@@ -8,7 +8,6 @@
 #include <immintrin.h>
 
 #include <algorithm>
-
 #include <type_traits>
 
 #include "ntraycer/core/inline.h"
@@ -22,7 +21,6 @@ struct Hit4 {
     int lane = -1;  ///< the hit's lane (0-3; 0-7 from the eight-wide test), -1 for none
     float t = 0.f, b1 = 0.f, b2 = 0.f;
 };
-
 
 /// Four triangles in one 192-byte block, three cache lines: the vertex coordinates
 /// pre-transposed, v[vertex][axis][lane], so the group test loads its twelve rows without
@@ -80,15 +78,17 @@ inline size_t triangle_run_start(size_t next_free, size_t n) {
 
 /// The lane mask of the slots [s, next) of one block (1 to 4 slots, s and next - 1 in the same
 /// block), or of two consecutive blocks (up to 8 slots; bits 4-7 are the second block's lanes).
-inline int block_lanes(uint32_t s, uint32_t next) { return int(((1u << (next - s)) - 1u) << (s & 3u)); }
+inline int block_lanes(uint32_t s, uint32_t next) {
+    return int(((1u << (next - s)) - 1u) << (s & 3u));
+}
 
 /// The scalar test of the lanes in `live` of tri[0..4) one by one, with the group test's
 /// result: the fallback for a group with an edge function exactly 0. Out of line: it is rare,
 /// and inlined into each of the group test's copies (three axis orders, closest and any hit,
 /// per caller) it made them compile slowly.
 template <bool AnyHit>
-[[gnu::noinline]] Hit4 intersect_triangles4_scalar(const Triangle* const* tri, int live, const ShearedRay& sr,
-                                                   const Ray& ray) {
+[[gnu::noinline]] Hit4 intersect_triangles4_scalar(const Triangle* const* tri, int live,
+                                                   const ShearedRay& sr, const Ray& ray) {
     Hit4 out;
     for (int l = 0; l < 4; ++l) {
         if (!((live >> l) & 1)) continue;
@@ -104,8 +104,8 @@ template <bool AnyHit>
 
 /// The same fallback for the lanes in `live` of a block.
 template <bool AnyHit>
-[[gnu::noinline]] Hit4 intersect_block_scalar(const TriangleBlock& b, int live, const ShearedRay& sr,
-                                              const Ray& ray) {
+[[gnu::noinline]] Hit4 intersect_block_scalar(const TriangleBlock& b, int live,
+                                              const ShearedRay& sr, const Ray& ray) {
     Triangle t[4];
     const Triangle* p[4];
     for (int l = 0; l < 4; ++l) {
@@ -136,9 +136,12 @@ NT_ALWAYS_INLINE inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
     using I1 = std::integral_constant<int, 1>;
     using I2 = std::integral_constant<int, 2>;
     switch (sr.kz()) {
-        case 0: return fn(I1{}, I2{}, I0{});
-        case 1: return fn(I2{}, I0{}, I1{});
-        default: return fn(I0{}, I1{}, I2{});
+        case 0:
+            return fn(I1{}, I2{}, I0{});
+        case 1:
+            return fn(I2{}, I0{}, I1{});
+        default:
+            return fn(I0{}, I1{}, I2{});
     }
 }
 
@@ -179,7 +182,8 @@ NT_ALWAYS_INLINE inline auto with_ray_axes(const ShearedRay& sr, Fn&& fn) {
 /// choice among equal distances (the later triangle wins, as `t <= tmax` accepts it). With
 /// AnyHit, any hit is returned. tri(l) gives lane l's triangle.
 template <bool AnyHit, typename Tri>
-NT_ALWAYS_INLINE inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const ShearedRay& sr, const Ray& ray) {
+NT_ALWAYS_INLINE inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const ShearedRay& sr,
+                                                     const Ray& ray) {
     if (!sr.valid) return Hit4{};
     return with_ray_axes(sr, [&](auto KX, auto KY, auto KZ) NT_ALWAYS_INLINE {
         // Rows (x, y, z, next float) of each vertex, transposed to x, y, z registers; missing
@@ -199,7 +203,8 @@ NT_ALWAYS_INLINE inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const She
             P[k][1] = r1;
             P[k][2] = r2;
         }
-        return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value, decltype(KZ)::value>(
+        return intersect_triangles4_rows<AnyHit, decltype(KX)::value, decltype(KY)::value,
+                                         decltype(KZ)::value>(
             [&](int k, int a) NT_ALWAYS_INLINE { return P[k][a]; },
             [&]() NT_ALWAYS_INLINE {
                 const Triangle* t[4];
@@ -213,29 +218,31 @@ NT_ALWAYS_INLINE inline Hit4 intersect_triangles4_by(Tri&& tri, int n, const She
 /// The group test of tri[0..n), any four triangles.
 template <bool AnyHit = false>
 NT_ALWAYS_INLINE inline Hit4 intersect_triangles4(const Triangle* const tri[4], int n,
-                                                        const ShearedRay& sr, const Ray& ray) {
-    return intersect_triangles4_by<AnyHit>([&](int l) NT_ALWAYS_INLINE -> const Triangle& { return *tri[l]; }, n,
-                                           sr, ray);
+                                                  const ShearedRay& sr, const Ray& ray) {
+    return intersect_triangles4_by<AnyHit>(
+        [&](int l) NT_ALWAYS_INLINE -> const Triangle& { return *tri[l]; }, n, sr, ray);
 }
 
 /// The group test of the consecutive triangles first[0..n): as above, without a table of
 /// pointers.
 template <bool AnyHit = false>
-NT_ALWAYS_INLINE inline Hit4 intersect_triangles4(const Triangle* first, int n, const ShearedRay& sr,
-                                                        const Ray& ray) {
-    return intersect_triangles4_by<AnyHit>([&](int l) NT_ALWAYS_INLINE -> const Triangle& { return first[l]; }, n,
-                                           sr, ray);
+NT_ALWAYS_INLINE inline Hit4 intersect_triangles4(const Triangle* first, int n,
+                                                  const ShearedRay& sr, const Ray& ray) {
+    return intersect_triangles4_by<AnyHit>(
+        [&](int l) NT_ALWAYS_INLINE -> const Triangle& { return first[l]; }, n, sr, ray);
 }
 
 /// The same test on the lanes in `live` of a block (lane l of the result is the block's lane).
 template <bool AnyHit = false>
-NT_ALWAYS_INLINE inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live, const ShearedRay& sr,
-                                                            const Ray& ray) {
+NT_ALWAYS_INLINE inline Hit4 intersect_triangle_block(const TriangleBlock& b, int live,
+                                                      const ShearedRay& sr, const Ray& ray) {
     if (!sr.valid) return Hit4{};
     // The rows of the ray's axes at their byte offsets (sr.row_bytes): no branch on sr.kz().
     return intersect_triangles4_rows<AnyHit, -1, -1, -1>(
-        [&](int k, int a) NT_ALWAYS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
-        [&]() NT_ALWAYS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live, sr, ray);
+        [&](int k, int a)
+            NT_ALWAYS_INLINE { return _mm_load_ps(block_row(b, k, sr.row_bytes[a])); },
+        [&]() NT_ALWAYS_INLINE { return intersect_block_scalar<AnyHit>(b, live, sr, ray); }, live,
+        sr, ray);
 }
 
 /// The triangles of the consecutive slots [s0, s1) of `blocks` (slot i: lane i % 4 of block
@@ -244,13 +251,15 @@ NT_ALWAYS_INLINE inline Hit4 intersect_triangle_block(const TriangleBlock& b, in
 /// ray.tmax there; with AnyHit, the first hit ends the test. Returns whether any block hit.
 /// This is the baseline's loop; the AVX2 overload below takes runs over two blocks at once.
 template <bool AnyHit = false, typename OnHit>
-NT_ALWAYS_INLINE inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks, uint32_t s0,
-                                                            uint32_t s1, const ShearedRay& sr, const Ray& ray,
-                                                            OnHit&& on_hit) {
+NT_ALWAYS_INLINE inline bool intersect_triangle_slots(SimdSse, const TriangleBlock* blocks,
+                                                      uint32_t s0, uint32_t s1,
+                                                      const ShearedRay& sr, const Ray& ray,
+                                                      OnHit&& on_hit) {
     bool any = false;
     for (uint32_t s = s0; s < s1;) {
         const uint32_t base = s & ~3u, next = std::min(s1, base + 4);
-        const Hit4 h4 = intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
+        const Hit4 h4 =
+            intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
         if (h4.lane >= 0) {
             on_hit(h4, base);
             any = true;
@@ -266,9 +275,10 @@ NT_ALWAYS_INLINE inline bool intersect_triangle_slots(SimdSse, const TriangleBlo
 /// test (lane l of the result is bit l of `live`; equal distances: the later lane wins). Where an
 /// edge function is exactly 0 in a live lane, both blocks go to the scalar test.
 template <bool AnyHit = false>
-NT_ALWAYS_INLINE NT_TARGET_AVX2 inline Hit4 intersect_triangle_blocks8(const TriangleBlock* b, int live,
-                                                                                 const ShearedRay& sr,
-                                                                                 const Ray& ray) {
+NT_ALWAYS_INLINE NT_TARGET_AVX2 inline Hit4 intersect_triangle_blocks8(const TriangleBlock* b,
+                                                                       int live,
+                                                                       const ShearedRay& sr,
+                                                                       const Ray& ray) {
     if (!sr.valid) return Hit4{};
     // Each row: lanes 0-3 from b[0], 4-7 from b[1] (a load and a load-insert), at the ray's
     // axes' byte offsets.
@@ -278,7 +288,8 @@ NT_ALWAYS_INLINE NT_TARGET_AVX2 inline Hit4 intersect_triangle_blocks8(const Tri
                                     _mm_load_ps(block_row(b[1], k, off)), 1);
     };
     auto fallback = [&]() NT_ALWAYS_INLINE {
-        const Hit4 h0 = (live & 15) ? intersect_block_scalar<AnyHit>(b[0], live & 15, sr, ray) : Hit4{};
+        const Hit4 h0 =
+            (live & 15) ? intersect_block_scalar<AnyHit>(b[0], live & 15, sr, ray) : Hit4{};
         if (AnyHit && h0.lane >= 0) return h0;
         Hit4 h1 = (live >> 4) ? intersect_block_scalar<AnyHit>(b[1], live >> 4, sr, ray) : Hit4{};
         if (h1.lane < 0 || (h0.lane >= 0 && h1.t > h0.t)) return h0;
@@ -294,9 +305,9 @@ NT_ALWAYS_INLINE NT_TARGET_AVX2 inline Hit4 intersect_triangle_blocks8(const Tri
 /// without AVX2 (a leaf callback) could not inline it; Bvh::traverse_avx2, which is flattened,
 /// inlines it.
 template <bool AnyHit = false, typename OnHit>
-NT_TARGET_AVX2 inline bool intersect_triangle_slots(SimdAvx2, const TriangleBlock* blocks, uint32_t s0,
-                                                             uint32_t s1, const ShearedRay& sr, const Ray& ray,
-                                                             OnHit&& on_hit) {
+NT_TARGET_AVX2 inline bool intersect_triangle_slots(SimdAvx2, const TriangleBlock* blocks,
+                                                    uint32_t s0, uint32_t s1, const ShearedRay& sr,
+                                                    const Ray& ray, OnHit&& on_hit) {
     bool any = false;
     for (uint32_t s = s0; s < s1;) {
         const uint32_t base = s & ~3u;
@@ -304,7 +315,8 @@ NT_TARGET_AVX2 inline bool intersect_triangle_slots(SimdAvx2, const TriangleBloc
         Hit4 h4;
         if (s1 > base + 4) {
             next = std::min(s1, base + 8);
-            h4 = intersect_triangle_blocks8<AnyHit>(blocks + (base >> 2), block_lanes(s, next), sr, ray);
+            h4 = intersect_triangle_blocks8<AnyHit>(blocks + (base >> 2), block_lanes(s, next), sr,
+                                                    ray);
         } else {
             next = s1;
             h4 = intersect_triangle_block<AnyHit>(blocks[base >> 2], block_lanes(s, next), sr, ray);
@@ -318,6 +330,5 @@ NT_TARGET_AVX2 inline bool intersect_triangle_slots(SimdAvx2, const TriangleBloc
     }
     return any;
 }
-
 
 }  // namespace ntraycer

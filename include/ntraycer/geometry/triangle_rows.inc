@@ -13,7 +13,8 @@
 // in the cyclic order picked at run time: rows(k, 0), rows(k, 1), rows(k, 2) then give the rows of
 // the axes kz + 1, kz + 2, kz (ShearedRay::row_bytes), and the origin is sr.o_cyclic.
 template <bool AnyHit, int KX, int KY, int KZ, typename Rows, typename Fallback>
-NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const ShearedRay& sr, const Ray& ray) {
+NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const ShearedRay& sr,
+                             const Ray& ray) {
     Hit4 out;
     constexpr bool kRunTime = KX < 0;
     constexpr int AX = kRunTime ? 0 : KX, AY = kRunTime ? 1 : KY, AZ = kRunTime ? 2 : KZ;
@@ -39,7 +40,8 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     const NT_V w = edge(X[1], Y[1], X[0], Y[0]);
     const NT_V zero = NT_OP(setzero_ps)();
     const int zero_edge =
-        NT_OP(movemask_ps)(NT_OP(or_ps)(NT_OP(or_ps)(NT_CMP_EQ(u, zero), NT_CMP_EQ(vv, zero)), NT_CMP_EQ(w, zero))) &
+        NT_OP(movemask_ps)(NT_OP(or_ps)(NT_OP(or_ps)(NT_CMP_EQ(u, zero), NT_CMP_EQ(vv, zero)),
+                                        NT_CMP_EQ(w, zero))) &
         live;
     if (zero_edge) return fallback();  // rare: exactly on an edge's line; decided in double
     // The scalar test's sign test (a miss when some edge function is < 0 and another > 0) from
@@ -54,10 +56,12 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     const NT_V det = NT_OP(add_ps)(NT_OP(add_ps)(u, vv), w);
     // det != 0 and finite: |det| < inf (false for NaN).
     const NT_V absdet = NT_OP(andnot_ps)(NT_OP(set1_ps)(-0.f), det);
-    mask &= NT_OP(movemask_ps)(NT_OP(and_ps)(NT_CMP_NEQ(det, zero), NT_CMP_LT(absdet, NT_OP(set1_ps)(kInfinity))));
-    const NT_V tt = NT_OP(mul_ps)(
-        NT_OP(set1_ps)(sr.sz()),
-        NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])), NT_OP(mul_ps)(w, Z[2])));
+    mask &= NT_OP(movemask_ps)(
+        NT_OP(and_ps)(NT_CMP_NEQ(det, zero), NT_CMP_LT(absdet, NT_OP(set1_ps)(kInfinity))));
+    const NT_V tt =
+        NT_OP(mul_ps)(NT_OP(set1_ps)(sr.sz()),
+                      NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(u, Z[0]), NT_OP(mul_ps)(vv, Z[1])),
+                                    NT_OP(mul_ps)(w, Z[2])));
     // t = tt / det comes out > 0 only where tt and det have the same sign, and only a t > 0
     // can pass the error bound's test below (t > err, with err >= 0 or NaN), so lanes whose
     // signs differ are dropped before the division: the same lanes pass. (For rays leaving a
@@ -67,8 +71,8 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
     if (!mask) return out;
     const NT_V inv = NT_OP(div_ps)(NT_OP(set1_ps)(1.f), det);
     const NT_V t = NT_OP(mul_ps)(tt, inv);
-    mask &= NT_OP(movemask_ps)(
-        NT_OP(and_ps)(NT_CMP_GT(t, NT_OP(set1_ps)(ray.tmin)), NT_CMP_LE(t, NT_OP(set1_ps)(ray.tmax))));
+    mask &= NT_OP(movemask_ps)(NT_OP(and_ps)(NT_CMP_GT(t, NT_OP(set1_ps)(ray.tmin)),
+                                             NT_CMP_LE(t, NT_OP(set1_ps)(ray.tmax))));
     if (!mask) return out;
     {  // watertight_t_error, the same operations in the same order per lane
         const NT_V sign = NT_OP(set1_ps)(-0.f);
@@ -85,14 +89,17 @@ NT_ROWS_ATTR Hit4 NT_ROWS_FN(Rows&& rows, Fallback&& fallback, int live, const S
         const NT_V mz = NT_OP(mul_ps)(max3(Z[0], Z[1], Z[2]), abs(NT_OP(set1_ps)(sr.sz())));
         const NT_V me = max3(u, vv, w);
         const NT_V dz = NT_OP(mul_ps)(g3, mz);
-        const NT_V dx = NT_OP(mul_ps)(g5, NT_OP(add_ps)(mx, mz)), dy = NT_OP(mul_ps)(g5, NT_OP(add_ps)(my, mz));
+        const NT_V dx = NT_OP(mul_ps)(g5, NT_OP(add_ps)(mx, mz)),
+                   dy = NT_OP(mul_ps)(g5, NT_OP(add_ps)(my, mz));
         const NT_V de = NT_OP(mul_ps)(
-            NT_OP(set1_ps)(2.f), NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(NT_OP(mul_ps)(g2, mx), my),
-                                                             NT_OP(mul_ps)(dy, mx)),
-                                               NT_OP(mul_ps)(dx, my)));
+            NT_OP(set1_ps)(2.f),
+            NT_OP(add_ps)(
+                NT_OP(add_ps)(NT_OP(mul_ps)(NT_OP(mul_ps)(g2, mx), my), NT_OP(mul_ps)(dy, mx)),
+                NT_OP(mul_ps)(dx, my)));
         const NT_V err = NT_OP(mul_ps)(
             NT_OP(mul_ps)(NT_OP(set1_ps)(3.f),
-                          NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(NT_OP(mul_ps)(g3, me), mz), NT_OP(mul_ps)(de, mz)),
+                          NT_OP(add_ps)(NT_OP(add_ps)(NT_OP(mul_ps)(NT_OP(mul_ps)(g3, me), mz),
+                                                      NT_OP(mul_ps)(de, mz)),
                                         NT_OP(mul_ps)(dz, me))),
             abs(inv));
         mask &= NT_OP(movemask_ps)(NT_CMP_GT(t, err));

@@ -32,13 +32,15 @@ constexpr ShearedAxes sheared_axes(unsigned c) {
     const unsigned lane_axis[4] = {(z + 1) % 3, (z + 2) % 3, z, z};
     ShearedAxes a{};
     for (int l = 0; l < 4; ++l) {
-        for (int byte = 0; byte < 4; ++byte) a.gather[4 * l + byte] = uint8_t(4 * lane_axis[l] + unsigned(byte));
+        for (int byte = 0; byte < 4; ++byte)
+            a.gather[4 * l + byte] = uint8_t(4 * lane_axis[l] + unsigned(byte));
         a.row_bytes[l] = lane_axis[l] * 16;
     }
     return a;
 }
-inline constexpr ShearedAxes kShearedAxes[8] = {sheared_axes(0), sheared_axes(1), sheared_axes(2), sheared_axes(3),
-                                                sheared_axes(4), sheared_axes(5), sheared_axes(6), sheared_axes(7)};
+inline constexpr ShearedAxes kShearedAxes[8] = {sheared_axes(0), sheared_axes(1), sheared_axes(2),
+                                                sheared_axes(3), sheared_axes(4), sheared_axes(5),
+                                                sheared_axes(6), sheared_axes(7)};
 }  // namespace detail
 
 /// A ray sheared so that it runs along +z from the origin (Woop et al.): the largest direction
@@ -50,7 +52,8 @@ inline constexpr ShearedAxes kShearedAxes[8] = {sheared_axes(0), sheared_axes(1)
 /// components; the accessors derive them. The constructor builds the cyclic form in SSE lanes:
 /// it runs twice per bounce, and storing both forms would double its work.
 struct ShearedRay {
-    alignas(16) float o_cyclic[4] = {0.f, 0.f, 0.f, 0.f};  ///< origin along kz + 1, kz + 2, kz (lane 3 unused)
+    alignas(16) float o_cyclic[4] = {0.f, 0.f, 0.f,
+                                     0.f};  ///< origin along kz + 1, kz + 2, kz (lane 3 unused)
     /// d[kz + 1] / dz, d[kz + 2] / dz and 1 / dz, with dz = d[kz] (lane 3 unused)
     alignas(16) float shear[4] = {0.f, 0.f, 0.f, 0.f};
     /// The byte offsets of the axes kz + 1, kz + 2, kz in a TriangleBlock vertex or a
@@ -91,20 +94,21 @@ struct ShearedRay {
         _mm_store_ps(shear, _mm_div_ps(_mm_blend_ps(dc, _mm_set1_ps(1.f), 0b1100),
                                        _mm_shuffle_ps(dc, dc, _MM_SHUFFLE(2, 2, 2, 2))));
     }
-    int kz() const { return int(row_bytes[2] >> 4); }              ///< the major axis
+    int kz() const { return int(row_bytes[2] >> 4); }                ///< the major axis
     int kx() const { return int(row_bytes[swapped ? 1 : 0] >> 4); }  ///< the sheared x axis
     int ky() const { return int(row_bytes[swapped ? 0 : 1] >> 4); }  ///< the sheared y axis
-    float sx() const { return shear[swapped ? 1 : 0]; }  ///< d[kx] / d[kz]
-    float sy() const { return shear[swapped ? 0 : 1]; }  ///< d[ky] / d[kz]
-    float sz() const { return shear[2]; }                ///< 1 / d[kz]
-    float sx_cyclic() const { return shear[0]; }         ///< d[kz + 1] / d[kz]
-    float sy_cyclic() const { return shear[1]; }         ///< d[kz + 2] / d[kz]
+    float sx() const { return shear[swapped ? 1 : 0]; }              ///< d[kx] / d[kz]
+    float sy() const { return shear[swapped ? 0 : 1]; }              ///< d[ky] / d[kz]
+    float sz() const { return shear[2]; }                            ///< 1 / d[kz]
+    float sx_cyclic() const { return shear[0]; }                     ///< d[kz + 1] / d[kz]
+    float sy_cyclic() const { return shear[1]; }                     ///< d[kz + 2] / d[kz]
     /// p relative to the origin in sheared space: (x, y) in the ray's plane, z along it (unscaled).
     NT_ALWAYS_INLINE Vec3 project(const Vec3& p) const {
         // Raw component access: glm's operator[] with a run-time index compiles to a branch.
         const float* q = &p.x;
         const int i = swapped ? 1 : 0, j = 1 - i;  // the cyclic lanes of x and y
-        const float ax = q[row_bytes[i] >> 4] - o_cyclic[i], ay = q[row_bytes[j] >> 4] - o_cyclic[j],
+        const float ax = q[row_bytes[i] >> 4] - o_cyclic[i],
+                    ay = q[row_bytes[j] >> 4] - o_cyclic[j],
                     az = q[row_bytes[2] >> 4] - o_cyclic[2];
         return Vec3(ax - shear[i] * az, ay - shear[j] * az, az);
     }
@@ -130,8 +134,8 @@ NT_ALWAYS_INLINE inline float edge_function(const Vec3& p, const Vec3& q) {
 /// 1.5e-6 above it was reported hitting it at t = 7.8e-7 (the spawn offset covers the point's
 /// error, not the test's rounding over the whole primitive). Written with the four-wide test's
 /// operations in the same order.
-NT_ALWAYS_INLINE inline float watertight_t_error(float max_x, float max_y, float max_z,
-                                                       float max_e, float inv) {
+NT_ALWAYS_INLINE inline float watertight_t_error(float max_x, float max_y, float max_z, float max_e,
+                                                 float inv) {
     constexpr float g2 = gamma_bound(2), g3 = gamma_bound(3), g5 = gamma_bound(5);
     const float dz = g3 * max_z;
     const float dx = g5 * (max_x + max_z), dy = g5 * (max_y + max_z);
@@ -146,8 +150,8 @@ NT_ALWAYS_INLINE inline float max_abs3(float a, float b, float c) {
 
 /// Hit of ray with triangle (p0, p1, p2) in (ray.tmin, ray.tmax]: t and barycentrics of p1, p2.
 NT_ALWAYS_INLINE inline bool intersect_watertight(const Vec3& p0, const Vec3& p1, const Vec3& p2,
-                                                       const ShearedRay& sr, const Ray& ray,
-                                                       float& t_out, float& b1_out, float& b2_out) {
+                                                  const ShearedRay& sr, const Ray& ray,
+                                                  float& t_out, float& b1_out, float& b2_out) {
     if (!sr.valid) return false;
     const Vec3 a = sr.project(p0), b = sr.project(p1), c = sr.project(p2);
     const float u = edge_function(c, b), v = edge_function(a, c), w = edge_function(b, a);
@@ -159,7 +163,8 @@ NT_ALWAYS_INLINE inline bool intersect_watertight(const Vec3& p0, const Vec3& p1
     const float t = tt * inv;
     if (!(t > ray.tmin && t <= ray.tmax)) return false;
     if (t <= watertight_t_error(max_abs3(a.x, b.x, c.x), max_abs3(a.y, b.y, c.y),
-                                max_abs3(a.z, b.z, c.z) * std::abs(sr.sz()), max_abs3(u, v, w), inv))
+                                max_abs3(a.z, b.z, c.z) * std::abs(sr.sz()), max_abs3(u, v, w),
+                                inv))
         return false;
     t_out = t;
     b1_out = v * inv;

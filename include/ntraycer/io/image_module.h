@@ -27,18 +27,22 @@ struct ImageAttr {
 /// An image with its windows, channels and metadata; pixels interleaved, rows from the top.
 struct ImageData {
     int width = 0, height = 0, channels = 0, depth = 1;
-    int x = 0, y = 0;                                   ///< data window origin
+    int x = 0, y = 0;                                             ///< data window origin
     int full_x = 0, full_y = 0, full_width = 0, full_height = 0;  ///< display window (0: = data)
-    bool file_uint8 = false;      ///< read: the file stores 8-bit values
-    bool file_float = true;       ///< read: the file stores floating-point values
-    bool uint8 = false;           ///< pixels are in u8 (else in f32)
+    bool file_uint8 = false;                 ///< read: the file stores 8-bit values
+    bool file_float = true;                  ///< read: the file stores floating-point values
+    bool uint8 = false;                      ///< pixels are in u8 (else in f32)
     std::vector<std::string> channel_names;  ///< empty: the writer's default names
     std::vector<float> f32;
     std::vector<unsigned char> u8;
     std::vector<ImageAttr> attrs;  ///< metadata (read: the int, float and string ones)
 
-    void set(const std::string& name, int v) { attrs.push_back({name, ImageAttr::Int, v, 0.f, {}}); }
-    void set(const std::string& name, float v) { attrs.push_back({name, ImageAttr::Float, 0, v, {}}); }
+    void set(const std::string& name, int v) {
+        attrs.push_back({name, ImageAttr::Int, v, 0.f, {}});
+    }
+    void set(const std::string& name, float v) {
+        attrs.push_back({name, ImageAttr::Float, 0, v, {}});
+    }
     void set(const std::string& name, const std::string& v) {
         attrs.push_back({name, ImageAttr::String, 0, 0.f, v});
     }
@@ -53,7 +57,10 @@ struct ImageData {
     }
     float get_float(const std::string& name, float def) const {
         const ImageAttr* a = find(name);
-        return !a ? def : a->kind == ImageAttr::Float ? a->f : a->kind == ImageAttr::Int ? float(a->i) : def;
+        return !a                            ? def
+               : a->kind == ImageAttr::Float ? a->f
+               : a->kind == ImageAttr::Int   ? float(a->i)
+                                             : def;
     }
     std::string get_string(const std::string& name) const {
         const ImageAttr* a = find(name);
@@ -71,7 +78,8 @@ struct ImageData {
 struct ImageModule {
     int abi = 0;  ///< kImageModuleAbi of the module
     /// Writes img to file `file` in the format that `format_path`'s extension names.
-    std::string (*write)(const std::string& file, const std::string& format_path, const ImageData& img);
+    std::string (*write)(const std::string& file, const std::string& format_path,
+                         const ImageData& img);
     /// Reads path into out: windows, channels, metadata, and pixels (as u8 when the file is
     /// 8-bit and want_u8 is set, else as f32). Refuses, before allocating, images of more than
     /// max_values values (pixels x channels) or more than 64 channels.

@@ -11,20 +11,21 @@ namespace ntraycer {
 
 /// Settings for an import.
 struct ImportOptions {
-    float light_radius = 0.05f;  ///< radius of the emissive sphere that stands in for a punctual light
+    float light_radius =
+        0.05f;  ///< radius of the emissive sphere that stands in for a punctual light
     double max_file_bytes = 1e18;  ///< refuse model, buffer and image files larger than this
 };
 
 /// What an import found and did, for `ntraycer inspect` and the render summary.
 struct ImportReport {
-    std::string file;              ///< the file
-    size_t meshes = 0;             ///< distinct meshes
-    size_t primitives = 0;         ///< glTF primitives / OBJ material groups
-    size_t triangles = 0;          ///< triangles (one instance of each mesh)
-    size_t quads = 0;              ///< quads (OBJ planar quads)
-    size_t instances = 0;          ///< mesh instances placed by the node hierarchy
-    size_t cameras = 0;            ///< cameras found
-    size_t lights = 0;             ///< punctual lights converted to emissive spheres
+    std::string file;                     ///< the file
+    size_t meshes = 0;                    ///< distinct meshes
+    size_t primitives = 0;                ///< glTF primitives / OBJ material groups
+    size_t triangles = 0;                 ///< triangles (one instance of each mesh)
+    size_t quads = 0;                     ///< quads (OBJ planar quads)
+    size_t instances = 0;                 ///< mesh instances placed by the node hierarchy
+    size_t cameras = 0;                   ///< cameras found
+    size_t lights = 0;                    ///< punctual lights converted to emissive spheres
     std::vector<std::string> materials;   ///< "name -> type (details)" per material
     std::vector<std::string> extensions;  ///< "name: honoured|approximated|ignored (why)"
     std::vector<std::string> warnings;    ///< non-fatal problems
@@ -48,8 +49,8 @@ struct ImportedModel {
     std::vector<ObjectDesc> objects;      ///< material indices refer to `materials`
     std::vector<MaterialDesc> materials;  ///< texture indices refer to `textures`
     std::vector<std::shared_ptr<const Texture>> textures;  ///< decoded textures
-    std::vector<ImportedCamera> cameras;  ///< cameras in node order
-    ImportReport report;                  ///< what happened
+    std::vector<ImportedCamera> cameras;                   ///< cameras in node order
+    ImportReport report;                                   ///< what happened
 };
 
 /// A number with 4 significant digits, for reports.

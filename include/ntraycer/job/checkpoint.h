@@ -11,11 +11,11 @@ namespace ntraycer {
 
 /// What a checkpoint belongs to.
 struct CheckpointInfo {
-    std::string version;       ///< ntraycer version that wrote it
-    std::string scene_hash;    ///< hash of the scene file and every file it references
-    std::string settings;      ///< render_settings_key() of the render
-    int image_width = 0;       ///< full image size
-    int image_height = 0;      ///< full image size
+    std::string version;     ///< ntraycer version that wrote it
+    std::string scene_hash;  ///< hash of the scene file and every file it references
+    std::string settings;    ///< render_settings_key() of the render
+    int image_width = 0;     ///< full image size
+    int image_height = 0;    ///< full image size
 };
 
 /// Writes film + info to `path` atomically. Throws IoError.

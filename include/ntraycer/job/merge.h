@@ -19,13 +19,13 @@ struct PartOutlier {
 
 /// The merged frame and what the merge found.
 struct MergeResult {
-    int width = 0, height = 0;              ///< full image
-    std::vector<float> rgb;                 ///< merged mean, 3 per pixel
-    int min_spp = 0, max_spp = 0;           ///< samples per pixel after merging
-    double render_seconds = 0;              ///< sum over parts
-    std::vector<std::string> warnings;      ///< gaps in sample ranges, uneven sample counts
-    std::vector<PartOutlier> outliers;      ///< parts beyond `sigma` of the others
-    std::vector<std::string> checked;       ///< one line per part the consistency check covered
+    int width = 0, height = 0;          ///< full image
+    std::vector<float> rgb;             ///< merged mean, 3 per pixel
+    int min_spp = 0, max_spp = 0;       ///< samples per pixel after merging
+    double render_seconds = 0;          ///< sum over parts
+    std::vector<std::string> warnings;  ///< gaps in sample ranges, uneven sample counts
+    std::vector<PartOutlier> outliers;  ///< parts beyond `sigma` of the others
+    std::vector<std::string> checked;   ///< one line per part the consistency check covered
 };
 
 /// Merges parts (at least one). Throws IoError when they belong to different scenes, settings or

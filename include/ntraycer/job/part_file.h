@@ -12,11 +12,11 @@ namespace ntraycer {
 
 /// What a part is a part of, and which share it holds.
 struct PartInfo {
-    std::string version;      ///< ntraycer version
-    std::string scene_hash;   ///< hash of the scene file and every file it references (hex)
-    std::string scene_file;   ///< scene path as given (informational)
-    std::string settings;     ///< render_settings_key() of the render
-    int image_width = 0, image_height = 0;  ///< full image
+    std::string version;     ///< ntraycer version
+    std::string scene_hash;  ///< hash of the scene file and every file it references (hex)
+    std::string scene_file;  ///< scene path as given (informational)
+    std::string settings;    ///< render_settings_key() of the render
+    int image_width = 0, image_height = 0;      ///< full image
     int x0 = 0, y0 = 0, width = 0, height = 0;  ///< the region (data window)
     int sample_begin = 0, sample_end = 0;       ///< sample indices [begin, end)
     double render_seconds = 0;                  ///< render time of this part

@@ -23,16 +23,16 @@ int next_pass_end(int range_begin, int done, int s_end, int chunk);
 
 /// When to stop.
 struct PassPolicy {
-    int s_end = 1;              ///< last sample index + 1 (the --spp cap when progressive)
-    bool progressive = false;   ///< double the sample count each pass (--time, --target-error)
-    double time_budget = -1;    ///< seconds of rendering in this run (progressive), <= 0 none
-    double target_error = -1;   ///< stop when the half-buffer estimate is below it, <= 0 none
+    int s_end = 1;             ///< last sample index + 1 (the --spp cap when progressive)
+    bool progressive = false;  ///< double the sample count each pass (--time, --target-error)
+    double time_budget = -1;   ///< seconds of rendering in this run (progressive), <= 0 none
+    double target_error = -1;  ///< stop when the half-buffer estimate is below it, <= 0 none
 };
 
 /// Hooks of a running job.
 struct JobControl {
-    const std::atomic<bool>* cancel = nullptr;  ///< set from a signal handler: abandon the pass
-    RenderProgress* progress = nullptr;         ///< progress counters (total set by run_passes)
+    const std::atomic<bool>* cancel = nullptr;    ///< set from a signal handler: abandon the pass
+    RenderProgress* progress = nullptr;           ///< progress counters (total set by run_passes)
     std::function<void(const Film&)> after_pass;  ///< called after every completed pass
 };
 

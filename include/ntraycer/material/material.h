@@ -33,7 +33,7 @@ struct Emission {
 /// Ideal diffuse reflector; reflects on both sides.
 struct Lambertian {
     static constexpr std::string_view kName = "lambertian";  ///< type in scene files
-    Color albedo{0.8f};    ///< reflectance in [0,1]
+    Color albedo{0.8f};                                      ///< reflectance in [0,1]
     int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
 
     bool is_delta() const { return false; }
@@ -49,9 +49,9 @@ struct Lambertian {
 /// never gained).
 struct Metal {
     static constexpr std::string_view kName = "metal";  ///< type in scene files
-    Color albedo{0.9f};    ///< F0 reflectance in [0,1]
-    float fuzz = 0.f;      ///< GGX alpha in [0,1]
-    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
+    Color albedo{0.9f};                                 ///< F0 reflectance in [0,1]
+    float fuzz = 0.f;                                   ///< GGX alpha in [0,1]
+    int32_t texture = -1;                               ///< texture multiplying albedo, -1 for none
 
     inline bool is_delta() const;
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
@@ -76,10 +76,10 @@ struct Dielectric {
 /// reflects diffusely with `albedo` (default black).
 struct Emissive {
     static constexpr std::string_view kName = "emissive";  ///< type in scene files
-    Color radiance{1.f};     ///< emitted radiance, linear RGB, >= 0
-    bool two_sided = false;  ///< emit from the back side too
-    Color albedo{0.f};       ///< diffuse reflectance in [0,1]
-    int32_t texture = -1;    ///< texture multiplying albedo, -1 for none
+    Color radiance{1.f};                                   ///< emitted radiance, linear RGB, >= 0
+    bool two_sided = false;                                ///< emit from the back side too
+    Color albedo{0.f};                                     ///< diffuse reflectance in [0,1]
+    int32_t texture = -1;  ///< texture multiplying albedo, -1 for none
 
     bool is_delta() const { return false; }
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
@@ -100,7 +100,8 @@ inline constexpr float kDeltaFuzz = 1e-3f;  ///< fuzz below this is a perfect mi
 inline bool is_delta(const Material& m);
 /// Samples wi given wo (local, wo.z > 0); `front` says wo is on the primitive's front side.
 /// Returns false when no direction is produced (absorption).
-inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out);
+inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
+                   BsdfSample& out);
 /// f(wo, wi) * |cos wi| for non-delta lobes (0 where wo or wi is below the surface).
 inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi);
 /// Solid-angle density with which sample() produces wi (non-delta lobes only).
@@ -116,8 +117,8 @@ inline float fresnel_dielectric(float cos_i, float eta);
 
 /// GGX distribution and masking (exposed for tests).
 namespace ggx {
-inline float d(const Vec3& m, float alpha);                              ///< normal distribution D(m)
-inline float lambda(const Vec3& w, float alpha);                         ///< Smith Lambda
+inline float d(const Vec3& m, float alpha);       ///< normal distribution D(m)
+inline float lambda(const Vec3& w, float alpha);  ///< Smith Lambda
 inline Vec3 sample_visible_normal(const Vec3& wo, float alpha, Vec2 u);  ///< VNDF sample
 }  // namespace ggx
 

@@ -6,7 +6,6 @@
 
 namespace ntraycer {
 
-
 namespace ggx {
 
 inline float d(const Vec3& m, float alpha) {
@@ -70,7 +69,9 @@ inline bool sample_diffuse(const Color& albedo, const Vec3& wo, Vec2 u, BsdfSamp
     return true;
 }
 inline Color eval_diffuse(const Color& albedo, const Vec3& wi) { return albedo * (kInvPi * wi.z); }
-inline float pdf_diffuse(const Color& albedo, const Vec3& wi) { return is_black(albedo) ? 0.f : wi.z * kInvPi; }
+inline float pdf_diffuse(const Color& albedo, const Vec3& wi) {
+    return is_black(albedo) ? 0.f : wi.z * kInvPi;
+}
 
 }  // namespace material_detail
 
@@ -79,8 +80,12 @@ inline float pdf_diffuse(const Color& albedo, const Vec3& wi) { return is_black(
 inline bool Lambertian::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
     return material_detail::sample_diffuse(albedo, wo, u, out);
 }
-inline Color Lambertian::eval(const Vec3&, const Vec3& wi) const { return material_detail::eval_diffuse(albedo, wi); }
-inline float Lambertian::pdf(const Vec3&, const Vec3& wi) const { return material_detail::pdf_diffuse(albedo, wi); }
+inline Color Lambertian::eval(const Vec3&, const Vec3& wi) const {
+    return material_detail::eval_diffuse(albedo, wi);
+}
+inline float Lambertian::pdf(const Vec3&, const Vec3& wi) const {
+    return material_detail::pdf_diffuse(albedo, wi);
+}
 
 // Metal
 
@@ -149,8 +154,12 @@ inline bool Dielectric::sample(const Vec3& wo, bool front, Vec2, float uc, BsdfS
 inline bool Emissive::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
     return material_detail::sample_diffuse(albedo, wo, u, out);
 }
-inline Color Emissive::eval(const Vec3&, const Vec3& wi) const { return material_detail::eval_diffuse(albedo, wi); }
-inline float Emissive::pdf(const Vec3&, const Vec3& wi) const { return material_detail::pdf_diffuse(albedo, wi); }
+inline Color Emissive::eval(const Vec3&, const Vec3& wi) const {
+    return material_detail::eval_diffuse(albedo, wi);
+}
+inline float Emissive::pdf(const Vec3&, const Vec3& wi) const {
+    return material_detail::pdf_diffuse(albedo, wi);
+}
 
 // Dispatch over the closed set
 
@@ -158,7 +167,8 @@ inline bool is_delta(const Material& m) {
     return std::visit([](const auto& x) { return x.is_delta(); }, m);
 }
 
-inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) {
+inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
+                   BsdfSample& out) {
     return std::visit([&](const auto& x) { return x.sample(wo, front, u, uc, out); }, m);
 }
 

@@ -31,7 +31,7 @@ float srgb_to_linear(float encoded);
 
 /// Texture from interleaved 8-bit pixels with `channels` channels (1..4; alpha ignored);
 /// `srgb` decodes the sRGB curve (colour textures), otherwise values are taken as linear.
-Texture texture_from_8bit(const unsigned char* pixels, int width, int height, int channels, bool srgb,
-                          std::string name);
+Texture texture_from_8bit(const unsigned char* pixels, int width, int height, int channels,
+                          bool srgb, std::string name);
 
 }  // namespace ntraycer

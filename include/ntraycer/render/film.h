@@ -91,11 +91,11 @@ public:
 
     /// Raw sums (interleaved RGB, row-major), for checkpoints.
     std::vector<double>& sums() { return sum_; }
-    std::vector<double>& sums_sq() { return sum_sq_; }      ///< raw sums of squares
-    std::vector<double>& sums_even() { return sum_even_; }  ///< raw sums of even samples
-    const std::vector<double>& sums() const { return sum_; }              ///< raw sums
-    const std::vector<double>& sums_sq() const { return sum_sq_; }        ///< of squares
-    const std::vector<double>& sums_even() const { return sum_even_; }    ///< of even samples
+    std::vector<double>& sums_sq() { return sum_sq_; }              ///< raw sums of squares
+    std::vector<double>& sums_even() { return sum_even_; }          ///< raw sums of even samples
+    const std::vector<double>& sums() const { return sum_; }        ///< raw sums
+    const std::vector<double>& sums_sq() const { return sum_sq_; }  ///< of squares
+    const std::vector<double>& sums_even() const { return sum_even_; }  ///< of even samples
 
     /// Bytes a film of this many pixels holds (for memory estimates).
     static double bytes_for(double pixels) { return pixels * 9.0 * sizeof(double); }

@@ -13,7 +13,8 @@ inline constexpr double kRelMseEpsilon = 1e-2;
 /// Root mean squared error over all channels of two interleaved RGB images of equal size.
 double rmse(const std::vector<float>& img, const std::vector<float>& ref);
 /// Mean over channels of (img - ref)^2 / (ref^2 + eps).
-double rel_mse(const std::vector<float>& img, const std::vector<float>& ref, double eps = kRelMseEpsilon);
+double rel_mse(const std::vector<float>& img, const std::vector<float>& ref,
+               double eps = kRelMseEpsilon);
 /// Mean absolute error over all channels.
 double mae(const std::vector<float>& img, const std::vector<float>& ref);
 /// Bias of the mean: mean(img) - mean(ref) over all channels.

@@ -57,7 +57,8 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 if (!specular) {
                     if constexpr (Mode == Integrator::Nee) w = 0.f;
                     if constexpr (Mode == Integrator::Mis)
-                        w = power_heuristic(prev_pdf, scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
+                        w = power_heuristic(prev_pdf,
+                                            scene.light_pdf(sp.light, prev_p, sp.p, sp.ng));
                 }
                 L += beta * le * w;
             }
@@ -93,9 +94,11 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                     Color f = eval(mat, wo, wi);
                     if (!is_black(f)) {
                         ++st.rays;
-                        if (!scene.occluded(spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
+                        if (!scene.occluded(
+                                spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                             float w = 1.f;
-                            if constexpr (Mode == Integrator::Mis) w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
+                            if constexpr (Mode == Integrator::Mis)
+                                w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
                             L += beta * f * le * (w / ls.pdf);
                         }
                     }

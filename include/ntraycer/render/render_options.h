@@ -23,7 +23,8 @@ struct RenderOptions {
     /// Run the bsdf kernel in a scene without emitters, where every strategy gives its image
     /// (false: the requested strategy's kernel runs anyway, for checking; `--generic`).
     bool specialise = true;
-    bool baseline_isa = false;  ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
+    bool baseline_isa =
+        false;  ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
 };
 
 /// Values the command line sets over the scene's; an empty one keeps the scene's.

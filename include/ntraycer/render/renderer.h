@@ -25,8 +25,8 @@ struct RenderStats {
     uint64_t samples = 0;      ///< camera samples
     uint64_t bad_samples = 0;  ///< non-finite or negative samples dropped (counted as black)
     int bad_x = -1, bad_y = -1, bad_sample = -1;  ///< the first dropped sample in pixel order
-    double seconds = 0;        ///< wall time of the render loop
-    int threads = 0;           ///< threads used
+    double seconds = 0;                           ///< wall time of the render loop
+    int threads = 0;                              ///< threads used
 };
 
 /// Adds samples [film.sample_end(), s_end) of every pixel of the film's rectangle to it, so a
@@ -45,8 +45,8 @@ Film render(const RenderScene& scene, const Camera& camera, const RenderOptions&
 
 /// Re-renders the samples of one pixel exactly as render() does and prints each sample's
 /// radiance (non-finite ones marked), for replaying a NaN or firefly. Returns the bad count.
-int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x, int y,
-                std::FILE* out);
+int debug_pixel(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x,
+                int y, std::FILE* out);
 
 /// Side length of a square render tile.
 inline constexpr int kTileSize = 16;

@@ -11,16 +11,18 @@ namespace ntraycer {
 /// What the analysis found in a flattened scene.
 struct SceneFeatures {
     size_t triangles = 0, quads = 0, spheres = 0;  ///< primitive counts
-    size_t lambertian = 0, metal_rough = 0, metal_mirror = 0, dielectric = 0, emissive = 0;  ///< materials in use
-    size_t emitters = 0;          ///< emissive primitives with non-zero power
-    size_t unused_emissive = 0;   ///< emissive materials no primitive uses
-    bool all_delta = false;       ///< every material in use is a delta lobe
-    bool background_black = true; ///< the background radiance is zero everywhere
-    double background_seen = 0;   ///< fraction of probe rays from the camera that escape
-    bool aperture = false;        ///< the camera has a lens aperture
-    bool textures = false;        ///< a material in use has a texture
-    bool shading_normals = false; ///< some triangle has interpolated normals
-    bool caustics_possible = false;  ///< a specular surface can be seen from a diffuse one, with light
+    size_t lambertian = 0, metal_rough = 0, metal_mirror = 0, dielectric = 0,
+           emissive = 0;           ///< materials in use
+    size_t emitters = 0;           ///< emissive primitives with non-zero power
+    size_t unused_emissive = 0;    ///< emissive materials no primitive uses
+    bool all_delta = false;        ///< every material in use is a delta lobe
+    bool background_black = true;  ///< the background radiance is zero everywhere
+    double background_seen = 0;    ///< fraction of probe rays from the camera that escape
+    bool aperture = false;         ///< the camera has a lens aperture
+    bool textures = false;         ///< a material in use has a texture
+    bool shading_normals = false;  ///< some triangle has interpolated normals
+    bool caustics_possible =
+        false;  ///< a specular surface can be seen from a diffuse one, with light
 };
 
 /// Analyses a flattened scene seen by a camera at camera_pos (aperture as given).

@@ -3,9 +3,9 @@
 /// light list with its power distribution, and the BVH. Immutable once built.
 #include <vector>
 
-#include "ntraycer/core/inline.h"
 #include "ntraycer/accel/bvh.h"
 #include "ntraycer/core/error.h"
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/uninit_vector.h"
 #include "ntraycer/geometry/quad.h"
 #include "ntraycer/geometry/sphere.h"
@@ -21,7 +21,8 @@ struct Light {
     Color emission;  ///< emitted radiance
     bool two_sided;  ///< emits from both sides
     float area;      ///< surface area
-    Vec3 normal{0.f};  ///< unit normal of a triangle or quad (its normal(), not recomputed per sample)
+    Vec3 normal{
+        0.f};  ///< unit normal of a triangle or quad (its normal(), not recomputed per sample)
 };
 
 /// Per-vertex shading data of a mesh triangle (world space).
@@ -39,21 +40,21 @@ public:
     /// triangle of slot i is lane i % 4 of block i / 4 (triangle(i)). Each leaf's run of
     /// triangles starts at the next free lane unless that would cost it an extra group test,
     /// else at the next block; lanes no triangle takes are padding (prims never names them).
-    UninitVector<TriangleBlock> tri_blocks;  ///< (every lane is written by build())
-    size_t triangle_count = 0;  ///< number of triangles (the slots prims names)
+    UninitVector<TriangleBlock> tri_blocks;    ///< (every lane is written by build())
+    size_t triangle_count = 0;                 ///< number of triangles (the slots prims names)
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
-    std::vector<Quad> quads;          ///< all quads
+    std::vector<Quad> quads;                               ///< all quads
     std::vector<QuadCorners> quad_corners;  ///< quads[i]'s corners for the four-lane test
-    std::vector<Sphere> spheres;      ///< all spheres
-    std::vector<Material> materials;  ///< material table
-    std::vector<Light> lights;        ///< emitters with non-zero power
-    std::vector<float> light_cdf;     ///< cumulative selection probability, lights.size()+1 entries
-    std::vector<PrimRef> prims;       ///< primitives in BVH leaf order
-    Bvh bvh;                          ///< hierarchy over prims
-    Aabb bounds;                      ///< world bounds
-    BackgroundDesc background;        ///< background
-    double bvh_build_seconds = 0;     ///< wall time of the BVH build inside build()
+    std::vector<Sphere> spheres;            ///< all spheres
+    std::vector<Material> materials;        ///< material table
+    std::vector<Light> lights;              ///< emitters with non-zero power
+    std::vector<float> light_cdf;  ///< cumulative selection probability, lights.size()+1 entries
+    std::vector<PrimRef> prims;    ///< primitives in BVH leaf order
+    Bvh bvh;                       ///< hierarchy over prims
+    Aabb bounds;                   ///< world bounds
+    BackgroundDesc background;     ///< background
+    double bvh_build_seconds = 0;  ///< wall time of the BVH build inside build()
     std::vector<std::string> warnings;  ///< degenerate input that was skipped or repaired, counted
 
     /// Builds from a description: bakes transforms, collects lights, builds the BVH.
@@ -70,13 +71,14 @@ public:
         return [this, &sr, &hit](auto isa, uint32_t b, uint32_t e, Ray& r) NT_ALWAYS_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
-                return intersect_triangle_slots(isa, tri_blocks.data(), s0, s0 + (e - b), sr, r,
-                                                [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
-                                                    r.tmax = hit.t = h4.t;
-                                                    hit.u = h4.b1;
-                                                    hit.v = h4.b2;
-                                                    hit.prim = PrimRef::make(PrimKind::Triangle, base + uint32_t(h4.lane));
-                                                });
+                return intersect_triangle_slots(
+                    isa, tri_blocks.data(), s0, s0 + (e - b), sr, r,
+                    [&](const Hit4& h4, uint32_t base) NT_ALWAYS_INLINE {
+                        r.tmax = hit.t = h4.t;
+                        hit.u = h4.b1;
+                        hit.v = h4.b2;
+                        hit.prim = PrimRef::make(PrimKind::Triangle, base + uint32_t(h4.lane));
+                    });
             }
             bool any = false;
             for (uint32_t i = b; i < e;) {
@@ -84,7 +86,8 @@ public:
                     // Up to four triangles of one block, tested together (same results as one
                     // by one); the hit's lane is its block lane.
                     const uint32_t slot = prims[i].index(), first = i - (slot & 3u);
-                    const Hit4 h4 = intersect_triangle_block(tri_blocks[slot >> 2], triangle_run(i, e), sr, r);
+                    const Hit4 h4 =
+                        intersect_triangle_block(tri_blocks[slot >> 2], triangle_run(i, e), sr, r);
                     if (h4.lane >= 0) {
                         r.tmax = hit.t = h4.t;
                         hit.u = h4.b1;
@@ -109,14 +112,16 @@ public:
         return [this, &sr](auto isa, uint32_t b, uint32_t e, Ray& rr) NT_ALWAYS_INLINE {
             if (b & kTriangleLeaf) {
                 const uint32_t s0 = b & ~kTriangleLeaf;
-                return intersect_triangle_slots<true>(isa, tri_blocks.data(), s0, s0 + (e - b), sr, rr,
-                                                      [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
+                return intersect_triangle_slots<true>(
+                    isa, tri_blocks.data(), s0, s0 + (e - b), sr, rr,
+                    [](const Hit4&, uint32_t) NT_ALWAYS_INLINE {});
             }
             Hit h;
             for (uint32_t i = b; i < e;) {
                 if (prims[i].kind() == PrimKind::Triangle) {
                     const TriangleBlock& block = tri_blocks[prims[i].index() >> 2];
-                    if (intersect_triangle_block<true>(block, triangle_run(i, e), sr, rr).lane >= 0) return true;
+                    if (intersect_triangle_block<true>(block, triangle_run(i, e), sr, rr).lane >= 0)
+                        return true;
                     continue;
                 }
                 if (intersect_prim(prims[i], sr, rr, h)) return true;
@@ -152,14 +157,17 @@ public:
         do {
             ++n;
             ++i;
-        } while (lane0 + n < 4 && i < e && prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + n).bits);
+        } while (lane0 + n < 4 && i < e &&
+                 prims[i].bits == PrimRef::make(PrimKind::Triangle, t0 + n).bits);
         return block_lanes(t0, t0 + n);
     }
-    /// Calls fn(PrimRef) for each primitive of the BVH leaf [b, e) (as traversal gives it), in order.
+    /// Calls fn(PrimRef) for each primitive of the BVH leaf [b, e) (as traversal gives it), in
+    /// order.
     template <typename Fn>
     void for_each_leaf_prim(uint32_t b, uint32_t e, Fn&& fn) const {
         if (b & kTriangleLeaf) {
-            for (uint32_t s = b & ~kTriangleLeaf, k = 0; k < e - b; ++k) fn(PrimRef::make(PrimKind::Triangle, s + k));
+            for (uint32_t s = b & ~kTriangleLeaf, k = 0; k < e - b; ++k)
+                fn(PrimRef::make(PrimKind::Triangle, s + k));
         } else {
             for (uint32_t i = b; i < e; ++i) fn(prims[i]);
         }
@@ -169,11 +177,14 @@ public:
     /// Primitive test by reference: a switch on the kind (a kernel specialised on the kinds a
     /// scene has is no faster; docs/performance-log.md).
     NT_ALWAYS_INLINE bool intersect_prim(PrimRef p, const ShearedRay& sr, const Ray& r,
-                                               Hit& h) const {
+                                         Hit& h) const {
         switch (p.kind()) {
-            case PrimKind::Triangle: return triangle(p.index()).intersect(sr, r, h);
-            case PrimKind::Quad: return intersect_quad(quad_corners[p.index()], sr, r, h);
-            case PrimKind::Sphere: return spheres[p.index()].intersect(r, h);
+            case PrimKind::Triangle:
+                return triangle(p.index()).intersect(sr, r, h);
+            case PrimKind::Quad:
+                return intersect_quad(quad_corners[p.index()], sr, r, h);
+            case PrimKind::Sphere:
+                return spheres[p.index()].intersect(r, h);
         }
         NT_UNREACHABLE();
     }

@@ -32,13 +32,16 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
                     float len = glm::length(n);
                     // The shading normal is put on the geometric normal's side: the geometric
                     // normal alone decides front and back.
-                    if (len > 0.f && std::isfinite(len)) sp.ns = (glm::dot(n, sp.ng) < 0.f ? -n : n) / len;
+                    if (len > 0.f && std::isfinite(len))
+                        sp.ns = (glm::dot(n, sp.ng) < 0.f ? -n : n) / len;
                 }
                 if (sh.has_uvs) sp.uv = b0 * sh.uv[0] + hit.u * sh.uv[1] + hit.v * sh.uv[2];
             }
             break;
         }
-        case PrimKind::Quad: planar(quads[i]); break;
+        case PrimKind::Quad:
+            planar(quads[i]);
+            break;
         case PrimKind::Sphere: {
             const Sphere& s = spheres[i];
             sp.p = s.surface_point(ray.at(hit.t));
@@ -66,7 +69,8 @@ inline Material RenderScene::shading_material(const SurfacePoint& sp) const {
     std::visit(
         [&](auto& mat) {
             if constexpr (requires { mat.texture; }) {
-                if (mat.texture >= 0) mat.albedo *= textures[size_t(mat.texture)]->lookup(texture_uv(sp));
+                if (mat.texture >= 0)
+                    mat.albedo *= textures[size_t(mat.texture)]->lookup(texture_uv(sp));
             }
         },
         m);
@@ -78,7 +82,8 @@ namespace scene_detail {
 /// A point of a planar light (a triangle or quad), uniform by area, with its solid-angle density
 /// from ref (0 if ref lies in its plane or on it).
 template <typename Planar>
-inline void sample_planar_light(const Planar& prim, const Light& l, const Vec3& ref, Vec2 u, LightSample& ls) {
+inline void sample_planar_light(const Planar& prim, const Light& l, const Vec3& ref, Vec2 u,
+                                LightSample& ls) {
     ls.p = prim.sample_area(u, &ls.err);
     ls.n = l.normal;
     Vec3 d = ls.p - ref;
@@ -95,7 +100,7 @@ inline void sample_planar_light(const Planar& prim, const Light& l, const Vec3& 
 }  // namespace scene_detail
 
 inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, LightSample& ls,
-                               Color& le) const {
+                                      Color& le) const {
     if (lights.empty()) return false;
     size_t idx = size_t(std::upper_bound(light_cdf.begin() + 1, light_cdf.end(), u_pick) -
                         (light_cdf.begin() + 1));
@@ -106,9 +111,15 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
     float pick = light_cdf[idx + 1] - light_cdf[idx];
     const PrimRef r = l.prim;
     switch (r.kind()) {
-        case PrimKind::Sphere: ls = spheres[r.index()].sample(ref, u); break;
-        case PrimKind::Triangle: scene_detail::sample_planar_light(triangle(r.index()), l, ref, u, ls); break;
-        case PrimKind::Quad: scene_detail::sample_planar_light(quads[r.index()], l, ref, u, ls); break;
+        case PrimKind::Sphere:
+            ls = spheres[r.index()].sample(ref, u);
+            break;
+        case PrimKind::Triangle:
+            scene_detail::sample_planar_light(triangle(r.index()), l, ref, u, ls);
+            break;
+        case PrimKind::Quad:
+            scene_detail::sample_planar_light(quads[r.index()], l, ref, u, ls);
+            break;
     }
     if (!(ls.pdf > 0.f) || !std::isfinite(ls.pdf)) return false;
     ls.pdf *= pick;
@@ -117,13 +128,16 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
     return true;
 }
 
-inline float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p, const Vec3& n) const {
+inline float RenderScene::light_pdf(int32_t light, const Vec3& ref, const Vec3& p,
+                                    const Vec3& n) const {
     const Light& l = lights[size_t(light)];
     float pick = light_pick_probability(light);
     switch (l.prim.kind()) {
-        case PrimKind::Sphere: return pick * spheres[l.prim.index()].pdf(ref, p, n);
+        case PrimKind::Sphere:
+            return pick * spheres[l.prim.index()].pdf(ref, p, n);
         case PrimKind::Triangle:
-        case PrimKind::Quad: break;  // planar: uniform by area
+        case PrimKind::Quad:
+            break;  // planar: uniform by area
     }
     Vec3 d = p - ref;
     float dist2 = glm::dot(d, d);

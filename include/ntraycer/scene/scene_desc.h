@@ -74,12 +74,12 @@ struct ObjectDesc {
 
 /// An object that places the contents of a model file (.gltf, .glb, .obj) in the scene.
 struct ExternalRef {
-    std::string where;             ///< "scene.json:12:5: /objects/3" for messages
-    std::string path;              ///< file path, resolved relative to the scene file
-    Mat4 transform{1.f};           ///< applied on top of the file's own transforms
-    int32_t material = -1;         ///< material override (index into materials), -1 = file's
-    bool use_camera = false;       ///< take the scene camera from the file
-    float light_radius = 0.05f;    ///< radius of spheres standing in for punctual lights
+    std::string where;           ///< "scene.json:12:5: /objects/3" for messages
+    std::string path;            ///< file path, resolved relative to the scene file
+    Mat4 transform{1.f};         ///< applied on top of the file's own transforms
+    int32_t material = -1;       ///< material override (index into materials), -1 = file's
+    bool use_camera = false;     ///< take the scene camera from the file
+    float light_radius = 0.05f;  ///< radius of spheres standing in for punctual lights
 };
 
 /// Everything a scene file describes.
@@ -92,12 +92,12 @@ struct SceneDesc {
     BackgroundDesc background;            ///< background
     std::vector<MaterialDesc> materials;  ///< material table
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures the materials refer to
-    std::vector<ObjectDesc> objects;      ///< objects in file order
-    std::vector<std::string> warnings;    ///< non-fatal remarks, printable
-    std::vector<ExternalRef> externals;   ///< model files to load (resolved by load_external_files)
-    bool has_camera = false;              ///< the camera block (or a file camera) defines the view
-    bool auto_camera = false;             ///< frame the whole scene automatically after loading
-    float camera_aspect = 0.f;            ///< aspect ratio stored with a file camera (0 = none)
+    std::vector<ObjectDesc> objects;                       ///< objects in file order
+    std::vector<std::string> warnings;                     ///< non-fatal remarks, printable
+    std::vector<ExternalRef> externals;  ///< model files to load (resolved by load_external_files)
+    bool has_camera = false;             ///< the camera block (or a file camera) defines the view
+    bool auto_camera = false;            ///< frame the whole scene automatically after loading
+    float camera_aspect = 0.f;           ///< aspect ratio stored with a file camera (0 = none)
     std::vector<std::string> import_summaries;  ///< one line per loaded model file
     std::vector<std::string> import_reports;    ///< full report per loaded model file
     std::vector<std::string> input_files;       ///< every file read: scene, models, buffers, images

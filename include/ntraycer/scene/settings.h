@@ -23,11 +23,11 @@ constexpr const auto& name_table(SamplerKind) { return kSamplerNames; }
 
 /// The "render" block.
 struct RenderSettings {
-    int width = 512;                                 ///< image width in pixels
-    int height = 512;                                ///< image height in pixels
-    int spp = 64;                                    ///< samples per pixel
-    int max_depth = 16;                              ///< maximum path segments (1 = emitters seen directly only)
-    uint64_t seed = 0;                               ///< random seed
+    int width = 512;     ///< image width in pixels
+    int height = 512;    ///< image height in pixels
+    int spp = 64;        ///< samples per pixel
+    int max_depth = 16;  ///< maximum path segments (1 = emitters seen directly only)
+    uint64_t seed = 0;   ///< random seed
     Integrator integrator = Integrator::Mis;         ///< strategy
     SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
 };
