@@ -176,6 +176,15 @@ find_program(NT_CLANG_FORMAT NAMES clang-format)
 if(NT_CLANG_FORMAT)
   add_test(NAME style.clang_format COMMAND bash ${CMAKE_SOURCE_DIR}/tests/check_format.sh ${CMAKE_SOURCE_DIR})
 endif()
+# No module includes one above it (docs/architecture.md).
+add_test(NAME style.module_layers COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/check_layers.py ${CMAKE_SOURCE_DIR})
+# The documents that must agree with the code: the scene format's tables with the schema, the
+# command-line reference with every subcommand's --help.
+add_test(NAME docs.scene_format_matches_schema
+         COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tools/gen_scene_format.py --check ${CMAKE_SOURCE_DIR})
+add_test(NAME docs.links_resolve COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/check_doc_links.py ${CMAKE_SOURCE_DIR})
+add_test(NAME docs.cli_matches_help
+         COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/check_cli_doc.py $<TARGET_FILE:ntraycer> ${CMAKE_SOURCE_DIR})
 add_test(NAME schema.scenes_validate
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/validate_scenes.py ${CMAKE_SOURCE_DIR})
 add_test(NAME cli.exit_codes_and_outputs
