@@ -42,15 +42,26 @@ std::string printable(const std::string& s) {
     return out;
 }
 
-double parse_duration(const std::string& t) {
+namespace {
+
+/// A number followed by a unit ("30s", "8G"): false if t does not start with a number.
+bool number_and_unit(const std::string& t, double& value, std::string& unit) {
     size_t pos = 0;
-    double v = -1;
     try {
-        v = std::stod(t, &pos);
+        value = std::stod(t, &pos);
     } catch (...) {
-        return -1;
+        return false;
     }
-    std::string unit = t.substr(pos);
+    unit = t.substr(pos);
+    return true;
+}
+
+}  // namespace
+
+double parse_duration(const std::string& t) {
+    double v = -1;
+    std::string unit;
+    if (!number_and_unit(t, v, unit)) return -1;
     double scale = unit.empty() || unit == "s"    ? 1
                    : unit == "ms"                 ? 1e-3
                    : unit == "m" || unit == "min" ? 60
@@ -61,14 +72,9 @@ double parse_duration(const std::string& t) {
 }
 
 double parse_bytes(const std::string& t) {
-    size_t pos = 0;
     double v = -1;
-    try {
-        v = std::stod(t, &pos);
-    } catch (...) {
-        return -1;
-    }
-    std::string u = t.substr(pos);
+    std::string u;
+    if (!number_and_unit(t, v, u)) return -1;
     for (auto& c : u) c = char(std::toupper((unsigned char)c));
     if (u.size() > 1 && u.back() == 'B') u.pop_back();
     if (u.size() > 1 && u.back() == 'I') u.pop_back();
