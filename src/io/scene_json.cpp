@@ -171,6 +171,30 @@ private:
         return e;
     }
 
+    static Material read_material(ObjectReader& r, Pbr m) {
+        m.base_color = r.vec3("base_color", m.base_color, kUnit);
+        m.metallic = float(r.number("metallic", m.metallic, kUnit));
+        m.roughness = float(r.number("roughness", m.roughness, kUnit));
+        m.ior = float(r.number("ior", m.ior, Range{.min = 1.0, .max = 10.0}));
+        m.specular = float(r.number("specular", m.specular, kUnit));
+        m.specular_color = r.vec3("specular_color", m.specular_color, kNonNeg);
+        m.transmission = float(r.number("transmission", m.transmission, kUnit));
+        m.thin_walled = r.boolean("thin_walled", m.thin_walled);
+        m.attenuation_color = r.vec3("attenuation_color", m.attenuation_color, kUnit);
+        m.attenuation_distance = float(r.number("attenuation_distance", 1e30, kPositive));
+        if (m.attenuation_distance >= 1e30f) m.attenuation_distance = kInfinity;
+        m.clearcoat = float(r.number("clearcoat", m.clearcoat, kUnit));
+        m.clearcoat_roughness =
+            float(r.number("clearcoat_roughness", m.clearcoat_roughness, kUnit));
+        m.emissive = r.vec3("emission", m.emissive, kNonNeg);
+        m.two_sided = r.boolean("two_sided", m.two_sided);
+        m.unlit = r.boolean("unlit", m.unlit);
+        m.alpha = float(r.number("alpha", m.alpha, kUnit));
+        m.alpha_mode = r.choice_of("alpha_mode", m.alpha_mode);
+        m.alpha_cutoff = float(r.number("alpha_cutoff", m.alpha_cutoff, kUnit));
+        return m;
+    }
+
     void parse_materials(const Json& j, const std::string& p) {
         if (!j.is_object()) {
             ctx_.error(

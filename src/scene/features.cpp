@@ -34,6 +34,12 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
                 [&](const Metal& x) { (x.fuzz < kDeltaFuzz ? f.metal_mirror : f.metal_rough)++; },
                 [&](const Dielectric&) { f.dielectric++; },
                 [&](const Emissive&) { f.emissive++; },
+                [&](const Pbr& x) {
+                    f.pbr++;
+                    f.pbr_transmission += x.transmits();
+                    f.pbr_clearcoat += x.clearcoat > 0.f;
+                    f.pbr_unlit += x.unlit;
+                },
             },
             mat);
         std::visit(
@@ -97,7 +103,15 @@ std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator in
     else
         off.push_back(f.background_seen == 0 ? "background lookups (black background, closed scene)"
                                              : "background lookups (black background)");
-    if (f.lambertian || f.emissive) {
+    if (f.pbr) {
+        std::string what =
+            "glTF PBR shading (" + plural(f.pbr, f.pbr == 1 ? "material" : "materials");
+        if (f.pbr_transmission) what += ", " + std::to_string(f.pbr_transmission) + " transmitting";
+        if (f.pbr_clearcoat) what += ", " + std::to_string(f.pbr_clearcoat) + " clearcoated";
+        if (f.pbr_unlit) what += ", " + std::to_string(f.pbr_unlit) + " unlit";
+        on.push_back(what + ")");
+    }
+    if (f.lambertian || f.emissive || f.pbr > f.pbr_unlit) {
         if (e.indirect)
             on.push_back("diffuse interreflection");
         else

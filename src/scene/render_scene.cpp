@@ -138,6 +138,17 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     s.textures = desc.textures;
     for (const auto& m : desc.materials) s.materials.push_back(m.material);
     if (s.materials.empty()) s.materials.push_back(Lambertian{});
+    for (const Material& m : s.materials)
+        s.material_textured.push_back(std::visit(
+            [](const auto& x) {
+                if constexpr (requires { x.texture; })
+                    return x.texture >= 0;
+                else if constexpr (requires { x.textures; })
+                    return x.textures >= 0;
+                else
+                    return false;
+            },
+            m));
 
     // Bake transforms into world-space primitives.
     std::vector<Triangle> tris;  // in the order of the description (tri_blocks after the BVH)
@@ -182,6 +193,7 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     std::vector<float> power;
     auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot) {
         const Emission em = emission(s.materials[mat]);
+        if (em.camera_only) return;  // an unlit surface lights nothing
         const Color e = em.radiance;
         const bool two = em.two_sided;
         if (!(max_component(e) > 0.f) || !(area > 0.f)) return;

@@ -16,14 +16,15 @@ constexpr int kThetaBins = 10, kPhiBins = 20;
 
 /// Chi-square test of sample() against pdf() on a (theta, phi) grid over the whole sphere
 /// (pbrt-v4's bsdfs_test approach). Returns the p-value.
-double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, int& bad_weights) {
+double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, int& bad_weights,
+                 bool front = true) {
     std::vector<double> observed(kThetaBins * kPhiBins, 0.0), expected(kThetaBins * kPhiBins, 0.0);
     Rng rng(seed);
     bad_weights = 0;
     for (int i = 0; i < samples; ++i) {
         BsdfSample bs;
         Vec2 u(rng.next_float(), rng.next_float());
-        if (!sample(m, wo, true, u, rng.next_float(), bs)) continue;
+        if (!sample(m, wo, front, u, rng.next_float(), bs)) continue;
         float theta = std::acos(std::clamp(bs.wi.z, -1.f, 1.f));
         float phi = std::atan2(bs.wi.y, bs.wi.x);
         if (phi < 0) phi += 2 * kPi;
@@ -31,7 +32,8 @@ double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, 
         int pi = std::min(kPhiBins - 1, int(phi / (2 * kPi) * kPhiBins));
         observed[ti * kPhiBins + pi] += 1;
         // The weight must equal f * cos / pdf, evaluated independently.
-        Color w = eval(m, wo, bs.wi) / pdf(m, wo, bs.wi);
+        if (bs.delta) continue;  // a delta lobe has no density to compare with
+        Color w = eval(m, wo, bs.wi, front) / pdf(m, wo, bs.wi, front);
         if (glm::length(w - bs.weight) > 1e-3f * std::max(1.f, glm::length(w))) ++bad_weights;
     }
     // Expected counts by integrating pdf over each bin (midpoint rule, 16x16 per bin).
@@ -45,7 +47,7 @@ double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, 
                     double theta = (ti * sub + a + 0.5) * dt, phi = (pi * sub + b + 0.5) * dp;
                     Vec3 wi(float(std::sin(theta) * std::cos(phi)),
                             float(std::sin(theta) * std::sin(phi)), float(std::cos(theta)));
-                    acc += pdf(m, wo, wi) * std::sin(theta) * dt * dp;
+                    acc += pdf(m, wo, wi, front) * std::sin(theta) * dt * dp;
                 }
             expected[ti * kPhiBins + pi] = acc * samples;
         }
@@ -199,4 +201,194 @@ TEST_CASE("material: dielectric Fresnel, Snell's law and total internal reflecti
         REQUIRE(sample(glass, wo_at(60.f), false, Vec2(0.5f), uc, bs));
         CHECK(bs.wi.z > 0.f);
     }
+}
+
+namespace {
+
+Pbr pbr_with(float metallic, float roughness) {
+    Pbr p;
+    p.base_color = Color(0.8f, 0.6f, 0.4f);
+    p.metallic = metallic;
+    p.roughness = roughness;
+    return p;
+}
+
+/// Mean of sample weights for direction wo (the directional albedo), and its standard error.
+std::pair<double, double> albedo(const Material& m, const Vec3& wo, bool front, int n,
+                                 uint64_t seed) {
+    Rng rng(seed);
+    double sum = 0, sq = 0;
+    for (int i = 0; i < n; ++i) {
+        BsdfSample bs;
+        double w = 0;
+        if (sample(m, wo, front, Vec2(rng.next_float(), rng.next_float()), rng.next_float(), bs))
+            w = bs.weight.x;
+        sum += w;
+        sq += w * w;
+    }
+    const double mean = sum / n;
+    return {mean, std::sqrt(std::max(0.0, sq / n - mean * mean) / n)};
+}
+
+}  // namespace
+
+TEST_CASE("pbr: sampling matches the lobe mixture's pdf (chi-square, 1% over all tests)") {
+    std::vector<std::pair<std::string, Pbr>> mats;
+    mats.push_back({"dielectric, roughness 0.5", pbr_with(0.f, 0.5f)});
+    mats.push_back({"metal, roughness 0.3", pbr_with(1.f, 0.3f)});
+    mats.push_back({"half metal, roughness 0.8", pbr_with(0.5f, 0.8f)});
+    Pbr spec = pbr_with(0.f, 0.4f);
+    spec.specular = 0.3f;
+    spec.specular_color = Color(1.f, 0.5f, 2.f);
+    mats.push_back({"specular 0.3 tinted", spec});
+    Pbr thin = pbr_with(0.f, 0.4f);
+    thin.transmission = 0.8f;
+    mats.push_back({"thin transmission", thin});
+    Pbr volume = thin;
+    volume.thin_walled = false;
+    volume.roughness = 0.5f;
+    mats.push_back({"refracting transmission", volume});
+    Pbr coat = pbr_with(0.3f, 0.6f);
+    coat.clearcoat = 1.f;
+    coat.clearcoat_roughness = 0.3f;
+    mats.push_back({"clearcoat over rough", coat});
+    const float angles[] = {5.f, 45.f, 80.f};
+    const int tests = int(mats.size()) * 3 + 3;
+    const double alpha = 0.01 / tests;
+    uint64_t seed = 100;
+    for (auto& entry : mats)
+        for (float a : angles) {
+            int bad = 0;
+            double p = chi2_test(entry.second, wo_at(a), 200000, seed++, bad);
+            INFO(entry.first << " at " << a << " degrees: p = " << p);
+            CHECK(p > alpha);
+            CHECK(bad == 0);
+        }
+    // From the back of a refracting volume (inside the glass: eta = 1 / ior, total internal
+    // reflection beyond the critical angle).
+    for (float a : angles) {
+        int bad = 0;
+        double p = chi2_test(volume, wo_at(a), 200000, seed++, bad, false);
+        INFO("refracting transmission from inside at " << a << " degrees: p = " << p);
+        CHECK(p > alpha);
+        CHECK(bad == 0);
+    }
+}
+
+TEST_CASE("pbr: white furnace: a white metal keeps its energy at every roughness") {
+    // Multiple scattering restores what single-scattering GGX loses (measured below: 0.69 of
+    // the energy at normal incidence and roughness 1 without it); a white metal then reflects
+    // 1 within 2 % at every roughness and angle up to 80 degrees, and never gains energy.
+    for (float r : {0.1f, 0.3f, 0.5f, 0.7f, 0.9f, 1.f})
+        for (float a : {0.f, 40.f, 80.f}) {
+            Pbr p;
+            p.base_color = Color(1.f);
+            p.metallic = 1.f;
+            p.roughness = r;
+            auto [mean, se] = albedo(p, wo_at(a), true, 100000, 7);
+            INFO("roughness " << r << " at " << a << " degrees: albedo " << mean << " +- " << se);
+            CHECK(mean > 0.98 - 4 * se);
+            CHECK(mean < 1.0 + 4 * se);
+        }
+    // Without the multiple-scattering term (the table's E alone): the single-scattering loss.
+    CHECK(pbr_detail::ggx_albedo(1.f, 1.f) == doctest::Approx(0.307).epsilon(0.01));
+}
+
+TEST_CASE("pbr: a white dielectric and a clear thin glass keep their energy within bounds") {
+    // White diffuse base under the dielectric specular: the glTF blend (1 - F(VdotH)) keeps
+    // about all energy at normal incidence and gains a little at grazing angles, by design of
+    // the specification's BRDF; bounded here.
+    for (float r : {0.2f, 0.6f, 1.f})
+        for (float a : {0.f, 60.f}) {
+            Pbr p;
+            p.base_color = Color(1.f);
+            p.metallic = 0.f;
+            p.roughness = r;
+            auto [mean, se] = albedo(p, wo_at(a), true, 100000, 9);
+            INFO("dielectric roughness " << r << " at " << a << ": " << mean << " +- " << se);
+            CHECK(mean > 0.9);
+            CHECK(mean < 1.06);
+        }
+    // Smooth thin glass with a white base: every sample reflects (F) or passes straight
+    // through (1 - F), so all energy is kept exactly.
+    Pbr glass;
+    glass.base_color = Color(1.f);
+    glass.metallic = 0.f;
+    glass.roughness = 0.f;
+    glass.transmission = 1.f;
+    CHECK(glass.is_delta());
+    auto [mean, se] = albedo(glass, wo_at(30.f), true, 20000, 3);
+    CHECK(mean == doctest::Approx(1.0).epsilon(1e-4));
+    (void)se;
+}
+
+TEST_CASE("pbr: the reflection is reciprocal: f(wo, wi) = f(wi, wo)") {
+    Rng rng(21);
+    Pbr coat = pbr_with(0.4f, 0.5f);
+    coat.clearcoat = 0.7f;
+    coat.clearcoat_roughness = 0.3f;
+    coat.specular = 0.6f;
+    for (const Pbr& p : {pbr_with(0.f, 0.3f), pbr_with(1.f, 0.7f), pbr_with(0.5f, 1.f), coat}) {
+        int bad = 0;
+        for (int i = 0; i < 2000; ++i) {
+            Vec3 a = sample_cosine_hemisphere(Vec2(rng.next_float(), rng.next_float()));
+            Vec3 b = sample_cosine_hemisphere(Vec2(rng.next_float(), rng.next_float()));
+            if (a.z < 1e-2f || b.z < 1e-2f) continue;
+            Color fab = p.eval(a, b, true) / b.z, fba = p.eval(b, a, true) / a.z;
+            bad += glm::length(fab - fba) > 1e-3f * std::max(1.f, glm::length(fab));
+        }
+        CHECK(bad == 0);
+    }
+}
+
+TEST_CASE("pbr: smooth lobes are delta lobes with the Fresnel weights") {
+    Pbr mirror;
+    mirror.base_color = Color(0.9f, 0.6f, 0.3f);
+    mirror.metallic = 1.f;
+    mirror.roughness = 0.f;
+    CHECK(mirror.is_delta());
+    BsdfSample bs;
+    const Vec3 wo = wo_at(60.f);
+    REQUIRE(mirror.sample(wo, true, Vec2(0.3f), 0.5f, bs));
+    CHECK(bs.delta);
+    CHECK(bs.wi.x == doctest::Approx(-wo.x));
+    CHECK(bs.wi.z == doctest::Approx(wo.z));
+    const Color f = pbr_detail::schlick(mirror.base_color, wo.z);
+    CHECK(bs.weight.y == doctest::Approx(f.y / bs.pdf * bs.pdf));  // all probability on the mirror
+    // A smooth refracting volume obeys Snell's law inside and outside.
+    Pbr glass;
+    glass.base_color = Color(1.f);
+    glass.metallic = 0.f;
+    glass.roughness = 0.f;
+    glass.transmission = 1.f;
+    glass.thin_walled = false;
+    glass.ior = 1.5f;
+    Rng rng(2);
+    int refracted = 0;
+    for (int i = 0; i < 200; ++i) {
+        if (!glass.sample(wo, true, Vec2(0.5f), rng.next_float(), bs) || bs.wi.z >= 0.f) continue;
+        ++refracted;
+        const float sin_i = std::sqrt(1 - wo.z * wo.z), sin_t = std::sqrt(1 - bs.wi.z * bs.wi.z);
+        CHECK(sin_i == doctest::Approx(1.5f * sin_t).epsilon(1e-4));
+    }
+    CHECK(refracted > 100);
+    // An unlit material emits its base colour to the camera alone and reflects nothing.
+    Pbr unlit;
+    unlit.unlit = true;
+    unlit.base_color = Color(0.2f, 0.4f, 0.6f);
+    CHECK_FALSE(unlit.sample(wo, true, Vec2(0.5f), 0.5f, bs));
+    CHECK(unlit.emission().camera_only);
+    CHECK(unlit.emission().radiance == unlit.base_color);
+}
+
+TEST_CASE("pbr: the GGX albedo table matches a Monte Carlo estimate of this code's GGX") {
+    // E(mu, alpha) is the albedo of a Fresnel-1 GGX reflection: a white Metal's mean weight.
+    for (float alpha : {0.2f, 0.5f, 0.9f})
+        for (float mu : {0.1f, 0.5f, 0.95f}) {
+            const Vec3 wo(std::sqrt(1.f - mu * mu), 0.f, mu);
+            auto [mean, se] = albedo(Metal{Color(1.f), alpha}, wo, true, 200000, 13);
+            INFO("alpha " << alpha << ", mu " << mu << ": MC " << mean << " +- " << se << ", table "
+                          << pbr_detail::ggx_albedo(mu, alpha));
+            CHECK(std::abs(pbr_detail::ggx_albedo(mu, alpha) - mean) < 4 * se + 4e-3);
+        }
 }

@@ -54,15 +54,19 @@ TEST_CASE("render: the image is bit-identical for 1 and 2 threads and changes wi
     CHECK(render_desc(d, opt).pixels() != two);
 }
 
-TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract scene") {
-    SceneDesc d = load_scene_file(nt_test::src_path("scenes/cornell.json"));
+namespace {
+
+/// bsdf, nee and mis render the scene to the same mean in every channel (4.5 sigma, 9
+/// comparisons: family-wise false-failure probability < 1e-4), with the power to see a 10 %
+/// error, and mis is never noisier than both single strategies.
+void check_strategies_agree(const SceneDesc& d, int spp) {
     const int w = 24, h = 24;
     struct Est {
         double mean[3], var[3];
     };
     std::vector<Est> est;
     for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
-        RenderOptions opt = nt_test::options(w, h, 1024, 16, 11, mode, 0);
+        RenderOptions opt = nt_test::options(w, h, spp, 16, 11, mode, 0);
         Film f = render_desc(d, opt);
         Est e{};
         for (int c = 0; c < 3; ++c) {
@@ -77,20 +81,56 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
         }
         est.push_back(e);
     }
-    // 9 comparisons at 4.5 sigma: family-wise false-failure probability < 1e-4.
     const char* names[] = {"bsdf", "nee", "mis"};
     for (int a = 0; a < 3; ++a)
         for (int b = a + 1; b < 3; ++b)
             for (int c = 0; c < 3; ++c) {
                 double diff = est[a].mean[c] - est[b].mean[c];
                 double se = std::sqrt(est[a].var[c] + est[b].var[c]);
-                INFO(names[a] << " vs " << names[b] << " channel " << c << ": " << est[a].mean[c]
-                              << " vs " << est[b].mean[c] << " (se " << se << ")");
+                INFO(std::string(names[a])
+                     << " vs " << std::string(names[b]) << " channel " << c << ": "
+                     << est[a].mean[c] << " vs " << est[b].mean[c] << " (se " << se << ")");
                 CHECK(std::abs(diff) < 4.5 * se);
                 CHECK(se < 0.02 * est[a].mean[c]);  // the test has the power to see a 10% error
             }
-    // MIS should never be noisier than both of the single strategies.
     CHECK(est[2].var[1] <= std::max(est[0].var[1], est[1].var[1]));
+}
+
+}  // namespace
+
+TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract scene") {
+    check_strategies_agree(load_scene_file(nt_test::src_path("scenes/cornell.json")), 1024);
+}
+
+TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials") {
+    // A closed box lit by a ceiling lamp, holding pbr spheres whose lobes light sampling and
+    // BSDF sampling both reach: rough metal, a coated dielectric, thin and refracting
+    // transmission (the light seen through them), a tinted specular.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 1, 3.2], "look_at": [0, 1, 0], "fov": 50 },
+      "materials": {
+        "wall": { "type": "pbr", "base_color": [0.7, 0.7, 0.7], "metallic": 0, "roughness": 0.9 },
+        "lamp": { "type": "emissive", "emission": [4, 4, 4] } },
+      "objects": [
+        { "type": "quad", "origin": [-1, 0, -1], "u": [2, 0, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "quad", "origin": [-1, 2, -1], "u": [0, 0, 2], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 2, 0], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 0, 2], "v": [0, 2, 0], "material": "wall" },
+        { "type": "quad", "origin": [1, 0, -1], "u": [0, 2, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "quad", "origin": [-0.6, 1.99, -0.6], "u": [1.2, 0, 0], "v": [0, 0, 1.2], "material": "lamp" },
+        { "type": "sphere", "center": [-0.5, 0.35, -0.3], "radius": 0.3,
+          "material": { "type": "pbr", "base_color": [0.9, 0.6, 0.3], "metallic": 1, "roughness": 0.4 } },
+        { "type": "sphere", "center": [0.2, 0.35, 0.2], "radius": 0.3,
+          "material": { "type": "pbr", "base_color": [0.2, 0.4, 0.8], "metallic": 0, "roughness": 0.5,
+                        "clearcoat": 1, "clearcoat_roughness": 0.3, "specular_color": [1, 0.5, 1] } },
+        { "type": "sphere", "center": [0.55, 1.2, -0.4], "radius": 0.3,
+          "material": { "type": "pbr", "base_color": [0.9, 0.9, 0.9], "metallic": 0, "roughness": 0.4,
+                        "transmission": 1 } },
+        { "type": "sphere", "center": [-0.45, 1.2, 0.1], "radius": 0.3,
+          "material": { "type": "pbr", "base_color": [0.9, 1, 0.9], "metallic": 0, "roughness": 0.5,
+                        "transmission": 0.9, "thin_walled": false, "attenuation_color": [0.5, 0.9, 0.6],
+                        "attenuation_distance": 0.5 } } ] })");
+    check_strategies_agree(d, 2048);
 }
 
 TEST_CASE(

@@ -1,8 +1,8 @@
 #pragma once
 /// The materials as a closed set: each is a small struct with the same members (its name in
-/// scene files, sample, eval, pdf, is_delta, emission), the Material variant lists them all, and
-/// the free functions below dispatch with std::visit, so a material that lacks a member, or a
-/// variant alternative that is not a material, fails to compile.
+/// scene files, sample, eval, pdf, is_delta, emission, transmits, absorption), the Material variant
+/// lists them all, and the free functions below dispatch with std::visit, so a material that lacks
+/// a member, or a variant alternative that is not a material, fails to compile.
 ///
 /// All directions are in the local shading frame (normal = +z) with wo.z > 0: the caller flips
 /// the frame to the side the ray arrives from and says whether that side is the front.
@@ -25,9 +25,11 @@ struct BsdfSample {
 };
 
 /// What a material emits: radiance from its front side, and from its back side too if two-sided.
+/// Camera-only radiance (an unlit surface) is seen by camera rays alone and lights nothing.
 struct Emission {
-    Color radiance{0.f};     ///< emitted radiance, linear RGB, >= 0
-    bool two_sided = false;  ///< emits from the back side too
+    Color radiance{0.f};       ///< emitted radiance, linear RGB, >= 0
+    bool two_sided = false;    ///< emits from the back side too
+    bool camera_only = false;  ///< seen by camera rays only; not a light
 };
 
 /// Ideal diffuse reflector; reflects on both sides.
@@ -38,9 +40,11 @@ struct Lambertian {
 
     bool is_delta() const { return false; }
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
-    inline Color eval(const Vec3& wo, const Vec3& wi) const;
-    inline float pdf(const Vec3& wo, const Vec3& wi) const;
+    inline Color eval(const Vec3& wo, const Vec3& wi, bool front) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi, bool front) const;
     Emission emission() const { return {}; }
+    bool transmits() const { return false; }
+    Color absorption() const { return Color(0.f); }
 };
 
 /// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
@@ -55,9 +59,11 @@ struct Metal {
 
     inline bool is_delta() const;
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
-    inline Color eval(const Vec3& wo, const Vec3& wi) const;
-    inline float pdf(const Vec3& wo, const Vec3& wi) const;
+    inline Color eval(const Vec3& wo, const Vec3& wi, bool front) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi, bool front) const;
     Emission emission() const { return {}; }
+    bool transmits() const { return false; }
+    Color absorption() const { return Color(0.f); }
 };
 
 /// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
@@ -67,9 +73,11 @@ struct Dielectric {
 
     bool is_delta() const { return true; }
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
-    Color eval(const Vec3&, const Vec3&) const { return Color(0.f); }
-    float pdf(const Vec3&, const Vec3&) const { return 0.f; }
+    Color eval(const Vec3&, const Vec3&, bool) const { return Color(0.f); }
+    float pdf(const Vec3&, const Vec3&, bool) const { return 0.f; }
     Emission emission() const { return {}; }
+    bool transmits() const { return true; }
+    Color absorption() const { return Color(0.f); }
 };
 
 /// Diffuse area light: emits `emission` from its front side (both with two_sided), and
@@ -83,13 +91,21 @@ struct Emissive {
 
     bool is_delta() const { return false; }
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
-    inline Color eval(const Vec3& wo, const Vec3& wi) const;
-    inline float pdf(const Vec3& wo, const Vec3& wi) const;
-    Emission emission() const { return {radiance, two_sided}; }
+    inline Color eval(const Vec3& wo, const Vec3& wi, bool front) const;
+    inline float pdf(const Vec3& wo, const Vec3& wi, bool front) const;
+    Emission emission() const { return {radiance, two_sided, false}; }
+    bool transmits() const { return false; }
+    Color absorption() const { return Color(0.f); }
 };
 
+}  // namespace ntraycer
+
+#include "ntraycer/material/pbr.h"
+
+namespace ntraycer {
+
 /// Any material: the closed set every dispatch covers.
-using Material = std::variant<Lambertian, Metal, Dielectric, Emissive>;
+using Material = std::variant<Lambertian, Metal, Dielectric, Emissive, Pbr>;
 
 /// Type names of the materials in variant order ("lambertian", ...), as scene files write them.
 std::vector<std::string> material_type_names();
@@ -102,10 +118,16 @@ inline bool is_delta(const Material& m);
 /// Returns false when no direction is produced (absorption).
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
                    BsdfSample& out);
-/// f(wo, wi) * |cos wi| for non-delta lobes (0 where wo or wi is below the surface).
-inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi);
+/// f(wo, wi) * |cos wi| for non-delta lobes; wi below the surface (wi.z < 0) is a transmission,
+/// which only a transmitting material returns. `front` says wo is on the front side.
+inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi, bool front = true);
 /// Solid-angle density with which sample() produces wi (non-delta lobes only).
-inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi);
+inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front = true);
+/// Whether m can pass light through the surface (light sampling then also looks below it).
+inline bool transmits(const Material& m);
+/// The absorption coefficient (per unit length) of the volume m encloses: a path that reaches
+/// its back side from inside is attenuated by exp(-absorption x length) (Beer-Lambert).
+inline Color absorption(const Material& m);
 /// What m emits.
 inline Emission emission(const Material& m);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.

@@ -80,10 +80,12 @@ inline float pdf_diffuse(const Color& albedo, const Vec3& wi) {
 inline bool Lambertian::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
     return material_detail::sample_diffuse(albedo, wo, u, out);
 }
-inline Color Lambertian::eval(const Vec3&, const Vec3& wi) const {
+inline Color Lambertian::eval(const Vec3& wo, const Vec3& wi, bool) const {
+    if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
     return material_detail::eval_diffuse(albedo, wi);
 }
-inline float Lambertian::pdf(const Vec3&, const Vec3& wi) const {
+inline float Lambertian::pdf(const Vec3& wo, const Vec3& wi, bool) const {
+    if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
     return material_detail::pdf_diffuse(albedo, wi);
 }
 
@@ -113,7 +115,7 @@ inline bool Metal::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) 
     return out.pdf > 0.f && std::isfinite(out.pdf);
 }
 
-inline Color Metal::eval(const Vec3& wo, const Vec3& wi) const {
+inline Color Metal::eval(const Vec3& wo, const Vec3& wi, bool) const {
     if (fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
     Vec3 wm = glm::normalize(wo + wi);
     float g = 1.f / (1.f + ggx::lambda(wo, fuzz) + ggx::lambda(wi, fuzz));
@@ -121,7 +123,7 @@ inline Color Metal::eval(const Vec3& wo, const Vec3& wi) const {
     return material_detail::schlick(albedo, glm::dot(wo, wm)) * (dm * g / (4.f * wo.z));
 }
 
-inline float Metal::pdf(const Vec3& wo, const Vec3& wi) const {
+inline float Metal::pdf(const Vec3& wo, const Vec3& wi, bool) const {
     if (fuzz < kDeltaFuzz || wo.z <= 0.f || wi.z <= 0.f) return 0.f;
     Vec3 wm = glm::normalize(wo + wi);
     return ggx::d(wm, fuzz) / ((1.f + ggx::lambda(wo, fuzz)) * 4.f * wo.z);
@@ -154,10 +156,12 @@ inline bool Dielectric::sample(const Vec3& wo, bool front, Vec2, float uc, BsdfS
 inline bool Emissive::sample(const Vec3& wo, bool, Vec2 u, float, BsdfSample& out) const {
     return material_detail::sample_diffuse(albedo, wo, u, out);
 }
-inline Color Emissive::eval(const Vec3&, const Vec3& wi) const {
+inline Color Emissive::eval(const Vec3& wo, const Vec3& wi, bool) const {
+    if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
     return material_detail::eval_diffuse(albedo, wi);
 }
-inline float Emissive::pdf(const Vec3&, const Vec3& wi) const {
+inline float Emissive::pdf(const Vec3& wo, const Vec3& wi, bool) const {
+    if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
     return material_detail::pdf_diffuse(albedo, wi);
 }
 
@@ -172,14 +176,20 @@ inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float 
     return std::visit([&](const auto& x) { return x.sample(wo, front, u, uc, out); }, m);
 }
 
-inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi) {
-    if (wo.z <= 0.f || wi.z <= 0.f) return Color(0.f);
-    return std::visit([&](const auto& x) { return x.eval(wo, wi); }, m);
+inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi, bool front) {
+    return std::visit([&](const auto& x) { return x.eval(wo, wi, front); }, m);
 }
 
-inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi) {
-    if (wo.z <= 0.f || wi.z <= 0.f) return 0.f;
-    return std::visit([&](const auto& x) { return x.pdf(wo, wi); }, m);
+inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front) {
+    return std::visit([&](const auto& x) { return x.pdf(wo, wi, front); }, m);
+}
+
+inline bool transmits(const Material& m) {
+    return std::visit([](const auto& x) { return x.transmits(); }, m);
+}
+
+inline Color absorption(const Material& m) {
+    return std::visit([](const auto& x) { return x.absorption(); }, m);
 }
 
 inline Emission emission(const Material& m) {
@@ -192,3 +202,5 @@ inline Color emitted(const Material& m, bool front) {
 }
 
 }  // namespace ntraycer
+
+#include "ntraycer/material/pbr_impl.h"

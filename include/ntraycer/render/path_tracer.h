@@ -36,6 +36,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
     Vec3 prev_p(0.f);
     const bool lights_on = kMayLight && !scene.lights.empty();
     int diffuse_bounces = 0, specular_bounces = 0;
+    Material scratch;  // a textured material at the current hit
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
@@ -45,9 +46,18 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
-        const Material mat = scene.shading_material(sp);  // textures applied
+        const Material& mat = scene.shading_material(sp, scratch);  // textures applied
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
+        // Leaving an absorbing volume through its back side: Beer-Lambert over the segment.
+        if (!front) {
+            const Color sigma = absorption(mat);
+            if (!is_black(sigma)) {
+                const float len = hit.t * glm::length(ray.d);
+                beta *= Color(std::exp(-sigma.x * len), std::exp(-sigma.y * len),
+                              std::exp(-sigma.z * len));
+            }
+        }
 
         // Emission hit by the previous bounce, MIS-weighted against light sampling.
         if (sp.light >= 0) {
@@ -62,6 +72,10 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 }
                 L += beta * le * w;
             }
+        } else if (depth == 1) {
+            // An unlit surface: its radiance is seen by camera rays only and lights nothing.
+            const Emission e = emission(mat);
+            if (e.camera_only && (front || e.two_sided)) L += beta * e.radiance;
         }
         if (depth >= max_depth) break;
         // effects.indirect = false: after one non-specular bounce only that bounce's light counts.
@@ -86,19 +100,22 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 Vec2 u_light(rng.next_float(), rng.next_float());
                 LightSample ls;
                 Color le;
-                // Non-delta lobes only reflect: a light below the geometric surface (seen from
-                // wo's side) is skipped even where the shading normal would let it through.
+                // A light below the geometric surface (seen from wo's side) is skipped unless the
+                // material transmits, and a light whose side the geometric and the shading
+                // normal disagree on is skipped even where the shading normal would let it in.
+                bool light_above = false;
+                Vec3 wi(0.f);
                 if (scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le) &&
-                    glm::dot(ls.wi, ng_side) > 0.f) {
-                    Vec3 wi = frame.to_local(ls.wi);
-                    Color f = eval(mat, wo, wi);
+                    ((light_above = glm::dot(ls.wi, ng_side) > 0.f) || transmits(mat)) &&
+                    ((wi = frame.to_local(ls.wi)).z > 0.f) == light_above) {
+                    Color f = eval(mat, wo, wi, front);
                     if (!is_black(f)) {
                         ++st.rays;
                         if (!scene.occluded(
                                 spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                             float w = 1.f;
                             if constexpr (Mode == Integrator::Mis)
-                                w = power_heuristic(ls.pdf, pdf(mat, wo, wi));
+                                w = power_heuristic(ls.pdf, pdf(mat, wo, wi, front));
                             L += beta * f * le * (w / ls.pdf);
                         }
                     }

@@ -11,8 +11,10 @@ namespace ntraycer {
 /// What the analysis found in a flattened scene.
 struct SceneFeatures {
     size_t triangles = 0, quads = 0, spheres = 0;  ///< primitive counts
-    size_t lambertian = 0, metal_rough = 0, metal_mirror = 0, dielectric = 0,
-           emissive = 0;           ///< materials in use
+    size_t lambertian = 0, metal_rough = 0, metal_mirror = 0, dielectric = 0, emissive = 0,
+           pbr = 0;  ///< materials in use
+    size_t pbr_transmission = 0, pbr_clearcoat = 0,
+           pbr_unlit = 0;          ///< pbr materials with these lobes
     size_t emitters = 0;           ///< emissive primitives with non-zero power
     size_t unused_emissive = 0;    ///< emissive materials no primitive uses
     bool all_delta = false;        ///< every material in use is a delta lobe

@@ -45,10 +45,11 @@ public:
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
     std::vector<Quad> quads;                               ///< all quads
-    std::vector<QuadCorners> quad_corners;  ///< quads[i]'s corners for the four-lane test
-    std::vector<Sphere> spheres;            ///< all spheres
-    std::vector<Material> materials;        ///< material table
-    std::vector<Light> lights;              ///< emitters with non-zero power
+    std::vector<QuadCorners> quad_corners;   ///< quads[i]'s corners for the four-lane test
+    std::vector<Sphere> spheres;             ///< all spheres
+    std::vector<Material> materials;         ///< material table
+    std::vector<uint8_t> material_textured;  ///< per material: some texture modifies it at a hit
+    std::vector<Light> lights;               ///< emitters with non-zero power
     std::vector<float> light_cdf;  ///< cumulative selection probability, lights.size()+1 entries
     std::vector<PrimRef> prims;    ///< primitives in BVH leaf order
     Bvh bvh;                       ///< hierarchy over prims
@@ -191,7 +192,12 @@ public:
     /// Full surface point of a hit of ray.
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;
     /// The material at a surface point with its textures applied.
-    Material shading_material(const SurfacePoint& sp) const;
+    const Material& shading_material(const SurfacePoint& sp, Material& scratch) const;
+    /// The same, as a copy.
+    Material shading_material(const SurfacePoint& sp) const {
+        Material scratch;
+        return shading_material(sp, scratch);
+    }
     /// A surface point's texture coordinates (a sphere's computed from its normal here).
     static Vec2 texture_uv(const SurfacePoint& sp);
 

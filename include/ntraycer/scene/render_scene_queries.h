@@ -64,8 +64,11 @@ inline Vec2 RenderScene::texture_uv(const SurfacePoint& sp) {
                 std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
 }
 
-inline Material RenderScene::shading_material(const SurfacePoint& sp) const {
-    Material m = materials[sp.material];
+inline const Material& RenderScene::shading_material(const SurfacePoint& sp,
+                                                     Material& scratch) const {
+    // An untextured material is used as stored, without a copy.
+    if (!material_textured[sp.material]) return materials[sp.material];
+    Material& m = scratch = materials[sp.material];
     std::visit(
         [&](auto& mat) {
             if constexpr (requires { mat.texture; }) {
