@@ -61,7 +61,7 @@ with tempfile.TemporaryDirectory() as tmp:
     rc, out, err = run("render", tmp / "folder.glb", "-o", tmp / "f.png")
     check("unreadable model (a folder)", rc == 1 and "not a regular file" in err and not (tmp / "f.png").exists(), err)
     rc, out, err = run("inspect", src / "assets/blender/spheres.glb")
-    check("inspect report", rc == 0 and "gold -> metal" in out and "KHR_lights_punctual" in out, out + err)
+    check("inspect report", rc == 0 and "gold -> pbr (baseColor 1 0.77 0.34, metallic 1, roughness 0.3)" in out and "KHR_lights_punctual" in out, out + err)
     for model in ("assets/blender/cornell.glb", "assets/blender/hierarchy.obj", "scenes/imported.json"):
         rc, out, err = run("render", src / model, "-o", tmp / "model.exr", *small)
         check(f"render {model}", rc == 0 and "import: " in err, err)

@@ -16,6 +16,7 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/tangents.h"
 
 namespace ntraycer {
 
@@ -24,8 +25,17 @@ namespace {
 /// Extensions we read; everything else in extensionsRequired is an error.
 const std::map<std::string, std::string> kHonoured = {
     {"KHR_materials_emissive_strength", "honoured"},
-    {"KHR_materials_transmission", "approximated (transmission > 0.5 becomes a smooth dielectric)"},
-    {"KHR_materials_ior", "honoured (dielectric ior)"},
+    {"KHR_materials_transmission",
+     "honoured (thin-walled, or refracting with KHR_materials_volume)"},
+    {"KHR_materials_ior", "honoured"},
+    {"KHR_materials_volume",
+     "honoured (refraction and Beer-Lambert attenuation; thicknessTexture ignored)"},
+    {"KHR_materials_specular", "honoured"},
+    {"KHR_materials_clearcoat",
+     "honoured (clearcoatNormalTexture approximated by the base normal)"},
+    {"KHR_materials_unlit", "honoured (camera rays see the base colour; it lights nothing)"},
+    {"KHR_materials_pbrSpecularGlossiness", "approximated (converted to metallic-roughness)"},
+    {"KHR_texture_transform", "honoured"},
     {"KHR_lights_punctual", "approximated (point and spot lights become small emissive spheres)"},
 };
 
@@ -285,6 +295,24 @@ private:
         return out;
     }
 
+    /// COLOR_0: VEC3 or VEC4, FLOAT or normalized UNSIGNED_BYTE / UNSIGNED_SHORT, as RGBA.
+    std::vector<Vec4> read_colors(int index, const std::string& where) {
+        if (index < 0 || size_t(index) >= model_.accessors.size())
+            fail(where, "accessor " + std::to_string(index) + " does not exist");
+        const int comps =
+            tinygltf::GetNumComponentsInType(uint32_t(model_.accessors[size_t(index)].type));
+        std::vector<Vec4> out;
+        if (comps == 3) {
+            for (const Vec3& c : read_floats<3>(index, where, true)) out.push_back(Vec4(c, 1.f));
+        } else if (comps == 4) {
+            for (const Vec4& c : read_floats<4>(index, where, true)) out.push_back(c);
+        } else {
+            fail(where, "expected a VEC3 or VEC4 accessor");
+        }
+        for (Vec4& c : out) c = glm::clamp(c, Vec4(0.f), Vec4(1.f));
+        return out;
+    }
+
     // ---- meshes ----------------------------------------------------------------------------
 
     struct Prim {
@@ -326,6 +354,23 @@ private:
                     fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
                 md->uvs.assign(tv.begin(), tv.end());
             }
+            if (auto t = pr.attributes.find("TEXCOORD_1"); t != pr.attributes.end()) {
+                auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_1", true);
+                if (tv.size() != pos.size())
+                    fail(where + ".attributes.TEXCOORD_1", "count differs from POSITION");
+                md->uvs1.assign(tv.begin(), tv.end());
+            }
+            if (auto t = pr.attributes.find("TANGENT"); t != pr.attributes.end()) {
+                auto tv = read_floats<4>(t->second, where + ".attributes.TANGENT", false);
+                if (tv.size() != pos.size())
+                    fail(where + ".attributes.TANGENT", "count differs from POSITION");
+                md->tangents.assign(tv.begin(), tv.end());
+            }
+            if (auto c = pr.attributes.find("COLOR_0"); c != pr.attributes.end()) {
+                md->colors = read_colors(c->second, where + ".attributes.COLOR_0");
+                if (md->colors.size() != pos.size())
+                    fail(where + ".attributes.COLOR_0", "count differs from POSITION");
+            }
             std::vector<uint32_t> idx;
             if (pr.indices >= 0) {
                 idx = read_indices(pr.indices, where + ".indices");
@@ -360,7 +405,23 @@ private:
             out_.report.primitives++;
             out_.report.triangles += md->indices.size() / 3;
             if (md->indices.empty()) continue;
-            prims.push_back({std::move(md), material(pr.material, where + ".material")});
+            const uint32_t mat = material(pr.material, where + ".material");
+            // A normal map needs tangents: the file's, or MikkTSpace's from the normal map's
+            // texture coordinates.
+            if (const auto nm = normal_map_uv_.find(mat);
+                nm != normal_map_uv_.end() && md->tangents.empty()) {
+                const bool has_uv = nm->second == 0 ? !md->uvs.empty() : !md->uvs1.empty();
+                if (md->normals.empty() || !has_uv) {
+                    warn(where +
+                         ": the material's normal map is ignored here: the primitive has no " +
+                         (md->normals.empty() ? std::string("NORMAL")
+                                              : "TEXCOORD_" + std::to_string(nm->second)));
+                } else {
+                    generate_tangents(*md, nm->second);
+                    generated_tangents_ = true;
+                }
+            }
+            prims.push_back({std::move(md), mat});
         }
         return meshes_[mesh_index] = std::move(prims);
     }
@@ -374,7 +435,63 @@ private:
         const tinygltf::Value& v = it->second.Get(key);
         return v.IsNumber() ? v.GetNumberAsDouble() : def;
     }
+    /// An extension's object, or nullptr.
+    static const tinygltf::Value* ext_object(const tinygltf::ExtensionMap& ext, const char* name) {
+        auto it = ext.find(name);
+        return it != ext.end() && it->second.IsObject() ? &it->second : nullptr;
+    }
+    /// A number of an object value, def where absent.
+    static double value_number(const tinygltf::Value* v, const char* key, double def) {
+        if (!v || !v->Has(key)) return def;
+        const tinygltf::Value& x = v->Get(key);
+        return x.IsNumber() ? x.GetNumberAsDouble() : def;
+    }
+    /// Three numbers of an object value (a colour), def where absent.
+    static Color value_color(const tinygltf::Value* v, const char* key, Color def) {
+        if (!v || !v->Has(key)) return def;
+        const tinygltf::Value& a = v->Get(key);
+        if (!a.IsArray() || a.ArrayLen() < 3) return def;
+        Color c;
+        for (int k = 0; k < 3; ++k) {
+            if (!a.Get(k).IsNumber()) return def;
+            c[k] = float(a.Get(k).GetNumberAsDouble());
+        }
+        return c;
+    }
 
+    /// A texture reference as glTF writes it: textureInfo and its KHR_texture_transform.
+    struct TexRef {
+        int index = -1, texcoord = 0;
+        const tinygltf::Value* transform = nullptr;  ///< KHR_texture_transform object
+        double scale = 1;                            ///< normalTextureInfo.scale
+    };
+    static TexRef ref(const tinygltf::TextureInfo& t) {
+        return {t.index, t.texCoord, ext_object(t.extensions, "KHR_texture_transform"), 1};
+    }
+    static TexRef ref(const tinygltf::NormalTextureInfo& t) {
+        return {t.index, t.texCoord, ext_object(t.extensions, "KHR_texture_transform"), t.scale};
+    }
+    /// A textureInfo inside an extension object (e.g. KHR_materials_transmission's
+    /// transmissionTexture), or none.
+    static TexRef ref(const tinygltf::Value* ext, const char* key) {
+        TexRef r;
+        if (!ext || !ext->Has(key) || !ext->Get(key).IsObject()) return r;
+        const tinygltf::Value& t = ext->Get(key);
+        if (t.Has("index") && t.Get("index").IsInt()) r.index = t.Get("index").GetNumberAsInt();
+        if (t.Has("texCoord") && t.Get("texCoord").IsInt())
+            r.texcoord = t.Get("texCoord").GetNumberAsInt();
+        if (t.Has("scale") && t.Get("scale").IsNumber())
+            r.scale = t.Get("scale").GetNumberAsDouble();
+        if (t.Has("extensions") && t.Get("extensions").IsObject()) {
+            const tinygltf::Value& e = t.Get("extensions");
+            if (e.Has("KHR_texture_transform") && e.Get("KHR_texture_transform").IsObject())
+                r.transform = &e.Get("KHR_texture_transform");
+        }
+        return r;
+    }
+
+    /// Decodes texture tex_index (once per colour space) into out_.textures; -1 where the
+    /// texture has no usable image (warned).
     int32_t texture(int tex_index, bool srgb, const std::string& where) {
         if (tex_index < 0) return -1;
         if (size_t(tex_index) >= model_.textures.size())
@@ -400,38 +517,85 @@ private:
                               ? std::string()
                               : " \"" + img.uri + "\"") +
                          " could not be read or decoded (missing file or unsupported image)");
-            {
-                std::vector<unsigned char> px8;
-                const unsigned char* px = img.image.data();
-                if (bytes == 2) {  // 16-bit: keep the high byte of each native-endian sample
-                    px8.resize(texels * size_t(img.component));
-                    for (size_t i = 0; i < px8.size(); ++i) {
-                        uint16_t v;
-                        std::memcpy(&v, img.image.data() + 2 * i, 2);
-                        px8[i] = (unsigned char)(v >> 8);
-                    }
-                    px = px8.data();
+            std::vector<unsigned char> px8;
+            const unsigned char* px = img.image.data();
+            if (bytes == 2) {  // 16-bit: keep the high byte of each native-endian sample
+                px8.resize(texels * size_t(img.component));
+                for (size_t i = 0; i < px8.size(); ++i) {
+                    uint16_t v;
+                    std::memcpy(&v, img.image.data() + 2 * i, 2);
+                    px8[i] = (unsigned char)(v >> 8);
                 }
-                Texture tex = texture_from_8bit(
-                    px, img.width, img.height, img.component, srgb,
-                    img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
-                if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
-                    auto wrap = [](int w) {
-                        return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE     ? Wrap::Clamp
-                               : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::Mirror
-                                                                            : Wrap::Repeat;
-                    };
-                    tex.wrap_s = wrap(model_.samplers[size_t(t.sampler)].wrapS);
-                    tex.wrap_t = wrap(model_.samplers[size_t(t.sampler)].wrapT);
-                }
-                result = int32_t(out_.textures.size());
-                out_.textures.push_back(std::make_shared<const Texture>(std::move(tex)));
+                px = px8.data();
             }
+            Texture tex =
+                texture_from_8bit(px, img.width, img.height, img.component, srgb,
+                                  img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
+            if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
+                const tinygltf::Sampler& sm = model_.samplers[size_t(t.sampler)];
+                auto wrap = [](int w) {
+                    return w == TINYGLTF_TEXTURE_WRAP_CLAMP_TO_EDGE     ? Wrap::Clamp
+                           : w == TINYGLTF_TEXTURE_WRAP_MIRRORED_REPEAT ? Wrap::Mirror
+                                                                        : Wrap::Repeat;
+                };
+                tex.wrap_s = wrap(sm.wrapS);
+                tex.wrap_t = wrap(sm.wrapT);
+                tex.nearest = sm.magFilter == TINYGLTF_TEXTURE_FILTER_NEAREST;
+                // NEAREST and LINEAR minification name no mipmaps; unset or *_MIPMAP_* use them.
+                tex.mipmaps = sm.minFilter != TINYGLTF_TEXTURE_FILTER_NEAREST &&
+                              sm.minFilter != TINYGLTF_TEXTURE_FILTER_LINEAR;
+            }
+            result = int32_t(out_.textures.size());
+            out_.textures.push_back(std::make_shared<const Texture>(std::move(tex)));
         }
         textures_[key] = result;
         return result;
     }
 
+    /// A texture binding from a reference (the texture decoded, its transform made a matrix);
+    /// unbound where the reference names no texture. `used` collects what the report says.
+    TextureBinding bind(const TexRef& r, bool srgb, const std::string& where,
+                        std::set<std::string>& used) {
+        TextureBinding b;
+        if (r.index < 0) return b;
+        b.texture = texture(r.index, srgb, where);
+        if (b.texture < 0) return b;
+        b.texcoord = uint8_t(r.texcoord == 1 ? 1 : 0);
+        if (r.texcoord > 1)
+            warn(where + ": TEXCOORD_" + std::to_string(r.texcoord) +
+                 " is not read; TEXCOORD_0 used");
+        b.scale = float(r.scale);
+        if (r.transform) {
+            // uv' = T R S uv (KHR_texture_transform): offset, rotation (radians), scale.
+            const tinygltf::Value& x = *r.transform;
+            double off[2] = {0, 0}, sc[2] = {1, 1};
+            for (int k = 0; k < 2; ++k) {
+                if (x.Has("offset") && x.Get("offset").IsArray() && x.Get("offset").ArrayLen() == 2)
+                    off[k] = x.Get("offset").Get(k).GetNumberAsDouble();
+                if (x.Has("scale") && x.Get("scale").IsArray() && x.Get("scale").ArrayLen() == 2)
+                    sc[k] = x.Get("scale").Get(k).GetNumberAsDouble();
+            }
+            const double rot = value_number(&x, "rotation", 0.0);
+            const double c = std::cos(rot), s = std::sin(rot);
+            const double m[6] = {c * sc[0], s * sc[1], off[0], -s * sc[0], c * sc[1], off[1]};
+            bool finite = true;
+            for (int k = 0; k < 6; ++k) {
+                b.m[k] = float(m[k]);
+                finite = finite && std::isfinite(b.m[k]);
+            }
+            if (!finite)
+                fail(where + ".extensions.KHR_texture_transform", "the transform is not finite");
+            b.transformed = true;
+            if (x.Has("texCoord") && x.Get("texCoord").IsInt())
+                b.texcoord = uint8_t(x.Get("texCoord").GetNumberAsInt() == 1);
+            used.insert("KHR_texture_transform");
+        }
+        return b;
+    }
+
+    /// Maps glTF material `index` (-1: the default material) onto a ntraycer material: Pbr in
+    /// general, or one of the four simple materials where the glTF material is exactly one (an
+    /// untextured smooth mirror, or smooth clear glass with a volume); reports what became of it.
     uint32_t material(int index, const std::string& where) {
         if (auto it = materials_.find(index); it != materials_.end()) return it->second;
         if (index >= 0 && size_t(index) >= model_.materials.size())
@@ -442,96 +606,281 @@ private:
             index >= 0 ? "materials[" + std::to_string(index) + "]" : "default material";
         std::string name = index >= 0 ? (m.name.empty() ? mp : m.name) : "(default)";
         const auto& pbr = m.pbrMetallicRoughness;
-        Color base(1.f);
-        if (pbr.baseColorFactor.size() >= 3)
-            base = Color(float(pbr.baseColorFactor[0]), float(pbr.baseColorFactor[1]),
-                         float(pbr.baseColorFactor[2]));
-        base = glm::clamp(base, Color(0.f), Color(1.f));
-        double metallic = pbr.metallicFactor, roughness = std::clamp(pbr.roughnessFactor, 0.0, 1.0);
-        double strength =
+        std::vector<std::string> notes;
+        std::set<std::string> used;
+        Pbr p;
+        PbrTextures tx;
+        auto unit = [](double v) {
+            return float(std::isfinite(v) ? std::clamp(v, 0.0, 1.0) : 0.0);
+        };
+        if (pbr.baseColorFactor.size() >= 4) {
+            for (int k = 0; k < 3; ++k) p.base_color[k] = unit(pbr.baseColorFactor[size_t(k)]);
+            p.alpha = unit(pbr.baseColorFactor[3]);
+        }
+        p.metallic = unit(pbr.metallicFactor);
+        p.roughness = unit(pbr.roughnessFactor);
+        tx.base_color = bind(ref(pbr.baseColorTexture), true,
+                             mp + ".pbrMetallicRoughness.baseColorTexture", used);
+        tx.metallic_roughness = bind(ref(pbr.metallicRoughnessTexture), false,
+                                     mp + ".pbrMetallicRoughness.metallicRoughnessTexture", used);
+        tx.normal = bind(ref(m.normalTexture), false, mp + ".normalTexture", used);
+        tx.emissive = bind(ref(m.emissiveTexture), true, mp + ".emissiveTexture", used);
+        if (m.occlusionTexture.index >= 0)
+            notes.push_back(
+                "occlusionTexture read but not needed: a path tracer computes the occlusion "
+                "itself");
+        // Emission: emissiveFactor x KHR_materials_emissive_strength (x emissiveTexture at a hit).
+        const double strength =
             ext_number(m.extensions, "KHR_materials_emissive_strength", "emissiveStrength", 1.0);
-        double transmission =
-            ext_number(m.extensions, "KHR_materials_transmission", "transmissionFactor", 0.0);
-        double ior = ext_number(m.extensions, "KHR_materials_ior", "ior", 1.5);
-        Color emission(0.f);
         if (m.emissiveFactor.size() >= 3)
-            emission = Color(float(m.emissiveFactor[0]), float(m.emissiveFactor[1]),
-                             float(m.emissiveFactor[2])) *
-                       float(strength);
-        std::vector<std::string> lost;
-        int32_t base_tex = texture(pbr.baseColorTexture.index, true,
-                                   mp + ".pbrMetallicRoughness.baseColorTexture");
-        if (m.emissiveTexture.index >= 0) {
-            int32_t et = texture(m.emissiveTexture.index, true, mp + ".emissiveTexture");
-            if (et >= 0) {
-                emission *= out_.textures[size_t(et)]->mean;
-                lost.push_back("emissiveTexture approximated by its mean colour");
-            }
-        }
-        if (m.normalTexture.index >= 0) lost.push_back("normalTexture ignored");
-        if (m.occlusionTexture.index >= 0) lost.push_back("occlusionTexture ignored");
-        if (pbr.metallicRoughnessTexture.index >= 0)
-            lost.push_back("metallicRoughnessTexture ignored");
-        if (m.alphaMode != "OPAQUE" && !m.alphaMode.empty())
-            lost.push_back("alphaMode " + m.alphaMode + " ignored (opaque)");
-        for (const auto& [ext, _] : m.extensions)
-            if (!kHonoured.count(ext)) lost.push_back(ext + " ignored");
-        if (!std::isfinite(ior) || ior <= 0) {
-            warn(mp + ": KHR_materials_ior " + format_number(ior) + " is not > 0; using 1.5");
-            ior = 1.5;
-        }
-        if (!is_finite(emission) || emission.x < 0 || emission.y < 0 || emission.z < 0) {
+            for (int k = 0; k < 3; ++k)
+                p.emissive[k] = float(m.emissiveFactor[size_t(k)] * strength);
+        if (!is_finite(p.emissive) || p.emissive.x < 0 || p.emissive.y < 0 || p.emissive.z < 0) {
             warn(mp + ": emissive factor is negative or not finite; ignored");
-            emission = Color(0.f);
+            p.emissive = Color(0.f);
         }
+        if (m.extensions.count("KHR_materials_emissive_strength"))
+            used.insert("KHR_materials_emissive_strength");
+        p.two_sided = m.doubleSided;
+        // Alpha.
+        if (m.alphaMode == "MASK") {
+            p.alpha_mode = AlphaMode::Mask;
+            p.alpha_cutoff = unit(m.alphaCutoff);
+        } else if (m.alphaMode == "BLEND") {
+            p.alpha_mode = AlphaMode::Blend;
+        }
+        // KHR_materials_ior, _specular, _transmission, _volume, _clearcoat, _unlit.
+        if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_ior")) {
+            const double ior = value_number(e, "ior", 1.5);
+            p.ior = float(ior >= 1.0 && std::isfinite(ior) ? std::min(ior, 10.0) : 1.5);
+            if (!(ior >= 1.0))
+                warn(mp + ": KHR_materials_ior " + format_number(ior) + " is below 1; 1.5 used");
+            used.insert("KHR_materials_ior");
+        }
+        if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_specular")) {
+            p.specular = unit(value_number(e, "specularFactor", 1.0));
+            p.specular_color =
+                glm::max(value_color(e, "specularColorFactor", Color(1.f)), Color(0.f));
+            tx.specular = bind(ref(e, "specularTexture"), false,
+                               mp + ".extensions.KHR_materials_specular.specularTexture", used);
+            tx.specular_color =
+                bind(ref(e, "specularColorTexture"), true,
+                     mp + ".extensions.KHR_materials_specular.specularColorTexture", used);
+            used.insert("KHR_materials_specular");
+        }
+        if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_transmission")) {
+            p.transmission = unit(value_number(e, "transmissionFactor", 0.0));
+            tx.transmission =
+                bind(ref(e, "transmissionTexture"), false,
+                     mp + ".extensions.KHR_materials_transmission.transmissionTexture", used);
+            used.insert("KHR_materials_transmission");
+        }
+        if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_volume")) {
+            const double thickness = value_number(e, "thicknessFactor", 0.0);
+            p.thin_walled = !(thickness > 0.0);
+            p.attenuation_color =
+                glm::clamp(value_color(e, "attenuationColor", Color(1.f)), Color(0.f), Color(1.f));
+            const double dist = value_number(e, "attenuationDistance", 0.0);
+            if (dist > 0.0 && std::isfinite(dist)) p.attenuation_distance = float(dist);
+            if (ref(e, "thicknessTexture").index >= 0)
+                notes.push_back(
+                    "thicknessTexture ignored (the ray tracer measures the volume's thickness)");
+            used.insert("KHR_materials_volume");
+        }
+        if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_clearcoat")) {
+            p.clearcoat = unit(value_number(e, "clearcoatFactor", 0.0));
+            p.clearcoat_roughness = unit(value_number(e, "clearcoatRoughnessFactor", 0.0));
+            tx.clearcoat = bind(ref(e, "clearcoatTexture"), false,
+                                mp + ".extensions.KHR_materials_clearcoat.clearcoatTexture", used);
+            tx.clearcoat_roughness =
+                bind(ref(e, "clearcoatRoughnessTexture"), false,
+                     mp + ".extensions.KHR_materials_clearcoat.clearcoatRoughnessTexture", used);
+            if (ref(e, "clearcoatNormalTexture").index >= 0)
+                notes.push_back("clearcoatNormalTexture approximated by the base normal");
+            used.insert("KHR_materials_clearcoat");
+        }
+        if (ext_object(m.extensions, "KHR_materials_unlit")) {
+            p.unlit = true;
+            used.insert("KHR_materials_unlit");
+        }
+        if (const tinygltf::Value* e =
+                ext_object(m.extensions, "KHR_materials_pbrSpecularGlossiness"))
+            spec_gloss(*e, mp, p, tx, notes, used);
+        for (const auto& [ext, _] : m.extensions)
+            if (!used.count(ext) && !kHonoured.count(ext)) notes.push_back(ext + " ignored");
+        for (const auto& u : used) used_extensions_.insert(u);
 
+        // The simple materials, where the glTF material is exactly one of them.
+        bool textured = false;
+        tx.for_each([&](const TextureBinding& b) { textured = textured || b.bound(); });
+        const bool plain = !textured && p.clearcoat == 0.f && is_black(p.emissive) &&
+                           p.alpha_mode == AlphaMode::Opaque && !p.unlit &&
+                           p.roughness * p.roughness < kDeltaAlpha;
         Material out;
         std::string desc;
-        if (max_component(emission) > 0.f) {
-            Emissive e;
-            e.radiance = emission;
-            e.albedo = base;
-            e.texture = base_tex;
-            // A doubleSided material renders its back faces like its front ones, so it emits
-            // from both sides (as Blender's emission shaders do; Blender exports doubleSided
-            // unless backface culling is on).
-            e.two_sided = m.doubleSided;
-            out = e;
-            desc = "emissive (emission " + format_number(emission.x) + " " +
-                   format_number(emission.y) + " " + format_number(emission.z) +
-                   " = emissiveFactor x strength " + format_number(strength) +
-                   (m.doubleSided ? ", two-sided (doubleSided)" : ", front side only") +
-                   "; reflects diffusely with baseColor";
-            if (metallic >= 0.5 || transmission > 0.5)
-                desc += "; metal/transmission ignored on an emitter";
-            desc += ")";
-        } else if (transmission > 0.5) {
-            out = Dielectric{float(ior)};
-            desc = "dielectric (ior " + format_number(ior) + ", transmission " +
-                   format_number(transmission) + "; baseColor and roughness " +
-                   format_number(roughness) + " ignored: smooth clear interface)";
-        } else if (metallic >= 0.5) {
-            Metal mt;
-            mt.albedo = base;
-            mt.fuzz = float(roughness * roughness);
-            mt.texture = base_tex;
-            out = mt;
-            desc = "metal (albedo baseColor, roughness " + format_number(roughness) + " -> fuzz " +
-                   format_number(mt.fuzz) + " = roughness^2, metallic " + format_number(metallic) +
-                   " -> 1)";
+        if (plain && p.metallic == 1.f) {
+            out = Metal{p.base_color, 0.f, -1};
+            desc = "metal (a smooth mirror: baseColor is its reflectance; as pbr, exactly)";
+        } else if (plain && p.metallic == 0.f && p.transmission == 1.f && !p.thin_walled &&
+                   p.base_color == Color(1.f) && p.specular == 1.f &&
+                   p.specular_color == Color(1.f) && !(p.attenuation_distance < kInfinity)) {
+            out = Dielectric{p.ior};
+            desc = "dielectric (smooth clear glass, ior " + format_number(p.ior) +
+                   "; as pbr, exactly)";
         } else {
-            out = Lambertian{base, base_tex};
-            desc = "lambertian (albedo baseColor; metallic " + format_number(metallic) +
-                   " -> 0, roughness " + format_number(roughness) + " ignored)";
+            if (textured) {
+                p.textures = int32_t(out_.pbr_textures.size());
+                out_.pbr_textures.push_back(tx);
+            }
+            out = p;
+            desc = "pbr (baseColor " + format_number(p.base_color.x) + " " +
+                   format_number(p.base_color.y) + " " + format_number(p.base_color.z) +
+                   ", metallic " + format_number(p.metallic) + ", roughness " +
+                   format_number(p.roughness);
+            if (p.transmission > 0.f)
+                desc += ", transmission " + format_number(p.transmission) +
+                        (p.thin_walled ? " thin-walled" : " refracting");
+            if (p.clearcoat > 0.f) desc += ", clearcoat " + format_number(p.clearcoat);
+            if (!is_black(p.emissive))
+                desc += ", emission " + format_number(p.emissive.x) + " " +
+                        format_number(p.emissive.y) + " " + format_number(p.emissive.z) +
+                        (p.two_sided ? " two-sided" : "");
+            if (p.alpha_mode != AlphaMode::Opaque)
+                desc += std::string(", alpha ") + name_of(p.alpha_mode);
+            if (p.unlit) desc += ", unlit";
+            std::vector<std::string> maps;
+            if (tx.base_color.bound()) maps.push_back("baseColor");
+            if (tx.metallic_roughness.bound()) maps.push_back("metallicRoughness");
+            if (tx.normal.bound()) maps.push_back("normal");
+            if (tx.emissive.bound()) maps.push_back("emissive");
+            if (tx.transmission.bound()) maps.push_back("transmission");
+            if (tx.clearcoat.bound() || tx.clearcoat_roughness.bound()) maps.push_back("clearcoat");
+            if (tx.specular.bound() || tx.specular_color.bound()) maps.push_back("specular");
+            if (!maps.empty()) {
+                desc += "; textures:";
+                for (const auto& t : maps) desc += " " + t;
+            }
+            desc += ")";
         }
-        if (base_tex >= 0 && !std::holds_alternative<Dielectric>(out))
-            desc += ", baseColorTexture multiplies albedo";
-        for (const auto& l : lost) desc += ", " + l;
+        for (const auto& n : notes) desc += ", " + n;
         out_.report.materials.push_back(name + " -> " + desc);
         uint32_t id = uint32_t(out_.materials.size());
         out_.materials.push_back({name, mp, out});
         materials_[index] = id;
+        if (tx.normal.bound() && std::holds_alternative<Pbr>(out))
+            normal_map_uv_[id] = tx.normal.texcoord;
         return id;
+    }
+
+    /// KHR_materials_pbrSpecularGlossiness, converted to metal-rough: roughness = 1 -
+    /// glossiness, and per texel the metallic and base colour that give the same diffuse and
+    /// specular reflectance at normal incidence (the Khronos conversion, which Blender's
+    /// importer's Diffuse + Glossy shaders approximate as well).
+    void spec_gloss(const tinygltf::Value& e, const std::string& mp, Pbr& p, PbrTextures& tx,
+                    std::vector<std::string>& notes, std::set<std::string>& used) {
+        used.insert("KHR_materials_pbrSpecularGlossiness");
+        Color diffuse(1.f), specular = value_color(&e, "specularFactor", Color(1.f));
+        float diffuse_alpha = 1.f;
+        if (e.Has("diffuseFactor") && e.Get("diffuseFactor").IsArray() &&
+            e.Get("diffuseFactor").ArrayLen() == 4) {
+            for (int k = 0; k < 3; ++k)
+                diffuse[k] = float(e.Get("diffuseFactor").Get(k).GetNumberAsDouble());
+            diffuse_alpha = float(e.Get("diffuseFactor").Get(3).GetNumberAsDouble());
+        }
+        diffuse = glm::clamp(diffuse, Color(0.f), Color(1.f));
+        specular = glm::clamp(specular, Color(0.f), Color(1.f));
+        const float gloss = float(std::clamp(value_number(&e, "glossinessFactor", 1.0), 0.0, 1.0));
+        const TexRef dref = ref(&e, "diffuseTexture"), sref = ref(&e, "specularGlossinessTexture");
+        std::set<std::string> u;
+        const TextureBinding dt = bind(
+            dref, true, mp + ".extensions.KHR_materials_pbrSpecularGlossiness.diffuseTexture", u);
+        const TextureBinding st = bind(
+            sref, true,
+            mp + ".extensions.KHR_materials_pbrSpecularGlossiness.specularGlossinessTexture", u);
+        for (const auto& x : u) used.insert(x);
+        p.alpha = std::clamp(diffuse_alpha, 0.f, 1.f);
+        p.roughness = 1.f - gloss;
+        const SpecGloss factors = convert_spec_gloss(diffuse, specular);
+        p.base_color = factors.base;
+        p.metallic = factors.metallic;
+        p.specular = 1.f;
+        if (!dt.bound() && !st.bound()) return;
+        // Textures: base colour and metallic-roughness computed texel by texel at the diffuse
+        // texture's size (or the specular-glossiness one's), the factors folded in.
+        const Texture* d = dt.bound() ? out_.textures[size_t(dt.texture)].get() : nullptr;
+        const Texture* s = st.bound() ? out_.textures[size_t(st.texture)].get() : nullptr;
+        const Texture& size_of = d ? *d : *s;
+        const int w = size_of.width, h = size_of.height;
+        std::vector<unsigned char> base_px(size_t(w) * h * 4), mr_px(size_t(w) * h * 4);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const Vec2 uv((x + 0.5f) / w, (y + 0.5f) / h);
+                const Vec4 dv = d ? d->lookup(uv) : Vec4(1.f), sv = s ? s->lookup(uv) : Vec4(1.f);
+                const SpecGloss c = convert_spec_gloss(diffuse * Color(dv), specular * Color(sv));
+                const size_t i = 4 * (size_t(y) * w + size_t(x));
+                auto srgb_byte = [](float v) {
+                    v = std::clamp(v, 0.f, 1.f);
+                    const float e8 =
+                        v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.f / 2.4f) - 0.055f;
+                    return (unsigned char)std::lround(e8 * 255.f);
+                };
+                for (int k = 0; k < 3; ++k) base_px[i + size_t(k)] = srgb_byte(c.base[k]);
+                base_px[i + 3] = (unsigned char)std::lround(std::clamp(dv.w, 0.f, 1.f) * 255.f);
+                mr_px[i] = 0;
+                mr_px[i + 1] =
+                    (unsigned char)std::lround(std::clamp(1.f - gloss * sv.w, 0.f, 1.f) * 255.f);
+                mr_px[i + 2] = (unsigned char)std::lround(std::clamp(c.metallic, 0.f, 1.f) * 255.f);
+                mr_px[i + 3] = 255;
+            }
+        Texture base_tex = texture_from_8bit(base_px.data(), w, h, 4, true,
+                                             size_of.name + " (converted base colour)");
+        Texture mr_tex = texture_from_8bit(mr_px.data(), w, h, 4, false,
+                                           size_of.name + " (converted metallic-roughness)");
+        base_tex.wrap_s = mr_tex.wrap_s = size_of.wrap_s;
+        base_tex.wrap_t = mr_tex.wrap_t = size_of.wrap_t;
+        TextureBinding b = d ? dt : st;
+        b.texture = int32_t(out_.textures.size());
+        out_.textures.push_back(std::make_shared<const Texture>(std::move(base_tex)));
+        tx.base_color = b;
+        b.texture = int32_t(out_.textures.size());
+        out_.textures.push_back(std::make_shared<const Texture>(std::move(mr_tex)));
+        tx.metallic_roughness = b;
+        // The factors are in the textures now.
+        p.base_color = Color(1.f);
+        p.roughness = 1.f;
+        p.metallic = 1.f;
+        notes.push_back("specular-glossiness converted to metallic-roughness texel by texel");
+    }
+
+    struct SpecGloss {
+        Color base;
+        float metallic;
+    };
+    /// The metal-rough parameters of a specular-glossiness diffuse and specular colour: the
+    /// metallic that solves the dielectric (F0 0.04) and metal mix for the two colours'
+    /// brightness, then the base colour that keeps both (Khronos' conversion).
+    static SpecGloss convert_spec_gloss(const Color& diffuse, const Color& specular) {
+        constexpr float kDielectric = 0.04f, kEps = 1e-6f;
+        auto brightness = [](const Color& c) {
+            return std::sqrt(0.299f * c.x * c.x + 0.587f * c.y * c.y + 0.114f * c.z * c.z);
+        };
+        const float db = brightness(diffuse), sb = brightness(specular);
+        const float one_minus_spec = 1.f - std::max(specular.x, std::max(specular.y, specular.z));
+        float metallic = 0.f;
+        if (sb >= kDielectric) {
+            const float a = kDielectric,
+                        b = db * one_minus_spec / (1.f - kDielectric) + sb - 2.f * kDielectric,
+                        c = kDielectric - sb;
+            const float disc = std::max(0.f, b * b - 4.f * a * c);
+            metallic = std::clamp((-b + std::sqrt(disc)) / (2.f * a), 0.f, 1.f);
+        }
+        const Color from_diffuse =
+            diffuse * (one_minus_spec / (1.f - kDielectric) / std::max(1.f - metallic, kEps));
+        const Color from_specular =
+            (specular - Color(kDielectric * (1.f - metallic))) / std::max(metallic, kEps);
+        const Color base = glm::clamp(glm::mix(from_diffuse, from_specular, metallic * metallic),
+                                      Color(0.f), Color(1.f));
+        return {base, metallic};
     }
 
     // ---- scene graph -----------------------------------------------------------------------
@@ -702,6 +1051,9 @@ private:
     std::map<int, std::vector<Prim>> meshes_;
     std::map<int, uint32_t> materials_;
     std::map<std::pair<int, bool>, int32_t> textures_;
+    std::map<uint32_t, int> normal_map_uv_;  ///< material -> texcoord set of its normal map
+    bool generated_tangents_ = false;        ///< some primitive's tangents were generated
+    std::set<std::string> used_extensions_;  ///< extensions some material made use of
 };
 
 }  // namespace

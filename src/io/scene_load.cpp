@@ -113,8 +113,10 @@ uint64_t scene_inputs_hash(const SceneDesc& d) {
 
 void load_external_files(SceneDesc& d, double max_file_bytes) {
     std::map<std::string, std::shared_ptr<ImportedModel>> cache;
-    std::map<std::string, std::pair<uint32_t, uint32_t>>
-        offsets;  // material, texture offsets per file
+    struct Offsets {
+        uint32_t materials = 0, textures = 0, pbr_textures = 0;
+    };
+    std::map<std::string, Offsets> offsets;  // where each file's tables start in the scene's
     for (const ExternalRef& e : d.externals) {
         std::string key =
             fs::weakly_canonical(fs::path(e.path)).string() + "#r" + std::to_string(e.light_radius);
@@ -130,24 +132,34 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
                                      ? std::string(err.what())
                                      : e.where + ": cannot import the file:\n  " + err.what());
             }
-            offsets[key] = {uint32_t(d.materials.size()), uint32_t(d.textures.size())};
+            const Offsets off{uint32_t(d.materials.size()), uint32_t(d.textures.size()),
+                              uint32_t(d.pbr_textures.size())};
+            offsets[key] = off;
             for (auto m : model->materials) {
                 std::visit(
                     [&](auto& mat) {
                         if constexpr (requires { mat.texture; })
-                            if (mat.texture >= 0) mat.texture += int32_t(offsets[key].second);
+                            if (mat.texture >= 0) mat.texture += int32_t(off.textures);
+                        if constexpr (requires { mat.textures; })
+                            if (mat.textures >= 0) mat.textures += int32_t(off.pbr_textures);
                     },
                     m.material);
                 d.materials.push_back(std::move(m));
             }
             for (const auto& t : model->textures) d.textures.push_back(t);
+            for (PbrTextures pt : model->pbr_textures) {
+                pt.for_each([&](TextureBinding& b) {
+                    if (b.bound()) b.texture += int32_t(off.textures);
+                });
+                d.pbr_textures.push_back(pt);
+            }
             for (const auto& f : model->report.files) d.input_files.push_back(f);
             d.import_summaries.push_back(model->report.summary());
             d.import_reports.push_back(model->report.full());
             for (const auto& w : model->report.warnings)
                 d.warnings.push_back(e.path + ": warning: " + w);
         }
-        uint32_t mat_offset = offsets[key].first;
+        uint32_t mat_offset = offsets[key].materials;
         bool similar = is_similarity(e.transform);
         for (const ObjectDesc& src : model->objects) {
             ObjectDesc o = src;
@@ -189,16 +201,12 @@ void load_external_files(SceneDesc& d, double max_file_bytes) {
         d.camera = framing_camera(d);
         d.has_camera = true;
     }
-    // A model rendered directly with no emitter of its own is lit by a sky.
+    // A model rendered directly is lit by a sky, whatever it emits itself (a model's lamps
+    // light it from within; the sky is how a viewer sees it).
     if (d.file == (d.externals.empty() ? std::string() : d.externals.front().path)) {
-        bool emitters = false;
-        for (const auto& m : d.materials)
-            emitters = emitters || max_component(emission(m.material).radiance) > 0.f;
-        if (!emitters) {
-            d.background.gradient = true;
-            d.background.horizon = Color(1.f);
-            d.background.zenith = Color(0.5f, 0.7f, 1.f);
-        }
+        d.background.gradient = true;
+        d.background.horizon = Color(1.f);
+        d.background.zenith = Color(0.5f, 0.7f, 1.f);
     }
 }
 

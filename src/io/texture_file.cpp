@@ -14,23 +14,20 @@ Texture load_texture_file(const std::string& path, bool srgb) {
     if (img.width > 65536 || img.height > 65536 || img.depth != 1)
         throw IoError(path + ": unsupported texture size " + std::to_string(img.width) + "x" +
                       std::to_string(img.height));
-    const int nc = img.channels;  // the stride; at most the first 3 channels are used
-    Texture t;
-    if (img.uint8) {
-        t = texture_from_8bit(img.u8.data(), img.width, img.height, nc, srgb, path);
-    } else {
-        t.name = path;
-        t.width = img.width;
-        t.height = img.height;
-        t.texels.resize(size_t(img.width) * img.height);
-        for (size_t i = 0; i < t.texels.size(); ++i) {
-            for (int k = 0; k < 3; ++k) {
-                float v = img.f32[i * nc + std::min(k, nc - 1)];
-                t.texels[i][k] = (srgb && !img.file_float) ? srgb_to_linear(v) : v;
-            }
+    const int nc = img.channels;  // the stride; at most the first 4 channels are used
+    if (nc < 1) throw IoError(path + ": the image has no channels");
+    if (img.uint8)
+        return texture_from_8bit(img.u8.data(), img.width, img.height, std::min(nc, 4), srgb, path);
+    // Floating-point (or 16-bit) pixels: an sRGB-encoded file's colour channels are decoded.
+    const int keep = std::min(nc, 4), colour = keep >= 3 ? 3 : 1;
+    std::vector<float> px(size_t(img.width) * img.height * size_t(keep));
+    for (size_t i = 0; i < size_t(img.width) * img.height; ++i)
+        for (int k = 0; k < keep; ++k) {
+            const float v = img.f32[i * size_t(nc) + size_t(k)];
+            px[i * size_t(keep) + size_t(k)] =
+                (srgb && !img.file_float && k < colour) ? srgb_to_linear(v) : v;
         }
-        t.update_mean();
-    }
+    Texture t = texture_from_float(px.data(), img.width, img.height, keep, path);
     return t;
 }
 

@@ -36,7 +36,7 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
                 float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
                 Vec2 ul(rng.next_float(), rng.next_float());
                 Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth,
-                                           st, opt.effects);
+                                           st, opt.effects, camera.pixel_spread());
                 // NaN/Inf firewall: a bad sample never reaches the film.
                 if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                     ++local_bad;
@@ -178,7 +178,7 @@ int debug_pixel_impl(const RenderScene& scene, const Camera& camera, const Rende
         float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
         Vec2 ul(rng.next_float(), rng.next_float());
         Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth, st,
-                                   opt.effects);
+                                   opt.effects, camera.pixel_spread());
         bool ok = is_finite(L) && L.x >= 0.f && L.y >= 0.f && L.z >= 0.f;
         bad += !ok;
         if (ok)

@@ -65,7 +65,8 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
     f.background_seen = double(escaped) / probes;
     f.aperture = aperture > 0.f;
     f.shading_normals = false;
-    for (const auto& sh : s.tri_shading) f.shading_normals = f.shading_normals || sh.has_normals;
+    for (const auto& sh : s.tri_shading)
+        f.shading_normals = f.shading_normals || (sh.flags & TriangleShading::kNormals);
     bool light_source = f.emitters > 0 || !f.background_black;
     f.caustics_possible = any_delta && any_non_delta && light_source;
     return f;

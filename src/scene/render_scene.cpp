@@ -44,17 +44,47 @@ size_t compact_in_order(size_t n, Keep&& keep, Sized&& sized, Put&& put) {
     return start[nblocks];
 }
 
+/// Bytes of every shading attribute of one vertex, for the memory estimate.
+constexpr size_t kShadingVertexBytes =
+    sizeof(Vec3) + sizeof(Vec4) + 2 * sizeof(Vec2) + sizeof(Vec4);
+
+/// Which shading attributes a mesh has (TriangleShading::k*).
+uint8_t mesh_attributes(const MeshData& m) {
+    const size_t nv = m.positions.size();
+    auto has = [&](size_t n) { return n == nv && n > 0; };
+    return uint8_t((has(m.normals.size()) ? TriangleShading::kNormals : 0) |
+                   (has(m.tangents.size()) ? TriangleShading::kTangents : 0) |
+                   (has(m.uvs.size()) ? TriangleShading::kUv0 : 0) |
+                   (has(m.uvs1.size()) ? TriangleShading::kUv1 : 0) |
+                   (has(m.colors.size()) ? TriangleShading::kColors : 0));
+}
+
 /// Bakes one mesh instance into world-space triangles (and shading data when present), in
-/// parallel: vertices (and normals) are transformed once each, degenerate faces are found, then
-/// the kept faces are written in order.
+/// parallel: vertices and their attributes are transformed once each into `s.vertices` (whose
+/// arrays `used` says the scene has), degenerate faces are found, then the kept faces are
+/// written in order.
 void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, const Mat4& x,
-              uint32_t material, size_t& degenerate, std::atomic<size_t>& bad_normals) {
-    const bool has_n = m.normals.size() == m.positions.size() && !m.normals.empty();
-    const bool has_uv = m.uvs.size() == m.positions.size() && !m.uvs.empty();
-    const glm::mat3 nx = glm::transpose(glm::inverse(glm::mat3(x)));
+              uint32_t material, uint8_t used, size_t& degenerate,
+              std::atomic<size_t>& bad_normals) {
+    const uint8_t attrs = mesh_attributes(m);
+    const bool has_n = attrs & TriangleShading::kNormals;
+    const glm::mat3 lin(x), nx = glm::transpose(glm::inverse(lin));
+    const float handedness = glm::determinant(lin) < 0.f ? -1.f : 1.f;
     const size_t nf = m.indices.size() / 3, nv = m.positions.size();
-    std::vector<Vec3> wp(nv), wn(has_n ? nv : 0);
+    std::vector<Vec3> wp(nv);
     std::vector<uint8_t> n_ok(has_n ? nv : 0);
+    ShadingVertices& sv = s.vertices;
+    // The mesh's vertices in the scene's attribute arrays, after those of earlier meshes.
+    size_t v0 = 0;
+    if (attrs) {
+        v0 = std::max(
+            {sv.normal.size(), sv.tangent.size(), sv.uv0.size(), sv.uv1.size(), sv.color.size()});
+        if (used & TriangleShading::kNormals) sv.normal.resize(v0 + nv, Vec3(0.f));
+        if (used & TriangleShading::kTangents) sv.tangent.resize(v0 + nv, Vec4(0.f));
+        if (used & TriangleShading::kUv0) sv.uv0.resize(v0 + nv, Vec2(0.f));
+        if (used & TriangleShading::kUv1) sv.uv1.resize(v0 + nv, Vec2(0.f));
+        if (used & TriangleShading::kColors) sv.color.resize(v0 + nv, Vec4(1.f));
+    }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, nv, 1 << 13), [&](const auto& r) {
         for (size_t v = r.begin(); v < r.end(); ++v) {
             wp[v] = xform_point(x, m.positions[v]);
@@ -62,8 +92,19 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
                 Vec3 n = nx * m.normals[v];
                 float len = glm::length(n);
                 n_ok[v] = len > 0.f && std::isfinite(len);
-                wn[v] = n_ok[v] ? n / len : Vec3(0.f);
+                sv.normal[v0 + v] = n_ok[v] ? n / len : Vec3(0.f);
             }
+            if (attrs & TriangleShading::kTangents) {
+                const Vec3 t = lin * Vec3(m.tangents[v]);
+                const float len = glm::length(t);
+                sv.tangent[v0 + v] =
+                    len > 0.f && std::isfinite(len)
+                        ? Vec4(t / len, m.tangents[v].w < 0.f ? -handedness : handedness)
+                        : Vec4(0.f);
+            }
+            if (attrs & TriangleShading::kUv0) sv.uv0[v0 + v] = m.uvs[v];
+            if (attrs & TriangleShading::kUv1) sv.uv1[v0 + v] = m.uvs1[v];
+            if (attrs & TriangleShading::kColors) sv.color[v0 + v] = m.colors[v];
         }
     });
     auto make = [&](size_t f) {
@@ -78,23 +119,26 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
         },  // skip degenerate faces
         [&](size_t count) {
             tris.resize(t0 + count);
-            if (has_n || has_uv) s.tri_shading.resize(s0 + count);
+            if (attrs) s.tri_shading.resize(s0 + count);
         },
         [&](size_t f, size_t slot, bool keep) {
             if (!keep) return;
             Triangle tri = make(f);
-            if (has_n || has_uv) {
+            if (attrs) {
                 TriangleShading& sh = s.tri_shading[s0 + slot];
                 for (int k = 0; k < 3; ++k) {
-                    uint32_t v = m.indices[3 * f + size_t(k)];
-                    if (has_n) {
-                        if (!n_ok[v]) bad_normals.fetch_add(1, std::memory_order_relaxed);
-                        sh.n[k] = n_ok[v] ? wn[v] : tri.normal();
-                    }
-                    if (has_uv) sh.uv[k] = m.uvs[v];
+                    const uint32_t v = m.indices[3 * f + size_t(k)];
+                    if (has_n && !n_ok[v]) bad_normals.fetch_add(1, std::memory_order_relaxed);
+                    sh.v[k] = uint32_t(v0 + v);
                 }
-                sh.has_normals = has_n;
-                sh.has_uvs = has_uv;
+                sh.flags = attrs;
+                if (attrs & TriangleShading::kUv0) {
+                    const Vec2 a = m.uvs[m.indices[3 * f]], b = m.uvs[m.indices[3 * f + 1]],
+                               c = m.uvs[m.indices[3 * f + 2]];
+                    const float uv_area =
+                        0.5f * std::abs((b.x - a.x) * (c.y - a.y) - (c.x - a.x) * (b.y - a.y));
+                    sh.uv_density = std::sqrt(uv_area / tri.area());
+                }
                 tri.shading = int32_t(s0 + slot);
             }
             tris[t0 + slot] = tri;
@@ -136,10 +180,11 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     RenderScene s;
     s.background = desc.background;
     s.textures = desc.textures;
+    s.pbr_textures = desc.pbr_textures;
     for (const auto& m : desc.materials) s.materials.push_back(m.material);
     if (s.materials.empty()) s.materials.push_back(Lambertian{});
-    for (const Material& m : s.materials)
-        s.material_textured.push_back(std::visit(
+    for (const Material& m : s.materials) {
+        const bool textured = std::visit(
             [](const auto& x) {
                 if constexpr (requires { x.texture; })
                     return x.texture >= 0;
@@ -148,12 +193,23 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
                 else
                     return false;
             },
-            m));
+            m);
+        s.material_flags.push_back(
+            uint8_t((textured ? kTextured : 0) | (!is_black(absorption(m)) ? kAbsorbs : 0) |
+                    (bends_shading_normal(m) ? kBendsNormal : 0) |
+                    (emission(m).camera_only ? kCameraOnly : 0) | (transmits(m) ? kTransmits : 0)));
+    }
+    for (const auto& t : s.textures)
+        s.footprints = s.footprints || (t->mipmaps && t->levels.size() > 1);
 
     // Bake transforms into world-space primitives.
     std::vector<Triangle> tris;  // in the order of the description (tri_blocks after the BVH)
     size_t degenerate = 0;
     std::atomic<size_t> bad_normals{0};
+    uint8_t used_attributes = 0;  // the shading attributes some mesh has
+    for (const auto& o : desc.objects)
+        if (auto* ms = std::get_if<MeshShape>(&o.shape))
+            used_attributes |= mesh_attributes(*ms->data);
     for (const auto& o : desc.objects) {
         const Mat4& x = o.transform;
         std::visit(Overloaded{
@@ -171,7 +227,8 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
                                            xform_point(x, t.p2), o.material, -1});
                        },
                        [&](const MeshShape& ms) {
-                           add_mesh(s, tris, *ms.data, x, o.material, degenerate, bad_normals);
+                           add_mesh(s, tris, *ms.data, x, o.material, used_attributes, degenerate,
+                                    bad_normals);
                        },
                    },
                    o.shape);
@@ -300,13 +357,17 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
 }
 
 double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitives) {
-    double tris = 0, quads = 0, spheres = 0;
+    double tris = 0, quads = 0, spheres = 0, shaded_vertices = 0;
     for (const auto& o : desc.objects)
         std::visit(Overloaded{
                        [&](const SphereShape&) { spheres += 1; },
                        [&](const QuadShape&) { quads += 1; },
                        [&](const TriangleShape&) { tris += 1; },
-                       [&](const MeshShape& m) { tris += double(m.data->indices.size() / 3); },
+                       [&](const MeshShape& m) {
+                           tris += double(m.data->indices.size() / 3);
+                           if (mesh_attributes(*m.data))
+                               shaded_vertices += double(m.data->positions.size());
+                       },
                    },
                    o.shape);
     if (primitives) primitives[0] = size_t(tris + quads + spheres);
@@ -319,14 +380,18 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 116.0;
     return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
            quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) +
-           spheres * (sizeof(Sphere) + per_prim) + double(desc.textures.size()) * 64.0;
+           spheres * (sizeof(Sphere) + per_prim) + shaded_vertices * double(kShadingVertexBytes) +
+           double(desc.textures.size()) * 64.0;
 }
 
 size_t RenderScene::memory_bytes() const {
     return tri_blocks.size() * sizeof(TriangleBlock) +
            quads.size() * (sizeof(Quad) + sizeof(QuadCorners)) + spheres.size() * sizeof(Sphere) +
            prims.size() * sizeof(PrimRef) + tri_shading.size() * sizeof(TriangleShading) +
-           bvh.memory_bytes() + lights.size() * sizeof(Light);
+           vertices.normal.size() * sizeof(Vec3) + vertices.tangent.size() * sizeof(Vec4) +
+           vertices.uv0.size() * sizeof(Vec2) + vertices.uv1.size() * sizeof(Vec2) +
+           vertices.color.size() * sizeof(Vec4) + bvh.memory_bytes() +
+           lights.size() * sizeof(Light);
 }
 
 }  // namespace ntraycer

@@ -59,11 +59,14 @@ TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the fi
         CHECK(m.cameras[0].camera.position.z == doctest::Approx(10.5f).epsilon(1e-4));
         Vec3 dir = m.cameras[0].camera.look_at - m.cameras[0].camera.position;
         CHECK(dir.z == doctest::Approx(-1.f).epsilon(1e-4));
-        const auto& light = std::get<Emissive>(material_named(m, "light"));
-        CHECK(light.radiance ==
+        const auto& light = std::get<Pbr>(material_named(m, "light"));
+        CHECK(light.emissive ==
               Color(15.f));      // emission shader strength 15 via KHR_materials_emissive_strength
         CHECK(light.two_sided);  // doubleSided, like Cycles' emission (both sides)
-        CHECK(std::get<Lambertian>(material_named(m, "red")).albedo.x == doctest::Approx(0.65f));
+        const auto& red = std::get<Pbr>(material_named(m, "red"));
+        CHECK(red.base_color.x == doctest::Approx(0.65f));
+        CHECK(red.metallic == 0.f);
+        CHECK(red.roughness == 1.f);
     }
     SceneDesc d = load_scene_file(nt_test::src_path("assets/blender/cornell.glb"));
     auto [bad, mean] = tiny_render(d);
@@ -73,11 +76,16 @@ TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the fi
 
 TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
     ImportedModel m = load_gltf(nt_test::src_path("assets/blender/spheres.glb"));
-    const auto& gold = std::get<Metal>(material_named(m, "gold"));
-    CHECK(gold.fuzz == doctest::Approx(0.09f));  // roughness 0.3 squared
-    CHECK(gold.albedo.y == doctest::Approx(0.77f).epsilon(1e-3));
-    CHECK(std::get<Dielectric>(material_named(m, "glass")).ior == doctest::Approx(1.5f));
-    CHECK(std::get<Emissive>(material_named(m, "lamp")).radiance.y ==
+    const auto& gold = std::get<Pbr>(material_named(m, "gold"));
+    CHECK(gold.metallic == 1.f);
+    CHECK(gold.roughness == doctest::Approx(0.3f));
+    CHECK(gold.base_color.y == doctest::Approx(0.77f).epsilon(1e-3));
+    // Blender's glass: transmission 1 without KHR_materials_volume, so thin-walled (glTF).
+    const auto& glass = std::get<Pbr>(material_named(m, "glass"));
+    CHECK(glass.transmission == 1.f);
+    CHECK(glass.thin_walled);
+    CHECK(glass.ior == doctest::Approx(1.5f));
+    CHECK(std::get<Pbr>(material_named(m, "lamp")).emissive.y ==
           doctest::Approx(2.4f).epsilon(1e-3));
     CHECK(m.report.lights == 1);
     size_t spheres = 0;
@@ -167,10 +175,12 @@ TEST_CASE(
     const Texture& t = *tex.textures[0];
     CHECK(t.wrap_s == Wrap::Clamp);
     // Texel centres: top-left red, bottom-right white; sRGB 255 decodes to linear 1.
-    CHECK(t.lookup(Vec2(0.25f, 0.25f)) == Color(1.f, 0.f, 0.f));
-    CHECK(t.lookup(Vec2(0.75f, 0.75f)) == Color(1.f));
-    CHECK(t.lookup(Vec2(5.f, 0.25f)) == Color(0.f, 1.f, 0.f));  // clamped to the right edge
-    CHECK(std::get<Lambertian>(tex.materials[0].material).texture == 0);
+    CHECK(Color(t.lookup(Vec2(0.25f, 0.25f))) == Color(1.f, 0.f, 0.f));
+    CHECK(Color(t.lookup(Vec2(0.75f, 0.75f))) == Color(1.f));
+    CHECK(Color(t.lookup(Vec2(5.f, 0.25f))) == Color(0.f, 1.f, 0.f));  // clamped to the right edge
+    const auto& textured = std::get<Pbr>(tex.materials[0].material);
+    REQUIRE(textured.textures == 0);
+    CHECK(tex.pbr_textures.at(0).base_color.texture == 0);
     ImportedModel cams = load_gltf(nt_test::src_path("tests/data/gltf/cameras.gltf"));
     REQUIRE(cams.cameras.size() == 2);
     CHECK(cams.cameras[0].camera.fov == doctest::Approx(0.5 * 180.0 / M_PI));

@@ -143,11 +143,9 @@ TEST_CASE(
       "camera": { "type": "pinhole", "position": [0, 0, 5], "look_at": [0, 0, 0], "fov": 40 },
       "objects": [ { "type": "sphere", "center": [0, 0, 0], "radius": 1,
         "material": { "type": "lambertian", "albedo": [1, 1, 1] } } ] })");
-    auto tex = std::make_shared<Texture>();
-    tex->width = 2, tex->height = 1;
-    tex->texels = {Color(1, 0, 0), Color(0, 1, 0)};
+    const float red_green[6] = {1, 0, 0, 0, 1, 0};
+    auto tex = std::make_shared<Texture>(texture_from_float(red_green, 2, 1, 3, "red-green"));
     tex->wrap_s = tex->wrap_t = Wrap::Clamp;
-    tex->update_mean();
     d.textures.push_back(tex);
     std::get<Lambertian>(d.materials.at(0).material).texture = 0;
     RenderScene s = RenderScene::build(d);

@@ -11,6 +11,7 @@ namespace ntraycer {
 
 using Vec2 = glm::vec2;   ///< 2D float vector
 using Vec3 = glm::vec3;   ///< 3D float vector (points, directions)
+using Vec4 = glm::vec4;   ///< 4D float vector (RGBA, tangents with their sign)
 using Color = glm::vec3;  ///< linear RGB radiance or reflectance
 using Mat4 = glm::mat4;   ///< 4x4 float matrix (column-major, GLM convention)
 

@@ -41,8 +41,13 @@ struct SurfacePoint {
     /// RenderScene::texture_uv when a texture is looked up (they take an atan2 and an acos, and
     /// no untextured material reads them).
     bool sphere_uv = false;
-    uint32_t material = 0;  ///< index into the material table
-    int32_t light = -1;     ///< index into the light list, -1 if not emissive
+    Vec2 uv1{0.f};      ///< second texture coordinates (meshes with TEXCOORD_1)
+    Vec4 color{1.f};    ///< interpolated vertex colour (RGBA), 1 without one
+    Vec4 tangent{0.f};  ///< interpolated unit tangent (xyz) and bitangent sign (w); 0 without one
+    float uv_density = 0.f;  ///< sqrt(uv area / world area) of the triangle (0: unknown)
+    float footprint = 0.f;   ///< width of the ray's footprint on the surface, world units (0: none)
+    uint32_t material = 0;   ///< index into the material table
+    int32_t light = -1;      ///< index into the light list, -1 if not emissive
 };
 
 /// A point sampled on a light, seen from a reference point.

@@ -49,8 +49,9 @@ struct ImportedModel {
     std::vector<ObjectDesc> objects;      ///< material indices refer to `materials`
     std::vector<MaterialDesc> materials;  ///< texture indices refer to `textures`
     std::vector<std::shared_ptr<const Texture>> textures;  ///< decoded textures
-    std::vector<ImportedCamera> cameras;                   ///< cameras in node order
-    ImportReport report;                                   ///< what happened
+    std::vector<PbrTextures> pbr_textures;  ///< texture bindings of Pbr materials (into textures)
+    std::vector<ImportedCamera> cameras;    ///< cameras in node order
+    ImportReport report;                    ///< what happened
 };
 
 /// A number with 4 significant digits, for reports.

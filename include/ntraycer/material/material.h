@@ -1,6 +1,7 @@
 #pragma once
 /// The materials as a closed set: each is a small struct with the same members (its name in
-/// scene files, sample, eval, pdf, is_delta, emission, transmits, absorption), the Material variant
+/// scene files, sample, eval, pdf, is_delta, emission, transmits, absorption,
+/// bends_shading_normal), the Material variant
 /// lists them all, and the free functions below dispatch with std::visit, so a material that lacks
 /// a member, or a variant alternative that is not a material, fails to compile.
 ///
@@ -45,6 +46,7 @@ struct Lambertian {
     Emission emission() const { return {}; }
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
+    bool bends_shading_normal() const { return false; }
 };
 
 /// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
@@ -64,6 +66,7 @@ struct Metal {
     Emission emission() const { return {}; }
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
+    bool bends_shading_normal() const { return false; }
 };
 
 /// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
@@ -78,6 +81,7 @@ struct Dielectric {
     Emission emission() const { return {}; }
     bool transmits() const { return true; }
     Color absorption() const { return Color(0.f); }
+    bool bends_shading_normal() const { return false; }
 };
 
 /// Diffuse area light: emits `emission` from its front side (both with two_sided), and
@@ -96,6 +100,7 @@ struct Emissive {
     Emission emission() const { return {radiance, two_sided, false}; }
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
+    bool bends_shading_normal() const { return false; }
 };
 
 }  // namespace ntraycer
@@ -128,6 +133,10 @@ inline bool transmits(const Material& m);
 /// The absorption coefficient (per unit length) of the volume m encloses: a path that reaches
 /// its back side from inside is attenuated by exp(-absorption x length) (Beer-Lambert).
 inline Color absorption(const Material& m);
+/// Whether the path tracer bends m's shading normal so that reflections of the view stay above
+/// the surface (valid_reflection_normal): the glTF material, as Cycles shades it; the four
+/// simple materials keep their shading normal.
+inline bool bends_shading_normal(const Material& m);
 /// What m emits.
 inline Emission emission(const Material& m);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.

@@ -192,6 +192,10 @@ inline Color absorption(const Material& m) {
     return std::visit([](const auto& x) { return x.absorption(); }, m);
 }
 
+inline bool bends_shading_normal(const Material& m) {
+    return std::visit([](const auto& x) { return x.bends_shading_normal(); }, m);
+}
+
 inline Emission emission(const Material& m) {
     return std::visit([](const auto& x) { return x.emission(); }, m);
 }

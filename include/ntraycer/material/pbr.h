@@ -69,6 +69,7 @@ struct Pbr {
     inline Emission emission() const;
     /// Whether some lobe passes light through the surface (light sampling then looks below it).
     bool transmits() const { return transmission > 0.f && metallic < 1.f && !unlit; }
+    bool bends_shading_normal() const { return true; }
     /// KHR_materials_volume's Beer-Lambert coefficient -ln(attenuation_color) / distance.
     Color absorption() const {
         if (thin_walled || !(attenuation_distance < kInfinity)) return Color(0.f);

@@ -13,6 +13,8 @@ public:
     Camera(const CameraDesc& d, int width, int height);
     /// Ray through film position (fx, fy) in pixels (fractional), using u_lens for the aperture.
     Ray generate(float fx, float fy, Vec2 u_lens) const;
+    /// The angle one pixel spans at the image centre (radians), the spread of a ray's cone.
+    float pixel_spread() const { return 2.f * half_h_ * inv_h_; }
 
 private:
     Vec3 pos_, u_, v_, w_;

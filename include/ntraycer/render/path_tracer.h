@@ -24,11 +24,15 @@ struct PathStats {
 
 /// Depth from which Russian roulette may end a path.
 inline constexpr int kRouletteDepth = 3;
+/// The least spread (radians) of a ray's cone after a non-specular bounce: the textures it
+/// meets are filtered over at least this angle (a diffuse bounce's directions spread far wider;
+/// this keeps secondary texture lookups smooth without blurring what mirrors show).
+inline constexpr float kRoughConeSpread = 0.05f;
 
 /// Radiance arriving along `ray`, estimated with strategy Mode.
 template <Integrator Mode, typename Sampler>
 Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth, PathStats& st,
-                 const Effects& fx = {}) {
+                 const Effects& fx = {}, float pixel_spread = 0.f) {
     constexpr bool kMayLight = Mode != Integrator::Bsdf;
     Color L(0.f), beta(1.f);
     bool specular = true;  // the camera ray sees emitters with weight 1, like a delta bounce
@@ -37,6 +41,9 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
     const bool lights_on = kMayLight && !scene.lights.empty();
     int diffuse_bounces = 0, specular_bounces = 0;
     Material scratch;  // a textured material at the current hit
+    // The ray's cone (for the textures' level of detail): its width at the ray's origin and its
+    // spread angle; a non-specular bounce widens the spread.
+    float cone_width = 0.f, cone_spread = pixel_spread;
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
@@ -46,11 +53,17 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
+        if (scene.footprints && cone_spread > 0.f) {
+            cone_width += cone_spread * hit.t * glm::length(ray.d);
+            const float cos_hit = std::abs(glm::dot(sp.ng, ray.d)) / glm::length(ray.d);
+            sp.footprint = cone_width / std::max(cos_hit, 0.1f);
+        }
         const Material& mat = scene.shading_material(sp, scratch);  // textures applied
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
         // Leaving an absorbing volume through its back side: Beer-Lambert over the segment.
-        if (!front) {
+        const uint8_t mflags = scene.flags(sp);
+        if (!front && (mflags & RenderScene::kAbsorbs)) {
             const Color sigma = absorption(mat);
             if (!is_black(sigma)) {
                 const float len = hit.t * glm::length(ray.d);
@@ -72,7 +85,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 }
                 L += beta * le * w;
             }
-        } else if (depth == 1) {
+        } else if (depth == 1 && (mflags & RenderScene::kCameraOnly)) {
             // An unlit surface: its radiance is seen by camera rays only and lights nothing.
             const Emission e = emission(mat);
             if (e.camera_only && (front || e.two_sided)) L += beta * e.radiance;
@@ -84,8 +97,13 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
         // Shading frame: the shading normal turned to the side the ray arrives from (decided by
         // the geometric normal); where the viewer is below it (interpolated and geometric normals
         // disagree), the geometric normal is used, so such facets are never black.
+        // A shading normal that would reflect the view into the surface is bent toward the
+        // geometric one (valid_reflection_normal), as Cycles bends it, for the glTF material.
         const Vec3 ng_side = front ? sp.ng : -sp.ng;
-        const Vec3 ns_side = front ? sp.ns : -sp.ns;
+        Vec3 ns_side = front ? sp.ns : -sp.ns;
+        if ((mflags & RenderScene::kBendsNormal) && ns_side != ng_side &&
+            glm::dot(ns_side, wo_world) > 0.f)
+            ns_side = valid_reflection_normal(ng_side, wo_world, ns_side);
         Frame frame = Frame::from_z(glm::dot(ns_side, wo_world) > 0.f ? ns_side : ng_side);
         Vec3 wo = frame.to_local(wo_world);
         const bool delta = is_delta(mat);
@@ -106,7 +124,8 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 bool light_above = false;
                 Vec3 wi(0.f);
                 if (scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le) &&
-                    ((light_above = glm::dot(ls.wi, ng_side) > 0.f) || transmits(mat)) &&
+                    ((light_above = glm::dot(ls.wi, ng_side) > 0.f) ||
+                     (mflags & RenderScene::kTransmits)) &&
                     ((wi = frame.to_local(ls.wi)).z > 0.f) == light_above) {
                     Color f = eval(mat, wo, wi, front);
                     if (!is_black(f)) {
@@ -135,6 +154,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
         beta *= bs.weight;
         if (is_black(beta)) break;
         specular = bs.delta;
+        if (!bs.delta) cone_spread = std::max(cone_spread, kRoughConeSpread);
         (bs.delta ? specular_bounces : diffuse_bounces)++;
         prev_pdf = bs.pdf;
         prev_p = sp.p;

@@ -25,12 +25,26 @@ struct Light {
         0.f};  ///< unit normal of a triangle or quad (its normal(), not recomputed per sample)
 };
 
-/// Per-vertex shading data of a mesh triangle (world space).
+/// The shading attributes of mesh vertices (world space), one entry per vertex in each array
+/// some mesh of the scene has (an array no mesh has is empty; a vertex of a mesh without that
+/// attribute holds a default there).
+struct ShadingVertices {
+    std::vector<Vec3>
+        normal;  ///< unit normal, or 0 where the file's was unusable (the face normal shades)
+    std::vector<Vec4> tangent;  ///< unit tangent (xyz) and bitangent sign (w)
+    std::vector<Vec2> uv0;      ///< texture coordinates
+    std::vector<Vec2> uv1;      ///< second texture coordinates
+    std::vector<Vec4> color;    ///< linear RGBA vertex colour
+};
+
+/// A mesh triangle's three vertices in ShadingVertices and which of their attributes it reads.
 struct TriangleShading {
-    Vec3 n[3];                 ///< unit shading normals
-    Vec2 uv[3];                ///< texture coordinates
-    bool has_normals = false;  ///< n is valid
-    bool has_uvs = false;      ///< uv is valid
+    static constexpr uint8_t kNormals = 1, kTangents = 2, kUv0 = 4, kUv1 = 8, kColors = 16;
+    uint32_t v[3] = {0, 0, 0};  ///< vertex indices
+    uint8_t flags = 0;          ///< attributes present (k*)
+    /// sqrt(texture-space area / world area) of the triangle's uv0: the texels per unit length
+    /// of a 1 x 1 texture, for the texture level of detail.
+    float uv_density = 0.f;
 };
 
 /// Flattened scene.
@@ -43,13 +57,24 @@ public:
     UninitVector<TriangleBlock> tri_blocks;    ///< (every lane is written by build())
     size_t triangle_count = 0;                 ///< number of triangles (the slots prims names)
     std::vector<TriangleShading> tri_shading;  ///< shading data, indexed by Triangle::shading
+    ShadingVertices vertices;                  ///< what tri_shading's vertex indices name
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures of the materials
-    std::vector<Quad> quads;                               ///< all quads
-    std::vector<QuadCorners> quad_corners;   ///< quads[i]'s corners for the four-lane test
-    std::vector<Sphere> spheres;             ///< all spheres
-    std::vector<Material> materials;         ///< material table
-    std::vector<uint8_t> material_textured;  ///< per material: some texture modifies it at a hit
-    std::vector<Light> lights;               ///< emitters with non-zero power
+    std::vector<PbrTextures> pbr_textures;  ///< texture bindings of Pbr materials (Pbr::textures)
+    std::vector<Quad> quads;                ///< all quads
+    std::vector<QuadCorners> quad_corners;  ///< quads[i]'s corners for the four-lane test
+    std::vector<Sphere> spheres;            ///< all spheres
+    std::vector<Material> materials;        ///< material table
+    /// What a material does beyond reflecting, one byte per material (k*), read by the path
+    /// tracer at every hit instead of asking the material.
+    std::vector<uint8_t> material_flags;
+    static constexpr uint8_t kTextured = 1;     ///< some texture modifies it at a hit
+    static constexpr uint8_t kAbsorbs = 2;      ///< absorption() is not black
+    static constexpr uint8_t kBendsNormal = 4;  ///< bends_shading_normal()
+    static constexpr uint8_t kCameraOnly = 8;   ///< its emission is seen by camera rays only
+    static constexpr uint8_t kTransmits = 16;   ///< transmits()
+    bool vertex_colors = false;                 ///< some mesh has vertex colours
+    bool footprints = false;       ///< some texture has mipmaps: rays track their footprint
+    std::vector<Light> lights;     ///< emitters with non-zero power
     std::vector<float> light_cdf;  ///< cumulative selection probability, lights.size()+1 entries
     std::vector<PrimRef> prims;    ///< primitives in BVH leaf order
     Bvh bvh;                       ///< hierarchy over prims
@@ -192,12 +217,20 @@ public:
     /// Full surface point of a hit of ray.
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;
     /// The material at a surface point with its textures applied.
-    const Material& shading_material(const SurfacePoint& sp, Material& scratch) const;
+    /// The material flags of a surface point's material.
+    uint8_t flags(const SurfacePoint& sp) const { return material_flags[sp.material]; }
+    /// `sp`'s shading normal may change (a normal map). Returns the stored material where no
+    /// texture or vertex colour changes it, else `scratch` with them applied.
+    const Material& shading_material(SurfacePoint& sp, Material& scratch) const;
     /// The same, as a copy.
-    Material shading_material(const SurfacePoint& sp) const {
+    Material shading_material(SurfacePoint sp) const {
         Material scratch;
         return shading_material(sp, scratch);
     }
+    /// A texture binding's value at a surface point, filtered by its footprint.
+    Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp) const;
+    /// Applies a Pbr material's textures at a surface point (its normal map to sp.ns).
+    void apply_pbr_textures(Pbr& p, SurfacePoint& sp) const;
     /// A surface point's texture coordinates (a sphere's computed from its normal here).
     static Vec2 texture_uv(const SurfacePoint& sp);
 

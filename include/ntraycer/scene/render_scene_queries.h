@@ -26,16 +26,37 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             planar(t);
             if (t.shading >= 0) {
                 const TriangleShading& sh = tri_shading[size_t(t.shading)];
-                float b0 = 1.f - hit.u - hit.v;
-                if (sh.has_normals) {
-                    Vec3 n = b0 * sh.n[0] + hit.u * sh.n[1] + hit.v * sh.n[2];
+                const float b0 = 1.f - hit.u - hit.v;
+                const ShadingVertices& sv = vertices;
+                if (sh.flags & TriangleShading::kNormals) {
+                    // A vertex whose normal was unusable takes the face normal.
+                    auto vn = [&](int k) {
+                        const Vec3& n = sv.normal[sh.v[k]];
+                        return n == Vec3(0.f) ? sp.ng : n;
+                    };
+                    Vec3 n = b0 * vn(0) + hit.u * vn(1) + hit.v * vn(2);
                     float len = glm::length(n);
                     // The shading normal is put on the geometric normal's side: the geometric
                     // normal alone decides front and back.
                     if (len > 0.f && std::isfinite(len))
                         sp.ns = (glm::dot(n, sp.ng) < 0.f ? -n : n) / len;
                 }
-                if (sh.has_uvs) sp.uv = b0 * sh.uv[0] + hit.u * sh.uv[1] + hit.v * sh.uv[2];
+                if (sh.flags & TriangleShading::kUv0) {
+                    sp.uv =
+                        b0 * sv.uv0[sh.v[0]] + hit.u * sv.uv0[sh.v[1]] + hit.v * sv.uv0[sh.v[2]];
+                    sp.uv_density = sh.uv_density;
+                }
+                if (sh.flags & TriangleShading::kUv1)
+                    sp.uv1 =
+                        b0 * sv.uv1[sh.v[0]] + hit.u * sv.uv1[sh.v[1]] + hit.v * sv.uv1[sh.v[2]];
+                if (sh.flags & TriangleShading::kColors)
+                    sp.color = b0 * sv.color[sh.v[0]] + hit.u * sv.color[sh.v[1]] +
+                               hit.v * sv.color[sh.v[2]];
+                if (sh.flags & TriangleShading::kTangents) {
+                    const Vec4 t4 = b0 * sv.tangent[sh.v[0]] + hit.u * sv.tangent[sh.v[1]] +
+                                    hit.v * sv.tangent[sh.v[2]];
+                    sp.tangent = Vec4(Vec3(t4), sv.tangent[sh.v[0]].w < 0.f ? -1.f : 1.f);
+                }
             }
             break;
         }
@@ -64,20 +85,75 @@ inline Vec2 RenderScene::texture_uv(const SurfacePoint& sp) {
                 std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
 }
 
-inline const Material& RenderScene::shading_material(const SurfacePoint& sp,
-                                                     Material& scratch) const {
-    // An untextured material is used as stored, without a copy.
-    if (!material_textured[sp.material]) return materials[sp.material];
+inline Vec4 RenderScene::texture_value(const TextureBinding& b, const SurfacePoint& sp) const {
+    Vec2 uv = b.texcoord == 1 ? sp.uv1 : texture_uv(sp);
+    if (b.transformed)
+        uv = Vec2(b.m[0] * uv.x + b.m[1] * uv.y + b.m[2], b.m[3] * uv.x + b.m[4] * uv.y + b.m[5]);
+    const Texture& t = *textures[size_t(b.texture)];
+    // Level of detail: log2 of the footprint in texels (its world width x texels per unit).
+    float lod = 0.f;
+    if (sp.footprint > 0.f && sp.uv_density > 0.f)
+        lod = std::log2(sp.footprint * sp.uv_density * std::sqrt(float(t.width) * float(t.height)));
+    return t.lookup(uv, lod);
+}
+
+inline const Material& RenderScene::shading_material(SurfacePoint& sp, Material& scratch) const {
+    // An untextured material on a surface without vertex colours is used as stored, unchanged.
+    if (!(material_flags[sp.material] & kTextured) && !(vertex_colors && sp.color != Vec4(1.f)))
+        return materials[sp.material];
     Material& m = scratch = materials[sp.material];
     std::visit(
         [&](auto& mat) {
             if constexpr (requires { mat.texture; }) {
                 if (mat.texture >= 0)
-                    mat.albedo *= textures[size_t(mat.texture)]->lookup(texture_uv(sp));
+                    mat.albedo *= Color(textures[size_t(mat.texture)]->lookup(texture_uv(sp)));
+                mat.albedo *= Color(sp.color);
+            }
+            if constexpr (requires { mat.textures; }) {
+                mat.base_color *= Color(sp.color);
+                mat.alpha *= sp.color.w;
+                if (mat.textures >= 0) apply_pbr_textures(mat, sp);
             }
         },
         m);
     return m;
+}
+
+inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp) const {
+    const PbrTextures& tx = pbr_textures[size_t(p.textures)];
+    if (tx.base_color.bound()) {
+        const Vec4 v = texture_value(tx.base_color, sp);
+        p.base_color *= Color(v);
+        p.alpha *= v.w;
+    }
+    if (tx.metallic_roughness.bound()) {
+        const Vec4 v = texture_value(tx.metallic_roughness, sp);
+        p.roughness *= v.y;
+        p.metallic *= v.z;
+    }
+    if (tx.emissive.bound()) p.emissive *= Color(texture_value(tx.emissive, sp));
+    if (tx.transmission.bound()) p.transmission *= texture_value(tx.transmission, sp).x;
+    if (tx.clearcoat.bound()) p.clearcoat *= texture_value(tx.clearcoat, sp).x;
+    if (tx.clearcoat_roughness.bound())
+        p.clearcoat_roughness *= texture_value(tx.clearcoat_roughness, sp).y;
+    if (tx.specular.bound()) p.specular *= texture_value(tx.specular, sp).w;
+    if (tx.specular_color.bound()) p.specular_color *= Color(texture_value(tx.specular_color, sp));
+    if (tx.normal.bound() && sp.tangent != Vec4(0.f)) {
+        // Tangent space: T along +u, B = cross(N, T) w up the image, N the shading normal.
+        const Vec3 n = sp.ns;
+        Vec3 t = Vec3(sp.tangent) - n * glm::dot(n, Vec3(sp.tangent));
+        const float tl = glm::length(t);
+        if (tl > 0.f && std::isfinite(tl)) {
+            t /= tl;
+            const Vec3 b = glm::cross(n, t) * sp.tangent.w;
+            const Vec4 v = texture_value(tx.normal, sp);
+            const Vec3 c(tx.normal.scale * (2.f * v.x - 1.f), tx.normal.scale * (2.f * v.y - 1.f),
+                         2.f * v.z - 1.f);
+            const Vec3 mapped = c.x * t + c.y * b + c.z * n;
+            const float ml = glm::length(mapped);
+            if (ml > 0.f && std::isfinite(ml)) sp.ns = mapped / ml;
+        }
+    }
 }
 
 namespace scene_detail {

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <variant>
 #include <vector>
 
@@ -32,6 +33,38 @@ struct BackgroundDesc {
     Color zenith{0.5f, 0.7f, 1.f};  ///< gradient colour straight up
 };
 
+/// A texture as a material uses it: which texture, which texture coordinates, transformed how
+/// (KHR_texture_transform), scaled how (a normal map's scale).
+struct TextureBinding {
+    int32_t texture = -1;      ///< index into the scene's textures, -1 for none
+    uint8_t texcoord = 0;      ///< 0 for the mesh's uvs, 1 for uvs1
+    bool transformed = false;  ///< uv' = (m[0] u + m[1] v + m[2], m[3] u + m[4] v + m[5])
+    float m[6] = {1.f, 0.f, 0.f, 0.f, 1.f, 0.f};  ///< the transform, row-major 2 x 3
+    float scale = 1.f;  ///< normal map scale (x and y of the tangent-space normal)
+    bool bound() const { return texture >= 0; }
+};
+
+/// The textures of a Pbr material (Pbr::textures indexes a table of these). Channels as glTF
+/// defines them: base colour RGBA (sRGB); metallic B and roughness G (linear); normal RGB
+/// (tangent space); emissive RGB (sRGB); transmission R; clearcoat R; clearcoat roughness G;
+/// specular A; specular colour RGB (sRGB).
+struct PbrTextures {
+    TextureBinding base_color, metallic_roughness, normal, emissive, transmission, clearcoat,
+        clearcoat_roughness, specular, specular_color;
+    /// Calls f on every binding (the one list of them).
+    template <typename F>
+    void for_each(F&& f) {
+        for (TextureBinding* b :
+             {&base_color, &metallic_roughness, &normal, &emissive, &transmission, &clearcoat,
+              &clearcoat_roughness, &specular, &specular_color})
+            f(*b);
+    }
+    template <typename F>
+    void for_each(F&& f) const {
+        const_cast<PbrTextures*>(this)->for_each([&](TextureBinding& b) { f(std::as_const(b)); });
+    }
+};
+
 /// A named material (inline materials get a generated name).
 struct MaterialDesc {
     std::string name;     ///< key in "materials", or "<inline>"
@@ -52,9 +85,13 @@ struct TriangleShape {
 };  ///< single triangle
 /// Triangle mesh data shared by every object that instances it.
 struct MeshData {
-    std::vector<Vec3> positions;    ///< vertex positions
-    std::vector<Vec3> normals;      ///< per-vertex shading normals (empty or one per position)
-    std::vector<Vec2> uvs;          ///< per-vertex texture coordinates (empty or one per position)
+    std::vector<Vec3> positions;  ///< vertex positions
+    std::vector<Vec3> normals;    ///< per-vertex shading normals (empty or one per position)
+    std::vector<Vec2> uvs;        ///< per-vertex texture coordinates (empty or one per position)
+    std::vector<Vec2> uvs1;       ///< a second set of texture coordinates (glTF TEXCOORD_1)
+    std::vector<Vec4>
+        tangents;              ///< per-vertex tangent (xyz) and bitangent sign (w), for normal maps
+    std::vector<Vec4> colors;  ///< per-vertex linear RGBA colour (glTF COLOR_0, OBJ v x y z r g b)
     std::vector<uint32_t> indices;  ///< 3 per triangle, each < positions.size()
 };
 /// Triangle mesh (shared data).
@@ -92,8 +129,10 @@ struct SceneDesc {
     BackgroundDesc background;            ///< background
     std::vector<MaterialDesc> materials;  ///< material table
     std::vector<std::shared_ptr<const Texture>> textures;  ///< textures the materials refer to
-    std::vector<ObjectDesc> objects;                       ///< objects in file order
-    std::vector<std::string> warnings;                     ///< non-fatal remarks, printable
+    std::vector<PbrTextures>
+        pbr_textures;                    ///< the texture bindings of Pbr materials (Pbr::textures)
+    std::vector<ObjectDesc> objects;     ///< objects in file order
+    std::vector<std::string> warnings;   ///< non-fatal remarks, printable
     std::vector<ExternalRef> externals;  ///< model files to load (resolved by load_external_files)
     bool has_camera = false;             ///< the camera block (or a file camera) defines the view
     bool auto_camera = false;            ///< frame the whole scene automatically after loading
