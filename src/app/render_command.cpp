@@ -213,7 +213,9 @@ void print_summary(const RenderArgs& a, const RenderOptions& opt, const RenderSc
                  t.load.parse_seconds, t.load.load_seconds, t.build - scene.bvh_build_seconds,
                  scene.bvh_build_seconds, scene.bvh.wide.size(), scene.bvh.depth(), stats.seconds,
                  t.write, t.first_sample,
-                 kernel_description(opt.integrator, !scene.lights.empty(), opt.specialise).c_str(),
+                 kernel_description(opt.integrator, !scene.lights.empty(), scene.plain_shading,
+                                    opt.specialise)
+                     .c_str(),
                  double(stats.samples) / std::max(stats.seconds, 1e-9),
                  double(stats.rays) / std::max(stats.seconds, 1e-9), stats.threads,
                  double(scene.memory_bytes()) / 1024.0, double(ru.ru_maxrss) / 1024.0);

@@ -19,13 +19,14 @@ namespace {
 /// One tile's pixels x in [x0, x1), y in [y0, y1) (full-image coordinates), samples [s_begin,
 /// s_end) each, into the film; returns the samples dropped as non-finite or negative (the first
 /// one's key, (pixel << 24) + sample, kept in first_bad).
-template <Integrator Mode, typename Sampler>
+template <Integrator Mode, typename Sampler, Shading Sh>
 NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Camera& camera,
                                              const RenderOptions& opt, int x0, int y0, int x1,
                                              int y1, int s_begin, int s_end, Film& film,
                                              bool replace, PathStats& st,
                                              std::atomic<uint64_t>& first_bad) {
     const int fx0 = film.x0(), fy0 = film.y0();
+    const float spread = camera.pixel_spread();
     uint64_t local_bad = 0;
     for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
@@ -35,8 +36,8 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
                 Sampler rng(opt.seed, pixel, uint32_t(s));
                 float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
                 Vec2 ul(rng.next_float(), rng.next_float());
-                Color L = trace_path<Mode>(scene, camera.generate(fx, fy, ul), rng, opt.max_depth,
-                                           st, opt.effects, camera.pixel_spread());
+                Color L = trace_path<Mode, Sampler, Sh>(scene, camera.generate(fx, fy, ul), rng,
+                                                        opt.max_depth, st, opt.effects, spread);
                 // NaN/Inf firewall: a bad sample never reaches the film.
                 if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                     ++local_bad;
@@ -67,25 +68,25 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
 /// contraction is off — so both run the same IEEE operations and give the same bits (test:
 /// every shipped scene). The AVX2 one runs where Bvh::simd_avx2() does (NTRAYCER_SIMD=sse forces
 /// the baseline); it executes fewer instructions (docs/performance-log.md).
-template <Integrator Mode, typename Sampler>
+template <Integrator Mode, typename Sampler, Shading Sh>
 [[gnu::noinline]] uint64_t tile_pixels_base(const RenderScene& scene, const Camera& camera,
                                             const RenderOptions& opt, int x0, int y0, int x1,
                                             int y1, int s_begin, int s_end, Film& film,
                                             bool replace, PathStats& st,
                                             std::atomic<uint64_t>& first_bad) {
-    return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
-                                      replace, st, first_bad);
+    return tile_pixels<Mode, Sampler, Sh>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
+                                          replace, st, first_bad);
 }
-template <Integrator Mode, typename Sampler>
+template <Integrator Mode, typename Sampler, Shading Sh>
 [[gnu::noinline, gnu::flatten]] NT_TARGET_AVX2 uint64_t
 tile_pixels_avx2(const RenderScene& scene, const Camera& camera, const RenderOptions& opt, int x0,
                  int y0, int x1, int y1, int s_begin, int s_end, Film& film, bool replace,
                  PathStats& st, std::atomic<uint64_t>& first_bad) {
-    return tile_pixels<Mode, Sampler>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
-                                      replace, st, first_bad);
+    return tile_pixels<Mode, Sampler, Sh>(scene, camera, opt, x0, y0, x1, y1, s_begin, s_end, film,
+                                          replace, st, first_bad);
 }
 
-template <Integrator Mode, typename Sampler>
+template <Integrator Mode, typename Sampler, Shading Sh>
 void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                   int s_begin, int s_end, Film& film, bool replace, RenderStats& stats,
                   RenderProgress* progress, const std::atomic<bool>* cancel) {
@@ -106,10 +107,11 @@ void render_tiles(const RenderScene& scene, const Camera& camera, const RenderOp
                     y0 = fy0 + (tile / tiles_x) * kTileSize;
                 int x1 = std::min(x0 + kTileSize, fx0 + film.width()),
                     y1 = std::min(y0 + kTileSize, fy0 + film.height());
-                local_bad += (avx2 ? tile_pixels_avx2<Mode, Sampler>
-                                   : tile_pixels_base<Mode, Sampler>)(scene, camera, opt, x0, y0,
-                                                                      x1, y1, s_begin, s_end, film,
-                                                                      replace, st, first_bad);
+                local_bad +=
+                    (avx2 ? tile_pixels_avx2<Mode, Sampler, Sh>
+                          : tile_pixels_base<Mode, Sampler, Sh>)(scene, camera, opt, x0, y0, x1, y1,
+                                                                 s_begin, s_end, film, replace, st,
+                                                                 first_bad);
                 if (progress)
                     progress->done.fetch_add(
                         uint64_t(x1 - x0) * uint64_t(y1 - y0) * uint64_t(s_end - s_begin),
@@ -135,35 +137,54 @@ Integrator kernel_strategy(const RenderScene& scene, const RenderOptions& opt) {
     return opt.integrator;
 }
 
-template <typename Sampler>
+/// Whether the Plain shading kernel runs: a scene of the seed's untextured materials (which it
+/// renders to the same bits as the Full kernel), unless opt.specialise is off.
+bool plain_kernel(const RenderScene& scene, const RenderOptions& opt) {
+    return opt.specialise && scene.plain_shading;
+}
+
+template <typename Sampler, Shading Sh>
 void dispatch_mode(Integrator mode, const RenderScene& scene, const Camera& camera,
                    const RenderOptions& opt, int s_begin, int s_end, Film& film, bool replace,
                    RenderStats& stats, RenderProgress* progress, const std::atomic<bool>* cancel) {
     switch (mode) {
         case Integrator::Bsdf:
-            render_tiles<Integrator::Bsdf, Sampler>(scene, camera, opt, s_begin, s_end, film,
-                                                    replace, stats, progress, cancel);
+            render_tiles<Integrator::Bsdf, Sampler, Sh>(scene, camera, opt, s_begin, s_end, film,
+                                                        replace, stats, progress, cancel);
             break;
         case Integrator::Nee:
-            render_tiles<Integrator::Nee, Sampler>(scene, camera, opt, s_begin, s_end, film,
-                                                   replace, stats, progress, cancel);
+            render_tiles<Integrator::Nee, Sampler, Sh>(scene, camera, opt, s_begin, s_end, film,
+                                                       replace, stats, progress, cancel);
             break;
         case Integrator::Mis:
-            render_tiles<Integrator::Mis, Sampler>(scene, camera, opt, s_begin, s_end, film,
-                                                   replace, stats, progress, cancel);
+            render_tiles<Integrator::Mis, Sampler, Sh>(scene, camera, opt, s_begin, s_end, film,
+                                                       replace, stats, progress, cancel);
             break;
     }
+}
+
+template <typename Sampler>
+void dispatch_shading(Integrator mode, const RenderScene& scene, const Camera& camera,
+                      const RenderOptions& opt, int s_begin, int s_end, Film& film, bool replace,
+                      RenderStats& stats, RenderProgress* progress,
+                      const std::atomic<bool>* cancel) {
+    if (plain_kernel(scene, opt))
+        dispatch_mode<Sampler, Shading::Plain>(mode, scene, camera, opt, s_begin, s_end, film,
+                                               replace, stats, progress, cancel);
+    else
+        dispatch_mode<Sampler, Shading::Full>(mode, scene, camera, opt, s_begin, s_end, film,
+                                              replace, stats, progress, cancel);
 }
 
 void dispatch(Integrator mode, const RenderScene& scene, const Camera& camera,
               const RenderOptions& opt, int s_begin, int s_end, Film& film, bool replace,
               RenderStats& stats, RenderProgress* progress, const std::atomic<bool>* cancel) {
     if (opt.sampler == SamplerKind::Sobol)
-        dispatch_mode<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, replace, stats,
-                                    progress, cancel);
+        dispatch_shading<SobolSampler>(mode, scene, camera, opt, s_begin, s_end, film, replace,
+                                       stats, progress, cancel);
     else
-        dispatch_mode<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film, replace,
-                                          stats, progress, cancel);
+        dispatch_shading<IndependentSampler>(mode, scene, camera, opt, s_begin, s_end, film,
+                                             replace, stats, progress, cancel);
 }
 
 template <Integrator Mode, typename Sampler>

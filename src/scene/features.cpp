@@ -67,17 +67,22 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
     f.shading_normals = false;
     for (const auto& sh : s.tri_shading)
         f.shading_normals = f.shading_normals || (sh.flags & TriangleShading::kNormals);
+    f.plain_shading = s.plain_shading;
     bool light_source = f.emitters > 0 || !f.background_black;
     f.caustics_possible = any_delta && any_non_delta && light_source;
     return f;
 }
 
-std::string kernel_description(Integrator requested, bool has_emitters, bool specialise) {
+std::string kernel_description(Integrator requested, bool has_emitters, bool plain_shading,
+                               bool specialise) {
     std::string r = name_of(requested);
     if (!specialise) return r + " (generic: --generic)";
     if (!has_emitters && requested != Integrator::Bsdf)
-        return std::string("bsdf (specialised: no emitters, so the light-sampling code of ") + r +
-               " has nothing to do; same image)";
+        r = std::string("bsdf (specialised: no emitters, so the light-sampling code of ") + r +
+            " has nothing to do; same image)";
+    if (plain_shading)
+        r += ", plain shading (only the four basic materials, untextured, no vertex colours: "
+             "the code for textures and the pbr material is left out; same image)";
     return r;
 }
 
@@ -153,7 +158,8 @@ std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator in
     };
     list("effects on:  ", on);
     list("effects off: ", off);
-    os << "kernel:      " << kernel_description(integ, f.emitters > 0, specialise) << "\n";
+    os << "kernel:      " << kernel_description(integ, f.emitters > 0, f.plain_shading, specialise)
+       << "\n";
     return os.str();
 }
 

@@ -126,12 +126,15 @@ void add_mesh(RenderScene& s, std::vector<Triangle>& tris, const MeshData& m, co
             Triangle tri = make(f);
             if (attrs) {
                 TriangleShading& sh = s.tri_shading[s0 + slot];
+                sh.flags = attrs;
                 for (int k = 0; k < 3; ++k) {
                     const uint32_t v = m.indices[3 * f + size_t(k)];
-                    if (has_n && !n_ok[v]) bad_normals.fetch_add(1, std::memory_order_relaxed);
+                    if (has_n && !n_ok[v]) {
+                        bad_normals.fetch_add(1, std::memory_order_relaxed);
+                        sh.flags |= uint8_t(TriangleShading::kBadNormal0 << k);
+                    }
                     sh.v[k] = uint32_t(v0 + v);
                 }
-                sh.flags = attrs;
                 if (attrs & TriangleShading::kUv0) {
                     const Vec2 a = m.uvs[m.indices[3 * f]], b = m.uvs[m.indices[3 * f + 1]],
                                c = m.uvs[m.indices[3 * f + 2]];
@@ -210,6 +213,12 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     for (const auto& o : desc.objects)
         if (auto* ms = std::get_if<MeshShape>(&o.shape))
             used_attributes |= mesh_attributes(*ms->data);
+    s.plain_shading =
+        !(used_attributes & TriangleShading::kColors) &&
+        std::none_of(s.materials.begin(), s.materials.end(),
+                     [](const Material& m) { return std::holds_alternative<Pbr>(m); }) &&
+        std::none_of(s.material_flags.begin(), s.material_flags.end(),
+                     [](uint8_t f) { return (f & kTextured) != 0; });
     for (const auto& o : desc.objects) {
         const Mat4& x = o.transform;
         std::visit(Overloaded{

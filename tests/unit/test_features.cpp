@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "ntraycer/io/scene_json.h"
 #include "ntraycer/render/renderer.h"
 #include "ntraycer/scene/features.h"
 #include "test_util.h"
@@ -87,12 +88,33 @@ TEST_CASE("features: the analysis reports what the scene holds, including the ed
           std::string::npos);
     CHECK(explain_plan(f, Effects{}, Integrator::Mis, false).find("mis (generic") !=
           std::string::npos);
+    // The four basic materials untextured: the plain-shading kernel, and the plan says so.
+    CHECK(fc.plain_shading);
+    CHECK(explain_plan(fc, Effects{}, Integrator::Mis).find("plain shading") != std::string::npos);
+    SceneFeatures fp = analyse(load_scene_file(nt_test::src_path("scenes/pbr_sweep.json")));
+    CHECK(!fp.plain_shading);
+    CHECK(explain_plan(fp, Effects{}, Integrator::Mis).find("plain shading") == std::string::npos);
+}
+
+TEST_CASE("features: plain shading only without pbr materials, textures or vertex colours") {
+    auto plain = [](const char* json) {
+        return RenderScene::build(parse_scene(json, "<test>")).plain_shading;
+    };
+    const char* head =
+        R"({"version": 1, "camera": {"type": "pinhole", "position": [0, 0, 3], "look_at": [0, 0, 0]},
+        "objects": [{"type": "sphere", "center": [0, 0, 0], "radius": 1, "material": )";
+    CHECK(plain(
+        (std::string(head) + R"({"type": "lambertian", "albedo": [0.5, 0.5, 0.5]}}]})").c_str()));
+    CHECK(plain(
+        (std::string(head) + R"({"type": "metal", "albedo": [0.9, 0.9, 0.9], "fuzz": 0.2}}]})")
+            .c_str()));
+    CHECK(!plain((std::string(head) + R"({"type": "pbr"}}]})").c_str()));
 }
 
 TEST_CASE(
     "features: specialised kernels give bit-identical images to the generic kernel on every "
     "scene") {
-    int scenes = 0;
+    int scenes = 0, plain = 0;  // plain: scenes the plain-shading kernel renders
     std::vector<fs::path> files;
     for (const char* dir : {"scenes", "scenes/hard"})
         for (const auto& e : fs::directory_iterator(nt_test::src_path(dir)))
@@ -100,6 +122,7 @@ TEST_CASE(
     for (const fs::path& path : files) {
         SceneDesc d = load_scene_file(path.string());
         ++scenes;
+        plain += RenderScene::build(d).plain_shading;
         for (Integrator mode : {Integrator::Bsdf, Integrator::Nee, Integrator::Mis}) {
             RenderOptions opt = nt_test::options(24, 16, 3, 8, 9, mode, 0);
             std::vector<float> spec = render_with(d, opt).pixels();
@@ -110,6 +133,7 @@ TEST_CASE(
         }
     }
     CHECK(scenes >= 20);
+    CHECK((plain >= 10 && plain < scenes));
 }
 
 TEST_CASE("features: the AVX2 tile kernel gives the baseline kernel's bits on every scene") {

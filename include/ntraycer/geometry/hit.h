@@ -36,18 +36,20 @@ struct SurfacePoint {
     Vec3 err{0.f};  ///< per-axis absolute error bound of p
     Vec3 ng;        ///< unit geometric normal (the primitive's front side)
     Vec3 ns;        ///< unit shading normal, same hemisphere as ng
-    Vec2 uv{0.f};   ///< texture coordinates (not set on a sphere: see sphere_uv)
+    /// The hit's (u, v): a quad's parameters, a triangle's barycentrics (not set on a sphere:
+    /// see sphere_uv). Texture coordinates come from RenderScene::attributes.
+    Vec2 uv{0.f};
     /// A sphere's point: its texture coordinates are not stored but computed from ng by
     /// RenderScene::texture_uv when a texture is looked up (they take an atan2 and an acos, and
     /// no untextured material reads them).
     bool sphere_uv = false;
-    Vec2 uv1{0.f};      ///< second texture coordinates (meshes with TEXCOORD_1)
-    Vec4 color{1.f};    ///< interpolated vertex colour (RGBA), 1 without one
-    Vec4 tangent{0.f};  ///< interpolated unit tangent (xyz) and bitangent sign (w); 0 without one
-    float uv_density = 0.f;  ///< sqrt(uv area / world area) of the triangle (0: unknown)
-    float footprint = 0.f;   ///< width of the ray's footprint on the surface, world units (0: none)
-    uint32_t material = 0;   ///< index into the material table
-    int32_t light = -1;      ///< index into the light list, -1 if not emissive
+    /// The per-vertex attributes the hit triangle has (TriangleShading flags); they are
+    /// interpolated on demand (RenderScene::attributes), so an untextured hit pays nothing.
+    uint8_t attrs = 0;
+    int32_t shading = -1;   ///< the hit triangle's index into RenderScene::tri_shading, or -1
+    float footprint = 0.f;  ///< width of the ray's footprint on the surface, world units (0: none)
+    uint32_t material = 0;  ///< index into the material table
+    int32_t light = -1;     ///< index into the light list, -1 if not emissive
 };
 
 /// A point sampled on a light, seen from a reference point.

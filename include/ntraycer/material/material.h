@@ -117,16 +117,29 @@ std::vector<std::string> material_type_names();
 
 inline constexpr float kDeltaFuzz = 1e-3f;  ///< fuzz below this is a perfect mirror
 
+/// The materials a dispatch handles: All, or the seed's four types only (Seed), for a kernel that
+/// runs on scenes without a Pbr material and so never compiles the glTF BSDF into itself.
+enum class MaterialSet : uint8_t { Seed, All };
+
+/// f(m's alternative) over the set S (a Pbr material under Seed is undefined behaviour: the
+/// caller guarantees there is none).
+template <MaterialSet S = MaterialSet::All, typename F>
+decltype(auto) visit_material(F&& f, const Material& m);
+
 /// True if every lobe of m is a delta distribution (light sampling cannot help).
+template <MaterialSet S = MaterialSet::All>
 inline bool is_delta(const Material& m);
 /// Samples wi given wo (local, wo.z > 0); `front` says wo is on the primitive's front side.
 /// Returns false when no direction is produced (absorption).
+template <MaterialSet S = MaterialSet::All>
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
                    BsdfSample& out);
 /// f(wo, wi) * |cos wi| for non-delta lobes; wi below the surface (wi.z < 0) is a transmission,
 /// which only a transmitting material returns. `front` says wo is on the front side.
+template <MaterialSet S = MaterialSet::All>
 inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi, bool front = true);
 /// Solid-angle density with which sample() produces wi (non-delta lobes only).
+template <MaterialSet S = MaterialSet::All>
 inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front = true);
 /// Whether m can pass light through the surface (light sampling then also looks below it).
 inline bool transmits(const Material& m);
@@ -140,6 +153,7 @@ inline bool bends_shading_normal(const Material& m);
 /// What m emits.
 inline Emission emission(const Material& m);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.
+template <MaterialSet S = MaterialSet::All>
 inline Color emitted(const Material& m, bool front);
 
 /// Unpolarised Fresnel reflectance of a dielectric interface, cos_i > 0 on the incident side,

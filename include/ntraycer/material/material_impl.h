@@ -2,6 +2,10 @@
 /// Definitions of material.h's functions, inline so that a kernel compiled for another
 /// instruction set (renderer.cpp's AVX2 tile kernel) inlines them instead of calling the
 /// baseline copies. Included by material.h only.
+#include <type_traits>
+#include <utility>
+
+#include "ntraycer/core/error.h"
 #include "ntraycer/core/sampling.h"
 
 namespace ntraycer {
@@ -167,21 +171,47 @@ inline float Emissive::pdf(const Vec3& wo, const Vec3& wi, bool) const {
 
 // Dispatch over the closed set
 
-inline bool is_delta(const Material& m) {
-    return std::visit([](const auto& x) { return x.is_delta(); }, m);
+template <MaterialSet S, typename F>
+decltype(auto) visit_material(F&& f, const Material& m) {
+    if constexpr (S == MaterialSet::All) {
+        return std::visit(std::forward<F>(f), m);
+    } else {
+        static_assert(std::variant_size_v<Material> == 5 &&
+                          std::is_same_v<std::variant_alternative_t<4, Material>, Pbr>,
+                      "MaterialSet::Seed covers the alternatives before Pbr");
+        switch (m.index()) {
+            case 0:
+                return f(*std::get_if<0>(&m));
+            case 1:
+                return f(*std::get_if<1>(&m));
+            case 2:
+                return f(*std::get_if<2>(&m));
+            case 3:
+                return f(*std::get_if<3>(&m));
+        }
+        NT_UNREACHABLE();
+    }
 }
 
+template <MaterialSet S>
+inline bool is_delta(const Material& m) {
+    return visit_material<S>([](const auto& x) { return x.is_delta(); }, m);
+}
+
+template <MaterialSet S>
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
                    BsdfSample& out) {
-    return std::visit([&](const auto& x) { return x.sample(wo, front, u, uc, out); }, m);
+    return visit_material<S>([&](const auto& x) { return x.sample(wo, front, u, uc, out); }, m);
 }
 
+template <MaterialSet S>
 inline Color eval(const Material& m, const Vec3& wo, const Vec3& wi, bool front) {
-    return std::visit([&](const auto& x) { return x.eval(wo, wi, front); }, m);
+    return visit_material<S>([&](const auto& x) { return x.eval(wo, wi, front); }, m);
 }
 
+template <MaterialSet S>
 inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front) {
-    return std::visit([&](const auto& x) { return x.pdf(wo, wi, front); }, m);
+    return visit_material<S>([&](const auto& x) { return x.pdf(wo, wi, front); }, m);
 }
 
 inline bool transmits(const Material& m) {
@@ -200,8 +230,9 @@ inline Emission emission(const Material& m) {
     return std::visit([](const auto& x) { return x.emission(); }, m);
 }
 
+template <MaterialSet S>
 inline Color emitted(const Material& m, bool front) {
-    const Emission e = emission(m);
+    const Emission e = visit_material<S>([](const auto& x) { return x.emission(); }, m);
     return (front || e.two_sided) ? e.radiance : Color(0.f);
 }
 

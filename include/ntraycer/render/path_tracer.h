@@ -9,6 +9,7 @@
 /// random numbers for it, so they give exactly the bsdf kernel's image, and the renderer runs the
 /// bsdf kernel there (the render plan says so).
 #include "ntraycer/core/frame.h"
+#include "ntraycer/core/inline.h"
 #include "ntraycer/core/rng.h"
 #include "ntraycer/core/sampler.h"
 #include "ntraycer/core/sampling.h"
@@ -29,20 +30,31 @@ inline constexpr int kRouletteDepth = 3;
 /// this keeps secondary texture lookups smooth without blurring what mirrors show).
 inline constexpr float kRoughConeSpread = 0.05f;
 
-/// Radiance arriving along `ray`, estimated with strategy Mode.
-template <Integrator Mode, typename Sampler>
-Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth, PathStats& st,
-                 const Effects& fx = {}, float pixel_spread = 0.f) {
+/// What the path tracer handles at a hit: Full, everything; Plain, only the seed's four
+/// materials, untextured and without vertex colours (RenderScene::plain_shading), so that its
+/// kernel carries none of the code textures, the glTF material and its extensions need.
+enum class Shading : uint8_t { Plain, Full };
+
+/// Radiance arriving along `ray`, estimated with strategy Mode. Sh = Plain only for a scene
+/// whose plain_shading is true.
+template <Integrator Mode, typename Sampler, Shading Sh = Shading::Full>
+NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng,
+                                         int max_depth, PathStats& st, const Effects& fx = {},
+                                         float pixel_spread = 0.f) {
     constexpr bool kMayLight = Mode != Integrator::Bsdf;
+    constexpr bool kFull = Sh == Shading::Full;
+    constexpr MaterialSet kSet = kFull ? MaterialSet::All : MaterialSet::Seed;
     Color L(0.f), beta(1.f);
     bool specular = true;  // the camera ray sees emitters with weight 1, like a delta bounce
     float prev_pdf = 0.f;
     Vec3 prev_p(0.f);
     const bool lights_on = kMayLight && !scene.lights.empty();
     int diffuse_bounces = 0, specular_bounces = 0;
-    Material scratch;  // a textured material at the current hit
+    // Room for a textured material at the current hit (Full only).
+    [[maybe_unused]] std::conditional_t<kFull, MaterialScratch, char> scratch;
     // The ray's cone (for the textures' level of detail): its width at the ray's origin and its
     // spread angle; a non-specular bounce widens the spread.
+    const bool footprints = scene.footprints;
     float cone_width = 0.f, cone_spread = pixel_spread;
     for (int depth = 1;; ++depth) {
         Hit hit;
@@ -53,28 +65,45 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
-        if (scene.footprints && cone_spread > 0.f) {
-            cone_width += cone_spread * hit.t * glm::length(ray.d);
-            const float cos_hit = std::abs(glm::dot(sp.ng, ray.d)) / glm::length(ray.d);
-            sp.footprint = cone_width / std::max(cos_hit, 0.1f);
+        const Material* shaded = &scene.materials[sp.material];
+        if constexpr (kFull) {
+            if (footprints) cone_width += cone_spread * hit.t * glm::length(ray.d);
+            if (scene.varies(sp)) [[unlikely]] {
+                // Textures or vertex colours: the material is built at the hit, its textures
+                // filtered over the cone's footprint.
+                if (cone_width > 0.f) {
+                    const float cos_hit = std::abs(glm::dot(sp.ng, ray.d)) / glm::length(ray.d);
+                    sp.footprint = cone_width / std::max(cos_hit, 0.1f);
+                }
+                shaded = &scene.shading_material(sp, scratch);
+            }
         }
-        const Material& mat = scene.shading_material(sp, scratch);  // textures applied
+        const Material& mat = *shaded;
         Vec3 wo_world = -glm::normalize(ray.d);
         bool front = glm::dot(wo_world, sp.ng) > 0.f;
-        // Leaving an absorbing volume through its back side: Beer-Lambert over the segment.
-        const uint8_t mflags = scene.flags(sp);
-        if (!front && (mflags & RenderScene::kAbsorbs)) {
-            const Color sigma = absorption(mat);
-            if (!is_black(sigma)) {
-                const float len = hit.t * glm::length(ray.d);
-                beta *= Color(std::exp(-sigma.x * len), std::exp(-sigma.y * len),
-                              std::exp(-sigma.z * len));
+        const uint8_t mflags = kFull ? scene.flags(sp) : 0;
+
+        // Absorption and unlit emission, which only some materials have, behind one test.
+        if constexpr (kFull) {
+            if (mflags & (RenderScene::kAbsorbs | RenderScene::kCameraOnly)) [[unlikely]] {
+                // Leaving an absorbing volume through its back side: Beer-Lambert over the segment.
+                if (!front && (mflags & RenderScene::kAbsorbs)) {
+                    const Color sigma = absorption(mat);
+                    const float len = hit.t * glm::length(ray.d);
+                    beta *= Color(std::exp(-sigma.x * len), std::exp(-sigma.y * len),
+                                  std::exp(-sigma.z * len));
+                }
+                // An unlit surface: its radiance is seen by camera rays only and lights nothing.
+                if (depth == 1 && (mflags & RenderScene::kCameraOnly)) {
+                    const Emission e = emission(mat);
+                    if (front || e.two_sided) L += beta * e.radiance;
+                }
             }
         }
 
         // Emission hit by the previous bounce, MIS-weighted against light sampling.
         if (sp.light >= 0) {
-            Color le = emitted(mat, front);
+            Color le = emitted<kSet>(mat, front);
             if (!is_black(le)) {
                 float w = 1.f;
                 if (!specular) {
@@ -85,10 +114,6 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 }
                 L += beta * le * w;
             }
-        } else if (depth == 1 && (mflags & RenderScene::kCameraOnly)) {
-            // An unlit surface: its radiance is seen by camera rays only and lights nothing.
-            const Emission e = emission(mat);
-            if (e.camera_only && (front || e.two_sided)) L += beta * e.radiance;
         }
         if (depth >= max_depth) break;
         // effects.indirect = false: after one non-specular bounce only that bounce's light counts.
@@ -101,12 +126,14 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
         // geometric one (valid_reflection_normal), as Cycles bends it, for the glTF material.
         const Vec3 ng_side = front ? sp.ng : -sp.ng;
         Vec3 ns_side = front ? sp.ns : -sp.ns;
-        if ((mflags & RenderScene::kBendsNormal) && ns_side != ng_side &&
-            glm::dot(ns_side, wo_world) > 0.f)
-            ns_side = valid_reflection_normal(ng_side, wo_world, ns_side);
+        if constexpr (kFull) {
+            if ((mflags & RenderScene::kBendsNormal) && ns_side != ng_side &&
+                glm::dot(ns_side, wo_world) > 0.f)
+                ns_side = valid_reflection_normal(ng_side, wo_world, ns_side);
+        }
         Frame frame = Frame::from_z(glm::dot(ns_side, wo_world) > 0.f ? ns_side : ng_side);
         Vec3 wo = frame.to_local(wo_world);
-        const bool delta = is_delta(mat);
+        const bool delta = is_delta<kSet>(mat);
         // effects.caustics = false: a path that went diffuse stops at a specular surface.
         if (delta && !fx.caustics && diffuse_bounces > 0) break;
         if (delta && fx.max_specular_depth >= 0 && specular_bounces >= fx.max_specular_depth) break;
@@ -121,20 +148,25 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
                 // A light below the geometric surface (seen from wo's side) is skipped unless the
                 // material transmits, and a light whose side the geometric and the shading
                 // normal disagree on is skipped even where the shading normal would let it in.
-                bool light_above = false;
                 Vec3 wi(0.f);
-                if (scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le) &&
-                    ((light_above = glm::dot(ls.wi, ng_side) > 0.f) ||
-                     (mflags & RenderScene::kTransmits)) &&
-                    ((wi = frame.to_local(ls.wi)).z > 0.f) == light_above) {
-                    Color f = eval(mat, wo, wi, front);
+                bool ok = scene.sample_light(sp.p, u_pick, u_light, ls, le) && !is_black(le);
+                if constexpr (kFull) {
+                    const bool light_above = ok && glm::dot(ls.wi, ng_side) > 0.f;
+                    ok = ok && (light_above || (mflags & RenderScene::kTransmits)) &&
+                         ((wi = frame.to_local(ls.wi)).z > 0.f) == light_above;
+                } else {
+                    ok = ok && glm::dot(ls.wi, ng_side) > 0.f;
+                    if (ok) wi = frame.to_local(ls.wi);
+                }
+                if (ok) {
+                    Color f = eval<kSet>(mat, wo, wi, front);
                     if (!is_black(f)) {
                         ++st.rays;
                         if (!scene.occluded(
                                 spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
                             float w = 1.f;
                             if constexpr (Mode == Integrator::Mis)
-                                w = power_heuristic(ls.pdf, pdf(mat, wo, wi, front));
+                                w = power_heuristic(ls.pdf, pdf<kSet>(mat, wo, wi, front));
                             L += beta * f * le * (w / ls.pdf);
                         }
                     }
@@ -146,7 +178,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
         Vec2 u(rng.next_float(), rng.next_float());
         float uc = rng.next_float();
         BsdfSample bs;
-        if (!sample(mat, wo, front, u, uc, bs)) break;
+        if (!sample<kSet>(mat, wo, front, u, uc, bs)) break;
         const Vec3 wi_world = frame.to_world(bs.wi);
         // A reflection must stay on wo's side of the geometric surface and a refraction must
         // cross it; a direction that disagrees (possible with shading normals) is absorbed.
@@ -154,7 +186,7 @@ Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng, int max_depth,
         beta *= bs.weight;
         if (is_black(beta)) break;
         specular = bs.delta;
-        if (!bs.delta) cone_spread = std::max(cone_spread, kRoughConeSpread);
+        if (kFull && !bs.delta) cone_spread = std::max(cone_spread, kRoughConeSpread);
         (bs.delta ? specular_bounces : diffuse_bounces)++;
         prev_pdf = bs.pdf;
         prev_p = sp.p;

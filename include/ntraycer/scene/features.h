@@ -24,7 +24,8 @@ struct SceneFeatures {
     bool textures = false;         ///< a material in use has a texture
     bool shading_normals = false;  ///< some triangle has interpolated normals
     bool caustics_possible =
-        false;  ///< a specular surface can be seen from a diffuse one, with light
+        false;                   ///< a specular surface can be seen from a diffuse one, with light
+    bool plain_shading = false;  ///< RenderScene::plain_shading: the Plain kernel can render it
 };
 
 /// Analyses a flattened scene seen by a camera at camera_pos (aperture as given).
@@ -33,6 +34,7 @@ SceneFeatures analyse_scene(const RenderScene& s, const Vec3& camera_pos, float 
 std::string explain_plan(const SceneFeatures& f, const Effects& e, Integrator integrator,
                          bool specialise = true);
 /// Which kernel runs for a requested strategy, e.g. "bsdf (specialised: no emitters, ...)".
-std::string kernel_description(Integrator requested, bool has_emitters, bool specialise = true);
+std::string kernel_description(Integrator requested, bool has_emitters, bool plain_shading,
+                               bool specialise = true);
 
 }  // namespace ntraycer

@@ -1,6 +1,8 @@
 #pragma once
 /// RenderScene: the flat, world-space, render-ready scene: typed primitive arrays, material table,
 /// light list with its power distribution, and the BVH. Immutable once built.
+#include <memory>
+#include <type_traits>
 #include <vector>
 
 #include "ntraycer/accel/bvh.h"
@@ -40,11 +42,31 @@ struct ShadingVertices {
 /// A mesh triangle's three vertices in ShadingVertices and which of their attributes it reads.
 struct TriangleShading {
     static constexpr uint8_t kNormals = 1, kTangents = 2, kUv0 = 4, kUv1 = 8, kColors = 16;
+    /// Vertex k's normal is unusable (stored as 0): kBadNormal0 << k; the face normal stands in.
+    static constexpr uint8_t kBadNormal0 = 32, kBadNormals = 32 | 64 | 128;
     uint32_t v[3] = {0, 0, 0};  ///< vertex indices
-    uint8_t flags = 0;          ///< attributes present (k*)
+    uint8_t flags = 0;          ///< attributes present and unusable normals (k*)
     /// sqrt(texture-space area / world area) of the triangle's uv0: the texels per unit length
     /// of a 1 x 1 texture, for the texture level of detail.
     float uv_density = 0.f;
+};
+
+/// Room for a material built at a hit (RenderScene::shading_material), left unconstructed until
+/// a textured hit needs it, so that untextured hits pay nothing for it (a std::optional would
+/// zero its 100-odd bytes for every path).
+union MaterialScratch {
+    MaterialScratch() {}
+    Material m;
+};
+static_assert(std::is_trivially_destructible_v<Material>);
+
+/// The vertex attributes at a surface point, interpolated over its triangle.
+struct SurfaceAttributes {
+    Vec2 uv0{0.f};           ///< texture coordinates (the surface's own (u, v) without any)
+    Vec2 uv1{0.f};           ///< second texture coordinates
+    Vec4 color{1.f};         ///< vertex colour (RGBA), 1 without one
+    Vec4 tangent{0.f};       ///< unit tangent (xyz) and bitangent sign (w); 0 without one
+    float uv_density = 0.f;  ///< TriangleShading::uv_density (0: unknown)
 };
 
 /// Flattened scene.
@@ -72,8 +94,10 @@ public:
     static constexpr uint8_t kBendsNormal = 4;  ///< bends_shading_normal()
     static constexpr uint8_t kCameraOnly = 8;   ///< its emission is seen by camera rays only
     static constexpr uint8_t kTransmits = 16;   ///< transmits()
-    bool vertex_colors = false;                 ///< some mesh has vertex colours
-    bool footprints = false;       ///< some texture has mipmaps: rays track their footprint
+    bool footprints = false;  ///< some texture has mipmaps: rays track their footprint
+    /// Only the seed's four materials, none textured, and no vertex colours: the path tracer's
+    /// Plain kernel renders the scene (render/path_tracer.h, Shading).
+    bool plain_shading = false;
     std::vector<Light> lights;     ///< emitters with non-zero power
     std::vector<float> light_cdf;  ///< cumulative selection probability, lights.size()+1 entries
     std::vector<PrimRef> prims;    ///< primitives in BVH leaf order
@@ -216,22 +240,31 @@ public:
     }
     /// Full surface point of a hit of ray.
     SurfacePoint surface(const Hit& hit, const Ray& ray) const;
-    /// The material at a surface point with its textures applied.
     /// The material flags of a surface point's material.
     uint8_t flags(const SurfacePoint& sp) const { return material_flags[sp.material]; }
-    /// `sp`'s shading normal may change (a normal map). Returns the stored material where no
-    /// texture or vertex colour changes it, else `scratch` with them applied.
-    const Material& shading_material(SurfacePoint& sp, Material& scratch) const;
+    /// Whether a texture or a vertex colour changes the material at `sp` (else shading_material
+    /// returns the stored one).
+    bool varies(const SurfacePoint& sp) const {
+        return (material_flags[sp.material] & kTextured) || (sp.attrs & TriangleShading::kColors);
+    }
+    /// The material at a surface point with its textures and vertex colour applied; `sp`'s
+    /// shading normal may change (a normal map). Returns the stored material where nothing
+    /// changes it, else the material built in `scratch`.
+    const Material& shading_material(SurfacePoint& sp, MaterialScratch& scratch) const;
     /// The same, as a copy.
     Material shading_material(SurfacePoint sp) const {
-        Material scratch;
+        MaterialScratch scratch;
         return shading_material(sp, scratch);
     }
+    /// A surface point's interpolated vertex attributes (defaults where the mesh has none).
+    SurfaceAttributes attributes(const SurfacePoint& sp) const;
     /// A texture binding's value at a surface point, filtered by its footprint.
-    Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp) const;
+    Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp,
+                       const SurfaceAttributes& a) const;
     /// Applies a Pbr material's textures at a surface point (its normal map to sp.ns).
-    void apply_pbr_textures(Pbr& p, SurfacePoint& sp) const;
-    /// A surface point's texture coordinates (a sphere's computed from its normal here).
+    void apply_pbr_textures(Pbr& p, SurfacePoint& sp, const SurfaceAttributes& a) const;
+    /// A surface point's own texture coordinates: a quad's or triangle's (u, v), a sphere's
+    /// computed from its normal (a mesh's uv0 comes from attributes).
     static Vec2 texture_uv(const SurfacePoint& sp);
 
     /// Background radiance in direction d.

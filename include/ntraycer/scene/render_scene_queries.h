@@ -4,6 +4,7 @@
 /// kernel) inlines them instead of calling the baseline copies. Included by render_scene.h only.
 #include <algorithm>
 #include <cmath>
+#include <memory>
 
 namespace ntraycer {
 
@@ -26,36 +27,27 @@ inline SurfacePoint RenderScene::surface(const Hit& hit, const Ray& ray) const {
             planar(t);
             if (t.shading >= 0) {
                 const TriangleShading& sh = tri_shading[size_t(t.shading)];
-                const float b0 = 1.f - hit.u - hit.v;
-                const ShadingVertices& sv = vertices;
+                sp.shading = t.shading;
+                sp.attrs = sh.flags;
                 if (sh.flags & TriangleShading::kNormals) {
-                    // A vertex whose normal was unusable takes the face normal.
-                    auto vn = [&](int k) {
-                        const Vec3& n = sv.normal[sh.v[k]];
-                        return n == Vec3(0.f) ? sp.ng : n;
-                    };
-                    Vec3 n = b0 * vn(0) + hit.u * vn(1) + hit.v * vn(2);
+                    const ShadingVertices& sv = vertices;
+                    const float b0 = 1.f - hit.u - hit.v;
+                    Vec3 n = b0 * sv.normal[sh.v[0]] + hit.u * sv.normal[sh.v[1]] +
+                             hit.v * sv.normal[sh.v[2]];
+                    // A vertex whose normal was unusable (stored as 0) takes the face normal.
+                    if (sh.flags & TriangleShading::kBadNormals) [[unlikely]] {
+                        const uint8_t bad = sh.flags;
+                        const float w =
+                            ((bad & TriangleShading::kBadNormal0) ? b0 : 0.f) +
+                            ((bad & (TriangleShading::kBadNormal0 << 1)) ? hit.u : 0.f) +
+                            ((bad & (TriangleShading::kBadNormal0 << 2)) ? hit.v : 0.f);
+                        n += w * sp.ng;
+                    }
                     float len = glm::length(n);
                     // The shading normal is put on the geometric normal's side: the geometric
                     // normal alone decides front and back.
                     if (len > 0.f && std::isfinite(len))
                         sp.ns = (glm::dot(n, sp.ng) < 0.f ? -n : n) / len;
-                }
-                if (sh.flags & TriangleShading::kUv0) {
-                    sp.uv =
-                        b0 * sv.uv0[sh.v[0]] + hit.u * sv.uv0[sh.v[1]] + hit.v * sv.uv0[sh.v[2]];
-                    sp.uv_density = sh.uv_density;
-                }
-                if (sh.flags & TriangleShading::kUv1)
-                    sp.uv1 =
-                        b0 * sv.uv1[sh.v[0]] + hit.u * sv.uv1[sh.v[1]] + hit.v * sv.uv1[sh.v[2]];
-                if (sh.flags & TriangleShading::kColors)
-                    sp.color = b0 * sv.color[sh.v[0]] + hit.u * sv.color[sh.v[1]] +
-                               hit.v * sv.color[sh.v[2]];
-                if (sh.flags & TriangleShading::kTangents) {
-                    const Vec4 t4 = b0 * sv.tangent[sh.v[0]] + hit.u * sv.tangent[sh.v[1]] +
-                                    hit.v * sv.tangent[sh.v[2]];
-                    sp.tangent = Vec4(Vec3(t4), sv.tangent[sh.v[0]].w < 0.f ? -1.f : 1.f);
                 }
             }
             break;
@@ -85,68 +77,93 @@ inline Vec2 RenderScene::texture_uv(const SurfacePoint& sp) {
                 std::acos(std::clamp(sp.ng.y, -1.f, 1.f)) * kInvPi);
 }
 
-inline Vec4 RenderScene::texture_value(const TextureBinding& b, const SurfacePoint& sp) const {
-    Vec2 uv = b.texcoord == 1 ? sp.uv1 : texture_uv(sp);
+inline SurfaceAttributes RenderScene::attributes(const SurfacePoint& sp) const {
+    SurfaceAttributes a;
+    a.uv0 = texture_uv(sp);
+    if (sp.shading < 0) return a;
+    const TriangleShading& sh = tri_shading[size_t(sp.shading)];
+    const ShadingVertices& sv = vertices;
+    const float b1 = sp.uv.x, b2 = sp.uv.y, b0 = 1.f - b1 - b2;
+    auto lerp = [&](const auto& attr) {
+        return b0 * attr[sh.v[0]] + b1 * attr[sh.v[1]] + b2 * attr[sh.v[2]];
+    };
+    if (sh.flags & TriangleShading::kUv0) {
+        a.uv0 = lerp(sv.uv0);
+        a.uv_density = sh.uv_density;
+    }
+    if (sh.flags & TriangleShading::kUv1) a.uv1 = lerp(sv.uv1);
+    if (sh.flags & TriangleShading::kColors) a.color = lerp(sv.color);
+    if (sh.flags & TriangleShading::kTangents)
+        a.tangent = Vec4(Vec3(lerp(sv.tangent)), sv.tangent[sh.v[0]].w < 0.f ? -1.f : 1.f);
+    return a;
+}
+
+inline Vec4 RenderScene::texture_value(const TextureBinding& b, const SurfacePoint& sp,
+                                       const SurfaceAttributes& a) const {
+    Vec2 uv = b.texcoord == 1 ? a.uv1 : a.uv0;
     if (b.transformed)
         uv = Vec2(b.m[0] * uv.x + b.m[1] * uv.y + b.m[2], b.m[3] * uv.x + b.m[4] * uv.y + b.m[5]);
     const Texture& t = *textures[size_t(b.texture)];
     // Level of detail: log2 of the footprint in texels (its world width x texels per unit).
     float lod = 0.f;
-    if (sp.footprint > 0.f && sp.uv_density > 0.f)
-        lod = std::log2(sp.footprint * sp.uv_density * std::sqrt(float(t.width) * float(t.height)));
+    if (sp.footprint > 0.f && a.uv_density > 0.f)
+        lod = std::log2(sp.footprint * a.uv_density * std::sqrt(float(t.width) * float(t.height)));
     return t.lookup(uv, lod);
 }
 
-inline const Material& RenderScene::shading_material(SurfacePoint& sp, Material& scratch) const {
+inline const Material& RenderScene::shading_material(SurfacePoint& sp,
+                                                     MaterialScratch& scratch) const {
     // An untextured material on a surface without vertex colours is used as stored, unchanged.
-    if (!(material_flags[sp.material] & kTextured) && !(vertex_colors && sp.color != Vec4(1.f)))
-        return materials[sp.material];
-    Material& m = scratch = materials[sp.material];
+    if (!varies(sp)) return materials[sp.material];
+    Material& m = *std::construct_at(&scratch.m, materials[sp.material]);
+    const SurfaceAttributes a = attributes(sp);
     std::visit(
         [&](auto& mat) {
             if constexpr (requires { mat.texture; }) {
                 if (mat.texture >= 0)
-                    mat.albedo *= Color(textures[size_t(mat.texture)]->lookup(texture_uv(sp)));
-                mat.albedo *= Color(sp.color);
+                    mat.albedo *= Color(textures[size_t(mat.texture)]->lookup(a.uv0));
+                mat.albedo *= Color(a.color);
             }
             if constexpr (requires { mat.textures; }) {
-                mat.base_color *= Color(sp.color);
-                mat.alpha *= sp.color.w;
-                if (mat.textures >= 0) apply_pbr_textures(mat, sp);
+                mat.base_color *= Color(a.color);
+                mat.alpha *= a.color.w;
+                if (mat.textures >= 0) apply_pbr_textures(mat, sp, a);
             }
         },
         m);
     return m;
 }
 
-inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp) const {
+inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
+                                            const SurfaceAttributes& a) const {
     const PbrTextures& tx = pbr_textures[size_t(p.textures)];
     if (tx.base_color.bound()) {
-        const Vec4 v = texture_value(tx.base_color, sp);
+        const Vec4 v = texture_value(tx.base_color, sp, a);
         p.base_color *= Color(v);
         p.alpha *= v.w;
     }
     if (tx.metallic_roughness.bound()) {
-        const Vec4 v = texture_value(tx.metallic_roughness, sp);
+        const Vec4 v = texture_value(tx.metallic_roughness, sp, a);
         p.roughness *= v.y;
         p.metallic *= v.z;
     }
-    if (tx.emissive.bound()) p.emissive *= Color(texture_value(tx.emissive, sp));
-    if (tx.transmission.bound()) p.transmission *= texture_value(tx.transmission, sp).x;
-    if (tx.clearcoat.bound()) p.clearcoat *= texture_value(tx.clearcoat, sp).x;
+    if (tx.emissive.bound()) p.emissive *= Color(texture_value(tx.emissive, sp, a));
+    if (tx.transmission.bound()) p.transmission *= texture_value(tx.transmission, sp, a).x;
+    if (tx.clearcoat.bound()) p.clearcoat *= texture_value(tx.clearcoat, sp, a).x;
     if (tx.clearcoat_roughness.bound())
-        p.clearcoat_roughness *= texture_value(tx.clearcoat_roughness, sp).y;
-    if (tx.specular.bound()) p.specular *= texture_value(tx.specular, sp).w;
-    if (tx.specular_color.bound()) p.specular_color *= Color(texture_value(tx.specular_color, sp));
-    if (tx.normal.bound() && sp.tangent != Vec4(0.f)) {
+        p.clearcoat_roughness *= texture_value(tx.clearcoat_roughness, sp, a).y;
+    if (tx.specular.bound()) p.specular *= texture_value(tx.specular, sp, a).w;
+    if (tx.specular_color.bound())
+        p.specular_color *= Color(texture_value(tx.specular_color, sp, a));
+    if (tx.normal.bound() && a.tangent != Vec4(0.f)) {
         // Tangent space: T along +u, B = cross(N, T) w up the image, N the shading normal.
         const Vec3 n = sp.ns;
-        Vec3 t = Vec3(sp.tangent) - n * glm::dot(n, Vec3(sp.tangent));
+        Vec3 t = Vec3(a.tangent) - n * glm::dot(n, Vec3(a.tangent));
         const float tl = glm::length(t);
         if (tl > 0.f && std::isfinite(tl)) {
             t /= tl;
-            const Vec3 b = glm::cross(n, t) * sp.tangent.w;
-            const Vec4 v = texture_value(tx.normal, sp);
+            const Vec3 b = glm::cross(n, t) * a.tangent.w;
+            const Vec4 v = texture_value(tx.normal, sp, a);
             const Vec3 c(tx.normal.scale * (2.f * v.x - 1.f), tx.normal.scale * (2.f * v.y - 1.f),
                          2.f * v.z - 1.f);
             const Vec3 mapped = c.x * t + c.y * b + c.z * n;
