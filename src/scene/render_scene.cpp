@@ -197,10 +197,11 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
                     return false;
             },
             m);
-        s.material_flags.push_back(
-            uint8_t((textured ? kTextured : 0) | (!is_black(absorption(m)) ? kAbsorbs : 0) |
-                    (bends_shading_normal(m) ? kBendsNormal : 0) |
-                    (emission(m).camera_only ? kCameraOnly : 0) | (transmits(m) ? kTransmits : 0)));
+        s.material_flags.push_back(uint8_t(
+            (textured ? kTextured : 0) | (!is_black(absorption(m)) ? kAbsorbs : 0) |
+            (bends_shading_normal(m) ? kBendsNormal : 0) |
+            (emission(m).camera_only ? kCameraOnly : 0) | (transmits(m) ? kTransmits : 0) |
+            (!emission(m).camera_only && max_component(emission(m).radiance) > 0.f ? kEmits : 0)));
     }
     for (const auto& t : s.textures)
         s.footprints = s.footprints || (t->mipmaps && t->levels.size() > 1);
@@ -257,26 +258,32 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
 
     // Lights, selected proportionally to emitted power (luminance x area x pi x sides).
     std::vector<float> power;
-    auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot) {
+    // A triangle with an emissive texture is weighed by the texture's mean over it.
+    auto add_light = [&](PrimRef ref, uint32_t mat, float area, Vec3 normal, int32_t& light_slot,
+                         const Triangle* tri) {
         const Emission em = emission(s.materials[mat]);
         if (em.camera_only) return;  // an unlit surface lights nothing
-        const Color e = em.radiance;
+        const bool textured =
+            tri && (s.material_flags[mat] & kTextured) &&
+            std::holds_alternative<Pbr>(s.materials[mat]) &&
+            s.pbr_textures[size_t(std::get<Pbr>(s.materials[mat]).textures)].emissive.bound();
+        const Color e = textured ? s.mean_emission(*tri) : em.radiance;
         const bool two = em.two_sided;
         if (!(max_component(e) > 0.f) || !(area > 0.f)) return;
         light_slot = int32_t(s.lights.size());
-        s.lights.push_back({ref, e, two, area, normal});
+        s.lights.push_back({ref, e, two, area, normal, textured});
         power.push_back(std::max(luminance(e), 1e-6f * max_component(e)) * area * kPi *
                         (two ? 2.f : 1.f));
     };
     for (uint32_t i = 0; i < tris.size(); ++i)
         add_light(PrimRef::make(PrimKind::Triangle, i), tris[i].material, tris[i].area(),
-                  tris[i].normal(), tris[i].light);
+                  tris[i].normal(), tris[i].light, &tris[i]);
     for (uint32_t i = 0; i < s.quads.size(); ++i)
         add_light(PrimRef::make(PrimKind::Quad, i), s.quads[i].material, s.quads[i].area(),
-                  s.quads[i].normal(), s.quads[i].light);
+                  s.quads[i].normal(), s.quads[i].light, nullptr);
     for (uint32_t i = 0; i < s.spheres.size(); ++i)
         add_light(PrimRef::make(PrimKind::Sphere, i), s.spheres[i].material, s.spheres[i].area(),
-                  Vec3(0.f), s.spheres[i].light);
+                  Vec3(0.f), s.spheres[i].light, nullptr);
     double total = 0;
     for (float p : power) total += p;
     s.light_cdf.assign(1, 0.f);
@@ -391,6 +398,44 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
            quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) +
            spheres * (sizeof(Sphere) + per_prim) + shaded_vertices * double(kShadingVertexBytes) +
            double(desc.textures.size()) * 64.0;
+}
+
+Color RenderScene::mean_emission(const Triangle& t) const {
+    const Emission em = emission(materials[t.material]);
+    const Pbr* p = std::get_if<Pbr>(&materials[t.material]);
+    if (!p || p->textures < 0 || !pbr_textures[size_t(p->textures)].emissive.bound())
+        return em.radiance;
+    const TextureBinding& b = pbr_textures[size_t(p->textures)].emissive;
+    const Texture& tex = *textures[size_t(b.texture)];
+    SurfacePoint sp;
+    sp.material = t.material;
+    sp.shading = t.shading;
+    if (t.shading >= 0) sp.attrs = tri_shading[size_t(t.shading)].flags;
+    // The triangle's area in texels (texture coordinates after the binding's transform).
+    auto uv_at = [&](Vec2 bary) {
+        sp.uv = bary;
+        return binding_uv(b, attributes(sp));
+    };
+    auto texel = [&](Vec2 bary) {
+        const Vec2 uv = uv_at(bary);
+        return Vec2(uv.x * float(tex.width), uv.y * float(tex.height));
+    };
+    const Vec2 t0 = texel(Vec2(0.f)), t1 = texel(Vec2(1.f, 0.f)), t2 = texel(Vec2(0.f, 1.f));
+    const float texels =
+        0.5f * std::abs((t1.x - t0.x) * (t2.y - t0.y) - (t2.x - t0.x) * (t1.y - t0.y));
+    // 16 points, each reading a texel that covers a sixteenth of the triangle: the mip level
+    // of that size averages what lies between them.
+    constexpr int kGrid = 4;
+    constexpr float kPoints = kGrid * kGrid;
+    const float lod =
+        std::isfinite(texels) && texels > kPoints ? 0.5f * std::log2(texels / kPoints) : 0.f;
+    Color sum(0.f);
+    for (int i = 0; i < kGrid; ++i)
+        for (int j = 0; j < kGrid; ++j) {
+            const Vec2 u((float(i) + 0.5f) / kGrid, (float(j) + 0.5f) / kGrid);
+            sum += Color(tex.lookup(uv_at(sample_uniform_triangle(u)), lod));
+        }
+    return p->emissive * sum / kPoints;
 }
 
 size_t RenderScene::memory_bytes() const {

@@ -133,6 +133,60 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials"
     check_strategies_agree(d, 2048);
 }
 
+TEST_CASE("render: an emissive texture's triangles are lights: bsdf, nee and mis agree") {
+    // The box of the pbr test, lit only by a ceiling panel of two triangles whose pbr material
+    // emits through a 4 x 4 checker texture (bright and dim texels, mip-mapped). The left
+    // triangle's uvs lie in the texture's checker half, the right one's in a black column:
+    // only the left one is a light, weighed by its texture's mean, its emission evaluated at
+    // every light sample.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 1, 3.2], "look_at": [0, 1, 0], "fov": 50 },
+      "materials": {
+        "wall": { "type": "pbr", "base_color": [0.7, 0.7, 0.7], "metallic": 0, "roughness": 0.9 },
+        "panel": { "type": "pbr", "base_color": [0, 0, 0], "emission": [4, 3, 2] } },
+      "objects": [
+        { "type": "quad", "origin": [-1, 0, -1], "u": [2, 0, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "quad", "origin": [-1, 2, -1], "u": [0, 0, 2], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 2, 0], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 0, 2], "v": [0, 2, 0], "material": "wall" },
+        { "type": "quad", "origin": [1, 0, -1], "u": [0, 2, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "sphere", "center": [0, 0.4, 0], "radius": 0.4,
+          "material": { "type": "pbr", "base_color": [0.8, 0.5, 0.3], "metallic": 0.5, "roughness": 0.4 } } ] })");
+    float checker[4 * 4 * 3];
+    for (int y = 0; y < 4; ++y)
+        for (int x = 0; x < 4; ++x)
+            for (int c = 0; c < 3; ++c)
+                checker[(y * 4 + x) * 3 + c] = x == 3 ? 0.f : ((x + y) % 2 ? 1.f : 0.1f);
+    auto tex = std::make_shared<Texture>(texture_from_float(checker, 4, 4, 3, "checker"));
+    tex->nearest = true;  // texels unblended: the black column stays black
+    tex->wrap_s = tex->wrap_t = Wrap::Clamp;
+    d.textures.push_back(tex);
+    PbrTextures tx;
+    tx.emissive.texture = 0;
+    d.pbr_textures.push_back(tx);
+    uint32_t panel = 0;
+    while (d.materials.at(panel).name != "panel") ++panel;
+    std::get<Pbr>(d.materials.at(panel).material).textures = 0;
+    // Facing down from y = 1.98: the left triangle over the checker (u < 0.75), the right one
+    // over the black column (u > 0.75).
+    auto mesh = std::make_shared<MeshData>();
+    mesh->positions = {{-0.6f, 1.98f, -0.6f}, {-0.6f, 1.98f, 0.6f}, {0.6f, 1.98f, -0.6f},
+                       {0.6f, 1.98f, -0.6f},  {-0.6f, 1.98f, 0.6f}, {0.6f, 1.98f, 0.6f}};
+    mesh->uvs = {{0.f, 0.f}, {0.f, 1.f}, {0.74f, 0.f}, {0.76f, 0.f}, {0.76f, 1.f}, {1.f, 1.f}};
+    mesh->indices = {0, 2, 1, 3, 5, 4};  // front faces down
+    ObjectDesc o;
+    o.shape = MeshShape{mesh};
+    o.material = panel;
+    d.objects.push_back(o);
+    const RenderScene s = RenderScene::build(d);
+    REQUIRE(s.lights.size() == 1);
+    CHECK(s.lights[0].textured);
+    // Its weight is the texture's mean over it (between the dim and bright texels' emission).
+    CHECK(s.lights[0].emission.x > 4 * 0.1f);
+    CHECK(s.lights[0].emission.x < 4 * 1.f);
+    check_strategies_agree(d, 2048);
+}
+
 TEST_CASE(
     "render: a textured sphere reads its texture at the hit normal's longitude and colatitude") {
     // The sphere's texture coordinates are computed only when a texture is looked up

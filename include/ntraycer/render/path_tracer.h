@@ -114,6 +114,9 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
                 }
                 L += beta * le * w;
             }
+        } else if (kFull && (mflags & RenderScene::kEmits)) {
+            // An emitter that is not a light (never sampled): only this strategy finds it.
+            L += beta * emitted<kSet>(mat, front);
         }
         if (depth >= max_depth) break;
         // effects.indirect = false: after one non-specular bounce only that bounce's light counts.

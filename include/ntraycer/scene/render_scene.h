@@ -25,6 +25,9 @@ struct Light {
     float area;      ///< surface area
     Vec3 normal{
         0.f};  ///< unit normal of a triangle or quad (its normal(), not recomputed per sample)
+    /// The emission varies over the triangle (an emissive texture): `emission` is its mean over
+    /// the triangle, which weighs the light's selection, and each sample evaluates the texture.
+    bool textured = false;
 };
 
 /// The shading attributes of mesh vertices (world space), one entry per vertex in each array
@@ -94,6 +97,9 @@ public:
     static constexpr uint8_t kBendsNormal = 4;  ///< bends_shading_normal()
     static constexpr uint8_t kCameraOnly = 8;   ///< its emission is seen by camera rays only
     static constexpr uint8_t kTransmits = 16;   ///< transmits()
+    /// It emits (not camera-only): a hit on a surface of it that is not a light (its texture's
+    /// mean over the triangle came out black) adds the emission unweighted.
+    static constexpr uint8_t kEmits = 32;
     bool footprints = false;  ///< some texture has mipmaps: rays track their footprint
     /// Only the seed's four materials, none textured, and no vertex colours: the path tracer's
     /// Plain kernel renders the scene (render/path_tracer.h, Shading).
@@ -258,9 +264,18 @@ public:
     }
     /// A surface point's interpolated vertex attributes (defaults where the mesh has none).
     SurfaceAttributes attributes(const SurfacePoint& sp) const;
-    /// A texture binding's value at a surface point, filtered by its footprint.
-    Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp,
-                       const SurfaceAttributes& a) const;
+    /// A texture binding's coordinates (its texCoord set, after its transform).
+    static Vec2 binding_uv(const TextureBinding& b, const SurfaceAttributes& a);
+    /// A texture binding's value at a surface point, filtered by its footprint (`filtered`) or
+    /// at full resolution.
+    Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp, const SurfaceAttributes& a,
+                       bool filtered = true) const;
+    /// The radiance a textured light (Light::textured) emits at its triangle's (u, v), from
+    /// the side it emits on.
+    Color light_emission_at(const Light& l, Vec2 uv) const;
+    /// The mean radiance a triangle's material emits over the triangle: its emissive texture
+    /// averaged at 16 stratified points from the mip level whose texels are that large.
+    Color mean_emission(const Triangle& t) const;
     /// Applies a Pbr material's textures at a surface point (its normal map to sp.ns).
     void apply_pbr_textures(Pbr& p, SurfacePoint& sp, const SurfaceAttributes& a) const;
     /// A surface point's own texture coordinates: a quad's or triangle's (u, v), a sphere's

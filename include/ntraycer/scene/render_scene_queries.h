@@ -98,15 +98,19 @@ inline SurfaceAttributes RenderScene::attributes(const SurfacePoint& sp) const {
     return a;
 }
 
+inline Vec2 RenderScene::binding_uv(const TextureBinding& b, const SurfaceAttributes& a) {
+    const Vec2 uv = b.texcoord == 1 ? a.uv1 : a.uv0;
+    if (!b.transformed) return uv;
+    return Vec2(b.m[0] * uv.x + b.m[1] * uv.y + b.m[2], b.m[3] * uv.x + b.m[4] * uv.y + b.m[5]);
+}
+
 inline Vec4 RenderScene::texture_value(const TextureBinding& b, const SurfacePoint& sp,
-                                       const SurfaceAttributes& a) const {
-    Vec2 uv = b.texcoord == 1 ? a.uv1 : a.uv0;
-    if (b.transformed)
-        uv = Vec2(b.m[0] * uv.x + b.m[1] * uv.y + b.m[2], b.m[3] * uv.x + b.m[4] * uv.y + b.m[5]);
+                                       const SurfaceAttributes& a, bool filtered) const {
+    const Vec2 uv = binding_uv(b, a);
     const Texture& t = *textures[size_t(b.texture)];
     // Level of detail: log2 of the footprint in texels (its world width x texels per unit).
     float lod = 0.f;
-    if (sp.footprint > 0.f && a.uv_density > 0.f)
+    if (filtered && sp.footprint > 0.f && a.uv_density > 0.f)
         lod = std::log2(sp.footprint * a.uv_density * std::sqrt(float(t.width) * float(t.height)));
     return t.lookup(uv, lod);
 }
@@ -147,7 +151,9 @@ inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
         p.roughness *= v.y;
         p.metallic *= v.z;
     }
-    if (tx.emissive.bound()) p.emissive *= Color(texture_value(tx.emissive, sp, a));
+    // Emission at full resolution: light sampling evaluates it so (light_emission_at), and
+    // both strategies must see the same emitted radiance for MIS to stay unbiased.
+    if (tx.emissive.bound()) p.emissive *= Color(texture_value(tx.emissive, sp, a, false));
     if (tx.transmission.bound()) p.transmission *= texture_value(tx.transmission, sp, a).x;
     if (tx.clearcoat.bound()) p.clearcoat *= texture_value(tx.clearcoat, sp, a).x;
     if (tx.clearcoat_roughness.bound())
@@ -171,6 +177,18 @@ inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
             if (ml > 0.f && std::isfinite(ml)) sp.ns = mapped / ml;
         }
     }
+}
+
+inline Color RenderScene::light_emission_at(const Light& l, Vec2 uv) const {
+    const Triangle t = triangle(l.prim.index());
+    SurfacePoint sp;
+    sp.uv = uv;
+    sp.material = t.material;
+    sp.shading = t.shading;
+    if (t.shading >= 0) sp.attrs = tri_shading[size_t(t.shading)].flags;
+    const Pbr& p = std::get<Pbr>(materials[t.material]);
+    const TextureBinding& b = pbr_textures[size_t(p.textures)].emissive;
+    return p.emissive * Color(texture_value(b, sp, attributes(sp), false));
 }
 
 namespace scene_detail {
@@ -220,7 +238,14 @@ inline bool RenderScene::sample_light(const Vec3& ref, float u_pick, Vec2 u, Lig
     if (!(ls.pdf > 0.f) || !std::isfinite(ls.pdf)) return false;
     ls.pdf *= pick;
     bool front = glm::dot(ls.n, ls.wi) < 0.f;
-    le = (front || l.two_sided) ? l.emission : Color(0.f);
+    if (!(front || l.two_sided)) {
+        le = Color(0.f);
+    } else if (l.textured) [[unlikely]] {
+        // The point's (u, v) on the triangle: sample_area's mapping of u.
+        le = light_emission_at(l, sample_uniform_triangle(u));
+    } else {
+        le = l.emission;
+    }
     return true;
 }
 
