@@ -97,6 +97,25 @@ write(good / "ortho_only.gltf", gltf(quad_pos, [pos_accessor(4)], [{"buffer": 0,
       [{"attributes": {"POSITION": 0}, "mode": 5}], nodes=[{"mesh": 0, "children": [1]}, {"camera": 0, "translation": [0, 0, 5]}],
       extra={"cameras": [{"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}]}))
 
+# A sparse accessor: the triangle (0,0,0) (1,0,0) (0,1,0) with vertex 1 replaced by (2,0,0)
+# (indices u8 then values, each in its own view after the base).
+sparse_buf = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + bytes([1, 0, 0, 0]) + struct.pack("<3f", 2, 0, 0)
+write(good / "sparse.gltf", gltf(sparse_buf, [dict(pos_accessor(3), max=[2, 1, 0], sparse={
+    "count": 1, "indices": {"bufferView": 1, "componentType": U8}, "values": {"bufferView": 2}})],
+    [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 1},
+     {"buffer": 0, "byteOffset": 40, "byteLength": 12}], [{"attributes": {"POSITION": 0}}]))
+
+# The texture file of texture_normalized_uv saved under a name with a %-escape as written
+# ("tex%20file.png" on disk; its URI decodes to "tex file.png", which does not exist).
+(good / "tex%20file.png").write_bytes(image)
+percent = json.loads((good / "texture_normalized_uv.gltf").read_text())
+percent["images"] = [{"uri": "tex%20file.png"}]
+write(good / "percent_named_texture.gltf", percent)
+# A texture whose file is missing: the material renders without it (a warning).
+missing_tex = json.loads((good / "texture_normalized_uv.gltf").read_text())
+missing_tex["images"] = [{"uri": "nothere.png"}]
+write(good / "missing_texture.gltf", missing_tex)
+
 # ---- invalid files -------------------------------------------------------------------------
 tri = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
 write(bad / "index_out_of_range.gltf", gltf(tri + bytes([0, 1, 7, 0]),
@@ -123,13 +142,12 @@ write(bad / "network_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "
 data_short = gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}])
 data_short["buffers"][0]["byteLength"] = 3600  # the data URI holds 36 bytes
 write(bad / "data_uri_size.gltf", data_short, ["data_uri_size.gltf", "cannot load glTF"])
-write(bad / "sparse.gltf", gltf(tri, [dict(pos_accessor(3), sparse={"count": 1, "indices": {"bufferView": 0, "componentType": U8},
-                                                                       "values": {"bufferView": 0}})],
-      [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}]), ["sparse accessors are not supported"])
-missing_tex = json.loads((good / "texture_normalized_uv.gltf").read_text())
-missing_tex["images"] = [{"uri": "nothere.png"}]
-write(bad / "missing_texture.gltf", missing_tex,
-      ["materials[0].pbrMetallicRoughness.baseColorTexture", "images[0] \"nothere.png\" could not be read"])
+write(bad / "sparse_index.gltf", gltf(sparse_buf[:36] + bytes([5, 0, 0, 0]) + sparse_buf[40:],
+      [dict(pos_accessor(3), sparse={"count": 1, "indices": {"bufferView": 1, "componentType": U8},
+                                     "values": {"bufferView": 2}})],
+      [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 1},
+       {"buffer": 0, "byteOffset": 40, "byteLength": 12}], [{"attributes": {"POSITION": 0}}]),
+      ["accessors[0].sparse.indices", "index 5 (entry 0) is not below the count 3"])
 (bad / "not_json.gltf").write_text("{ this is not json\n")
 (bad / "not_json.expect").write_text("not_json.gltf\ncannot load glTF\n")
 (bad / "bad_magic.glb").write_bytes(b"glTX" + struct.pack("<II", 2, 20) + b"\x00" * 8)

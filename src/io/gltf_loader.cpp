@@ -10,6 +10,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -17,6 +18,7 @@
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
 #include "ntraycer/io/tangents.h"
+#include "ntraycer/io/texture_file.h"
 
 namespace ntraycer {
 
@@ -141,9 +143,13 @@ private:
                       ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
                       : loader.LoadASCIIFromFile(&model_, &err, &warn_s, path_);
         if (!warn_s.empty()) {
+            // Images that did not load are reported where a material uses them (decode_image),
+            // with the material and the outcome; tinygltf's own lines for them are dropped.
             std::istringstream ws(warn_s);
             for (std::string line; std::getline(ws, line);)
-                if (!line.empty()) warn(line);
+                if (!line.empty() && line.rfind("File not found : ", 0) != 0 &&
+                    line.rfind("Failed to load external 'uri' for image", 0) != 0)
+                    warn(line);
         }
         out_.report.files.push_back(path_);
         for (const auto& f : access.files)
@@ -183,24 +189,14 @@ private:
 
     // ---- accessors -------------------------------------------------------------------------
 
-    /// Bytes and stride of an accessor after checking it lies inside its buffer.
-    const unsigned char* accessor_data(int index, const std::string& where, size_t& stride,
-                                       size_t& elem_size) {
-        if (index < 0 || size_t(index) >= model_.accessors.size())
-            fail(where, "accessor " + std::to_string(index) + " does not exist (the file has " +
-                            std::to_string(model_.accessors.size()) + ")");
-        const tinygltf::Accessor& a = model_.accessors[size_t(index)];
-        std::string ap = "accessors[" + std::to_string(index) + "]";
-        if (a.sparse.isSparse) fail(ap, "sparse accessors are not supported");
-        int comps = tinygltf::GetNumComponentsInType(uint32_t(a.type));
-        int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
-        if (comps <= 0 || csize <= 0) fail(ap, "invalid type or componentType");
-        elem_size = size_t(comps) * size_t(csize);
-        if (a.bufferView < 0 || size_t(a.bufferView) >= model_.bufferViews.size())
-            fail(ap + ".bufferView",
-                 "buffer view " + std::to_string(a.bufferView) + " does not exist");
-        const tinygltf::BufferView& bv = model_.bufferViews[size_t(a.bufferView)];
-        std::string bp = "bufferViews[" + std::to_string(a.bufferView) + "]";
+    /// The bytes of `count` elements of `elem_size` bytes at `offset` in buffer view `view`
+    /// (its stride, or packed), after checking they lie inside it and it inside its buffer.
+    const unsigned char* view_data(int view, size_t offset, size_t count, size_t elem_size,
+                                   const std::string& where, size_t& stride) {
+        if (view < 0 || size_t(view) >= model_.bufferViews.size())
+            fail(where + ".bufferView", "buffer view " + std::to_string(view) + " does not exist");
+        const tinygltf::BufferView& bv = model_.bufferViews[size_t(view)];
+        std::string bp = "bufferViews[" + std::to_string(view) + "]";
         if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size())
             fail(bp + ".buffer", "buffer " + std::to_string(bv.buffer) + " does not exist");
         const tinygltf::Buffer& buf = model_.buffers[size_t(bv.buffer)];
@@ -210,15 +206,79 @@ private:
                          std::to_string(buf.data.size()) + " bytes");
         stride = bv.byteStride ? bv.byteStride : elem_size;
         if (stride < elem_size) fail(bp + ".byteStride", "stride is smaller than one element");
-        if (a.count == 0) return nullptr;
-        // Overflow-safe: count and stride come from the file.
-        size_t need_last = a.byteOffset + elem_size;
-        if (a.count - 1 > (bv.byteLength) / stride || need_last > bv.byteLength ||
-            (a.count - 1) * stride > bv.byteLength - need_last)
-            fail(ap, "count " + std::to_string(a.count) + " with stride " + std::to_string(stride) +
-                         " reads past the end of " + bp + " (" + std::to_string(bv.byteLength) +
-                         " bytes)");
-        return buf.data.data() + bv.byteOffset + a.byteOffset;
+        if (count == 0) return nullptr;
+        // Overflow-safe: count, offset and stride come from the file.
+        const size_t need_last = offset + elem_size;
+        if (offset > bv.byteLength || count - 1 > bv.byteLength / stride ||
+            need_last > bv.byteLength || (count - 1) * stride > bv.byteLength - need_last)
+            fail(where, "count " + std::to_string(count) + " with stride " +
+                            std::to_string(stride) + " reads past the end of " + bp + " (" +
+                            std::to_string(bv.byteLength) + " bytes)");
+        return buf.data.data() + bv.byteOffset + offset;
+    }
+
+    /// Bytes and stride of an accessor after checking it lies inside its buffer. A sparse
+    /// accessor is made dense once (its base, or zeros without one, with the listed elements
+    /// replaced) and read from that copy.
+    const unsigned char* accessor_data(int index, const std::string& where, size_t& stride,
+                                       size_t& elem_size) {
+        if (index < 0 || size_t(index) >= model_.accessors.size())
+            fail(where, "accessor " + std::to_string(index) + " does not exist (the file has " +
+                            std::to_string(model_.accessors.size()) + ")");
+        const tinygltf::Accessor& a = model_.accessors[size_t(index)];
+        std::string ap = "accessors[" + std::to_string(index) + "]";
+        int comps = tinygltf::GetNumComponentsInType(uint32_t(a.type));
+        int csize = tinygltf::GetComponentSizeInBytes(uint32_t(a.componentType));
+        if (comps <= 0 || csize <= 0) fail(ap, "invalid type or componentType");
+        elem_size = size_t(comps) * size_t(csize);
+        if (!a.sparse.isSparse)
+            return view_data(a.bufferView, a.byteOffset, a.count, elem_size, ap, stride);
+        stride = elem_size;
+        if (auto it = dense_.find(index); it != dense_.end()) return it->second.data();
+        if (double(a.count) * double(elem_size) > opt_.max_file_bytes)
+            fail(ap, "count " + std::to_string(a.count) + " x " + std::to_string(elem_size) +
+                         " bytes is more than the memory limit allows (--max-memory)");
+        std::vector<unsigned char> dense(a.count * elem_size, 0);
+        if (a.bufferView >= 0) {
+            size_t base_stride;
+            const unsigned char* base =
+                view_data(a.bufferView, a.byteOffset, a.count, elem_size, ap, base_stride);
+            for (size_t i = 0; i < a.count; ++i)
+                std::memcpy(dense.data() + i * elem_size, base + i * base_stride, elem_size);
+        }
+        const std::string sp = ap + ".sparse";
+        if (a.sparse.count < 1 || size_t(a.sparse.count) > a.count)
+            fail(sp + ".count", "must be between 1 and the accessor's count " +
+                                    std::to_string(a.count) + ", not " +
+                                    std::to_string(a.sparse.count));
+        const size_t n = size_t(a.sparse.count);
+        const int icomp = a.sparse.indices.componentType;
+        const size_t isize = icomp == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE    ? 1
+                             : icomp == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT ? 2
+                             : icomp == TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT   ? 4
+                                                                               : 0;
+        if (!isize)
+            fail(sp + ".indices.componentType",
+                 "must be UNSIGNED_BYTE, UNSIGNED_SHORT or UNSIGNED_INT");
+        if (a.sparse.indices.byteOffset < 0 || a.sparse.values.byteOffset < 0)
+            fail(sp, "a negative byteOffset");
+        size_t istride, vstride;
+        const unsigned char* idx =
+            view_data(a.sparse.indices.bufferView, size_t(a.sparse.indices.byteOffset), n, isize,
+                      sp + ".indices", istride);
+        const unsigned char* val =
+            view_data(a.sparse.values.bufferView, size_t(a.sparse.values.byteOffset), n, elem_size,
+                      sp + ".values", vstride);
+        for (size_t k = 0; k < n; ++k) {
+            uint32_t i = 0;
+            std::memcpy(&i, idx + k * istride, isize);  // little-endian, as glTF stores it
+            if (i >= a.count)
+                fail(sp + ".indices", "index " + std::to_string(i) + " (entry " +
+                                          std::to_string(k) + ") is not below the count " +
+                                          std::to_string(a.count));
+            std::memcpy(dense.data() + size_t(i) * elem_size, val + k * vstride, elem_size);
+        }
+        return dense_.emplace(index, std::move(dense)).first->second.data();
     }
 
     /// Reads a float vector attribute (FLOAT, or normalized UNSIGNED_BYTE/SHORT) of N components.
@@ -490,6 +550,56 @@ private:
         return r;
     }
 
+    /// An image's texels as a texture, or nothing (warned) where its file is missing or cannot
+    /// be decoded: the material then renders without that texture, as Blender's importer
+    /// imports it. A URI whose %-decoded file does not exist is tried as written, for files
+    /// saved with the escapes in their names (as some exporters do).
+    std::optional<Texture> decode_image(const tinygltf::Image& img, const std::string& ip,
+                                        bool srgb, const std::string& where) {
+        const bool external = !img.uri.empty() && img.uri.rfind("data:", 0) != 0;
+        const std::string name = external ? img.uri : ip;
+        const size_t texels = size_t(std::max(img.width, 0)) * size_t(std::max(img.height, 0));
+        const int bytes = img.bits == 16 ? 2 : 1;
+        if (!img.image.empty() && img.width > 0 && img.height > 0 &&
+            (img.bits == 8 || img.bits == 16) && img.component >= 1 && img.component <= 4 &&
+            img.image.size() >= texels * size_t(img.component * bytes)) {
+            std::vector<unsigned char> px8;
+            const unsigned char* px = img.image.data();
+            if (bytes == 2) {  // 16-bit: keep the high byte of each native-endian sample
+                px8.resize(texels * size_t(img.component));
+                for (size_t i = 0; i < px8.size(); ++i) {
+                    uint16_t v;
+                    std::memcpy(&v, img.image.data() + 2 * i, 2);
+                    px8[i] = (unsigned char)(v >> 8);
+                }
+                px = px8.data();
+            }
+            return texture_from_8bit(px, img.width, img.height, img.component, srgb, name);
+        }
+        if (external && img.uri.find('%') != std::string::npos) {
+            namespace fs = std::filesystem;
+            const fs::path literal = fs::path(path_).parent_path() / img.uri;
+            std::error_code ec;
+            if (fs::is_regular_file(literal, ec)) {
+                try {
+                    check_model_file(literal.string());
+                    Texture t = load_texture_file(literal.string(), srgb);
+                    out_.report.files.push_back(literal.string());
+                    warn(where + ": " + ip + " \"" + img.uri +
+                         "\" was found under its name as written (its %-escapes not decoded, "
+                         "which the glTF specification requires)");
+                    return t;
+                } catch (const std::runtime_error&) {
+                    // falls through to the warning below
+                }
+            }
+        }
+        warn(where + ": " + ip + (external ? " \"" + img.uri + "\"" : std::string()) +
+             " could not be read or decoded (missing file or unsupported image); the material "
+             "renders without this texture");
+        return std::nullopt;
+    }
+
     /// Decodes texture tex_index (once per colour space) into out_.textures; -1 where the
     /// texture has no usable image (warned).
     int32_t texture(int tex_index, bool srgb, const std::string& where) {
@@ -506,31 +616,12 @@ private:
         } else {
             const tinygltf::Image& img = model_.images[size_t(t.source)];
             std::string ip = "images[" + std::to_string(t.source) + "]";
-            size_t texels = size_t(std::max(img.width, 0)) * size_t(std::max(img.height, 0));
-            int bytes = img.bits == 16 ? 2 : 1;
-            if (img.image.empty() || img.width <= 0 || img.height <= 0 ||
-                (img.bits != 8 && img.bits != 16) || img.component < 1 || img.component > 4 ||
-                img.image.size() < texels * size_t(img.component * bytes))
-                fail(where,
-                     ip +
-                         (img.uri.empty() || img.uri.rfind("data:", 0) == 0
-                              ? std::string()
-                              : " \"" + img.uri + "\"") +
-                         " could not be read or decoded (missing file or unsupported image)");
-            std::vector<unsigned char> px8;
-            const unsigned char* px = img.image.data();
-            if (bytes == 2) {  // 16-bit: keep the high byte of each native-endian sample
-                px8.resize(texels * size_t(img.component));
-                for (size_t i = 0; i < px8.size(); ++i) {
-                    uint16_t v;
-                    std::memcpy(&v, img.image.data() + 2 * i, 2);
-                    px8[i] = (unsigned char)(v >> 8);
-                }
-                px = px8.data();
+            std::optional<Texture> decoded = decode_image(img, ip, srgb, where);
+            if (!decoded) {
+                textures_[key] = -1;
+                return -1;
             }
-            Texture tex =
-                texture_from_8bit(px, img.width, img.height, img.component, srgb,
-                                  img.uri.empty() || img.uri.rfind("data:", 0) == 0 ? ip : img.uri);
+            Texture& tex = *decoded;
             if (t.sampler >= 0 && size_t(t.sampler) < model_.samplers.size()) {
                 const tinygltf::Sampler& sm = model_.samplers[size_t(t.sampler)];
                 auto wrap = [](int w) {
@@ -1051,6 +1142,7 @@ private:
     std::map<int, std::vector<Prim>> meshes_;
     std::map<int, uint32_t> materials_;
     std::map<std::pair<int, bool>, int32_t> textures_;
+    std::map<int, std::vector<unsigned char>> dense_;  ///< sparse accessors made dense
     std::map<uint32_t, int> normal_map_uv_;  ///< material -> texcoord set of its normal map
     bool generated_tangents_ = false;        ///< some primitive's tangents were generated
     std::set<std::string> used_extensions_;  ///< extensions some material made use of

@@ -195,6 +195,35 @@ TEST_CASE(
     CHECK(!obj.report.warnings.empty());
 }
 
+TEST_CASE("import: a sparse accessor replaces the listed elements of its base") {
+    ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/sparse.gltf"));
+    REQUIRE(m.objects.size() == 1);
+    const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
+    REQUIRE(md.positions.size() == 3);
+    CHECK(md.positions[0] == Vec3(0.f));
+    CHECK(md.positions[1] == Vec3(2.f, 0.f, 0.f));  // replaced
+    CHECK(md.positions[2] == Vec3(0.f, 1.f, 0.f));
+}
+
+TEST_CASE("import: a missing texture is warned and left out; a %-named file is found as written") {
+    ImportedModel missing = load_gltf(nt_test::src_path("tests/data/gltf/missing_texture.gltf"));
+    CHECK(missing.textures.empty());
+    CHECK(std::get<Pbr>(missing.materials.at(0).material).textures < 0);
+    REQUIRE(missing.report.warnings.size() == 1);
+    CHECK(missing.report.warnings[0].find("images[0] \"nothere.png\" could not be read") !=
+          std::string::npos);
+    CHECK(missing.report.warnings[0].find("pbrMetallicRoughness.baseColorTexture") !=
+          std::string::npos);
+    // The URI "tex%20file.png" decodes to "tex file.png", which does not exist; the file is
+    // found under the name as written, with a warning that names the escapes.
+    ImportedModel named =
+        load_gltf(nt_test::src_path("tests/data/gltf/percent_named_texture.gltf"));
+    REQUIRE(named.textures.size() == 1);
+    CHECK(Color(named.textures[0]->lookup(Vec2(0.25f, 0.25f))) == Color(1.f, 0.f, 0.f));
+    REQUIRE(named.report.warnings.size() == 1);
+    CHECK(named.report.warnings[0].find("its %-escapes not decoded") != std::string::npos);
+}
+
 TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {
     int files =
         nt_test::check_expected_failures(nt_test::src_path("tests/data/bad_models"),
