@@ -201,7 +201,11 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             (textured ? kTextured : 0) | (!is_black(absorption(m)) ? kAbsorbs : 0) |
             (bends_shading_normal(m) ? kBendsNormal : 0) |
             (emission(m).camera_only ? kCameraOnly : 0) | (transmits(m) ? kTransmits : 0) |
-            (!emission(m).camera_only && max_component(emission(m).radiance) > 0.f ? kEmits : 0)));
+            (!emission(m).camera_only && max_component(emission(m).radiance) > 0.f ? kEmits : 0) |
+            (std::holds_alternative<Pbr>(m) && std::get<Pbr>(m).alpha_mode != AlphaMode::Opaque
+                 ? kAlphaTested
+                 : 0)));
+        s.see_through = s.see_through || (s.material_flags.back() & (kAlphaTested | kCameraOnly));
     }
     for (const auto& t : s.textures)
         s.footprints = s.footprints || (t->mipmaps && t->levels.size() > 1);

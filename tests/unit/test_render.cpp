@@ -5,6 +5,7 @@
 #include <cmath>
 #include <memory>
 
+#include "ntraycer/core/sampler.h"
 #include "ntraycer/material/texture.h"
 #include "ntraycer/render/renderer.h"
 #include "test_util.h"
@@ -184,6 +185,83 @@ TEST_CASE("render: an emissive texture's triangles are lights: bsdf, nee and mis
     // Its weight is the texture's mean over it (between the dim and bright texels' emission).
     CHECK(s.lights[0].emission.x > 4 * 0.1f);
     CHECK(s.lights[0].emission.x < 4 * 1.f);
+    check_strategies_agree(d, 2048);
+}
+
+TEST_CASE("render: alpha mask and blend let rays through as their alpha says; unlit too") {
+    // A unit quad at z = 0 seen from z = 2, with the material under test, in front of a
+    // second, opaque quad at z = -1.
+    auto scene = [](const std::string& material) {
+        return RenderScene::build(nt_test::scene_from(R"({ "version": 1,
+          "camera": { "type": "pinhole", "position": [0, 0, 2], "look_at": [0, 0, 0] },
+          "objects": [
+            { "type": "quad", "origin": [-1, -1, 0], "u": [2, 0, 0], "v": [0, 2, 0],
+              "material": )" + material + R"( },
+            { "type": "quad", "origin": [-1, -1, -1], "u": [2, 0, 0], "v": [0, 2, 0],
+              "material": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } } ] })"));
+    };
+    // The fraction of n rays from z = 2 toward random points of the quad that pass it.
+    auto passing = [](const RenderScene& s, bool camera, bool shadow) {
+        IndependentSampler rng(5, 0, 0);
+        const int n = 20000;
+        int through = 0;
+        for (int i = 0; i < n; ++i) {
+            const Vec3 target(1.2f * rng.next_float() - 0.6f, 1.2f * rng.next_float() - 0.6f, 0.f);
+            Ray r{Vec3(0, 0, 2), target - Vec3(0, 0, 2)};
+            if (shadow) {
+                r.tmax = 1.25f;  // the segment ends between the quads: only the first can block
+                through += !s.occluded_visible(r);
+            } else {
+                Hit h;
+                REQUIRE(s.intersect_visible(r, h, camera));
+                through += h.t > 1.01f;  // the far quad (t = 1.5)
+            }
+        }
+        return double(through) / n;
+    };
+    const RenderScene blend = scene(R"({ "type": "pbr", "alpha": 0.3, "alpha_mode": "blend" })");
+    CHECK(blend.see_through);
+    // Binomial, p = 0.7, n = 20000: sd 0.0032; 5 sd (three checks: false failure < 1e-5).
+    CHECK(std::abs(passing(blend, true, false) - 0.7) < 0.017);
+    CHECK(std::abs(passing(blend, false, false) - 0.7) < 0.017);
+    CHECK(std::abs(passing(blend, false, true) - 0.7) < 0.017);
+    const RenderScene below =
+        scene(R"({ "type": "pbr", "alpha": 0.4, "alpha_mode": "mask", "alpha_cutoff": 0.5 })");
+    CHECK(passing(below, true, false) == 1.0);
+    CHECK(passing(below, false, true) == 1.0);
+    const RenderScene above =
+        scene(R"({ "type": "pbr", "alpha": 0.4, "alpha_mode": "mask", "alpha_cutoff": 0.3 })");
+    CHECK(passing(above, true, false) == 0.0);
+    CHECK(passing(above, false, true) == 0.0);
+    // Opaque ignores alpha; unlit stops camera rays only.
+    const RenderScene opaque = scene(R"({ "type": "pbr", "alpha": 0.1 })");
+    CHECK(!opaque.see_through);
+    CHECK(passing(opaque, true, false) == 0.0);
+    const RenderScene unlit = scene(R"({ "type": "pbr", "unlit": true })");
+    CHECK(passing(unlit, true, false) == 0.0);
+    CHECK(passing(unlit, false, false) == 1.0);
+    CHECK(passing(unlit, false, true) == 1.0);
+}
+
+TEST_CASE("render: bsdf, nee and mis agree through an alpha-blended surface") {
+    // The box of the pbr test, its lamp behind a blended pane (alpha 0.5): light sampling's
+    // shadow rays and BSDF sampling's rays each pass it at random, and both estimate the same
+    // light.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 1, 3.2], "look_at": [0, 1, 0], "fov": 50 },
+      "materials": {
+        "wall": { "type": "pbr", "base_color": [0.7, 0.7, 0.7], "metallic": 0, "roughness": 0.9 },
+        "lamp": { "type": "emissive", "emission": [4, 4, 4] } },
+      "objects": [
+        { "type": "quad", "origin": [-1, 0, -1], "u": [2, 0, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "quad", "origin": [-1, 2, -1], "u": [0, 0, 2], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 2, 0], "v": [2, 0, 0], "material": "wall" },
+        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 0, 2], "v": [0, 2, 0], "material": "wall" },
+        { "type": "quad", "origin": [1, 0, -1], "u": [0, 2, 0], "v": [0, 0, 2], "material": "wall" },
+        { "type": "quad", "origin": [-0.6, 1.99, -0.6], "u": [1.2, 0, 0], "v": [0, 0, 1.2], "material": "lamp" },
+        { "type": "quad", "origin": [-0.8, 1.7, -0.8], "u": [1.6, 0, 0], "v": [0, 0, 1.6],
+          "material": { "type": "pbr", "base_color": [0.2, 0.8, 0.3], "roughness": 0.6,
+                        "alpha": 0.5, "alpha_mode": "blend", "two_sided": true } } ] })");
     check_strategies_agree(d, 2048);
 }
 

@@ -55,11 +55,13 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
     // The ray's cone (for the textures' level of detail): its width at the ray's origin and its
     // spread angle; a non-specular bounce widens the spread.
     const bool footprints = scene.footprints;
+    const bool see_through = scene.see_through;  // alpha or unlit surfaces (intersect_visible)
     float cone_width = 0.f, cone_spread = pixel_spread;
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
-        if (!scene.intersect(ray, hit)) {
+        if (!(kFull && see_through ? scene.intersect_visible(ray, hit, depth == 1)
+                                   : scene.intersect(ray, hit))) {
             // Background: never light-sampled, so every strategy adds it in full.
             L += beta * scene.background_radiance(ray.d);
             break;
@@ -165,8 +167,9 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
                     Color f = eval<kSet>(mat, wo, wi, front);
                     if (!is_black(f)) {
                         ++st.rays;
-                        if (!scene.occluded(
-                                spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n))) {
+                        const Ray shadow = spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n);
+                        if (!(kFull && see_through ? scene.occluded_visible(shadow)
+                                                   : scene.occluded(shadow))) {
                             float w = 1.f;
                             if constexpr (Mode == Integrator::Mis)
                                 w = power_heuristic(ls.pdf, pdf<kSet>(mat, wo, wi, front));

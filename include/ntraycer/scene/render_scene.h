@@ -100,7 +100,13 @@ public:
     /// It emits (not camera-only): a hit on a surface of it that is not a light (its texture's
     /// mean over the triangle came out black) adds the emission unweighted.
     static constexpr uint8_t kEmits = 32;
+    /// Its alpha decides at every hit whether a ray passes (pbr alpha mode mask or blend).
+    static constexpr uint8_t kAlphaTested = 64;
     bool footprints = false;  ///< some texture has mipmaps: rays track their footprint
+    /// Some material lets rays through some of its hits (kAlphaTested, or kCameraOnly: an unlit
+    /// surface is seen by camera rays only, as Blender's importer makes it): the path tracer
+    /// then finds hits with intersect_visible and occluded_visible.
+    bool see_through = false;
     /// Only the seed's four materials, none textured, and no vertex colours: the path tracer's
     /// Plain kernel renders the scene (render/path_tracer.h, Shading).
     bool plain_shading = false;
@@ -190,6 +196,44 @@ public:
     bool intersect(Ray& ray, Hit& hit) const {
         const ShearedRay sr = sheared(ray);  // o and d stay fixed during traversal
         return bvh.traverse<false>(ray, closest_leaf(sr, hit));
+    }
+    /// At most this many surfaces a ray passes through (alpha, unlit) before the next one
+    /// counts as hit whatever its alpha, so that a ray's cost stays bounded.
+    static constexpr int kMaxSeeThrough = 64;
+    /// The closest hit that stops the ray: hits that the material lets through
+    /// (passes_through) are skipped and the search goes on beyond them. `camera`: the ray is a
+    /// camera ray (unlit surfaces stop camera rays only).
+    bool intersect_visible(Ray& ray, Hit& hit, bool camera) const {
+        const float tmax = ray.tmax;
+        for (int layer = 0;; ++layer) {
+            if (!intersect(ray, hit)) return false;
+            if (layer == kMaxSeeThrough || !passes_through(hit, ray, camera)) return true;
+            // Beyond this hit: t > hit.t (every primitive test is strict at tmin).
+            ray.tmin = hit.t;
+            ray.tmax = tmax;
+            hit = Hit{};
+        }
+    }
+    /// occluded() for a scene with see-through surfaces: blocked by a surface that stops the ray.
+    bool occluded_visible(Ray ray) const {
+        Hit hit;
+        return intersect_visible(ray, hit, false);
+    }
+    /// Whether the ray passes through its hit: an unlit surface for a ray that is not a camera
+    /// ray, a mask below its alpha cutoff, a blend surface with probability 1 - alpha (decided
+    /// by a hash of the ray and the primitive, so each ray draws anew).
+    bool passes_through(const Hit& hit, const Ray& ray, bool camera) const;
+    /// The material index of a primitive.
+    uint32_t material_of(PrimRef p) const {
+        switch (p.kind()) {
+            case PrimKind::Triangle:
+                return triangle(p.index()).material;
+            case PrimKind::Quad:
+                return quads[p.index()].material;
+            case PrimKind::Sphere:
+                return spheres[p.index()].material;
+        }
+        NT_UNREACHABLE();
     }
     /// The ray's shear for the triangle and quad tests, or an invalid one (never read) in a
     /// scene of spheres only.

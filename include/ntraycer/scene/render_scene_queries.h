@@ -3,6 +3,7 @@
 /// inline so that a kernel compiled for another instruction set (renderer.cpp's AVX2 tile
 /// kernel) inlines them instead of calling the baseline copies. Included by render_scene.h only.
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <memory>
 
@@ -177,6 +178,36 @@ inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
             if (ml > 0.f && std::isfinite(ml)) sp.ns = mapped / ml;
         }
     }
+}
+
+inline bool RenderScene::passes_through(const Hit& hit, const Ray& ray, bool camera) const {
+    const uint32_t m = material_of(hit.prim);
+    const uint8_t f = material_flags[m];
+    if (!(f & (kAlphaTested | kCameraOnly))) return false;
+    if ((f & kCameraOnly) && !camera) return true;
+    if (!(f & kAlphaTested)) return false;
+    // Alpha at the hit: the factor x the base colour texture's alpha x the vertex alpha, read
+    // at full resolution (a ray's footprint is not known here).
+    const Pbr& p = std::get<Pbr>(materials[m]);
+    const SurfacePoint sp = surface(hit, ray);
+    float alpha = p.alpha;
+    if (p.textures >= 0 || (sp.attrs & TriangleShading::kColors)) {
+        const SurfaceAttributes a = attributes(sp);
+        alpha *= a.color.w;
+        if (p.textures >= 0 && pbr_textures[size_t(p.textures)].base_color.bound())
+            alpha *= texture_value(pbr_textures[size_t(p.textures)].base_color, sp, a, false).w;
+    }
+    if (p.alpha_mode == AlphaMode::Mask) return alpha < p.alpha_cutoff;
+    // Blend: a uniform number from the ray and the primitive (splitmix64 finaliser).
+    auto bits = [](float x) { return uint64_t(std::bit_cast<uint32_t>(x)); };
+    uint64_t z = (bits(ray.o.x) << 32 | bits(ray.o.y)) ^
+                 (bits(ray.o.z) << 32 | bits(ray.d.x)) * 0x9E3779B97F4A7C15ull ^
+                 (bits(ray.d.y) << 32 | bits(ray.d.z)) * 0xC2B2AE3D27D4EB4Full ^
+                 uint64_t(hit.prim.bits) * 0x165667B19E3779F9ull;
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    z ^= z >> 31;
+    return float(z >> 40) * 0x1p-24f >= alpha;
 }
 
 inline Color RenderScene::light_emission_at(const Light& l, Vec2 uv) const {
