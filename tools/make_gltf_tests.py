@@ -160,4 +160,26 @@ glb = (root / "assets/blender/cornell.glb").read_bytes()
 (bad / "nan_vertex.obj").write_text("v 0 0 0\nv nan 0 0\nv 0 1 0\nf 1 2 3\n")
 (bad / "nan_vertex.expect").write_text("nan_vertex.obj:2: vertex coordinate \"nan\" is not a finite number\n")
 (good / "missing_mtl.obj").write_text("mtllib nothere.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 0 0\nusemtl ghost\nf 1 2 3 4\nf 2 5 3\n")
-print("wrote", sorted(p.name for p in good.iterdir()), sorted(p.name for p in bad.iterdir()))
+
+# ---- OBJ/MTL mapping cases (tests/data/obj) ---------------------------------------------------
+objd = root / "tests/data/obj"
+objd.mkdir(parents=True, exist_ok=True)
+(objd / "tex.png").write_bytes(image)
+# A texture named with a Windows path (".\\tex.png"); illum 7 without and with transparency.
+(objd / "mapping.mtl").write_text(
+    "newmtl textured\nKd 1 1 1\nKs 0 0 0\nmap_Kd .\\tex.png\n\n"
+    "newmtl c4d_glass\nKa 1 1 1\nKd 0.8 0.8 0.8\nKs 1 1 1\nNs 50\nillum 7\n\n"
+    "newmtl see_through\nKd 0.2 0.4 0.8\nNs 900\nd 0.4\nillum 7\n")
+(objd / "mapping.obj").write_text(
+    "mtllib mapping.mtl\n"
+    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n"
+    "usemtl textured\nf 1/1 2/2 3/3 4/4\n"
+    "v 2 0 0\nv 3 0 0\nv 3 1 0\nusemtl c4d_glass\nf 5 6 7\n"
+    "v 4 0 0\nv 5 0 0\nv 5 1 0\nusemtl see_through\nf 8 9 10\n")
+# A concave polygon of 8 vertices (a U, area 7) and vertex colours (v x y z r g b).
+u = [(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]
+(objd / "ngon_colors.obj").write_text(
+    "".join(f"v {x} {y} 0 {x / 3:.4f} {y / 3:.4f} 0.5\n" for x, y in u) +
+    "f " + " ".join(str(i + 1) for i in range(len(u))) + "\n")
+print("wrote", sorted(p.name for p in good.iterdir()), sorted(p.name for p in bad.iterdir()),
+      sorted(p.name for p in objd.iterdir()))

@@ -17,6 +17,7 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/material_mapping.h"
 #include "ntraycer/io/tangents.h"
 #include "ntraycer/io/texture_file.h"
 
@@ -802,57 +803,9 @@ private:
         for (const auto& u : used) used_extensions_.insert(u);
 
         // The simple materials, where the glTF material is exactly one of them.
-        bool textured = false;
-        tx.for_each([&](const TextureBinding& b) { textured = textured || b.bound(); });
-        const bool plain = !textured && p.clearcoat == 0.f && is_black(p.emissive) &&
-                           p.alpha_mode == AlphaMode::Opaque && !p.unlit &&
-                           p.roughness * p.roughness < kDeltaAlpha;
-        Material out;
-        std::string desc;
-        if (plain && p.metallic == 1.f) {
-            out = Metal{p.base_color, 0.f, -1};
-            desc = "metal (a smooth mirror: baseColor is its reflectance; as pbr, exactly)";
-        } else if (plain && p.metallic == 0.f && p.transmission == 1.f && !p.thin_walled &&
-                   p.base_color == Color(1.f) && p.specular == 1.f &&
-                   p.specular_color == Color(1.f) && !(p.attenuation_distance < kInfinity)) {
-            out = Dielectric{p.ior};
-            desc = "dielectric (smooth clear glass, ior " + format_number(p.ior) +
-                   "; as pbr, exactly)";
-        } else {
-            if (textured) {
-                p.textures = int32_t(out_.pbr_textures.size());
-                out_.pbr_textures.push_back(tx);
-            }
-            out = p;
-            desc = "pbr (baseColor " + format_number(p.base_color.x) + " " +
-                   format_number(p.base_color.y) + " " + format_number(p.base_color.z) +
-                   ", metallic " + format_number(p.metallic) + ", roughness " +
-                   format_number(p.roughness);
-            if (p.transmission > 0.f)
-                desc += ", transmission " + format_number(p.transmission) +
-                        (p.thin_walled ? " thin-walled" : " refracting");
-            if (p.clearcoat > 0.f) desc += ", clearcoat " + format_number(p.clearcoat);
-            if (!is_black(p.emissive))
-                desc += ", emission " + format_number(p.emissive.x) + " " +
-                        format_number(p.emissive.y) + " " + format_number(p.emissive.z) +
-                        (p.two_sided ? " two-sided" : "");
-            if (p.alpha_mode != AlphaMode::Opaque)
-                desc += std::string(", alpha ") + name_of(p.alpha_mode);
-            if (p.unlit) desc += ", unlit";
-            std::vector<std::string> maps;
-            if (tx.base_color.bound()) maps.push_back("baseColor");
-            if (tx.metallic_roughness.bound()) maps.push_back("metallicRoughness");
-            if (tx.normal.bound()) maps.push_back("normal");
-            if (tx.emissive.bound()) maps.push_back("emissive");
-            if (tx.transmission.bound()) maps.push_back("transmission");
-            if (tx.clearcoat.bound() || tx.clearcoat_roughness.bound()) maps.push_back("clearcoat");
-            if (tx.specular.bound() || tx.specular_color.bound()) maps.push_back("specular");
-            if (!maps.empty()) {
-                desc += "; textures:";
-                for (const auto& t : maps) desc += " " + t;
-            }
-            desc += ")";
-        }
+        MappedMaterial mapped = simplest_material(p, tx, out_.pbr_textures);
+        const Material& out = mapped.material;
+        std::string& desc = mapped.description;
         for (const auto& n : notes) desc += ", " + n;
         out_.report.materials.push_back(name + " -> " + desc);
         uint32_t id = uint32_t(out_.materials.size());

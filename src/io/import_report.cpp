@@ -39,6 +39,10 @@ std::string ImportReport::full() const {
         os << "extensions:\n";
         for (const auto& e : extensions) os << "  " << e << "\n";
     }
+    if (!features.empty()) {
+        os << "features:\n";
+        for (const auto& f : features) os << "  " << f << "\n";
+    }
     if (!warnings.empty()) {
         os << "warnings:\n";
         for (const auto& w : warnings) os << "  " << w << "\n";

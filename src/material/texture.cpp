@@ -165,6 +165,7 @@ Texture texture_from_8bit(const unsigned char* px, int width, int height, int ch
     t.width = width;
     t.height = height;
     t.srgb = srgb;
+    t.has_alpha = channels == 2 || channels == 4;
     const size_t n = size_t(width) * size_t(height);
     t.texels8.resize(4 * n);
     for (size_t i = 0; i < n; ++i) {
@@ -183,6 +184,7 @@ Texture texture_from_float(const float* px, int width, int height, int channels,
     NT_CHECK(width > 0 && height > 0 && channels >= 1 && channels <= 4);
     Texture t;
     t.name = std::move(name);
+    t.has_alpha = channels == 2 || channels == 4;
     t.width = width;
     t.height = height;
     const size_t n = size_t(width) * size_t(height);

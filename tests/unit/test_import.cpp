@@ -8,6 +8,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/polygon.h"
 #include "ntraycer/render/renderer.h"
 #include "test_util.h"
 
@@ -140,10 +141,18 @@ TEST_CASE("import: Blender's OBJ exports: planar quads become Quads, MTL maps as
     CHECK(c.report.quads == 12);  // five walls, the light and six cube faces
     CHECK(c.report.triangles == 0);
     ImportedModel s = load_obj(nt_test::src_path("assets/blender/spheres.obj"));
-    const auto& gold = std::get<Metal>(material_named(s, "gold"));  // illum 3, Ns 490
-    CHECK(gold.fuzz == doctest::Approx(0.09f).epsilon(1e-3));
-    CHECK(gold.albedo.y == doctest::Approx(0.77f));
-    CHECK(std::get<Emissive>(material_named(s, "lamp")).radiance.x == doctest::Approx(4.f));
+    // As Blender's importer maps them: illum 3 in a Blender file reads Ka 1 as metallic 1;
+    // roughness 1 - sqrt(Ns / 1000); specular mean(Ks) 0.5 -> F0 0.04 (colour 1 at ior 1.5).
+    const auto& gold = std::get<Pbr>(material_named(s, "gold"));  // illum 3, Ns 490
+    CHECK(gold.metallic == 1.f);
+    CHECK(gold.roughness == doctest::Approx(0.3f).epsilon(1e-3));
+    CHECK(gold.base_color.y == doctest::Approx(0.77f));
+    const auto& floor = std::get<Pbr>(material_named(s, "floor"));  // illum 2, Ns 0
+    CHECK(floor.metallic == 0.f);
+    CHECK(floor.roughness == 1.f);
+    CHECK(floor.specular_color == Color(1.f));
+    const auto& lamp = std::get<Pbr>(material_named(s, "lamp"));
+    CHECK(lamp.emissive.x == doctest::Approx(4.f));
     for (const char* f : {"assets/blender/cornell.obj", "assets/blender/spheres.obj",
                           "assets/blender/hierarchy.obj"}) {
         INFO(f);
@@ -222,6 +231,95 @@ TEST_CASE("import: a missing texture is warned and left out; a %-named file is f
     CHECK(Color(named.textures[0]->lookup(Vec2(0.25f, 0.25f))) == Color(1.f, 0.f, 0.f));
     REQUIRE(named.report.warnings.size() == 1);
     CHECK(named.report.warnings[0].find("its %-escapes not decoded") != std::string::npos);
+}
+
+TEST_CASE("import: MTL maps as Blender maps it; illum 7 is glass only where d says so") {
+    ImportedModel m = load_obj(nt_test::src_path("tests/data/obj/mapping.obj"));
+    // map_Kd ".\\tex.png": the Windows separator read as a folder separator.
+    const auto& textured = std::get<Pbr>(material_named(m, "textured"));
+    REQUIRE(textured.textures >= 0);
+    CHECK(m.pbr_textures.at(size_t(textured.textures)).base_color.bound());
+    CHECK(m.textures.size() == 1);
+    // Cinema 4D's illum 7 with Ka 1 1 1 and no d: an opaque glossy dielectric, not glass or
+    // metal; specular mean(Ks) 1 -> F0 0.08 (colour 2 at ior 1.5), roughness 1 - sqrt(50/1000).
+    const auto& c4d = std::get<Pbr>(material_named(m, "c4d_glass"));
+    CHECK(c4d.alpha_mode == AlphaMode::Opaque);
+    CHECK(c4d.transmission == 0.f);
+    CHECK(c4d.metallic == 0.f);
+    CHECK(c4d.specular_color == Color(2.f));
+    CHECK(c4d.roughness == doctest::Approx(1.0 - std::sqrt(0.05)).epsilon(1e-5));
+    const auto& clear = std::get<Pbr>(material_named(m, "see_through"));
+    CHECK(clear.alpha_mode == AlphaMode::Blend);
+    CHECK(clear.alpha == doctest::Approx(0.4f));
+}
+
+TEST_CASE("import: an OBJ polygon of any size is triangulated; vertex colours are read") {
+    ImportedModel m = load_obj(nt_test::src_path("tests/data/obj/ngon_colors.obj"));
+    REQUIRE(m.objects.size() == 1);
+    const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
+    REQUIRE(md.indices.size() == 18);  // the concave U of 8 vertices: 6 triangles
+    double area = 0;
+    for (size_t t = 0; t < 6; ++t) {
+        const Vec3 a = md.positions[md.indices[3 * t]], b = md.positions[md.indices[3 * t + 1]],
+                   c = md.positions[md.indices[3 * t + 2]];
+        const Vec3 n = glm::cross(b - a, c - a);
+        CHECK(n.z > 0.f);  // the polygon's winding kept
+        area += 0.5 * n.z;
+    }
+    CHECK(area == doctest::Approx(7.0));  // no triangle outside the U, none overlapping
+    REQUIRE(md.colors.size() == md.positions.size());
+    // Vertex (3, 3): r = g = 1, b = 0.5, read as sRGB.
+    for (size_t v = 0; v < md.positions.size(); ++v)
+        if (md.positions[v] == Vec3(3.f, 3.f, 0.f)) {
+            CHECK(md.colors[v].x == doctest::Approx(1.f));
+            CHECK(md.colors[v].z == doctest::Approx(srgb_to_linear(0.5f)));
+        }
+    CHECK(m.report.full().find("vertex colours") != std::string::npos);
+}
+
+TEST_CASE("import: polygon triangulation keeps area and winding, and says where it fans") {
+    auto area = [](const std::vector<Vec3>& p, const std::vector<uint32_t>& t) {
+        double a = 0;
+        for (size_t k = 0; k + 2 < t.size(); k += 3)
+            a += 0.5 * glm::cross(p[t[k + 1]] - p[t[k]], p[t[k + 2]] - p[t[k]]).z;
+        return a;
+    };
+    // A five-pointed star (10 vertices, concave), counter-clockwise.
+    std::vector<Vec3> star;
+    for (int k = 0; k < 10; ++k) {
+        const double ang = M_PI / 2 + k * M_PI / 5, r = k % 2 ? 0.4 : 1.0;
+        star.emplace_back(float(r * std::cos(ang)), float(r * std::sin(ang)), 0.f);
+    }
+    double shoelace = 0;
+    for (size_t k = 0; k < star.size(); ++k) {
+        const Vec3 a = star[k], b = star[(k + 1) % star.size()];
+        shoelace += 0.5 * (double(a.x) * b.y - double(b.x) * a.y);
+    }
+    std::vector<uint32_t> t;
+    CHECK(triangulate_polygon(star, t));
+    CHECK(t.size() == 3 * 8);
+    CHECK(area(star, t) == doctest::Approx(shoelace));
+    for (size_t k = 0; k < t.size(); k += 3)
+        CHECK(glm::cross(star[t[k + 1]] - star[t[k]], star[t[k + 2]] - star[t[k]]).z > 0.f);
+    // Clockwise, in a plane tilted out of z: the same triangles' count, the winding kept.
+    std::vector<Vec3> cw(star.rbegin(), star.rend());
+    for (Vec3& v : cw) v = Vec3(v.x, v.y * 0.6f, v.y * 0.8f);
+    t.clear();
+    CHECK(triangulate_polygon(cw, t));
+    CHECK(t.size() == 3 * 8);
+    // A bow tie crosses itself: no ear-clipping, fanned, and said so.
+    const std::vector<Vec3> bow = {{0, 0, 0}, {2, 2, 0}, {2, 0, 0}, {0, 2, 0}};
+    t.clear();
+    CHECK(triangulate_polygon(bow, t) == false);
+    CHECK(t.size() == 6);
+    // A convex 1000-gon is fanned.
+    std::vector<Vec3> circle;
+    for (int k = 0; k < 1000; ++k)
+        circle.emplace_back(std::cos(k * 2 * M_PI / 1000), std::sin(k * 2 * M_PI / 1000), 0.f);
+    t.clear();
+    CHECK(triangulate_polygon(circle, t));
+    CHECK(t.size() == 3 * 998);
+    CHECK(t[3] == 0);
 }
 
 TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {

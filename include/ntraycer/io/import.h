@@ -28,8 +28,12 @@ struct ImportReport {
     size_t lights = 0;                    ///< punctual lights converted to emissive spheres
     std::vector<std::string> materials;   ///< "name -> type (details)" per material
     std::vector<std::string> extensions;  ///< "name: honoured|approximated|ignored (why)"
-    std::vector<std::string> warnings;    ///< non-fatal problems
-    std::vector<std::string> files;       ///< every file read: the model, buffers, images, .mtl
+    /// Other features of the file and what became of them, "what: honoured|approximated|
+    /// ignored|rendered in the bind pose ... (why)": vertex colours, skins, morph targets,
+    /// animations, texture transforms, polygons.
+    std::vector<std::string> features;
+    std::vector<std::string> warnings;  ///< non-fatal problems
+    std::vector<std::string> files;     ///< every file read: the model, buffers, images, .mtl
     /// One line: counts and warning count.
     std::string summary() const;
     /// The whole report, several lines.

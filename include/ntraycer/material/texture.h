@@ -19,6 +19,7 @@ struct Texture {
     std::string name;            ///< where it came from, for reports
     int width = 0, height = 0;   ///< size in texels of level 0
     bool srgb = false;           ///< 8-bit rgb holds sRGB-encoded values (alpha is always linear)
+    bool has_alpha = false;      ///< the image has an alpha channel (else alpha is 1)
     bool nearest = false;        ///< magnification picks the nearest texel (glTF NEAREST)
     bool mipmaps = true;         ///< minification uses the mip pyramid (glTF *_MIPMAP_* or unset)
     Wrap wrap_s = Wrap::Repeat;  ///< wrap mode along u

@@ -314,6 +314,9 @@ public:
     /// at full resolution.
     Vec4 texture_value(const TextureBinding& b, const SurfacePoint& sp, const SurfaceAttributes& a,
                        bool filtered = true) const;
+    /// A grey alpha map's value (PbrTextures::alpha): its alpha channel, or its red one.
+    float alpha_map_value(const TextureBinding& b, const SurfacePoint& sp,
+                          const SurfaceAttributes& a, bool filtered = true) const;
     /// The radiance a textured light (Light::textured) emits at its triangle's (u, v), from
     /// the side it emits on.
     Color light_emission_at(const Light& l, Vec2 uv) const;

@@ -147,6 +147,9 @@ inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
         p.base_color *= Color(v);
         p.alpha *= v.w;
     }
+    if (tx.roughness.bound()) p.roughness *= texture_value(tx.roughness, sp, a).x;
+    if (tx.metallic.bound()) p.metallic *= texture_value(tx.metallic, sp, a).x;
+    if (tx.alpha.bound()) p.alpha *= alpha_map_value(tx.alpha, sp, a);
     if (tx.metallic_roughness.bound()) {
         const Vec4 v = texture_value(tx.metallic_roughness, sp, a);
         p.roughness *= v.y;
@@ -180,6 +183,12 @@ inline void RenderScene::apply_pbr_textures(Pbr& p, SurfacePoint& sp,
     }
 }
 
+inline float RenderScene::alpha_map_value(const TextureBinding& b, const SurfacePoint& sp,
+                                          const SurfaceAttributes& a, bool filtered) const {
+    const Vec4 v = texture_value(b, sp, a, filtered);
+    return textures[size_t(b.texture)]->has_alpha ? v.w : v.x;
+}
+
 inline bool RenderScene::passes_through(const Hit& hit, const Ray& ray, bool camera) const {
     const uint32_t m = material_of(hit.prim);
     const uint8_t f = material_flags[m];
@@ -194,8 +203,11 @@ inline bool RenderScene::passes_through(const Hit& hit, const Ray& ray, bool cam
     if (p.textures >= 0 || (sp.attrs & TriangleShading::kColors)) {
         const SurfaceAttributes a = attributes(sp);
         alpha *= a.color.w;
-        if (p.textures >= 0 && pbr_textures[size_t(p.textures)].base_color.bound())
-            alpha *= texture_value(pbr_textures[size_t(p.textures)].base_color, sp, a, false).w;
+        if (p.textures >= 0) {
+            const PbrTextures& tx = pbr_textures[size_t(p.textures)];
+            if (tx.base_color.bound()) alpha *= texture_value(tx.base_color, sp, a, false).w;
+            if (tx.alpha.bound()) alpha *= alpha_map_value(tx.alpha, sp, a, false);
+        }
     }
     if (p.alpha_mode == AlphaMode::Mask) return alpha < p.alpha_cutoff;
     // Blend: a uniform number from the ray and the primitive (splitmix64 finaliser).

@@ -47,16 +47,18 @@ struct TextureBinding {
 /// The textures of a Pbr material (Pbr::textures indexes a table of these). Channels as glTF
 /// defines them: base colour RGBA (sRGB); metallic B and roughness G (linear); normal RGB
 /// (tangent space); emissive RGB (sRGB); transmission R; clearcoat R; clearcoat roughness G;
-/// specular A; specular colour RGB (sRGB).
+/// specular A; specular colour RGB (sRGB). Three more, which OBJ/MTL files have and glTF does
+/// not, are grey images of one value: roughness (R, x the roughness factor), metallic (R) and
+/// alpha (its A where the image has one, else R).
 struct PbrTextures {
     TextureBinding base_color, metallic_roughness, normal, emissive, transmission, clearcoat,
-        clearcoat_roughness, specular, specular_color;
+        clearcoat_roughness, specular, specular_color, roughness, metallic, alpha;
     /// Calls f on every binding (the one list of them).
     template <typename F>
     void for_each(F&& f) {
         for (TextureBinding* b :
              {&base_color, &metallic_roughness, &normal, &emissive, &transmission, &clearcoat,
-              &clearcoat_roughness, &specular, &specular_color})
+              &clearcoat_roughness, &specular, &specular_color, &roughness, &metallic, &alpha})
             f(*b);
     }
     template <typename F>
