@@ -105,6 +105,14 @@ write(good / "sparse.gltf", gltf(sparse_buf, [dict(pos_accessor(3), max=[2, 1, 0
     [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 1},
      {"buffer": 0, "byteOffset": 40, "byteLength": 12}], [{"attributes": {"POSITION": 0}}]))
 
+# A morph target moving vertex 2 by (0, 1, 0), at the mesh's default weight 0.5.
+morph_buf = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0) + struct.pack("<9f", 0, 0, 0, 0, 0, 0, 0, 1, 0)
+morph = gltf(morph_buf, [pos_accessor(3), dict(pos_accessor(3, view=1), max=[0, 1, 0])],
+             [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 36}],
+             [{"attributes": {"POSITION": 0}, "targets": [{"POSITION": 1}]}])
+morph["meshes"][0]["weights"] = [0.5]
+write(good / "morph.gltf", morph)
+
 # The texture file of texture_normalized_uv saved under a name with a %-escape as written
 # ("tex%20file.png" on disk; its URI decodes to "tex file.png", which does not exist).
 (good / "tex%20file.png").write_bytes(image)

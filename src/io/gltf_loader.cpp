@@ -117,6 +117,7 @@ public:
         load_file();
         check_extensions();
         traverse_scene();
+        report_features();
         return std::move(out_);
     }
 
@@ -186,6 +187,48 @@ private:
             out_.report.extensions.push_back(e + ": " +
                                              (it != kHonoured.end() ? it->second : "ignored"));
         }
+    }
+
+    /// What the report says of the file's features beyond materials and extensions.
+    void report_features() {
+        auto& f = out_.report.features;
+        auto count = [](size_t n, const char* one, const char* many) {
+            return std::to_string(n) + " " + (n == 1 ? one : many);
+        };
+        if (!model_.skins.empty())
+            f.push_back("skins (" + count(model_.skins.size(), "skin", "skins") +
+                        "): rendered in the bind pose (the meshes as stored; joints not applied)");
+        if (morphed_meshes_)
+            f.push_back("morph targets (" + count(morphed_meshes_, "mesh", "meshes") +
+                        "): rendered at the meshes' default weights (mesh.weights; node weights "
+                        "and animated weights not applied)");
+        if (!model_.animations.empty())
+            f.push_back("animations (" +
+                        count(model_.animations.size(), "animation", "animations") +
+                        "): not played; every node in the pose the file stores for it");
+        if (colored_prims_)
+            f.push_back("vertex colours (COLOR_0 on " +
+                        count(colored_prims_, "primitive", "primitives") +
+                        "): honoured, multiplying the base colour");
+        if (uv1_prims_)
+            f.push_back("a second set of texture coordinates (TEXCOORD_1 on " +
+                        count(uv1_prims_, "primitive", "primitives") +
+                        "): honoured where a texture's texCoord selects it");
+        if (file_tangents_ || generated_tangents_)
+            f.push_back(std::string("tangents for normal maps: ") +
+                        (file_tangents_ ? "the file's TANGENT" : "") +
+                        (file_tangents_ && generated_tangents_ ? ", and " : "") +
+                        (generated_tangents_ ? "generated (MikkTSpace's construction) where "
+                                               "TANGENT is absent"
+                                             : ""));
+        if (used_extensions_.count("KHR_texture_transform"))
+            f.push_back("texture transforms (KHR_texture_transform): honoured");
+        if (!model_.cameras.empty())
+            f.push_back("cameras (" + count(model_.cameras.size(), "camera", "cameras") +
+                        "): read; a rendered model file uses the first perspective one");
+        size_t sparse = 0;
+        for (const auto& a : model_.accessors) sparse += a.sparse.isSparse;
+        if (sparse) f.push_back("sparse accessors (" + std::to_string(sparse) + "): honoured");
     }
 
     // ---- accessors -------------------------------------------------------------------------
@@ -381,6 +424,33 @@ private:
         uint32_t material;
     };
 
+    /// Adds the morph targets' POSITION and NORMAL displacements at the mesh's default weights
+    /// (the shape the mesh has when nothing animates it).
+    void apply_morph_weights(const tinygltf::Mesh& mesh, const tinygltf::Primitive& pr,
+                             const std::string& where, MeshData& md) {
+        if (pr.targets.empty()) return;
+        if (mesh_counted_for_morph_ != &mesh) {
+            mesh_counted_for_morph_ = &mesh;
+            ++morphed_meshes_;
+        }
+        for (size_t k = 0; k < pr.targets.size() && k < mesh.weights.size(); ++k) {
+            const double w = mesh.weights[k];
+            if (w == 0.0 || !std::isfinite(w)) continue;
+            const std::string tw = where + ".targets[" + std::to_string(k) + "]";
+            for (const char* attr : {"POSITION", "NORMAL"}) {
+                auto it = pr.targets[k].find(attr);
+                if (it == pr.targets[k].end()) continue;
+                std::vector<Vec3>& dst = attr[0] == 'P' ? md.positions : md.normals;
+                if (dst.empty()) continue;
+                auto d = read_floats<3>(it->second, tw + "." + attr, true);
+                if (d.size() != dst.size()) fail(tw + "." + attr, "count differs from POSITION");
+                for (size_t i = 0; i < d.size(); ++i) dst[i] += float(w) * d[i];
+            }
+        }
+        for (const Vec3& v : md.positions)
+            if (!is_finite(v)) fail(where + ".targets", "the morphed positions are not finite");
+    }
+
     std::vector<Prim>& mesh_prims(int mesh_index, const std::string& node_where) {
         auto it = meshes_.find(mesh_index);
         if (it != meshes_.end()) return it->second;
@@ -426,12 +496,16 @@ private:
                 if (tv.size() != pos.size())
                     fail(where + ".attributes.TANGENT", "count differs from POSITION");
                 md->tangents.assign(tv.begin(), tv.end());
+                file_tangents_ = true;
             }
             if (auto c = pr.attributes.find("COLOR_0"); c != pr.attributes.end()) {
                 md->colors = read_colors(c->second, where + ".attributes.COLOR_0");
                 if (md->colors.size() != pos.size())
                     fail(where + ".attributes.COLOR_0", "count differs from POSITION");
+                ++colored_prims_;
             }
+            uv1_prims_ += !md->uvs1.empty();
+            apply_morph_weights(mesh, pr, where, *md);
             std::vector<uint32_t> idx;
             if (pr.indices >= 0) {
                 idx = read_indices(pr.indices, where + ".indices");
@@ -1096,8 +1170,12 @@ private:
     std::map<int, uint32_t> materials_;
     std::map<std::pair<int, bool>, int32_t> textures_;
     std::map<int, std::vector<unsigned char>> dense_;  ///< sparse accessors made dense
-    std::map<uint32_t, int> normal_map_uv_;  ///< material -> texcoord set of its normal map
-    bool generated_tangents_ = false;        ///< some primitive's tangents were generated
+    std::map<uint32_t, int> normal_map_uv_;     ///< material -> texcoord set of its normal map
+    bool generated_tangents_ = false;           ///< some primitive's tangents were generated
+    bool file_tangents_ = false;                ///< some primitive has TANGENT
+    size_t colored_prims_ = 0, uv1_prims_ = 0;  ///< primitives with COLOR_0, with TEXCOORD_1
+    size_t morphed_meshes_ = 0;                 ///< meshes with morph targets
+    const tinygltf::Mesh* mesh_counted_for_morph_ = nullptr;
     std::set<std::string> used_extensions_;  ///< extensions some material made use of
 };
 

@@ -214,6 +214,17 @@ TEST_CASE("import: a sparse accessor replaces the listed elements of its base") 
     CHECK(md.positions[2] == Vec3(0.f, 1.f, 0.f));
 }
 
+TEST_CASE("import: morph targets at the default weights; the report says what became of them") {
+    ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/morph.gltf"));
+    REQUIRE(m.objects.size() == 1);
+    const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
+    CHECK(md.positions[2] == Vec3(0.f, 1.5f, 0.f));  // base (0, 1, 0) + 0.5 x (0, 1, 0)
+    CHECK(md.positions[1] == Vec3(1.f, 0.f, 0.f));
+    REQUIRE(m.report.features.size() == 1);
+    CHECK(m.report.features[0].find("morph targets (1 mesh): rendered at the meshes' default "
+                                    "weights") == 0);
+}
+
 TEST_CASE("import: a missing texture is warned and left out; a %-named file is found as written") {
     ImportedModel missing = load_gltf(nt_test::src_path("tests/data/gltf/missing_texture.gltf"));
     CHECK(missing.textures.empty());

@@ -285,7 +285,8 @@ TEST_CASE("pbr: white furnace: a white metal keeps its energy at every roughness
             p.base_color = Color(1.f);
             p.metallic = 1.f;
             p.roughness = r;
-            auto [mean, se] = albedo(p, wo_at(a), true, 100000, 7);
+            const auto est = albedo(p, wo_at(a), true, 100000, 7);
+            const double mean = est.first, se = est.second;
             INFO("roughness " << r << " at " << a << " degrees: albedo " << mean << " +- " << se);
             CHECK(mean > 0.98 - 4 * se);
             CHECK(mean < 1.0 + 4 * se);
@@ -304,7 +305,8 @@ TEST_CASE("pbr: a white dielectric and a clear thin glass keep their energy with
             p.base_color = Color(1.f);
             p.metallic = 0.f;
             p.roughness = r;
-            auto [mean, se] = albedo(p, wo_at(a), true, 100000, 9);
+            const auto est = albedo(p, wo_at(a), true, 100000, 9);
+            const double mean = est.first, se = est.second;
             INFO("dielectric roughness " << r << " at " << a << ": " << mean << " +- " << se);
             CHECK(mean > 0.9);
             CHECK(mean < 1.06);
@@ -317,7 +319,8 @@ TEST_CASE("pbr: a white dielectric and a clear thin glass keep their energy with
     glass.roughness = 0.f;
     glass.transmission = 1.f;
     CHECK(glass.is_delta());
-    auto [mean, se] = albedo(glass, wo_at(30.f), true, 20000, 3);
+    const auto est = albedo(glass, wo_at(30.f), true, 20000, 3);
+    const double mean = est.first, se = est.second;
     CHECK(mean == doctest::Approx(1.0).epsilon(1e-4));
     (void)se;
 }
@@ -386,7 +389,8 @@ TEST_CASE("pbr: the GGX albedo table matches a Monte Carlo estimate of this code
     for (float alpha : {0.2f, 0.5f, 0.9f})
         for (float mu : {0.1f, 0.5f, 0.95f}) {
             const Vec3 wo(std::sqrt(1.f - mu * mu), 0.f, mu);
-            auto [mean, se] = albedo(Metal{Color(1.f), alpha}, wo, true, 200000, 13);
+            const auto est = albedo(Metal{Color(1.f), alpha}, wo, true, 200000, 13);
+            const double mean = est.first, se = est.second;
             INFO("alpha " << alpha << ", mu " << mu << ": MC " << mean << " +- " << se << ", table "
                           << pbr_detail::ggx_albedo(mu, alpha));
             CHECK(std::abs(pbr_detail::ggx_albedo(mu, alpha) - mean) < 4 * se + 4e-3);
