@@ -7,7 +7,9 @@ low-alpha end, where E changes fastest near grazing angles, gets more rows). The
 Conty 2017) reads them. E is estimated by sampling visible normals (Heitz 2018) on a 128 x 128
 stratified grid per entry, whose estimator is G2/G1 per sample; the C++ test checks the table
 against its own Monte Carlo estimate.
-Usage: gen_ggx_energy.py [output path]"""
+Usage: gen_ggx_energy.py [output path]
+       gen_ggx_energy.py --summary   (the energy single scattering keeps at a few roughnesses,
+                                      from the table, at normal incidence and on average)"""
 import pathlib
 import sys
 
@@ -85,5 +87,25 @@ inline constexpr float kGgxAlbedoAvg[{N}] = {{{avg}}};
 """)
 
 
+def summary():
+    """E(mu = 1) and E_avg at roughness 0.25, 0.5, 0.75 and 1, interpolated in roughness
+    between the table's rows as the renderer interpolates them."""
+    import re
+    text = (pathlib.Path(__file__).resolve().parent.parent /
+            "include/ntraycer/material/ggx_energy.h").read_text()
+    body = lambda name: text[text.index(name):].split("};")[0]  # noqa: E731
+    nums = lambda b: [float(v) for v in re.findall(r"([0-9.]+)f", b)]  # noqa: E731
+    E = np.array(nums(body(f"kGgxAlbedo[{N}][{N}] = {{"))).reshape(N, N)
+    Eavg = np.array(nums(body(f"kGgxAlbedoAvg[{N}] = {{")))
+    print("roughness  E(normal)  E_avg   loss at normal  average loss")
+    for r in (0.25, 0.5, 0.75, 1.0):
+        x = r * (N - 1)
+        j = min(int(x), N - 2)
+        t = x - j
+        e1 = (1 - t) * E[j, N - 1] + t * E[j + 1, N - 1]
+        ea = (1 - t) * Eavg[j] + t * Eavg[j + 1]
+        print(f"{r:9.2f}  {e1:9.3f}  {ea:6.3f}   {100 * (1 - e1):12.1f} %  {100 * (1 - ea):10.1f} %")
+
+
 if __name__ == "__main__":
-    main()
+    summary() if sys.argv[1:] == ["--summary"] else main()

@@ -214,7 +214,7 @@ TEST_CASE("import: a sparse accessor replaces the listed elements of its base") 
     CHECK(md.positions[2] == Vec3(0.f, 1.f, 0.f));
 }
 
-TEST_CASE("import: morph targets at the default weights; the report says what became of them") {
+TEST_CASE("import: morph targets are applied at the default weights and reported") {
     ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/morph.gltf"));
     REQUIRE(m.objects.size() == 1);
     const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
@@ -225,7 +225,8 @@ TEST_CASE("import: morph targets at the default weights; the report says what be
                                     "weights") == 0);
 }
 
-TEST_CASE("import: a missing texture is warned and left out; a %-named file is found as written") {
+TEST_CASE(
+    "import: a missing texture is warned and left out and a %-named file is found as written") {
     ImportedModel missing = load_gltf(nt_test::src_path("tests/data/gltf/missing_texture.gltf"));
     CHECK(missing.textures.empty());
     CHECK(std::get<Pbr>(missing.materials.at(0).material).textures < 0);
@@ -244,7 +245,7 @@ TEST_CASE("import: a missing texture is warned and left out; a %-named file is f
     CHECK(named.report.warnings[0].find("its %-escapes not decoded") != std::string::npos);
 }
 
-TEST_CASE("import: MTL maps as Blender maps it; illum 7 is glass only where d says so") {
+TEST_CASE("import: MTL maps as Blender maps it and illum 7 is glass only where d says so") {
     ImportedModel m = load_obj(nt_test::src_path("tests/data/obj/mapping.obj"));
     // map_Kd ".\\tex.png": the Windows separator read as a folder separator.
     const auto& textured = std::get<Pbr>(material_named(m, "textured"));
@@ -264,7 +265,7 @@ TEST_CASE("import: MTL maps as Blender maps it; illum 7 is glass only where d sa
     CHECK(clear.alpha == doctest::Approx(0.4f));
 }
 
-TEST_CASE("import: an OBJ polygon of any size is triangulated; vertex colours are read") {
+TEST_CASE("import: an OBJ polygon of any size is triangulated and its vertex colours are read") {
     ImportedModel m = load_obj(nt_test::src_path("tests/data/obj/ngon_colors.obj"));
     REQUIRE(m.objects.size() == 1);
     const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;

@@ -36,8 +36,10 @@ double chi2_test(const Material& m, const Vec3& wo, int samples, uint64_t seed, 
         Color w = eval(m, wo, bs.wi, front) / pdf(m, wo, bs.wi, front);
         if (glm::length(w - bs.weight) > 1e-3f * std::max(1.f, glm::length(w))) ++bad_weights;
     }
-    // Expected counts by integrating pdf over each bin (midpoint rule, 16x16 per bin).
-    const int sub = 16;
+    // Expected counts by integrating pdf over each bin (midpoint rule, 48 x 48 per bin: at 16 x
+    // 16 the rule's own error near a sharp lobe at grazing angles, a metal of roughness 0.3
+    // seen at 80 degrees, showed as a misfit of p = 1e-4 to 0.04).
+    const int sub = 48;
     for (int ti = 0; ti < kThetaBins; ++ti)
         for (int pi = 0; pi < kPhiBins; ++pi) {
             double acc = 0;

@@ -188,7 +188,9 @@ TEST_CASE("render: an emissive texture's triangles are lights: bsdf, nee and mis
     check_strategies_agree(d, 2048);
 }
 
-TEST_CASE("render: alpha mask and blend let rays through as their alpha says; unlit too") {
+TEST_CASE(
+    "render: alpha mask and blend let rays through as their alpha says and unlit stops camera rays "
+    "only") {
     // A unit quad at z = 0 seen from z = 2, with the material under test, in front of a
     // second, opaque quad at z = -1.
     auto scene = [](const std::string& material) {
