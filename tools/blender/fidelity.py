@@ -48,10 +48,64 @@ ap.add_argument("--size", type=int, default=192)
 ap.add_argument("--spp", type=int, default=128)
 ap.add_argument("--threads", type=int, default=2)
 ap.add_argument("--multiscatter", action="store_true")
-ap.add_argument("models", nargs="+")
+ap.add_argument("--probes", action="store_true",
+                help="also compare spheres of a white pbr material at metallic 0 and 1, roughness "
+                     "0.2, 0.5 and 1 (glTF files written to OUT/probes), to show where the two "
+                     "BRDFs differ by design")
+ap.add_argument("models", nargs="*")
 a = ap.parse_args(argv)
 out = os.path.abspath(a.out)
 os.makedirs(os.path.join(out, "images"), exist_ok=True)
+
+
+def write_probe(path, metallic, roughness):
+    """A unit sphere (64 x 32 quads, smooth normals) of one white pbr material, as .gltf."""
+    pos, nrm, idx = [], [], []
+    nu, nv = 64, 32
+    for j in range(nv + 1):
+        th = math.pi * j / nv
+        for i in range(nu + 1):
+            ph = 2 * math.pi * i / nu
+            n = (math.sin(th) * math.cos(ph), math.cos(th), math.sin(th) * math.sin(ph))
+            pos += n
+            nrm += n
+    for j in range(nv):
+        for i in range(nu):
+            a0, a1 = j * (nu + 1) + i, j * (nu + 1) + i + 1
+            b0, b1 = a0 + nu + 1, a1 + nu + 1
+            idx += [a0, a1, b0, a1, b1, b0]
+    blob = struct.pack(f"<{len(pos)}f", *pos) + struct.pack(f"<{len(nrm)}f", *nrm) + \
+        struct.pack(f"<{len(idx)}I", *idx)
+    nvert, n3 = len(pos) // 3, len(pos) * 4
+    doc = {"asset": {"version": "2.0", "generator": "ntraycer tools/blender/fidelity.py"},
+           "scene": 0, "scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],
+           "meshes": [{"primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2,
+                                       "material": 0}]}],
+           "materials": [{"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1],
+                                                   "metallicFactor": metallic,
+                                                   "roughnessFactor": roughness}}],
+           "buffers": [{"byteLength": len(blob),
+                        "uri": "data:application/octet-stream;base64," +
+                               __import__("base64").b64encode(blob).decode()}],
+           "bufferViews": [{"buffer": 0, "byteOffset": 0, "byteLength": n3},
+                           {"buffer": 0, "byteOffset": n3, "byteLength": n3},
+                           {"buffer": 0, "byteOffset": 2 * n3, "byteLength": len(idx) * 4}],
+           "accessors": [{"bufferView": 0, "componentType": 5126, "count": nvert, "type": "VEC3",
+                          "min": [-1, -1, -1], "max": [1, 1, 1]},
+                         {"bufferView": 1, "componentType": 5126, "count": nvert, "type": "VEC3"},
+                         {"bufferView": 2, "componentType": 5125, "count": len(idx),
+                          "type": "SCALAR"}]}
+    with open(path, "w") as fh:
+        json.dump(doc, fh)
+
+
+if a.probes:
+    os.makedirs(os.path.join(out, "probes"), exist_ok=True)
+    for metallic in (0, 1):
+        for roughness in (0.2, 0.5, 1.0):
+            p = os.path.join(out, "probes", f"probe_m{metallic}_r{roughness:g}.gltf")
+            write_probe(p, metallic, roughness)
+            a.models.append(p)
 exe = os.path.abspath(a.ntraycer)
 FOV = 40.0
 
@@ -157,6 +211,8 @@ rows = []
 for model in a.models:
     model = os.path.abspath(model)
     tag = os.path.splitext(os.path.basename(model))[0]
+    if tag in ("scene", "model"):  # Sketchfab's name for every model: its folder's instead
+        tag = os.path.basename(os.path.dirname(model))
     bpy.ops.wm.read_factory_settings(use_empty=True)
     scene = bpy.context.scene
     bpy.ops.import_scene.gltf(filepath=model)
