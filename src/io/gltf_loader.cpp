@@ -808,6 +808,7 @@ private:
         if (m.extensions.count("KHR_materials_emissive_strength"))
             used.insert("KHR_materials_emissive_strength");
         p.two_sided = m.doubleSided;
+        p.cull_back = !m.doubleSided;
         // Alpha.
         if (m.alphaMode == "MASK") {
             p.alpha_mode = AlphaMode::Mask;

@@ -204,8 +204,11 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
             (!emission(m).camera_only && max_component(emission(m).radiance) > 0.f ? kEmits : 0) |
             (std::holds_alternative<Pbr>(m) && std::get<Pbr>(m).alpha_mode != AlphaMode::Opaque
                  ? kAlphaTested
-                 : 0)));
+                 : 0) |
+            (std::holds_alternative<Pbr>(m) && std::get<Pbr>(m).cull_back ? kCullBack : 0)));
         s.see_through = s.see_through || (s.material_flags.back() & (kAlphaTested | kCameraOnly));
+        s.see_through_camera =
+            s.see_through_camera || (s.material_flags.back() & (kAlphaTested | kCullBack));
     }
     for (const auto& t : s.textures)
         s.footprints = s.footprints || (t->mipmaps && t->levels.size() > 1);

@@ -188,9 +188,7 @@ TEST_CASE("render: an emissive texture's triangles are lights: bsdf, nee and mis
     check_strategies_agree(d, 2048);
 }
 
-TEST_CASE(
-    "render: alpha mask and blend let rays through as their alpha says and unlit stops camera rays "
-    "only") {
+TEST_CASE("render: alpha masks, blends, unlit surfaces and culled back faces pass the right rays") {
     // A unit quad at z = 0 seen from z = 2, with the material under test, in front of a
     // second, opaque quad at z = -1.
     auto scene = [](const std::string& material) {
@@ -222,7 +220,7 @@ TEST_CASE(
         return double(through) / n;
     };
     const RenderScene blend = scene(R"({ "type": "pbr", "alpha": 0.3, "alpha_mode": "blend" })");
-    CHECK(blend.see_through);
+    CHECK((blend.see_through && blend.see_through_camera));
     // Binomial, p = 0.7, n = 20000: sd 0.0032; 5 sd (three checks: false failure < 1e-5).
     CHECK(std::abs(passing(blend, true, false) - 0.7) < 0.017);
     CHECK(std::abs(passing(blend, false, false) - 0.7) < 0.017);
@@ -238,11 +236,35 @@ TEST_CASE(
     // Opaque ignores alpha; unlit stops camera rays only.
     const RenderScene opaque = scene(R"({ "type": "pbr", "alpha": 0.1 })");
     CHECK(!opaque.see_through);
+    CHECK(!opaque.see_through_camera);
     CHECK(passing(opaque, true, false) == 0.0);
     const RenderScene unlit = scene(R"({ "type": "pbr", "unlit": true })");
     CHECK(passing(unlit, true, false) == 0.0);
     CHECK(passing(unlit, false, false) == 1.0);
     CHECK(passing(unlit, false, true) == 1.0);
+    // A single-sided glTF material (cull_back) hides its back faces from camera rays only: the
+    // quad faces +z (u x v), so the camera at z = 2 sees its front, and with u and v swapped its
+    // back.
+    auto culled = [](bool back) {
+        SceneDesc d = nt_test::scene_from(
+            std::string(R"({ "version": 1,
+          "camera": { "type": "pinhole", "position": [0, 0, 2], "look_at": [0, 0, 0] },
+          "objects": [
+            { "type": "quad", "origin": [-1, -1, 0], )") +
+            (back ? R"("u": [0, 2, 0], "v": [2, 0, 0])" : R"("u": [2, 0, 0], "v": [0, 2, 0])") +
+            R"(, "material": { "type": "pbr" } },
+            { "type": "quad", "origin": [-1, -1, -1], "u": [2, 0, 0], "v": [0, 2, 0],
+              "material": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] } } ] })");
+        for (auto& m : d.materials)
+            if (auto* p = std::get_if<Pbr>(&m.material)) p->cull_back = true;
+        return RenderScene::build(d);
+    };
+    const RenderScene front = culled(false), back = culled(true);
+    CHECK((front.see_through_camera && !front.see_through));
+    CHECK(passing(front, true, false) == 0.0);
+    CHECK(passing(back, true, false) == 1.0);
+    CHECK(passing(back, false, false) == 0.0);
+    CHECK(passing(back, false, true) == 0.0);
 }
 
 TEST_CASE("render: bsdf, nee and mis agree through an alpha-blended surface") {

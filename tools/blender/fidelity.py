@@ -8,7 +8,8 @@ repository root:
 
     blender -b --factory-startup --python tools/blender/fidelity.py -- \\
         --ntraycer build/ntraycer --out build/fidelity [--size 192] [--spp 128] \\
-        [--multiscatter] MODEL.gltf|glb ...
+        [--multiscatter] [--probes] [--models-file tools/blender/fidelity_models.txt] \\
+        [MODEL.gltf|glb ...]
 
 Cycles: CPU, no denoising, no adaptive sampling, box filter of width 1, Standard view
 transform, no clamping, no glossy filter, caustics on, 14 bounces in every category (ntraycer's
@@ -52,8 +53,20 @@ ap.add_argument("--probes", action="store_true",
                 help="also compare spheres of a white pbr material at metallic 0 and 1, roughness "
                      "0.2, 0.5 and 1 (glTF files written to OUT/probes), to show where the two "
                      "BRDFs differ by design")
+ap.add_argument("--models-file", help="a file naming one model per line (# comments); a model "
+                "that is missing is skipped with a message (../shared/assets is not everywhere)")
 ap.add_argument("models", nargs="*")
 a = ap.parse_args(argv)
+if a.models_file:
+    with open(a.models_file) as fh:
+        for line in fh:
+            m = line.split("#")[0].strip()
+            if not m:
+                continue
+            if os.path.isfile(m):
+                a.models.append(m)
+            else:
+                print(f"fidelity: {m}: not found; skipped", flush=True)
 out = os.path.abspath(a.out)
 os.makedirs(os.path.join(out, "images"), exist_ok=True)
 

@@ -56,7 +56,11 @@ struct Pbr {
     float clearcoat_roughness = 0.f;         ///< clearcoatRoughnessFactor in [0, 1]
     Color emissive{0.f};     ///< emissiveFactor x emissiveStrength (x texture), >= 0
     bool two_sided = false;  ///< emits from the back side too (glTF doubleSided)
-    bool unlit = false;      ///< KHR_materials_unlit: emits base_color, reflects nothing
+    /// Camera rays do not see its back faces (a glTF material that is not doubleSided: the
+    /// back-face culling glTF viewers apply, and the Khronos samples' screenshots show); other
+    /// rays meet both sides, so a single-sided surface still casts shadows.
+    bool cull_back = false;
+    bool unlit = false;  ///< KHR_materials_unlit: emits base_color, reflects nothing
     AlphaMode alpha_mode = AlphaMode::Opaque;  ///< how alpha is used
     float alpha = 1.f;          ///< baseColorFactor's alpha (x texture and vertex alpha)
     float alpha_cutoff = 0.5f;  ///< Mask: opaque where alpha >= alpha_cutoff

@@ -55,13 +55,15 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
     // The ray's cone (for the textures' level of detail): its width at the ray's origin and its
     // spread angle; a non-specular bounce widens the spread.
     const bool footprints = scene.footprints;
-    const bool see_through = scene.see_through;  // alpha or unlit surfaces (intersect_visible)
+    // Alpha, unlit or culled surfaces (intersect_visible), for camera rays and for the others.
+    const bool see_through_camera = scene.see_through_camera, see_through = scene.see_through;
     float cone_width = 0.f, cone_spread = pixel_spread;
     for (int depth = 1;; ++depth) {
         Hit hit;
         ++st.rays;
-        if (!(kFull && see_through ? scene.intersect_visible(ray, hit, depth == 1)
-                                   : scene.intersect(ray, hit))) {
+        if (!(kFull && (depth == 1 ? see_through_camera : see_through)
+                  ? scene.intersect_visible(ray, hit, depth == 1)
+                  : scene.intersect(ray, hit))) {
             // Background: never light-sampled, so every strategy adds it in full.
             L += beta * scene.background_radiance(ray.d);
             break;

@@ -102,11 +102,15 @@ public:
     static constexpr uint8_t kEmits = 32;
     /// Its alpha decides at every hit whether a ray passes (pbr alpha mode mask or blend).
     static constexpr uint8_t kAlphaTested = 64;
+    /// Camera rays pass its back faces (Pbr::cull_back).
+    static constexpr uint8_t kCullBack = 128;
     bool footprints = false;  ///< some texture has mipmaps: rays track their footprint
-    /// Some material lets rays through some of its hits (kAlphaTested, or kCameraOnly: an unlit
-    /// surface is seen by camera rays only, as Blender's importer makes it): the path tracer
-    /// then finds hits with intersect_visible and occluded_visible.
+    /// Some material lets rays other than camera rays through some of its hits (kAlphaTested;
+    /// kCameraOnly: an unlit surface is seen by camera rays only, as Blender's importer makes
+    /// it): the path tracer then finds their hits with intersect_visible and occluded_visible.
     bool see_through = false;
+    /// The same for camera rays (kAlphaTested, or kCullBack).
+    bool see_through_camera = false;
     /// Only the seed's four materials, none textured, and no vertex colours: the path tracer's
     /// Plain kernel renders the scene (render/path_tracer.h, Shading).
     bool plain_shading = false;
@@ -220,8 +224,9 @@ public:
         return intersect_visible(ray, hit, false);
     }
     /// Whether the ray passes through its hit: an unlit surface for a ray that is not a camera
-    /// ray, a mask below its alpha cutoff, a blend surface with probability 1 - alpha (decided
-    /// by a hash of the ray and the primitive, so each ray draws anew).
+    /// ray, the back face of a culling material (Pbr::cull_back) for a camera ray, a mask
+    /// below its alpha cutoff, a blend surface with probability 1 - alpha (decided by a hash of
+    /// the ray and the primitive, so each ray draws anew).
     bool passes_through(const Hit& hit, const Ray& ray, bool camera) const;
     /// The material index of a primitive.
     uint32_t material_of(PrimRef p) const {

@@ -192,8 +192,9 @@ inline float RenderScene::alpha_map_value(const TextureBinding& b, const Surface
 inline bool RenderScene::passes_through(const Hit& hit, const Ray& ray, bool camera) const {
     const uint32_t m = material_of(hit.prim);
     const uint8_t f = material_flags[m];
-    if (!(f & (kAlphaTested | kCameraOnly))) return false;
+    if (!(f & (kAlphaTested | kCameraOnly | kCullBack))) return false;
     if ((f & kCameraOnly) && !camera) return true;
+    if ((f & kCullBack) && camera && glm::dot(surface(hit, ray).ng, ray.d) > 0.f) return true;
     if (!(f & kAlphaTested)) return false;
     // Alpha at the hit: the factor x the base colour texture's alpha x the vertex alpha, read
     // at full resolution (a ray's footprint is not known here).
