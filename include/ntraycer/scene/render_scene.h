@@ -206,8 +206,9 @@ public:
     static constexpr int kMaxSeeThrough = 64;
     /// The closest hit that stops the ray: hits that the material lets through
     /// (passes_through) are skipped and the search goes on beyond them. `camera`: the ray is a
-    /// camera ray (unlit surfaces stop camera rays only).
-    bool intersect_visible(Ray& ray, Hit& hit, bool camera) const {
+    /// camera ray (unlit surfaces stop camera rays only). Out of line, with occluded_visible:
+    /// inlined into the flattened tile kernel, their code slowed scenes that never use them.
+    [[gnu::noinline]] bool intersect_visible(Ray& ray, Hit& hit, bool camera) const {
         const float tmax = ray.tmax;
         for (int layer = 0;; ++layer) {
             if (!intersect(ray, hit)) return false;
@@ -219,7 +220,7 @@ public:
         }
     }
     /// occluded() for a scene with see-through surfaces: blocked by a surface that stops the ray.
-    bool occluded_visible(Ray ray) const {
+    [[gnu::noinline]] bool occluded_visible(Ray ray) const {
         Hit hit;
         return intersect_visible(ray, hit, false);
     }
