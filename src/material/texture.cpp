@@ -75,9 +75,14 @@ Vec4 Texture::lookup(Vec2 uv, float lod) const {
         if (!std::isfinite(x) || !std::isfinite(y)) return mean;
         float fx = std::floor(x), fy = std::floor(y);
         const float tx = x - fx, ty = y - fy;
-        // Keep the integer part in range before converting (huge uvs would overflow int).
-        fx = std::fmod(fx, float(2 * l.width));
-        fy = std::fmod(fy, float(2 * l.height));
+        // Keep the integer part in range before converting (huge uvs would overflow int): a
+        // clamped axis to just outside the texture, the others modulo a whole period of their
+        // wrap (two widths, which mirroring needs).
+        auto in_range = [](float f, int n, Wrap w) {
+            return w == Wrap::Clamp ? std::clamp(f, -1.f, float(n)) : std::fmod(f, float(2 * n));
+        };
+        fx = in_range(fx, l.width, wrap_s);
+        fy = in_range(fy, l.height, wrap_t);
         const int x0 = int(fx), y0 = int(fy);
         if (nearest && level == 0)
             return texel(level, tx < 0.5f ? x0 : x0 + 1, ty < 0.5f ? y0 : y0 + 1);
