@@ -9,6 +9,7 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/import.h"
 #include "ntraycer/io/polygon.h"
+#include "ntraycer/io/tangents.h"
 #include "ntraycer/render/renderer.h"
 #include "test_util.h"
 
@@ -332,6 +333,41 @@ TEST_CASE("import: polygon triangulation keeps area and winding, and says where 
     CHECK(triangulate_polygon(circle, t));
     CHECK(t.size() == 3 * 998);
     CHECK(t[3] == 0);
+}
+
+TEST_CASE("import: generated tangents agree with the TANGENT a file carries") {
+    // Khronos' NormalTangentMirrorTest carries TANGENT (mirrored texture coordinates too): the
+    // tangents generate_tangents builds from its positions, normals and uvs must agree with it.
+    const std::string file =
+        nt_test::shared_asset("khronos/NormalTangentMirrorTest/glTF/NormalTangentMirrorTest.gltf");
+    if (file.empty()) {
+        MESSAGE("../shared/assets is absent: skipped");
+        return;
+    }
+    ImportedModel m = load_gltf(file);
+    size_t corners = 0, close = 0, same_sign = 0;
+    for (const ObjectDesc& o : m.objects) {
+        const MeshData& md = *std::get<MeshShape>(o.shape).data;
+        if (md.tangents.empty() || md.uvs.empty() || md.normals.empty()) continue;
+        MeshData gen = md;
+        gen.tangents.clear();
+        generate_tangents(gen, 0);
+        REQUIRE(gen.indices.size() == md.indices.size());
+        for (size_t k = 0; k < md.indices.size(); ++k) {
+            const Vec4 tf = md.tangents[md.indices[k]], tg = gen.tangents[gen.indices[k]];
+            const Vec3 n = glm::normalize(md.normals[md.indices[k]]);
+            const Vec3 a = glm::normalize(Vec3(tf) - n * glm::dot(n, Vec3(tf)));
+            const Vec3 b = glm::normalize(Vec3(tg) - n * glm::dot(n, Vec3(tg)));
+            ++corners;
+            close += glm::dot(a, b) > std::cos(glm::radians(15.f));
+            same_sign += (tf.w < 0.f) == (tg.w < 0.f);
+        }
+    }
+    REQUIRE(corners > 1000);
+    INFO(corners << " corners: " << close << " within 15 degrees, " << same_sign
+                 << " with the same handedness");
+    CHECK(double(close) / double(corners) > 0.95);
+    CHECK(double(same_sign) / double(corners) > 0.99);
 }
 
 TEST_CASE("import: every tests/data/bad_models file fails with its expected message") {

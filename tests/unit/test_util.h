@@ -23,6 +23,16 @@ inline std::string src_path(const std::string& rel) {
     return std::string(NT_SOURCE_DIR) + "/" + rel;
 }
 
+/// A file of ../shared/assets (the real-world models beside the repository), or "" where the
+/// folder is absent (a fresh clone): the caller then skips with a message.
+inline std::string shared_asset(const std::string& rel) {
+    const std::string p = std::string(NT_SOURCE_DIR) + "/../shared/assets/" + rel;
+    std::FILE* f = std::fopen(p.c_str(), "rb");
+    if (!f) return "";
+    std::fclose(f);
+    return p;
+}
+
 /// Regularised upper incomplete gamma Q(a, x) (Numerical Recipes: series / continued fraction).
 inline double gamma_q(double a, double x) {
     if (x <= 0) return 1.0;
