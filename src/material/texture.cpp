@@ -102,8 +102,9 @@ void Texture::finish() {
              (texels8.size() == 4 * size_t(width) * height ||
               texelsf.size() == 4 * size_t(width) * height));
     levels.assign(1, Level{width, height, 0});
-    // Each level: the box filter of the one before (2 x 2 texels, or the 2 x 1, 1 x 2 or 1 x 1
-    // that remain at an odd edge), in linear values.
+    // Each level: the box filter of the one before, in linear values: 2 x 2 texels, and where
+    // the level before has an odd size, its last column or row goes into the last texel (2 or 3
+    // texels wide there), so that no texel is dropped.
     while (levels.back().width > 1 || levels.back().height > 1) {
         const Level prev = levels.back();
         Level next{std::max(1, prev.width / 2), std::max(1, prev.height / 2), 0};
@@ -115,17 +116,15 @@ void Texture::finish() {
             texels8.resize(4 * (next.offset + count));
         else
             texelsf.resize(4 * (next.offset + count));
-        const int pl = int(levels.size()) - 1;
         for (int y = 0; y < next.height; ++y)
             for (int x = 0; x < next.width; ++x) {
                 Vec4 sum(0.f);
                 int n = 0;
-                for (int dy = 0; dy < 2; ++dy)
-                    for (int dx = 0; dx < 2; ++dx) {
-                        const int sx = 2 * x + dx, sy = 2 * y + dy;
-                        if (sx >= prev.width || sy >= prev.height) continue;
+                const int x1 = x + 1 == next.width ? prev.width : 2 * x + 2;
+                const int y1 = y + 1 == next.height ? prev.height : 2 * y + 2;
+                for (int sy = 2 * y; sy < y1; ++sy)
+                    for (int sx = 2 * x; sx < x1; ++sx) {
                         const size_t i = prev.offset + size_t(sy) * prev.width + size_t(sx);
-                        (void)pl;
                         if (bytes) {
                             const unsigned char* p = texels8.data() + 4 * i;
                             const ByteTables& t = byte_tables();

@@ -95,6 +95,13 @@ TEST_CASE("texture: the mip pyramid box-filters in linear values, and lod blends
     CHECK(t.lookup(uv, -3.f).x == doctest::Approx(l0));
     t.mipmaps = false;  // a sampler whose minification names no mipmaps
     CHECK(t.lookup(uv, 2.f).x == doctest::Approx(l0));
+    // An odd size: 5 -> 2 -> 1; the last texel of level 1 takes level 0's last three columns,
+    // so the top level is the mean of all 5 x 3 texels (no column or row dropped).
+    Texture odd = ramp(5, 3);
+    REQUIRE(odd.levels.size() == 3);
+    CHECK(odd.levels[1].width == 2);
+    CHECK(odd.texel(1, 1, 0).x == doctest::Approx((2 + 3 + 4 + 12 + 13 + 14 + 22 + 23 + 24) / 9.f));
+    CHECK(odd.mean.x == doctest::Approx(12.f));  // 2 + 10 x 1
     // sRGB bytes average in linear values: black and white make linear 0.5, not sRGB 0.5.
     const unsigned char bw[6] = {0, 0, 0, 255, 255, 255};
     const Texture s = texture_from_8bit(bw, 2, 1, 3, true, "bw");
