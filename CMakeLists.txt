@@ -149,6 +149,10 @@ target_link_libraries(ntraycer_tests PRIVATE ntraycer_lib doctest::doctest)
 target_compile_definitions(ntraycer_tests PRIVATE NT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 include(doctest)
 doctest_discover_tests(ntraycer_tests WORKING_DIRECTORY ${CMAKE_SOURCE_DIR})
+# A filter that selects no case fails (tests/unit/test_main.cpp), so a test name that CTest
+# splits or mangles cannot pass vacuously; this entry checks the guard itself.
+add_test(NAME unit.empty_filter_fails COMMAND ntraycer_tests --test-case=no-such-test-case)
+set_tests_properties(unit.empty_filter_fails PROPERTIES WILL_FAIL TRUE)
 
 # The geometry and BVH tests once more with FMA instructions enabled (-mavx2 -mfma win over the
 # -march=x86-64-v2 default), where this CPU has FMA (Release builds; the sanitizer build skips it): they fail if multiply-add contraction

@@ -6,7 +6,7 @@
 
 #include "../../bench/ntformats.h"
 
-TEST_CASE("bench formats: NTMESH1 and NTRAYS1 round-trip; bad headers and indices are rejected") {
+TEST_CASE("bench formats: NTMESH1 and NTRAYS1 round-trip, bad headers and indices are rejected") {
     namespace fs = std::filesystem;
     fs::path dir = fs::temp_directory_path() / ("nt_formats_" + std::to_string(::getpid()));
     fs::create_directories(dir);

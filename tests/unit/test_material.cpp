@@ -129,7 +129,7 @@ TEST_CASE(
             }
 }
 
-TEST_CASE("material: albedo-1 Lambertian reflects exactly all energy; metals never gain energy") {
+TEST_CASE("material: albedo-1 Lambertian reflects exactly all energy, metals never gain energy") {
     Rng rng(5);
     const int n = 100000;
     for (float a : {0.f, 60.f, 89.f}) {

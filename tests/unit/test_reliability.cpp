@@ -246,7 +246,7 @@ TEST_CASE(
     }
 }
 
-TEST_CASE("parts: a part 50% too bright is flagged beyond 5 sigma; honest parts are not") {
+TEST_CASE("parts: a part 50% too bright is flagged beyond 5 sigma, honest parts are not") {
     // A node with a broken build: its part of 64x48 pixels x 16 samples is scaled by 1.5.
     // Under the null hypothesis z is at most standard normal (the channel bound overstates the
     // standard error), so P(|z| > 5) < 6e-7 per part for the honest pair.
