@@ -59,7 +59,7 @@ with tempfile.TemporaryDirectory() as tmp:
     check("existing output untouched by bad models", keep.read_bytes() == b"keep")
     (tmp / "folder.glb").mkdir()
     rc, out, err = run("render", tmp / "folder.glb", "-o", tmp / "f.png")
-    check("unreadable model (a folder)", rc == 1 and "not a regular file" in err and not (tmp / "f.png").exists(), err)
+    check("unreadable model (a folder)", rc == 1 and "is a folder" in err and not (tmp / "f.png").exists(), err)
     rc, out, err = run("inspect", src / "assets/blender/spheres.glb")
     check("inspect report", rc == 0 and "gold -> pbr (baseColor 1 0.77 0.34, metallic 1, roughness 0.3)" in out and "KHR_lights_punctual" in out, out + err)
     for model in ("assets/blender/cornell.glb", "assets/blender/hierarchy.obj", "scenes/imported.json"):

@@ -88,17 +88,6 @@ double parse_bytes(const std::string& t) {
     return v * scale;
 }
 
-double machine_memory_bytes() {
-    double phys = double(sysconf(_SC_PHYS_PAGES)) * double(sysconf(_SC_PAGESIZE));
-    std::ifstream cg("/sys/fs/cgroup/memory.max");
-    std::string v;
-    if (cg >> v && v != "max") {
-        double lim = std::atof(v.c_str());
-        if (lim > 0 && lim < phys) phys = lim;
-    }
-    return phys;
-}
-
 std::string gib(double bytes) {
     char b[32];
     std::snprintf(b, sizeof b, "%.2f GiB", bytes / (1024.0 * 1024 * 1024));
@@ -115,6 +104,44 @@ bool same_file(const std::string& a, const std::string& b) {
     std::error_code ec;
     if (fs::exists(a, ec) && fs::exists(b, ec)) return fs::equivalent(a, b, ec);
     return fs::weakly_canonical(a, ec) == fs::weakly_canonical(b, ec);
+}
+
+CLI::Validator finite_range(double lo, double hi) {
+    std::ostringstream desc;
+    desc << "FINITE in [" << lo << " - " << hi << "]";
+    return CLI::Validator(
+        [lo, hi](std::string& s) -> std::string {
+            double v = 0;
+            size_t pos = 0;
+            try {
+                v = std::stod(s, &pos);
+            } catch (...) {
+                return "expected a number, found \"" + s + "\"";
+            }
+            if (pos != s.size() || !std::isfinite(v))
+                return "expected a finite number, found \"" + s + "\"";
+            if (v < lo || v > hi) {
+                std::ostringstream m;
+                m << "expected a number in [" << lo << ", " << hi << "], found " << s;
+                return m.str();
+            }
+            return {};
+        },
+        desc.str());
+}
+
+CLI::Validator unsigned64() {
+    return CLI::Validator(
+        [](std::string& s) -> std::string {
+            const std::string why =
+                "expected an integer from 0 to 18446744073709551615, found \"" + s + "\"";
+            if (s.empty() || s.size() > 20 ||
+                s.find_first_not_of("0123456789") != std::string::npos)
+                return why;
+            if (s.size() == 20 && s > "18446744073709551615") return why;
+            return {};
+        },
+        "UINT64");
 }
 
 namespace {

@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the subcommands: parsing of command-line values (durations, sizes, sample
 // ranges, regions, lists), paths, and text made safe for a terminal.
+#include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdint>
 #include <string>
@@ -20,14 +21,19 @@ std::string printable(const std::string& s);
 double parse_duration(const std::string& t);
 /// "8G", "512M", "2.5GiB", "1000000" (bytes); unparsable gives -1.
 double parse_bytes(const std::string& t);
-/// Physical memory, or the cgroup (container) limit if lower.
-double machine_memory_bytes();
 /// Bytes as "1.25 GiB".
 std::string gib(double bytes);
 /// A 64-bit value as 16 hexadecimal digits.
 std::string hex64(uint64_t h);
 /// The same file (both exist) or the same normalised path.
 bool same_file(const std::string& a, const std::string& b);
+
+/// A command-line check: a finite number in [lo, hi] (CLI::Range lets NaN through, since every
+/// comparison with NaN is false).
+CLI::Validator finite_range(double lo, double hi);
+/// A command-line check: a decimal integer in [0, 2^64 - 1], no sign (CLI11 reads "-1" as
+/// 2^64 - 1 and saturates numbers that are too large).
+CLI::Validator unsigned64();
 
 /// When main() began: the time to the first sample is measured from here.
 std::chrono::steady_clock::time_point process_start();

@@ -1,8 +1,11 @@
 // ntraycer command line: parse arguments -> run the chosen subcommand -> map its error to an
-// exit code. Exit codes: 0 success; 1 bad scene, unreadable input or unwritable output; 2 usage
-// error; 3 internal error (a bug); 128 + N stopped by signal N (130 SIGINT, 143 SIGTERM).
+// exit code. Exit codes: 0 success; 1 bad scene, unreadable input, unwritable output or out of
+// memory; 2 usage error; 3 internal error (a bug, never caused by input); 128 + N stopped by
+// signal N (130 SIGINT, 143 SIGTERM).
 #include <CLI/CLI.hpp>
+#include <filesystem>
 #include <iostream>
+#include <new>
 
 #include "cli_util.h"
 #include "commands.h"
@@ -39,6 +42,19 @@ int run_main(int argc, char** argv) {
         return 1;
     } catch (const IoError& e) {
         std::cerr << "ntraycer: error: " << app::printable(e.what()) << "\n";
+        return 1;
+    } catch (const std::bad_alloc&) {
+        // Sizes read from input are checked against --max-memory before they are allocated;
+        // what remains is the machine running out (other processes, overcommit refused).
+        std::cerr << "ntraycer: error: out of memory (lower the resolution, the scene's size "
+                     "or other processes' memory; --max-memory sets the limit ntraycer plans "
+                     "with)\n";
+        return 1;
+    } catch (const std::filesystem::filesystem_error& e) {
+        // A path that the file system refused (a symbolic link loop, a name too long, a
+        // permission): the message names the path.
+        std::cerr << "ntraycer: error: " << app::printable(e.path1().string()) << ": "
+                  << app::printable(e.code().message()) << "\n";
         return 1;
     } catch (const std::exception& e) {
         std::cerr << "ntraycer: internal error: " << app::printable(e.what()) << "\n";

@@ -16,6 +16,7 @@
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
+#include "ntraycer/io/input_file.h"
 #include "ntraycer/io/scene_load.h"
 #include "ntraycer/job/checkpoint.h"
 #include "ntraycer/job/part_file.h"
@@ -82,13 +83,19 @@ RenderRequest check_request(const RenderArgs& a) {
     }
     q.checkpointing = a.checkpoint || a.resume;
     q.checkpoint_path = a.checkpoint_file.value_or(a.output + ".ntckpt");
-    q.max_memory = 0.9 * machine_memory_bytes();
+    const double machine = machine_memory_bytes();
+    q.max_memory = 0.9 * machine;
     if (a.max_memory) {
         q.max_memory = parse_bytes(*a.max_memory);
         if (q.max_memory <= 0)
             throw UsageError("--max-memory expects a size such as 8G or 512M, found \"" +
                              *a.max_memory + "\"");
+        // A limit the machine cannot give would let the kernel end the render instead.
+        if (q.max_memory > machine)
+            throw UsageError("--max-memory " + *a.max_memory + " is more than this machine's " +
+                             gib(machine) + " of memory (or its cgroup's limit)");
     }
+    set_input_byte_limit(q.max_memory);
     if (same_file(a.output, a.scene) || (q.checkpointing && same_file(q.checkpoint_path, a.scene)))
         throw IoError(a.output + ": the output would overwrite the input " + a.scene);
     if (a.time_budget) {
@@ -373,13 +380,13 @@ Subcommand add_render_command(CLI::App& app) {
         ->check(CLI::Range(1, 65536));
     c->add_option("--threads", a->over.threads, "Worker threads (default: all cores)")
         ->check(CLI::Range(1, 4096));
-    c->add_option("--seed", a->over.seed, "Random seed");
+    c->add_option("--seed", a->over.seed, "Random seed")->check(unsigned64());
     c->add_option("--max-depth", a->over.max_depth, "Maximum path segments")
         ->check(CLI::Range(1, 100000));
     c->add_option("--integrator", a->integrator, "Light transport strategy")
         ->check(CLI::IsMember(names_of<Integrator>().names()));
     c->add_option("--exposure", a->exposure, "Exposure in stops for 8-bit outputs")
-        ->check(CLI::Range(-64.0, 64.0));
+        ->check(finite_range(-64.0, 64.0));
     c->add_flag("-q,--quiet", a->quiet, "No progress or summary on stderr");
     c->add_flag("--explain", a->explain,
                 "Print the render plan (effects on/off and kernel) before rendering");
@@ -403,7 +410,7 @@ Subcommand add_render_command(CLI::App& app) {
     c->add_option(
          "--target-error", a->target_error,
          "Stop when the estimated relative error (half-buffer RMS) is below this (e.g. 0.01)")
-        ->check(CLI::Range(1e-6, 10.0));
+        ->check(finite_range(1e-6, 10.0));
     c->add_option("--debug-pixel", a->debug_pixel,
                   "Replay one pixel: print each of its samples (x,y), write no image");
     c->add_option(

@@ -17,6 +17,8 @@
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/input_file.h"
+#include "ntraycer/io/json_reader.h"
 #include "ntraycer/io/material_mapping.h"
 #include "ntraycer/io/tangents.h"
 #include "ntraycer/io/texture_file.h"
@@ -86,21 +88,16 @@ struct FileAccess {
             if (err) *err += "refused network URI " + f + "\n";
             return false;
         }
-        // file_size fails for anything but a regular file (a folder: "Is a directory").
-        std::error_code ec;
-        auto size = std::filesystem::file_size(f, ec);
-        if (ec) {
-            if (err) *err += f + ": " + ec.message() + "\n";
-            return false;
-        }
-        if (double(size) > self->max_bytes) {
-            if (err)
-                *err += f + " has " + std::to_string(size) +
-                        " bytes, more than the memory limit allows\n";
+        // Only a regular file within the limit is read (a FIFO or device would never end).
+        try {
+            const std::string bytes = read_input_file(f, "glTF buffer or image", self->max_bytes);
+            out->assign(bytes.begin(), bytes.end());
+        } catch (const IoError& e) {
+            if (err) *err += std::string(e.what()) + "\n";
             return false;
         }
         self->files.push_back(f);
-        return tinygltf::ReadWholeFile(out, err, f, nullptr);
+        return true;
     }
     static bool write(std::string*, const std::string&, const std::vector<unsigned char>&, void*) {
         return false;
@@ -129,21 +126,34 @@ private:
 
     void load_file() {
         namespace fs = std::filesystem;
-        check_model_file(path_);
         tinygltf::TinyGLTF loader;
         FileAccess access;
         access.max_bytes = opt_.max_file_bytes;
         loader.SetFsCallbacks({&FileAccess::exists, &FileAccess::expand, &FileAccess::read,
                                &FileAccess::write, &access});
-        std::error_code size_ec;
-        auto own_size = fs::file_size(path_, size_ec);
-        if (!size_ec && double(own_size) > opt_.max_file_bytes)
-            throw SceneError(path_ + ": the file has " + std::to_string(own_size) +
-                             " bytes, more than the memory limit allows (--max-memory)");
+        // The file is read here (a regular file within the limit) and its JSON's nesting
+        // checked before tinygltf parses it: its parser recurses once per level.
+        const std::string bytes = read_input_file(path_, "model file", opt_.max_file_bytes);
+        if (bytes.size() > 0xFFFFFFF0u)
+            throw SceneError(path_ + ": the file has " + std::to_string(bytes.size()) +
+                             " bytes; glTF files of 4 GiB or more cannot be read");
+        const bool binary = lower_extension(path_) == ".glb";
+        const std::string base_dir = fs::path(path_).parent_path().string();
+        if (binary) {
+            // GLB: a 12-byte header, then chunks of (length, type, data); the first is JSON.
+            uint32_t json_len = 0;
+            if (bytes.size() >= 20) std::memcpy(&json_len, bytes.data() + 12, 4);
+            if (bytes.size() >= 20 && json_len <= bytes.size() - 20)
+                check_json_depth(bytes.data() + 20, json_len, path_ + " (JSON chunk)");
+        } else {
+            check_json_depth(bytes.data(), bytes.size(), path_);
+        }
         std::string err, warn_s;
-        bool ok = lower_extension(path_) == ".glb"
-                      ? loader.LoadBinaryFromFile(&model_, &err, &warn_s, path_)
-                      : loader.LoadASCIIFromFile(&model_, &err, &warn_s, path_);
+        const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+        const auto size = static_cast<unsigned int>(bytes.size());
+        bool ok = binary ? loader.LoadBinaryFromMemory(&model_, &err, &warn_s, data, size, base_dir)
+                         : loader.LoadASCIIFromString(&model_, &err, &warn_s, bytes.data(), size,
+                                                      base_dir);
         if (!warn_s.empty()) {
             // Images that did not load are reported where a material uses them (decode_image),
             // with the material and the outcome; tinygltf's own lines for them are dropped.

@@ -13,6 +13,7 @@
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/image_module.h"
+#include "ntraycer/io/input_file.h"
 #include "ntraycer/material/texture.h"
 
 namespace ntraycer {
@@ -107,6 +108,7 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {
+    check_input_file(path, "image");
     ImageData img;
     std::string err = image_module(path).read(path, false, double(1 << 30), img);
     if (!err.empty()) throw IoError(path + ": cannot read image: " + err);

@@ -3,6 +3,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/input_file.h"
 
 namespace ntraycer {
 
@@ -13,13 +14,7 @@ std::string format_number(double x) {
     return os.str();
 }
 
-void check_model_file(const std::string& path) {
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec))
-        throw SceneError(path + ": cannot open model file: no such file");
-    if (!std::filesystem::is_regular_file(path, ec))
-        throw SceneError(path + ": cannot open model file: not a regular file");
-}
+void check_model_file(const std::string& path) { check_input_file(path, "model file"); }
 
 std::string ImportReport::summary() const {
     std::ostringstream os;

@@ -147,8 +147,36 @@ void line_col(const std::string& text, size_t offset, size_t& line, size_t& col,
 
 }  // namespace
 
+void check_json_depth(const char* text, size_t size, const std::string& file, int max_depth) {
+    int depth = 0;
+    bool in_string = false;
+    for (size_t i = 0; i < size; ++i) {
+        const char c = text[i];
+        if (in_string) {
+            if (c == '\\')
+                ++i;
+            else if (c == '"')
+                in_string = false;
+        } else if (c == '"') {
+            in_string = true;
+        } else if (c == '[' || c == '{') {
+            if (++depth > max_depth) {
+                size_t line, col, ls;
+                line_col(std::string(text, i), i, line, col, ls);
+                throw SceneError(file + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                                 ": JSON nested more than " + std::to_string(max_depth) +
+                                 " levels deep (arrays and objects within each other); no "
+                                 "scene or glTF file needs so many");
+            }
+        } else if (c == ']' || c == '}') {
+            --depth;
+        }
+    }
+}
+
 JsonContext::JsonContext(const std::string& text, std::string file)
     : text_(text), file_(std::move(file)) {
+    check_json_depth(text_.data(), text_.size(), file_);
     size_t offset = 0;
     std::string what;
     try {
@@ -179,10 +207,15 @@ JsonContext::JsonContext(const std::string& text, std::string file)
            << std::string(col - 1, ' ') << "^";
         throw SceneError(os.str());
     }
-    OffsetScanner(text_, offsets_, key_offsets_).run();
 }
 
 std::string JsonContext::where(const std::string& pointer, bool at_key) const {
+    // The pointer -> offset maps cost several times the text's size, and only messages need
+    // them: they are built for the first message.
+    if (!scanned_) {
+        OffsetScanner(text_, offsets_, key_offsets_).run();
+        scanned_ = true;
+    }
     std::string p = pointer;
     for (;;) {
         const size_t* off = nullptr;

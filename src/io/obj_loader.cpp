@@ -14,6 +14,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/import.h"
+#include "ntraycer/io/input_file.h"
 #include "ntraycer/io/material_mapping.h"
 #include "ntraycer/io/polygon.h"
 #include "ntraycer/io/tangents.h"
@@ -31,8 +32,8 @@ struct ObjScan {
     bool vertex_colors = false;
 };
 
-ObjScan scan_obj(const std::string& path) {
-    std::ifstream in(path);
+ObjScan scan_obj(const std::string& path, const std::string& text) {
+    std::istringstream in(text);
     ObjScan scan;
     std::string line;
     for (size_t n = 1; std::getline(in, line); ++n) {
@@ -70,8 +71,8 @@ struct MtlScan {
     bool blender = false;                               ///< "# Blender ... MTL File" header
 };
 
-void scan_mtl(const std::string& path, MtlScan& out) {
-    std::ifstream in(path);
+void scan_mtl(const std::string& text, MtlScan& out) {
+    std::istringstream in(text);
     std::string current;
     for (std::string line; std::getline(in, line);) {
         const std::string t = trim(line);
@@ -107,24 +108,15 @@ public:
 
     ImportedModel run() {
         namespace fs = std::filesystem;
-        check_model_file(path_);
-        std::error_code size_ec;
-        auto size = fs::file_size(path_, size_ec);
-        if (!size_ec && double(size) > opt_.max_file_bytes)
-            throw SceneError(path_ + ": the file has " + std::to_string(size) +
-                             " bytes, more than the memory limit allows (--max-memory)");
-        const ObjScan scan = scan_obj(path_);
+        const std::string obj_text = read_input_file(path_, "OBJ file", opt_.max_file_bytes);
+        const ObjScan scan = scan_obj(path_, obj_text);
         tinyobj::ObjReaderConfig cfg;
         cfg.triangulate = false;
         cfg.vertex_color = scan.vertex_colors;
         cfg.mtl_search_path = fs::path(path_).parent_path().string();
         // The .obj, and its .mtl files as one text with each material's name trimmed (Cinema
         // 4D writes "newmtl  Ground", which "usemtl Ground" names).
-        std::string obj_text, mtl_text = read_mtl_files();
-        {
-            std::ifstream in(path_, std::ios::binary);
-            obj_text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-        }
+        const std::string mtl_text = read_mtl_files(obj_text);
         tinyobj::ObjReader reader;
         bool ok = reader.ParseFromString(obj_text, mtl_text, cfg);
         std::istringstream ws(reader.Warning());
@@ -477,10 +469,10 @@ private:
     /// The .mtl files the mtllib statements name, read (each once, in order) into one text
     /// whose newmtl names are trimmed; records them and what they state (scan_mtl), and warns
     /// of those that are missing.
-    std::string read_mtl_files() {
+    std::string read_mtl_files(const std::string& obj_text) {
         namespace fs = std::filesystem;
         out_.report.files.push_back(path_);
-        std::ifstream in(path_);
+        std::istringstream in(obj_text);
         std::set<std::string> seen;
         std::string text;
         for (std::string line; std::getline(in, line);) {
@@ -493,19 +485,17 @@ private:
                 const fs::path p = fs::path(path_).parent_path() / name;
                 if (!seen.insert(p.string()).second) continue;
                 std::error_code ec;
-                if (!fs::is_regular_file(p, ec)) {
+                if (!fs::exists(fs::symlink_status(p, ec))) {
                     out_.report.warnings.push_back("mtllib " + name +
                                                    ": not found; its materials are grey");
                     continue;
                 }
-                check_model_file(p.string());
-                const auto size = fs::file_size(p, ec);
-                if (!ec && double(size) > opt_.max_file_bytes)
-                    throw SceneError(p.string() + ": the file has " + std::to_string(size) +
-                                     " bytes, more than the memory limit allows (--max-memory)");
+                const std::string mtl = read_input_file(
+                    p.string(), "MTL library (mtllib " + name + " in " + path_ + ")",
+                    opt_.max_file_bytes);
                 out_.report.files.push_back(p.string());
-                scan_mtl(p.string(), mtl_);
-                std::ifstream mf(p);
+                scan_mtl(mtl, mtl_);
+                std::istringstream mf(mtl);
                 for (std::string ml; std::getline(mf, ml);) {
                     const std::string mt = trim(ml);
                     if (mt.rfind("newmtl", 0) == 0 && mt.size() > 6 &&

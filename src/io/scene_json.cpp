@@ -10,6 +10,7 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/file_ext.h"
+#include "ntraycer/io/input_file.h"
 #include "ntraycer/io/json_reader.h"
 
 namespace ntraycer {
@@ -459,12 +460,7 @@ SceneDesc parse_scene(const std::string& text, const std::string& file) {
 }
 
 SceneDesc parse_scene_file(const std::string& path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw SceneError(path + ": cannot open scene file: " + std::strerror(errno));
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    if (in.bad()) throw SceneError(path + ": cannot read scene file");
-    return parse_scene(ss.str(), path);
+    return parse_scene(read_input_file(path, "scene file"), path);
 }
 
 }  // namespace ntraycer

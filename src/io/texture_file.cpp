@@ -4,10 +4,12 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/image_module.h"
+#include "ntraycer/io/input_file.h"
 
 namespace ntraycer {
 
 Texture load_texture_file(const std::string& path, bool srgb) {
+    check_input_file(path, "texture");
     ImageData img;
     std::string err = image_module(path).read(path, true, double(1 << 28), img);
     if (!err.empty()) throw IoError(path + ": cannot read texture: " + err);

@@ -8,6 +8,8 @@
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/atomic_file.h"
+#include "ntraycer/io/input_file.h"
+#include "ntraycer/io/json_reader.h"
 #include "ntraycer/io/scene_json.h"
 
 namespace ntraycer {
@@ -52,15 +54,14 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
         return IoError(path + ": not a usable checkpoint: " + what);
     };
     std::error_code ec;
-    if (!std::filesystem::is_regular_file(path, ec))
+    if (!std::filesystem::exists(std::filesystem::symlink_status(path, ec)))
         throw IoError(path + ": no checkpoint to resume (run with --checkpoint first)");
-    std::ifstream in(path, std::ios::binary);
-    std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    if (!in && !in.eof()) throw bad("cannot read it");
+    const std::string bytes = read_input_file(path, "checkpoint");
     if (bytes.size() < kMagicLen + 8 || bytes.compare(0, kMagicLen, kMagic) != 0)
         throw bad("it does not start with the NTCKPT1 signature");
     size_t eol = bytes.find('\n', kMagicLen);
     if (eol == std::string::npos || eol - kMagicLen > kMaxHeader) throw bad("no header line");
+    check_json_depth(bytes.data() + kMagicLen, eol - kMagicLen, path);
     nlohmann::json h = nlohmann::json::parse(bytes.begin() + long(kMagicLen),
                                              bytes.begin() + long(eol), nullptr, false);
     if (h.is_discarded() || !h.is_object()) throw bad("the header is not JSON");

@@ -7,6 +7,7 @@
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/image_module.h"
+#include "ntraycer/io/input_file.h"
 
 namespace ntraycer {
 
@@ -61,6 +62,7 @@ Part read_part(const std::string& path) {
     auto bad = [&](const std::string& what) {
         return IoError(path + ": not a usable part file: " + what);
     };
+    check_input_file(path, "part file");
     ImageData spec;
     std::string err = image_module(path).read(path, false, double(1 << 30), spec);
     if (!err.empty()) throw IoError(path + ": cannot read: " + err);

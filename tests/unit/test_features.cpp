@@ -215,7 +215,7 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "features: a mirror sphere in a uniform environment returns it; max_specular_depth 0 removes "
+    "features: a mirror sphere in a uniform environment returns it, max_specular_depth 0 removes "
     "it") {
     SceneDesc d = nt_test::scene_from(R"({ "version": 1,
       "camera": { "type": "pinhole", "position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 10 },

@@ -125,7 +125,7 @@ TEST_CASE("hard: a 1 mm emitter 10 km away is found by camera rays") {
 }
 
 TEST_CASE(
-    "hard: glass conserves energy in a white furnace (sphere with an air bubble; block at grazing "
+    "hard: glass conserves energy in a white furnace (sphere with an air bubble, block at grazing "
     "angles)") {
     // Each channel's image mean equals the sky radiance 1 within 4.5 sigma, for all strategies.
     for (const char* name : {"glass_furnace", "glass_block_grazing"})

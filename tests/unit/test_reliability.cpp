@@ -62,7 +62,7 @@ CheckpointInfo info_for(const RenderOptions& o) {
 }  // namespace
 
 TEST_CASE(
-    "schedule: passes of 1, 1, 2, 4 ... chunk, then chunk; the chunk follows the image size") {
+    "schedule: passes of 1, 1, 2, 4 ... chunk, then chunk, the chunk follows the image size") {
     CHECK(pass_chunk(512, 512) == 16);
     CHECK(pass_chunk(16, 16) == 256);
     CHECK(pass_chunk(8192, 8192) == 1);
@@ -174,7 +174,7 @@ TEST_CASE("checkpoint: truncated, corrupted and foreign files are refused with t
 }
 
 TEST_CASE(
-    "merge: region parts equal the whole render bit for bit; sample parts agree within "
+    "merge: region parts equal the whole render bit for bit, sample parts agree within "
     "3 float roundings") {
     Fixture f(nt_test::diffuse_cornell(), 20, 16, 16);
     TmpDir tmp;

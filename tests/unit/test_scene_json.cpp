@@ -47,9 +47,10 @@ TEST_CASE("scene_json: every tests/data/bad file fails with its expected message
     CHECK(files >= 20);
 }
 
-TEST_CASE("scene_json: a missing file is a SceneError naming it") {
-    CHECK_THROWS_WITH_AS(load_scene_file("no/such/scene.json"),
-                         doctest::Contains("no/such/scene.json: cannot open"), SceneError);
+TEST_CASE("scene_json: a missing file is an IoError naming it") {
+    CHECK_THROWS_WITH_AS(
+        load_scene_file("no/such/scene.json"),
+        doctest::Contains("no/such/scene.json: cannot read scene file: no such file"), IoError);
 }
 
 static const char* kHead =

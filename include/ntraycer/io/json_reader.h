@@ -21,6 +21,16 @@ size_t edit_distance(const std::string& a, const std::string& b);
 /// The candidate closest to `word` if it is plausibly a typo of it, else "".
 std::string closest_match(const std::string& word, const std::vector<std::string>& candidates);
 
+/// How deep arrays and objects may nest in any JSON ntraycer reads. Parsers and the code that
+/// walks or frees a document recurse once per level; a file nested 100,000 levels deep would
+/// overflow the stack.
+inline constexpr int kMaxJsonDepth = 256;
+/// Throws SceneError ("file:line:col: JSON nested more than 256 levels deep") if the text's
+/// arrays and objects nest deeper than max_depth. Counts brackets outside strings only, so it
+/// runs on any text, valid JSON or not, before a parser sees it.
+void check_json_depth(const char* text, size_t size, const std::string& file,
+                      int max_depth = kMaxJsonDepth);
+
 /// Source text, pointer positions and the problems found so far.
 class JsonContext {
 public:
@@ -45,8 +55,9 @@ private:
     std::string text_;
     std::string file_;
     Json root_;
-    std::unordered_map<std::string, size_t> offsets_;
-    std::unordered_map<std::string, size_t> key_offsets_;
+    mutable std::unordered_map<std::string, size_t> offsets_;
+    mutable std::unordered_map<std::string, size_t> key_offsets_;
+    mutable bool scanned_ = false;
     std::vector<std::string> errors_;
     std::vector<std::string> warnings_;
 };
