@@ -83,6 +83,14 @@ RenderRequest check_request(const RenderArgs& a) {
     }
     q.checkpointing = a.checkpoint || a.resume;
     q.checkpoint_path = a.checkpoint_file.value_or(a.output + ".ntckpt");
+    if (q.checkpointing) {
+        // Checked now, not after the render: a checkpoint that cannot be written is known
+        // before any time is spent.
+        if (same_file(q.checkpoint_path, a.output))
+            throw UsageError("--checkpoint-file " + q.checkpoint_path +
+                             " is the output image; give the checkpoint a name of its own");
+        check_writable_path(q.checkpoint_path, "checkpoint");
+    }
     const double machine = machine_memory_bytes();
     q.max_memory = 0.9 * machine;
     if (a.max_memory) {
@@ -229,7 +237,9 @@ void print_summary(const RenderArgs& a, const RenderOptions& opt, const RenderSc
 }
 
 int run_render(RenderArgs a) {
-    set_cancellable(true);
+    // Until the film exists a signal quits at once (signals.h): parsing and loading a large
+    // scene can take a while, and nothing is lost by stopping them.
+    set_cancellable(false);
     const RenderRequest q = check_request(a);
     if (a.integrator) a.over.integrator = parse_name<Integrator>(*a.integrator);
     if (a.sampler) a.over.sampler = parse_name<SamplerKind>(*a.sampler);
@@ -261,10 +271,6 @@ int run_render(RenderArgs a) {
     // build, its mmap-heavy loading slows the build's page faults and parallel loops.
     if (q.needs_image_module) preload_image_module(a.output);
     Camera camera(desc.camera, opt.width, opt.height);
-    if (cancel_flag().load()) {
-        std::cerr << "ntraycer: interrupted before rendering; nothing written\n";
-        return signal_exit_code();
-    }
     if (a.explain) {
         SceneFeatures f = analyse_scene(scene, desc.camera.position,
                                         desc.camera.thin_lens ? desc.camera.aperture : 0.f);
@@ -280,6 +286,7 @@ int run_render(RenderArgs a) {
     const std::string settings = render_settings_key(opt);
     const CheckpointInfo ckpt_info{NTRAYCER_VERSION, scene_hash, settings, opt.width, opt.height};
     Film film = start_film(a, q, sh, ckpt_info);
+    set_cancellable(true);
 
     RenderProgress progress;
     RenderStats stats;
@@ -292,10 +299,23 @@ int run_render(RenderArgs a) {
     control.cancel = &cancel_flag();
     control.progress = &progress;
     auto last_ckpt = std::chrono::steady_clock::now();
+    // A checkpoint that cannot be written (a full disk) is reported and the render goes on: the
+    // image is worth more than the means to resume it.
+    std::string checkpoint_failure;
+    auto save_checkpoint = [&](const Film& f) {
+        try {
+            write_checkpoint(q.checkpoint_path, f, ckpt_info);
+            checkpoint_failure.clear();
+        } catch (const IoError& e) {
+            if (checkpoint_failure.empty())
+                std::cerr << "ntraycer: warning: " << e.what() << "; the render goes on\n";
+            checkpoint_failure = e.what();
+        }
+    };
     if (q.checkpointing && q.checkpoint_every > 0)
         control.after_pass = [&](const Film& f) {
             if (seconds_since(last_ckpt) >= q.checkpoint_every && f.sample_end() < sh.s_end) {
-                write_checkpoint(q.checkpoint_path, f, ckpt_info);
+                save_checkpoint(f);
                 last_ckpt = std::chrono::steady_clock::now();
             }
         };
@@ -307,7 +327,7 @@ int run_render(RenderArgs a) {
     }
     const bool interrupted = outcome.cancelled;
     opt.spp = film.samples();
-    if (q.checkpointing && film.samples() > 0) write_checkpoint(q.checkpoint_path, film, ckpt_info);
+    if (q.checkpointing && film.samples() > 0) save_checkpoint(film);
     if (film.samples() == 0) {
         std::cerr << "ntraycer: interrupted before the first pass completed; no image written\n";
         return signal_exit_code();
@@ -357,9 +377,24 @@ int run_render(RenderArgs a) {
         std::fprintf(stderr,
                      "ntraycer: interrupted: %s holds the %d completed samples per pixel%s\n",
                      a.output.c_str(), film.samples(),
-                     q.checkpointing ? "; continue with --resume"
-                                     : " (render with --checkpoint to be able to resume)");
+                     q.checkpointing && checkpoint_failure.empty()
+                         ? "; continue with --resume"
+                         : " (render with --checkpoint to be able to resume)");
         return signal_exit_code();
+    }
+    if (signal_exit_code() != 0) {
+        // The signal came after the last pass: the image is complete, and the exit code still
+        // says that the process was asked to stop.
+        std::fprintf(stderr,
+                     "ntraycer: interrupted while writing: %s is complete (%d spp); exit code %d "
+                     "reports the signal\n",
+                     a.output.c_str(), film.samples(), signal_exit_code());
+        return signal_exit_code();
+    }
+    if (!checkpoint_failure.empty()) {
+        std::fprintf(stderr, "ntraycer: error: %s was written, but its checkpoint was not: %s\n",
+                     a.output.c_str(), checkpoint_failure.c_str());
+        return 1;
     }
     return 0;
 }

@@ -15,6 +15,9 @@ std::atomic<bool> g_cancellable{false};
 
 extern "C" void on_signal(int sig) {
     if (g_signal.exchange(sig) != 0 || !g_cancellable.load()) {
+        const char quit[] = "\nntraycer: interrupted; stopped at once, nothing written\n";
+        ssize_t ignored = write(STDERR_FILENO, quit, sizeof quit - 1);
+        (void)ignored;
         remove_pending_temp_files();
         _exit(128 + sig);
     }

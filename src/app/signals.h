@@ -1,7 +1,8 @@
 #pragma once
-// SIGINT and SIGTERM: the first one asks a render to stop after abandoning the pass in flight
-// (the completed samples are written); a second one, or any one during a command that cannot
-// stop early, removes pending temporary files and quits at once.
+// SIGINT and SIGTERM: while a render renders, the first one asks it to stop after abandoning the
+// pass in flight (the completed samples are written); a second one, or any one while nothing is
+// worth keeping (parsing, loading, building the scene) or during a command that cannot stop
+// early, removes pending temporary files and quits at once.
 #include <atomic>
 
 namespace ntraycer::app {

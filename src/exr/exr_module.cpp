@@ -6,6 +6,7 @@
 #include <ImfFloatAttribute.h>
 #include <ImfFrameBuffer.h>
 #include <ImfHeader.h>
+#include <ImfIO.h>
 #include <ImfInputFile.h>
 #include <ImfIntAttribute.h>
 #include <ImfOutputFile.h>
@@ -61,7 +62,25 @@ Imf::FrameBuffer frame_buffer(char* data, int x, int y, int width,
     return fb;
 }
 
-std::string write(const std::string& file, const std::string&, const ImageData& img) {
+/// An OpenEXR output stream into memory (the caller writes the file and checks every step).
+class MemoryStream : public Imf::OStream {
+public:
+    explicit MemoryStream(std::vector<unsigned char>& bytes)
+        : Imf::OStream("(memory)"), bytes_(bytes) {}
+    void write(const char c[], int n) override {
+        if (pos_ + size_t(n) > bytes_.size()) bytes_.resize(pos_ + size_t(n));
+        std::copy(c, c + n, bytes_.begin() + std::ptrdiff_t(pos_));
+        pos_ += size_t(n);
+    }
+    uint64_t tellp() override { return pos_; }
+    void seekp(uint64_t pos) override { pos_ = size_t(pos); }
+
+private:
+    std::vector<unsigned char>& bytes_;
+    size_t pos_ = 0;
+};
+
+std::string write(const std::string&, const ImageData& img, std::vector<unsigned char>& bytes) {
     if (img.uint8) return "OpenEXR files are written from float pixels";
     if (img.width <= 0 || img.height <= 0 || img.channels <= 0 || img.depth != 1)
         return "cannot write an empty or volume image as OpenEXR";
@@ -98,11 +117,17 @@ std::string write(const std::string& file, const std::string&, const ImageData& 
             return "too few pixel values";
         names.resize(size_t(img.channels));
         for (const std::string& n : names) h.channels().insert(n, Imf::Channel(Imf::FLOAT));
-        Imf::OutputFile out(file.c_str(), h);
-        // OpenEXR only reads through an output frame buffer's slices.
-        out.setFrameBuffer(frame_buffer(reinterpret_cast<char*>(const_cast<float*>(img.f32.data())),
-                                        img.x, img.y, img.width, names));
-        out.writePixels(img.height);
+        bytes.clear();
+        MemoryStream stream(bytes);
+        {
+            // The line offset table is written when the file object is destroyed.
+            Imf::OutputFile out(stream, h);
+            // OpenEXR only reads through an output frame buffer's slices.
+            out.setFrameBuffer(
+                frame_buffer(reinterpret_cast<char*>(const_cast<float*>(img.f32.data())), img.x,
+                             img.y, img.width, names));
+            out.writePixels(img.height);
+        }
         return std::string();
     } catch (const std::exception& e) {
         return std::string("cannot write OpenEXR: ") + e.what();

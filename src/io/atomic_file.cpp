@@ -1,9 +1,12 @@
 #include "ntraycer/io/atomic_file.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 
@@ -37,12 +40,52 @@ int claim_slot(const std::string& path) {
 
 std::atomic<unsigned> g_counter{0};
 
+constexpr char kTempPrefix[] = ".ntraycer-tmp-";
+
+/// This machine's name, made safe for a file name (no '-' or '/': they delimit the fields).
+std::string host_tag() {
+    char h[256] = {};
+    if (gethostname(h, sizeof h - 1) != 0 || !h[0]) return "host";
+    std::string s(h);
+    for (char& c : s)
+        if (!std::isalnum((unsigned char)c)) c = '_';
+    return s;
+}
+
+/// True if a process with this id runs on this machine (or may: EPERM means it exists).
+bool process_alive(long pid) { return pid > 0 && (::kill(pid_t(pid), 0) == 0 || errno == EPERM); }
+
 }  // namespace
+
+std::string temp_file_prefix() {
+    static const std::string tag = host_tag();
+    return std::string(kTempPrefix) + tag + "-" + std::to_string(getpid()) + "-";
+}
+
+int remove_stale_temp_files(const std::string& folder) {
+    static const std::string mine = std::string(kTempPrefix) + host_tag() + "-";
+    DIR* d = ::opendir(folder.empty() ? "." : folder.c_str());
+    if (!d) return 0;
+    int removed = 0;
+    while (dirent* e = ::readdir(d)) {
+        const std::string name = e->d_name;
+        if (name.compare(0, mine.size(), mine) != 0) continue;
+        // ".ntraycer-tmp-HOST-PID-N-NAME": the process that wrote it
+        char* end = nullptr;
+        const long pid = std::strtol(name.c_str() + mine.size(), &end, 10);
+        if (end == name.c_str() + mine.size() || *end != '-' || process_alive(pid)) continue;
+        const fs::path p = fs::path(folder.empty() ? "." : folder) / name;
+        if (::unlink(p.c_str()) == 0) ++removed;
+    }
+    ::closedir(d);
+    return removed;
+}
 
 AtomicFile::AtomicFile(std::string dest) : dest_(std::move(dest)) {
     fs::path d(dest_);
-    tmp_ = (d.parent_path() / (".ntraycer-tmp-" + std::to_string(getpid()) + "-" +
-                               std::to_string(g_counter++) + "-" + d.filename().string()))
+    remove_stale_temp_files(d.parent_path().string());
+    tmp_ = (d.parent_path() /
+            (temp_file_prefix() + std::to_string(g_counter++) + "-" + d.filename().string()))
                .string();
     slot_ = claim_slot(tmp_);
 }
@@ -56,7 +99,7 @@ AtomicFile::~AtomicFile() {
 }
 
 void AtomicFile::commit() {
-    int fd = ::open(tmp_.c_str(), O_RDONLY);
+    int fd = ::open(tmp_.c_str(), O_RDONLY | O_CLOEXEC);
     bool synced = fd >= 0 && ::fsync(fd) == 0;
     if (fd >= 0) ::close(fd);
     if (!synced) throw IoError(dest_ + ": cannot flush the finished file to disk");
@@ -64,6 +107,39 @@ void AtomicFile::commit() {
     fs::rename(tmp_, dest_, ec);
     if (ec) throw IoError(dest_ + ": cannot move the finished file into place: " + ec.message());
     done_ = true;
+}
+
+void AtomicFile::write(const void* data, size_t size) {
+    const int fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
+    if (fd < 0) throw IoError(dest_ + ": cannot create a file: " + std::strerror(errno));
+    auto fail = [&](int err) {
+        ::close(fd);
+        throw IoError(dest_ + ": cannot write the file" +
+                      (err == ENOSPC   ? std::string(": the disk is full")
+                       : err == EDQUOT ? std::string(": the disk quota is exceeded")
+                                       : ": " + std::string(std::strerror(err))) +
+                      "; the previous file, if any, is unchanged");
+    };
+    const char* p = static_cast<const char*>(data);
+    size_t done = 0;
+    while (done < size) {
+        const ssize_t n = ::write(fd, p + done, size - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) fail(n < 0 ? errno : ENOSPC);
+        done += size_t(n);
+    }
+    if (::fsync(fd) != 0) fail(errno);
+    if (::close(fd) != 0)
+        throw IoError(dest_ + ": cannot write the file: " + std::strerror(errno) +
+                      "; the previous file, if any, is unchanged");
+    std::error_code ec;
+    fs::rename(tmp_, dest_, ec);
+    if (ec) throw IoError(dest_ + ": cannot move the finished file into place: " + ec.message());
+    done_ = true;
+}
+
+void write_file_atomically(const std::string& dest, const void* data, size_t size) {
+    AtomicFile(dest).write(data, size);
 }
 
 void remove_pending_temp_files() noexcept {

@@ -23,19 +23,12 @@ namespace fs = std::filesystem;
 namespace {
 
 /// Little-endian PFM: "PF", size, scale -1 (little-endian), rows from the bottom.
-void write_pfm(const fs::path& file, const std::vector<float>& rgb, int width, int height) {
-    std::FILE* f = std::fopen(file.c_str(), "wb");
-    if (!f) throw IoError(file.string() + ": cannot create file: " + std::strerror(errno));
-    bool ok = std::fprintf(f, "PF\n%d %d\n-1.0\n", width, height) > 0;
-    for (int y = height - 1; y >= 0 && ok; --y)
-        ok = std::fwrite(rgb.data() + size_t(y) * width * 3, sizeof(float), size_t(width) * 3, f) ==
-             size_t(width) * 3;
-    ok = std::fclose(f) == 0 && ok;
-    if (!ok) {
-        std::error_code ec;
-        fs::remove(file, ec);
-        throw IoError(file.string() + ": cannot write image");
-    }
+std::string encode_pfm(const std::vector<float>& rgb, int width, int height) {
+    std::string bytes = "PF\n" + std::to_string(width) + " " + std::to_string(height) + "\n-1.0\n";
+    const size_t row = size_t(width) * 3 * sizeof(float);
+    for (int y = height - 1; y >= 0; --y)
+        bytes.append(reinterpret_cast<const char*>(rgb.data() + size_t(y) * width * 3), row);
+    return bytes;
 }
 
 }  // namespace
@@ -54,13 +47,17 @@ void check_output_path(const std::string& path) {
             path + ": unsupported output format \"" +
             (e.empty() ? std::string("(no extension)") : e) +
             "\"; use .png, .jpg, .tif (8-bit sRGB) or .exr, .hdr, .pfm (linear float)");
+    check_writable_path(path, "output");
+}
+
+void check_writable_path(const std::string& path, const std::string& what) {
     fs::path dir = fs::path(path).parent_path();
     if (dir.empty()) dir = ".";
     std::error_code ec;
     if (!fs::is_directory(dir, ec))
-        throw IoError(path + ": output folder \"" + dir.string() + "\" does not exist");
+        throw IoError(path + ": " + what + " folder \"" + dir.string() + "\" does not exist");
     if (access(dir.c_str(), W_OK) != 0)
-        throw IoError(path + ": output folder \"" + dir.string() + "\" is not writable");
+        throw IoError(path + ": " + what + " folder \"" + dir.string() + "\" is not writable");
     if (fs::is_directory(path, ec)) throw IoError(path + ": \"" + path + "\" is a folder");
 }
 
@@ -73,11 +70,9 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
                  const ImageMetadata& meta, float exposure_stops) {
     check_output_path(path);
     const bool display = is_display_format(path);
-    AtomicFile file(path);
-    const fs::path tmp(file.temp_path());
     if (!write_needs_image_module(path)) {
-        write_pfm(tmp, rgb, width, height);
-        return file.commit();
+        const std::string bytes = encode_pfm(rgb, width, height);
+        return write_file_atomically(path, bytes.data(), bytes.size());
     }
     ImageData img;
     img.width = width;
@@ -102,9 +97,10 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     } else {
         img.f32 = rgb;
     }
-    std::string err = image_module(path).write(tmp.string(), path, img);
+    std::vector<unsigned char> bytes;
+    std::string err = image_module(path).write(path, img, bytes);
     if (!err.empty()) throw IoError(path + ": " + err);
-    file.commit();
+    write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 std::vector<float> read_image(const std::string& path, int& width, int& height) {

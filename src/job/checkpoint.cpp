@@ -39,14 +39,7 @@ void write_checkpoint(const std::string& path, const Film& film, const Checkpoin
         bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
     uint64_t hash = fnv1a64(bytes);
     bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
-    AtomicFile file(path);
-    {
-        std::ofstream out(file.temp_path(), std::ios::binary);
-        out.write(bytes.data(), std::streamsize(bytes.size()));
-        out.close();
-        if (!out) throw IoError(path + ": cannot write checkpoint");
-    }
-    file.commit();
+    write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 Film read_checkpoint(const std::string& path, CheckpointInfo& info) {

@@ -52,10 +52,10 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
             p[3] = float(film.samples());
             for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
         }
-    AtomicFile file(path);
-    std::string err = image_module(path).write(file.temp_path(), path, img);
+    std::vector<unsigned char> bytes;
+    std::string err = image_module(path).write(path, img, bytes);
     if (!err.empty()) throw IoError(path + ": cannot write part file: " + err);
-    file.commit();
+    write_file_atomically(path, bytes.data(), bytes.size());
 }
 
 Part read_part(const std::string& path) {

@@ -1,4 +1,5 @@
 // libntraycer_oiio.so: the renderer's only code that calls OpenImageIO (see image_module.h).
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cstdio>
@@ -10,9 +11,14 @@ namespace {
 using ntraycer::ImageAttr;
 using ntraycer::ImageData;
 
-std::string write(const std::string& file, const std::string& format_path, const ImageData& img) {
+std::string write(const std::string& format_path, const ImageData& img,
+                  std::vector<unsigned char>& bytes) {
     auto out = OIIO::ImageOutput::create(format_path);
     if (!out) return "no image writer for this format: " + OIIO::geterror();
+    if (!out->supports("ioproxy")) return "the image writer cannot write to memory";
+    bytes.clear();
+    OIIO::Filesystem::IOVecOutput memory(bytes);
+    out->set_ioproxy(&memory);
     const OIIO::TypeDesc type = img.uint8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
     OIIO::ImageSpec spec(img.width, img.height, img.channels, type);
     if (!img.channel_names.empty()) spec.channelnames = img.channel_names;
@@ -32,7 +38,7 @@ std::string write(const std::string& file, const std::string& format_path, const
         else
             spec.attribute(a.name, a.s);
     }
-    bool ok = out->open(file, spec);
+    bool ok = out->open(format_path, spec);
     if (ok)
         ok = out->write_image(type, img.uint8 ? static_cast<const void*>(img.u8.data())
                                               : static_cast<const void*>(img.f32.data()));

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/texture_file.h"
@@ -338,7 +339,9 @@ TEST_CASE(
     img.set("ntraycer:render_seconds", 1.5f);
     img.set("ntraycer:settings", std::string("width=10 height=8"));
     img.set("oiio:ColorSpace", std::string("Linear"));  // a hint, not written
-    REQUIRE(image_module(path).write(path, path, img) == "");
+    std::vector<unsigned char> bytes;
+    REQUIRE(image_module(path).write(path, img, bytes) == "");
+    write_file_atomically(path, bytes.data(), bytes.size());
     for (const char* reader : {"any.exr", "any.png"}) {  // the OpenEXR module, then OpenImageIO
         INFO("read through the module for " << reader);
         ImageData back;

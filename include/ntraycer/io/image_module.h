@@ -77,15 +77,17 @@ struct ImageData {
 /// The module's entry points. Each returns "" on success, else the reason.
 struct ImageModule {
     int abi = 0;  ///< kImageModuleAbi of the module
-    /// Writes img to file `file` in the format that `format_path`'s extension names.
-    std::string (*write)(const std::string& file, const std::string& format_path,
-                         const ImageData& img);
+    /// Encodes img in the format that `format_path`'s extension names into `bytes` (in
+    /// memory: the caller writes the file and checks every step, which the image libraries'
+    /// own file writers do not do on a full disk).
+    std::string (*write)(const std::string& format_path, const ImageData& img,
+                         std::vector<unsigned char>& bytes);
     /// Reads path into out: windows, channels, metadata, and pixels (as u8 when the file is
     /// 8-bit and want_u8 is set, else as f32). Refuses, before allocating, images of more than
     /// max_values values (pixels x channels) or more than 64 channels.
     std::string (*read)(const std::string& path, bool want_u8, double max_values, ImageData& out);
 };
-inline constexpr int kImageModuleAbi = 1;
+inline constexpr int kImageModuleAbi = 2;
 
 /// The module that reads and writes `path`, by its extension ("x.exr", not ".exr"):
 /// libntraycer_exr.so (the OpenEXR library, 10 shared libraries) for .exr, libntraycer_oiio.so

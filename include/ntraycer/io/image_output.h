@@ -23,6 +23,9 @@ struct ImageMetadata {
 /// an unknown extension, IoError for a folder that is missing or not writable, or a path that
 /// is a folder. Each message starts with the path.
 void check_output_path(const std::string& path);
+/// Checks that a file can be created at `path` (its folder exists and is writable, and the path
+/// is no folder); `what` names the file in the message ("output", "checkpoint"). Throws IoError.
+void check_writable_path(const std::string& path, const std::string& what);
 /// True if the extension is one of the 8-bit display formats.
 bool is_display_format(const std::string& path);
 /// True if write_image needs an image module for path (all but .pfm, which ntraycer writes
