@@ -22,6 +22,7 @@
 #include "ntraycer/io/material_mapping.h"
 #include "ntraycer/io/tangents.h"
 #include "ntraycer/io/texture_file.h"
+#include "ntraycer/scene/render_scene.h"
 
 namespace ntraycer {
 
@@ -131,6 +132,7 @@ private:
         access.max_bytes = opt_.max_file_bytes;
         loader.SetFsCallbacks({&FileAccess::exists, &FileAccess::expand, &FileAccess::read,
                                &FileAccess::write, &access});
+        loader.SetImageLoader(&GltfImporter::load_image_data, this);
         // The file is read here (a regular file within the limit) and its JSON's nesting
         // checked before tinygltf parses it: its parser recurses once per level.
         const std::string bytes = read_input_file(path_, "model file", opt_.max_file_bytes);
@@ -185,6 +187,26 @@ private:
             throw SceneError(path_ +
                              ": cannot load glTF: " + (err.empty() ? "unknown error" : err));
         }
+    }
+
+    /// tinygltf's image decoder, behind a check of the image's header: an image that claims a
+    /// huge size (a 750 KB PNG of 16000 x 16000) is not decoded. A refused image loads as no
+    /// image (the material renders without it, with the reason in the report's warnings).
+    static bool load_image_data(tinygltf::Image* image, const int index, std::string* err,
+                                std::string* warn, int req_width, int req_height,
+                                const unsigned char* bytes, int size, void* user) {
+        auto* self = static_cast<GltfImporter*>(user);
+        const std::string why =
+            refuse_encoded_image(bytes, size_t(std::max(size, 0)),
+                                 std::min(self->opt_.max_file_bytes, input_byte_limit()));
+        if (!why.empty()) {
+            self->image_refusals_[index] = why;
+            image->width = image->height = 0;
+            image->image.clear();
+            return true;
+        }
+        return tinygltf::LoadImageData(image, index, err, warn, req_width, req_height, bytes, size,
+                                       nullptr);
     }
 
     void check_extensions() {
@@ -701,6 +723,12 @@ private:
         } else {
             const tinygltf::Image& img = model_.images[size_t(t.source)];
             std::string ip = "images[" + std::to_string(t.source) + "]";
+            if (auto r = image_refusals_.find(t.source); r != image_refusals_.end()) {
+                warn(where + ": " + ip + ": " + r->second +
+                     "; the material renders without this texture");
+                textures_[key] = -1;
+                return -1;
+            }
             std::optional<Texture> decoded = decode_image(img, ip, srgb, where);
             if (!decoded) {
                 textures_[key] = -1;
@@ -1123,6 +1151,77 @@ private:
         out_.report.cameras++;
     }
 
+    /// Triangles a primitive holds, from its accessors' counts (an upper bound for strips and
+    /// fans), without reading them.
+    double primitive_triangles(const tinygltf::Primitive& p) const {
+        auto count = [&](int a) {
+            return a >= 0 && size_t(a) < model_.accessors.size()
+                       ? double(model_.accessors[size_t(a)].count)
+                       : 0.0;
+        };
+        auto pos = p.attributes.find("POSITION");
+        const double n = p.indices >= 0              ? count(p.indices)
+                         : pos != p.attributes.end() ? count(pos->second)
+                                                     : 0.0;
+        return p.mode == TINYGLTF_MODE_TRIANGLES || p.mode < 0 ? n / 3 : n;
+    }
+
+    /// Refuses, before anything is instantiated, a node graph whose instances would not fit in
+    /// the memory limit. Nodes may share children (the graph is a DAG, and each path to a mesh
+    /// is an instance of it), so a small file can ask for 2^40 copies: the counts are summed
+    /// per node over its subtree, each node once. Cycles and missing nodes are refused here too.
+    void check_instance_counts(const std::vector<int>& roots) {
+        const size_t n = model_.nodes.size();
+        std::vector<double> prims(n, 0.0), tris(n, 0.0);
+        std::vector<char> state(n, 0);  // 0 unseen, 1 on the path, 2 counted
+        std::function<void(int, const std::string&, int)> count =
+            [&](int ni, const std::string& from, int depth) {
+                if (ni < 0 || size_t(ni) >= n)
+                    fail(from, "node " + std::to_string(ni) + " does not exist");
+                const std::string where = "nodes[" + std::to_string(ni) + "]";
+                if (state[size_t(ni)] == 2) return;
+                if (state[size_t(ni)] == 1)
+                    fail(where + ".children",
+                         "the node hierarchy has a cycle through node " + std::to_string(ni));
+                if (depth > 1000) fail(where, "the node hierarchy is deeper than 1000 levels");
+                state[size_t(ni)] = 1;
+                const tinygltf::Node& node = model_.nodes[size_t(ni)];
+                double p = 0, t = 0;
+                if (node.mesh >= 0 && size_t(node.mesh) < model_.meshes.size())
+                    for (const auto& prim : model_.meshes[size_t(node.mesh)].primitives) {
+                        p += 1;
+                        t += primitive_triangles(prim);
+                    }
+                for (int c : node.children) {
+                    count(c, where + ".children", depth + 1);
+                    p += prims[size_t(c)];
+                    t += tris[size_t(c)];
+                }
+                prims[size_t(ni)] = p;
+                tris[size_t(ni)] = t;
+                state[size_t(ni)] = 2;
+            };
+        double all_prims = 0, all_tris = 0;
+        for (int r : roots) {
+            count(r, "scenes.nodes", 0);
+            all_prims += prims[size_t(r)];
+            all_tris += tris[size_t(r)];
+        }
+        const double limit = std::min(opt_.max_file_bytes, input_byte_limit());
+        const double bytes =
+            all_prims * double(sizeof(ObjectDesc)) + all_tris * RenderScene::bytes_per_triangle();
+        if (bytes > limit) {
+            char msg[400];
+            std::snprintf(msg, sizeof msg,
+                          "the node graph instantiates %.4g mesh primitives with %.4g triangles "
+                          "in all (nodes that share children repeat their meshes once per path): "
+                          "an estimated %.3g GiB, over the memory limit of %.3g GiB "
+                          "(--max-memory)",
+                          all_prims, all_tris, bytes / (1 << 30), limit / (1 << 30));
+            fail("nodes", msg);
+        }
+    }
+
     void traverse_scene() {
         std::vector<int> roots;
         if (!model_.scenes.empty()) {
@@ -1138,6 +1237,7 @@ private:
             for (size_t i = 0; i < child.size(); ++i)
                 if (!child[i]) roots.push_back(int(i));
         }
+        check_instance_counts(roots);
         std::vector<char> on_path(model_.nodes.size(), 0);
         int depth = 0;
         std::function<void(int, const Mat4&, const std::string&)> visit =
@@ -1187,7 +1287,8 @@ private:
     size_t colored_prims_ = 0, uv1_prims_ = 0;  ///< primitives with COLOR_0, with TEXCOORD_1
     size_t morphed_meshes_ = 0;                 ///< meshes with morph targets
     const tinygltf::Mesh* mesh_counted_for_morph_ = nullptr;
-    std::set<std::string> used_extensions_;  ///< extensions some material made use of
+    std::set<std::string> used_extensions_;      ///< extensions some material made use of
+    std::map<int, std::string> image_refusals_;  ///< image index -> why it was not decoded
 };
 
 }  // namespace

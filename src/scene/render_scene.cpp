@@ -379,6 +379,15 @@ RenderScene RenderScene::build(const SceneDesc& desc) {
     return s;
 }
 
+namespace {
+/// A primitive's PrimRef, two binary BVH nodes and the larger build temporaries (see below).
+constexpr double kBytesPerPrimRef = sizeof(PrimRef) + 2.0 * 32.0 + 116.0;
+}  // namespace
+
+double RenderScene::bytes_per_triangle() {
+    return sizeof(Triangle) + sizeof(TriangleShading) + kBytesPerPrimRef;
+}
+
 double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitives) {
     double tris = 0, quads = 0, spheres = 0, shaded_vertices = 0;
     for (const auto& o : desc.objects)
@@ -400,9 +409,8 @@ double RenderScene::estimate_build_bytes(const SceneDesc& desc, size_t* primitiv
     // node: at most 116 bytes; the builder's records are freed by then). The triangle blocks in
     // leaf order (at most 96 bytes per triangle with padding, 50 in practice) and the slot map
     // (4 bytes per primitive) come after both, in that space.
-    const double per_prim = sizeof(PrimRef) + 2.0 * 32.0 + 116.0;
-    return tris * (sizeof(Triangle) + sizeof(TriangleShading) + per_prim) +
-           quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) +
+    const double per_prim = kBytesPerPrimRef;
+    return tris * bytes_per_triangle() + quads * (sizeof(Quad) + sizeof(QuadCorners) + per_prim) +
            spheres * (sizeof(Sphere) + per_prim) + shaded_vertices * double(kShadingVertexBytes) +
            double(desc.textures.size()) * 64.0;
 }

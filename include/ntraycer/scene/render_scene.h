@@ -362,6 +362,9 @@ public:
     /// instancing, shading data, BVH and its build temporaries), computed from counts alone so
     /// that a file whose counts are huge is refused before anything is allocated.
     static double estimate_build_bytes(const SceneDesc& desc, size_t* primitives = nullptr);
+    /// The part of estimate_build_bytes per triangle (without shading vertices), for loaders
+    /// that refuse a file from its counts before they build its description.
+    static double bytes_per_triangle();
 };
 
 }  // namespace ntraycer
