@@ -146,9 +146,10 @@ private:
             uint32_t json_len = 0;
             if (bytes.size() >= 20) std::memcpy(&json_len, bytes.data() + 12, 4);
             if (bytes.size() >= 20 && json_len <= bytes.size() - 20)
-                check_json_depth(bytes.data() + 20, json_len, path_ + " (JSON chunk)");
+                check_json_memory(scan_json(bytes.data() + 20, json_len, path_ + " (JSON chunk)"),
+                                  path_);
         } else {
-            check_json_depth(bytes.data(), bytes.size(), path_);
+            check_json_memory(scan_json(bytes.data(), bytes.size(), path_), path_);
         }
         std::string err, warn_s;
         const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());

@@ -1,10 +1,12 @@
 #include "ntraycer/io/json_reader.h"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/input_file.h"
 
 namespace ntraycer {
 
@@ -147,20 +149,50 @@ void line_col(const std::string& text, size_t offset, size_t& line, size_t& col,
 
 }  // namespace
 
-void check_json_depth(const char* text, size_t size, const std::string& file, int max_depth) {
-    int depth = 0;
-    bool in_string = false;
+JsonShape scan_json(const char* text, size_t size, const std::string& file, int max_depth) {
+    JsonShape shape;
+    shape.text_bytes = double(size);
+    std::vector<char> open;  // the containers the scan is in: '[' or '{'
+    bool in_string = false, in_scalar = false;
+    size_t string_start = 0;
+    auto value_starts = [&] {
+        shape.values += 1;
+        if (!open.empty() && open.back() == '{') shape.members += 1;
+    };
     for (size_t i = 0; i < size; ++i) {
         const char c = text[i];
         if (in_string) {
-            if (c == '\\')
+            if (c == '\\') {
                 ++i;
-            else if (c == '"')
+            } else if (c == '"') {
                 in_string = false;
-        } else if (c == '"') {
+                if (i - string_start > 15) shape.long_string_bytes += double(i - string_start);
+            }
+            continue;
+        }
+        const bool delimiter = c == ',' || c == ':' || c == '[' || c == ']' || c == '{' ||
+                               c == '}' || c == '"' || c == ' ' || c == '\t' || c == '\n' ||
+                               c == '\r';
+        if (in_scalar && delimiter) in_scalar = false;
+        if (c == '"') {
             in_string = true;
+            string_start = i;
+            // a key is counted with its member (below), a string value here
+            size_t j = i + 1;
+            while (j < size && text[j] != '"') j += text[j] == '\\' ? 2 : 1;
+            size_t k = j + 1;
+            while (k < size &&
+                   (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
+                ++k;
+            if (!(k < size && text[k] == ':' && !open.empty() && open.back() == '{')) {
+                value_starts();
+                shape.strings += 1;
+            }
         } else if (c == '[' || c == '{') {
-            if (++depth > max_depth) {
+            value_starts();
+            (c == '[' ? shape.arrays : shape.objects) += 1;
+            open.push_back(c);
+            if (int(open.size()) > max_depth) {
                 size_t line, col, ls;
                 line_col(std::string(text, i), i, line, col, ls);
                 throw SceneError(file + ":" + std::to_string(line) + ":" + std::to_string(col) +
@@ -169,14 +201,46 @@ void check_json_depth(const char* text, size_t size, const std::string& file, in
                                  "scene or glTF file needs so many");
             }
         } else if (c == ']' || c == '}') {
-            --depth;
+            if (!open.empty()) open.pop_back();
+        } else if (!delimiter && !in_scalar) {
+            in_scalar = true;  // a number, true, false or null
+            value_starts();
         }
     }
+    return shape;
+}
+
+double JsonShape::dom_bytes() const {
+    // nlohmann::json on 64-bit glibc: a value is 16 bytes (arrays keep up to twice their size
+    // while they grow); an array's vector 24 bytes (and its first block) and an object's std::map
+    // 48 on the heap, a member's map node 80 (tree links, key string, value), a string 32, each
+    // heap block with 16 bytes of malloc overhead; keys and strings over 15 bytes hold their text.
+    // The text is held twice: as read, and the parser's input buffer.
+    return values * 32 + arrays * 48 + objects * 64 + members * 96 + strings * 48 +
+           long_string_bytes + 2 * text_bytes;
+}
+
+void check_json_depth(const char* text, size_t size, const std::string& file, int max_depth) {
+    scan_json(text, size, file, max_depth);
+}
+
+void check_json_memory(const JsonShape& shape, const std::string& file) {
+    const double need = shape.dom_bytes(), limit = input_byte_limit();
+    if (need <= limit) return;
+    char msg[512];
+    std::snprintf(msg, sizeof msg,
+                  ": parsing needs an estimated %.2f GiB (%.4g values: %.4g arrays, %.4g objects "
+                  "with %.4g members, %.4g strings), over the memory limit of %.2f GiB "
+                  "(--max-memory; default 90%% of this machine's memory)",
+                  need / (1 << 30), shape.values, shape.arrays, shape.objects, shape.members,
+                  shape.strings, limit / (1 << 30));
+    throw IoError(file + msg);
 }
 
 JsonContext::JsonContext(const std::string& text, std::string file)
     : text_(text), file_(std::move(file)) {
-    check_json_depth(text_.data(), text_.size(), file_);
+    const JsonShape shape = scan_json(text_.data(), text_.size(), file_);
+    check_json_memory(shape, file_);
     size_t offset = 0;
     std::string what;
     try {

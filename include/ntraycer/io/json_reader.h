@@ -25,6 +25,26 @@ std::string closest_match(const std::string& word, const std::vector<std::string
 /// walks or frees a document recurse once per level; a file nested 100,000 levels deep would
 /// overflow the stack.
 inline constexpr int kMaxJsonDepth = 256;
+/// What a JSON text holds, counted without parsing it: enough to estimate the memory a parsed
+/// document takes before parsing it.
+struct JsonShape {
+    double values = 0;  ///< every value (scalars, strings, arrays, objects)
+    double arrays = 0, objects = 0;
+    double members = 0;            ///< object members (key + value)
+    double strings = 0;            ///< string values
+    double long_string_bytes = 0;  ///< bytes of strings and keys too long for inline storage
+    double text_bytes = 0;         ///< the text's size
+    /// Upper estimate of the bytes the parsed document and the parse take (nlohmann::json).
+    double dom_bytes() const;
+};
+/// Counts a JSON text's values and checks its nesting (as check_json_depth) in one pass that
+/// allocates only a stack of the open containers; runs on any text, valid JSON or not.
+JsonShape scan_json(const char* text, size_t size, const std::string& file,
+                    int max_depth = kMaxJsonDepth);
+/// Throws IoError if the document's estimated memory (shape.dom_bytes()) is over the input
+/// limit (input_file.h: --max-memory), with the counts in the message.
+void check_json_memory(const JsonShape& shape, const std::string& file);
+
 /// Throws SceneError ("file:line:col: JSON nested more than 256 levels deep") if the text's
 /// arrays and objects nest deeper than max_depth. Counts brackets outside strings only, so it
 /// runs on any text, valid JSON or not, before a parser sees it.
@@ -34,7 +54,8 @@ void check_json_depth(const char* text, size_t size, const std::string& file,
 /// Source text, pointer positions and the problems found so far.
 class JsonContext {
 public:
-    /// Parses text (throws SceneError with line:col and the offending line on a syntax error).
+    /// Parses text, which must outlive the context (throws SceneError with line:col and the
+    /// offending line on a syntax error).
     JsonContext(const std::string& text, std::string file);
     /// The parsed document.
     const Json& root() const { return root_; }
@@ -52,7 +73,7 @@ public:
     std::string where(const std::string& pointer, bool at_key = false) const;
 
 private:
-    std::string text_;
+    const std::string& text_;
     std::string file_;
     Json root_;
     mutable std::unordered_map<std::string, size_t> offsets_;
