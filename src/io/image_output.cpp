@@ -80,13 +80,27 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
     img.channels = 3;
     img.uint8 = display;
     img.set("Software", std::string("ntraycer"));
-    img.set("ntraycer:spp", meta.spp);
+    // OpenEXR keeps typed attributes; PNG, JPEG and TIFF keep only text ones (OpenImageIO drops
+    // the others), so there the numbers are written as text.
+    const bool typed = lower_extension(path) == ".exr";
+    auto set_number = [&](const std::string& name, double v, bool integer) {
+        if (typed && integer)
+            img.set(name, int(v));
+        else if (typed)
+            img.set(name, float(v));
+        else
+            img.set(name, integer ? std::to_string(int64_t(v)) : std::to_string(v));
+    };
+    set_number("ntraycer:spp", meta.spp, true);
     img.set("ntraycer:seed", std::to_string(meta.seed));
     img.set("ntraycer:integrator", meta.integrator);
-    img.set("ntraycer:render_seconds", float(meta.render_seconds));
+    set_number("ntraycer:render_seconds", meta.render_seconds, false);
     img.set("ntraycer:scene_hash", meta.scene_hash);
     img.set("ntraycer:scene_file", meta.scene_file);
-    if (meta.interrupted) img.set("ntraycer:interrupted", 1);
+    if (meta.interrupted) set_number("ntraycer:interrupted", 1, true);
+    if (meta.interrupted)
+        img.set("ImageDescription",
+                "interrupted: " + std::to_string(meta.spp) + " samples per pixel completed");
     if (!meta.settings.empty()) img.set("ntraycer:settings", meta.settings);
     img.set("oiio:ColorSpace", std::string(display ? "sRGB" : "Linear"));
     if (display) {

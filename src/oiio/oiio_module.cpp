@@ -1,8 +1,12 @@
 // libntraycer_oiio.so: the renderer's only code that calls OpenImageIO (see image_module.h).
-#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 
 #include "ntraycer/io/image_module.h"
 
@@ -11,14 +15,39 @@ namespace {
 using ntraycer::ImageAttr;
 using ntraycer::ImageData;
 
+/// A file in memory (memfd) with a path the image writers can open as a regular file: the
+/// writer sees a file it can seek in and read back (libtiff rereads the directory it wrote;
+/// through OpenImageIO's IOVecOutput proxy, TIFF files with several text tags came out without
+/// a readable directory), and a full disk cannot touch it. Closed by the destructor.
+struct MemoryFile {
+    int fd = -1;
+    MemoryFile() : fd(memfd_create("ntraycer-image", MFD_CLOEXEC)) {}
+    ~MemoryFile() {
+        if (fd >= 0) ::close(fd);
+    }
+    std::string path() const { return "/proc/self/fd/" + std::to_string(fd); }
+    /// The whole file, or false on a read error.
+    bool read_all(std::vector<unsigned char>& bytes) const {
+        struct stat st {};
+        if (::fstat(fd, &st) != 0) return false;
+        bytes.resize(size_t(st.st_size));
+        size_t got = 0;
+        while (got < bytes.size()) {
+            const ssize_t n = ::pread(fd, bytes.data() + got, bytes.size() - got, off_t(got));
+            if (n <= 0) return false;
+            got += size_t(n);
+        }
+        return true;
+    }
+};
+
 std::string write(const std::string& format_path, const ImageData& img,
                   std::vector<unsigned char>& bytes) {
     auto out = OIIO::ImageOutput::create(format_path);
     if (!out) return "no image writer for this format: " + OIIO::geterror();
-    if (!out->supports("ioproxy")) return "the image writer cannot write to memory";
-    bytes.clear();
-    OIIO::Filesystem::IOVecOutput memory(bytes);
-    out->set_ioproxy(&memory);
+    MemoryFile memory;
+    if (memory.fd < 0)
+        return std::string("cannot create a file in memory: ") + std::strerror(errno);
     const OIIO::TypeDesc type = img.uint8 ? OIIO::TypeDesc::UINT8 : OIIO::TypeDesc::FLOAT;
     OIIO::ImageSpec spec(img.width, img.height, img.channels, type);
     if (!img.channel_names.empty()) spec.channelnames = img.channel_names;
@@ -38,12 +67,14 @@ std::string write(const std::string& format_path, const ImageData& img,
         else
             spec.attribute(a.name, a.s);
     }
-    bool ok = out->open(format_path, spec);
+    bool ok = out->open(memory.path(), spec);
     if (ok)
         ok = out->write_image(type, img.uint8 ? static_cast<const void*>(img.u8.data())
                                               : static_cast<const void*>(img.f32.data()));
     ok = out->close() && ok;
-    return ok ? std::string() : "cannot write image: " + out->geterror();
+    if (!ok) return "cannot write image: " + out->geterror();
+    if (!memory.read_all(bytes)) return "cannot read back the encoded image";
+    return {};
 }
 
 std::string read(const std::string& path, bool want_u8, double max_values, ImageData& out) {
