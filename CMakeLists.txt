@@ -197,6 +197,14 @@ add_test(NAME cli.exit_codes_and_outputs
 add_test(NAME cli.interrupts_resume_parts_limits
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/reliability_test.py $<TARGET_FILE:ntraycer>
                  ${CMAKE_SOURCE_DIR})
+# Hostile input and failing disks (tests/hostile): one CTest per class of attack or accident.
+foreach(nt_class nesting not_regular_files instancing_graph texture_header parse_memory
+                 no_internal_error signal_while_loading full_disk stale_temp_files
+                 output_paths_first bad_values interrupted_metadata)
+  add_test(NAME hostile.${nt_class}
+           COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/hostile/hostile_test.py ${nt_class}
+                   $<TARGET_FILE:ntraycer> ${CMAKE_SOURCE_DIR})
+endforeach()
 add_test(NAME cli.corrupted_files
          COMMAND ${NT_PYTHON} ${CMAKE_SOURCE_DIR}/tests/corrupt_test.py $<TARGET_FILE:ntraycer>
                  ${CMAKE_SOURCE_DIR})

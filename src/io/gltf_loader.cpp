@@ -59,8 +59,9 @@ bool is_network_uri(const std::string& s) {
 /// downloads) and files larger than the memory limit.
 struct FileAccess {
     std::vector<std::string> files;
-    std::string refused;  ///< the first network URI seen
-    std::string folder;   ///< the first buffer or image path that names a folder
+    std::string refused;                ///< the first network URI seen
+    std::string folder;                 ///< the first buffer or image path that names a folder
+    std::vector<std::string> refusals;  ///< why files were not read (an image's: a warning)
     double max_bytes = 0;
     static bool exists(const std::string& f, void* u) {
         auto* self = static_cast<FileAccess*>(u);
@@ -78,7 +79,9 @@ struct FileAccess {
             if (self->folder.empty()) self->folder = f.substr(0, f.find('\0'));
             return false;
         }
-        return std::filesystem::is_regular_file(st);
+        // Anything else that exists is "found", so that read() refuses it with its reason
+        // (a FIFO or device: not a regular file) instead of "file not found".
+        return std::filesystem::exists(st);
     }
     static std::string expand(const std::string& f, void*) { return f; }
     static bool read(std::vector<unsigned char>* out, std::string* err, const std::string& f,
@@ -95,6 +98,7 @@ struct FileAccess {
             out->assign(bytes.begin(), bytes.end());
         } catch (const IoError& e) {
             if (err) *err += std::string(e.what()) + "\n";
+            self->refusals.push_back(e.what());
             return false;
         }
         self->files.push_back(f);
@@ -166,6 +170,8 @@ private:
                     line.rfind("Failed to load external 'uri' for image", 0) != 0)
                     warn(line);
         }
+        if (ok)
+            for (const auto& r : access.refusals) warn(r);
         out_.report.files.push_back(path_);
         for (const auto& f : access.files)
             if (f != path_) out_.report.files.push_back(f);
