@@ -233,6 +233,43 @@ std::vector<Triangle> closed_sphere_mesh(int n) {
 
 }  // namespace
 
+TEST_CASE("geometry: a ray exactly on a single triangle's edge or vertex hits it from both faces") {
+    // The triangle lies in z = 0 with dyadic coordinates, and every ray's shear is exact, so the
+    // edge function of the edge the ray meets is exactly 0: the test must count it as inside
+    // for either winding as seen by the ray (all edge functions >= 0, or all <= 0).
+    const Triangle tri{Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0, 1, 0)};
+    const Vec3 targets[] = {{0.5f, 0, 0},   {0, 0.5f, 0},     {0.5f, 0.5f, 0}, {0.25f, 0.75f, 0},
+                            {0, 0, 0},      {1, 0, 0},        {0, 1, 0},       {0.25f, 0, 0},
+                            {0, 0.125f, 0}, {0.75f, 0.25f, 0}};
+    const Vec3 slants[] = {{0, 0, 1}, {0.5f, 0, 1}, {0, 0.25f, 1}, {0.5f, -0.5f, 1}};
+    int rays = 0, misses = 0;
+    for (const Vec3& target : targets)
+        for (const Vec3& s : slants)
+            for (float side : {1.f, -1.f}) {  // from above (front) and from below (back)
+                const Vec3 dir(s.x, s.y, -side * s.z);
+                const Vec3 origin = target - dir;  // t = 1 at the target
+                Hit h;
+                ++rays;
+                if (!tri.intersect(Ray{origin, dir}, h)) {
+                    ++misses;
+                    MESSAGE("missed: target (" << target.x << ", " << target.y << "), direction ("
+                                               << dir.x << ", " << dir.y << ", " << dir.z << ")");
+                } else {
+                    CHECK(h.t == doctest::Approx(1.f).epsilon(1e-6));
+                }
+            }
+    CHECK(rays == 80);
+    CHECK(misses == 0);
+    // Just outside each edge (by one float step of the target) is a miss from both faces.
+    for (float side : {1.f, -1.f}) {
+        Hit h;
+        const Vec3 dir(0, 0, -side);
+        CHECK_FALSE(tri.intersect(Ray{Vec3(0.5f, -1e-7f, side), dir}, h));
+        CHECK_FALSE(tri.intersect(Ray{Vec3(-1e-7f, 0.5f, side), dir}, h));
+        CHECK_FALSE(tri.intersect(Ray{Vec3(0.5f, std::nextafter(0.5f, 1.f), side), dir}, h));
+    }
+}
+
 TEST_CASE("geometry: rays aimed exactly at shared vertices and edges of a closed mesh always hit") {
     std::vector<Triangle> mesh = closed_sphere_mesh(4);  // 2048 triangles
     Rng rng(21);

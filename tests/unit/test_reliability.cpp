@@ -172,6 +172,23 @@ TEST_CASE("checkpoint: truncated, corrupted and foreign files are refused with t
     CHECK(message_for("").find("signature") != std::string::npos);
     CheckpointInfo ci;
     CHECK_THROWS_AS(read_checkpoint(tmp / "none.ntckpt", ci), IoError);
+    // One flipped byte anywhere is refused: in the header line (after the signature), in each
+    // of the three arrays of sums (first, middle and last byte of each, so that a checksum
+    // that leaves out a block or the end of one is caught) and in the stored checksum itself.
+    const size_t body = bytes.find('\n', 8) + 1, block = (bytes.size() - body - 8) / 3;
+    REQUIRE(block == size_t(8 * 6 * 3) * sizeof(double));
+    std::vector<size_t> at_bytes = {8, body - 2, bytes.size() - 8, bytes.size() - 1};
+    for (size_t k = 0; k < 3; ++k)
+        for (size_t off : {size_t(0), block / 2, block - 1})
+            at_bytes.push_back(body + k * block + off);
+    for (size_t pos : at_bytes) {
+        std::string one = bytes;
+        one[pos] ^= 0x01;
+        INFO("byte " << pos << " of " << bytes.size() << " flipped");
+        const std::string m = message_for(one);
+        CHECK(!m.empty());
+        if (pos > body) CHECK(m.find("checksum") != std::string::npos);
+    }
 }
 
 TEST_CASE(

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <memory>
 
+#include "ntraycer/io/image_output.h"
 #include "ntraycer/material/texture.h"
 #include "ntraycer/scene/render_scene.h"
 #include "test_util.h"
@@ -28,6 +29,27 @@ Vec2 centre(const Texture& t, float x, float y) {
 }
 
 }  // namespace
+
+TEST_CASE("texture: the sRGB encoder at known points, and decode(encode(x)) = x") {
+    // IEC 61966-2-1: 12.92 x up to 0.0031308, then 1.055 x^(1/2.4) - 0.055.
+    CHECK(srgb_encode(0.f) == 0.f);
+    CHECK(srgb_encode(1.f) == doctest::Approx(1.f).epsilon(1e-6));
+    CHECK(srgb_encode(0.002f) == doctest::Approx(0.02584f).epsilon(1e-5));
+    CHECK(srgb_encode(0.0031308f) == doctest::Approx(0.040449936f).epsilon(1e-4));
+    CHECK(srgb_encode(0.18f) == doctest::Approx(0.46135613f).epsilon(1e-5));  // mid grey
+    CHECK(srgb_encode(0.5f) == doctest::Approx(0.73535698f).epsilon(1e-5));
+    CHECK(srgb_encode(0.9f) == doctest::Approx(0.95468748f).epsilon(1e-5));
+    CHECK(srgb_encode(-1.f) == 0.f);  // clamped
+    CHECK(srgb_encode(4.f) == doctest::Approx(1.f).epsilon(1e-6));
+    // 8-bit codes of an image written as PNG (write_image rounds 255 x encode)
+    CHECK(std::lround(255.f * srgb_encode(0.5f)) == 188);
+    CHECK(std::lround(255.f * srgb_encode(0.18f)) == 118);
+    for (int i = 0; i <= 1000; ++i) {
+        const float x = float(i) / 1000.f;
+        INFO("x = " << x);
+        CHECK(srgb_to_linear(srgb_encode(x)) == doctest::Approx(x).epsilon(2e-5).scale(1e-6));
+    }
+}
 
 TEST_CASE("texture: 8-bit colour decodes the sRGB curve, alpha and data stay linear") {
     const unsigned char px[4] = {128, 255, 0, 128};
