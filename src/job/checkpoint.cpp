@@ -20,6 +20,11 @@ namespace {
 constexpr char kMagic[] = "NTCKPT1\n";
 constexpr size_t kMagicLen = 8;
 constexpr size_t kMaxHeader = 1 << 16;
+
+/// The checksum of a checkpoint: FNV-1a 64 of every byte before it (writer and reader both).
+uint64_t payload_hash(const std::string& bytes, size_t end) {
+    return fnv1a64(bytes.substr(0, end));
+}
 }  // namespace
 
 void write_checkpoint(const std::string& path, const Film& film, const CheckpointInfo& info) {
@@ -37,7 +42,7 @@ void write_checkpoint(const std::string& path, const Film& film, const Checkpoin
     std::string bytes = std::string(kMagic, kMagicLen) + h.dump() + "\n";
     for (const std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even()})
         bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
-    uint64_t hash = fnv1a64(bytes);
+    uint64_t hash = payload_hash(bytes, bytes.size());
     bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
     write_file_atomically(path, bytes.data(), bytes.size());
 }
@@ -89,7 +94,7 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
                   std::to_string(expect) + " (truncated or corrupted)");
     uint64_t stored;
     std::memcpy(&stored, bytes.data() + expect - 8, 8);
-    if (fnv1a64(bytes.substr(0, expect - 8)) != stored)
+    if (payload_hash(bytes, expect - 8) != stored)
         throw bad("its checksum does not match (corrupted)");
     Film film(w, hgt, x0, y0, begin);
     const char* p = bytes.data() + eol + 1;
