@@ -53,7 +53,10 @@ EOF
     echo "$name: SURVIVED ($file)"
     survivors=$((survivors + 1))
   else
-    echo "$name: killed by $(grep -m1 'TEST CASE:' "$work/test.log" | sed 's/^TEST CASE: *//')"
+    # the test case whose check failed first (doctest prints its name above each ERROR)
+    killer="$(awk '/TEST CASE:/ {tc = $0} /ERROR:/ {print tc; exit}' "$work/test.log" |
+      sed 's/^TEST CASE: *//')"
+    echo "$name: killed by ${killer:-a crash or a failed REQUIRE}"
   fi
 done
 git -C "$tree" checkout -q -- .
