@@ -98,17 +98,6 @@ AtomicFile::~AtomicFile() {
     if (slot_ >= 0) g_state[slot_].store(0);
 }
 
-void AtomicFile::commit() {
-    int fd = ::open(tmp_.c_str(), O_RDONLY | O_CLOEXEC);
-    bool synced = fd >= 0 && ::fsync(fd) == 0;
-    if (fd >= 0) ::close(fd);
-    if (!synced) throw IoError(dest_ + ": cannot flush the finished file to disk");
-    std::error_code ec;
-    fs::rename(tmp_, dest_, ec);
-    if (ec) throw IoError(dest_ + ": cannot move the finished file into place: " + ec.message());
-    done_ = true;
-}
-
 void AtomicFile::write(const void* data, size_t size) {
     const int fd = ::open(tmp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0666);
     if (fd < 0) throw IoError(dest_ + ": cannot create a file: " + std::strerror(errno));

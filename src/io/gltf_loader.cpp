@@ -196,6 +196,10 @@ private:
         }
     }
 
+    /// The bytes this import may allocate: the caller's limit, and never more than the input
+    /// limit (--max-memory, or 90 % of the machine's memory for commands without it).
+    double memory_limit() const { return std::min(opt_.max_file_bytes, input_byte_limit()); }
+
     /// tinygltf's image decoder, behind a check of the image's header: an image that claims a
     /// huge size (a 750 KB PNG of 16000 x 16000) is not decoded. A refused image loads as no
     /// image (the material renders without it, with the reason in the report's warnings).
@@ -204,8 +208,7 @@ private:
                                 const unsigned char* bytes, int size, void* user) {
         auto* self = static_cast<GltfImporter*>(user);
         const std::string why =
-            refuse_encoded_image(bytes, size_t(std::max(size, 0)),
-                                 std::min(self->opt_.max_file_bytes, input_byte_limit()));
+            refuse_encoded_image(bytes, size_t(std::max(size, 0)), self->memory_limit());
         if (!why.empty()) {
             self->image_refusals_[index] = why;
             image->width = image->height = 0;
@@ -696,7 +699,6 @@ private:
             std::error_code ec;
             if (fs::is_regular_file(literal, ec)) {
                 try {
-                    check_model_file(literal.string());
                     Texture t = load_texture_file(literal.string(), srgb);
                     out_.report.files.push_back(literal.string());
                     warn(where + ": " + ip + " \"" + img.uri +
@@ -1214,7 +1216,7 @@ private:
             all_prims += prims[size_t(r)];
             all_tris += tris[size_t(r)];
         }
-        const double limit = std::min(opt_.max_file_bytes, input_byte_limit());
+        const double limit = memory_limit();
         const double bytes =
             all_prims * double(sizeof(ObjectDesc)) + all_tris * RenderScene::bytes_per_triangle();
         if (bytes > limit) {
@@ -1244,40 +1246,29 @@ private:
             for (size_t i = 0; i < child.size(); ++i)
                 if (!child[i]) roots.push_back(int(i));
         }
+        // Refuses missing nodes, cycles and hierarchies deeper than 1000 levels, so the walk
+        // below meets none of them.
         check_instance_counts(roots);
-        std::vector<char> on_path(model_.nodes.size(), 0);
-        int depth = 0;
-        std::function<void(int, const Mat4&, const std::string&)> visit =
-            [&](int ni, const Mat4& parent, const std::string& from) {
-                if (ni < 0 || size_t(ni) >= model_.nodes.size())
-                    fail(from, "node " + std::to_string(ni) + " does not exist");
-                std::string where = "nodes[" + std::to_string(ni) + "]";
-                if (depth > 1000) fail(where, "the node hierarchy is deeper than 1000 levels");
-                if (on_path[size_t(ni)])
-                    fail(where + ".children",
-                         "the node hierarchy has a cycle through node " + std::to_string(ni));
-                on_path[size_t(ni)] = 1;
-                const tinygltf::Node& n = model_.nodes[size_t(ni)];
-                Mat4 world = parent * local_transform(n, where);
-                if (n.mesh >= 0) {
-                    for (const Prim& p : mesh_prims(n.mesh, where)) {
-                        ObjectDesc o;
-                        o.pointer = where;
-                        o.shape = MeshShape{p.data};
-                        o.transform = world;
-                        o.material = p.material;
-                        out_.objects.push_back(std::move(o));
-                    }
-                    out_.report.instances++;
+        std::function<void(int, const Mat4&)> visit = [&](int ni, const Mat4& parent) {
+            std::string where = "nodes[" + std::to_string(ni) + "]";
+            const tinygltf::Node& n = model_.nodes[size_t(ni)];
+            Mat4 world = parent * local_transform(n, where);
+            if (n.mesh >= 0) {
+                for (const Prim& p : mesh_prims(n.mesh, where)) {
+                    ObjectDesc o;
+                    o.pointer = where;
+                    o.shape = MeshShape{p.data};
+                    o.transform = world;
+                    o.material = p.material;
+                    out_.objects.push_back(std::move(o));
                 }
-                add_camera(n, world, where);
-                add_light(n, world, where);
-                ++depth;
-                for (int c : n.children) visit(c, world, where + ".children");
-                --depth;
-                on_path[size_t(ni)] = 0;
-            };
-        for (int r : roots) visit(r, Mat4(1.f), "scenes.nodes");
+                out_.report.instances++;
+            }
+            add_camera(n, world, where);
+            add_light(n, world, where);
+            for (int c : n.children) visit(c, world);
+        };
+        for (int r : roots) visit(r, Mat4(1.f));
     }
 
     std::string path_;

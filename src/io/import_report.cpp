@@ -1,9 +1,7 @@
-#include <filesystem>
 #include <sstream>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/import.h"
-#include "ntraycer/io/input_file.h"
 
 namespace ntraycer {
 
@@ -13,8 +11,6 @@ std::string format_number(double x) {
     os << x;
     return os.str();
 }
-
-void check_model_file(const std::string& path) { check_input_file(path, "model file"); }
 
 std::string ImportReport::summary() const {
     std::ostringstream os;

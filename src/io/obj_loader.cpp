@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -438,7 +437,6 @@ private:
         if (it == textures_.end()) {
             int32_t index = -1;
             try {
-                check_model_file(found.string());
                 Texture t = load_texture_file(found.string(), srgb);
                 if (o.clamp) t.wrap_s = t.wrap_t = Wrap::Clamp;
                 index = int32_t(out_.textures.size());

@@ -1,12 +1,8 @@
 #include "ntraycer/io/scene_json.h"
 
-#include <cerrno>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <glm/gtc/matrix_transform.hpp>
 #include <map>
-#include <sstream>
 
 #include "ntraycer/core/error.h"
 #include "ntraycer/io/file_ext.h"

@@ -1,9 +1,7 @@
 #include "ntraycer/job/checkpoint.h"
 
-#include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "ntraycer/core/error.h"

@@ -14,14 +14,9 @@ class AtomicFile {
 public:
     /// Prepares a temporary name next to `dest` (same folder, so the rename is atomic).
     explicit AtomicFile(std::string dest);
-    ~AtomicFile();  ///< removes the temporary file unless committed
+    ~AtomicFile();  ///< removes the temporary file unless write() completed
     AtomicFile(const AtomicFile&) = delete;
     AtomicFile& operator=(const AtomicFile&) = delete;
-    /// The temporary path to write.
-    const std::string& temp_path() const { return tmp_; }
-    /// Flushes the temporary file (written by someone else, at temp_path()) to disk and renames
-    /// it over the destination. Throws IoError.
-    void commit();
     /// Writes `size` bytes to the temporary file, checking every write, the flush and the close
     /// (a full disk is an IoError, never a short file), then renames it over the destination.
     void write(const void* data, size_t size);

@@ -60,8 +60,6 @@ struct ImportedModel {
 
 /// A number with 4 significant digits, for reports.
 std::string format_number(double x);
-/// Throws SceneError unless path names an existing regular file.
-void check_model_file(const std::string& path);
 
 /// Loads a .gltf or .glb file. Throws SceneError naming the file and the glTF path.
 ImportedModel load_gltf(const std::string& path, const ImportOptions& opt = {});
