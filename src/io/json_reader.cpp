@@ -154,6 +154,7 @@ JsonShape scan_json(const char* text, size_t size, const std::string& file, int 
     shape.text_bytes = double(size);
     std::vector<char> open;  // the containers the scan is in: '[' or '{'
     bool in_string = false, in_scalar = false;
+    bool expect_key = false;  // after '{' or an object's ',': the next string is a key
     size_t string_start = 0;
     auto value_starts = [&] {
         shape.values += 1;
@@ -177,21 +178,19 @@ JsonShape scan_json(const char* text, size_t size, const std::string& file, int 
         if (c == '"') {
             in_string = true;
             string_start = i;
-            // a key is counted with its member (below), a string value here
-            size_t j = i + 1;
-            while (j < size && text[j] != '"') j += text[j] == '\\' ? 2 : 1;
-            size_t k = j + 1;
-            while (k < size &&
-                   (text[k] == ' ' || text[k] == '\t' || text[k] == '\n' || text[k] == '\r'))
-                ++k;
-            if (!(k < size && text[k] == ':' && !open.empty() && open.back() == '{')) {
+            if (expect_key) {
+                expect_key = false;  // a key: counted with its member when the value starts
+            } else {
                 value_starts();
                 shape.strings += 1;
             }
+        } else if (c == ',') {
+            expect_key = !open.empty() && open.back() == '{';
         } else if (c == '[' || c == '{') {
             value_starts();
             (c == '[' ? shape.arrays : shape.objects) += 1;
             open.push_back(c);
+            expect_key = c == '{';
             if (int(open.size()) > max_depth) {
                 size_t line, col, ls;
                 line_col(std::string(text, i), i, line, col, ls);
@@ -202,6 +201,7 @@ JsonShape scan_json(const char* text, size_t size, const std::string& file, int 
             }
         } else if (c == ']' || c == '}') {
             if (!open.empty()) open.pop_back();
+            expect_key = false;
         } else if (!delimiter && !in_scalar) {
             in_scalar = true;  // a number, true, false or null
             value_starts();

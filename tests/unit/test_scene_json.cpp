@@ -47,6 +47,23 @@ TEST_CASE("scene_json: every tests/data/bad file fails with its expected message
     CHECK(files >= 20);
 }
 
+TEST_CASE("scene_json: the JSON counting pass counts values, containers, members and keys") {
+    const std::string text =
+        R"({"a": [1, "s", {"k": true}], "long key of twenty chars": null, "e": {}})";
+    const JsonShape s = scan_json(text.data(), text.size(), "t.json");
+    CHECK(s.values == 8);  // root, array, 1, "s", {"k"}, true, null, {}
+    CHECK(s.arrays == 1);
+    CHECK(s.objects == 3);
+    CHECK(s.members == 4);             // a, k, the long key, e
+    CHECK(s.strings == 1);             // keys are not string values
+    CHECK(s.long_string_bytes == 25);  // the long key and its opening quote
+    CHECK(s.text_bytes == double(text.size()));
+    const std::string deep = std::string(300, '[') + std::string(300, ']');
+    CHECK_THROWS_WITH_AS(scan_json(deep.data(), deep.size(), "d.json"),
+                         doctest::Contains("d.json:1:257: JSON nested more than 256 levels"),
+                         SceneError);
+}
+
 TEST_CASE("scene_json: a missing file is an IoError naming it") {
     CHECK_THROWS_WITH_AS(
         load_scene_file("no/such/scene.json"),
