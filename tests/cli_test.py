@@ -6,17 +6,11 @@ import subprocess
 import sys
 import tempfile
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from checks import Checks  # noqa: E402
+
 exe, src = sys.argv[1], pathlib.Path(sys.argv[2])
-passed = failed = 0
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name} {detail}")
+check = Checks()
 
 
 def run(*args):
@@ -118,5 +112,4 @@ with tempfile.TemporaryDirectory() as tmp:
     pfm = (tmp / "out.pfm").read_bytes()
     check("pfm header", pfm.startswith(b"PF\n16 12\n-1.0\n") and len(pfm) == len(b"PF\n16 12\n-1.0\n") + 16 * 12 * 12)
 
-print(f"{passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+check.finish()

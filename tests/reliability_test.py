@@ -9,19 +9,13 @@ import struct
 import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from checks import Checks  # noqa: E402
 import time
 
 exe, src = sys.argv[1], pathlib.Path(sys.argv[2]).resolve()
-passed = failed = 0
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {name} {detail}")
+check = Checks('reliability_test')
 
 
 def run(*args):
@@ -211,5 +205,4 @@ with tempfile.TemporaryDirectory() as tmp:
     rc, _, err = run("merge", tmp / "s0.exr", tmp / "s1.exr", "-o", tmp / "s0.exr")
     check("merge output over a part refused", rc == 1 and "overwrite" in err, err)
 
-print(f"reliability_test: {passed} passed, {failed} failed")
-sys.exit(1 if failed else 0)
+check.finish()

@@ -22,20 +22,14 @@ import tempfile
 import time
 import zlib
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
+from checks import Checks  # noqa: E402
+
 CLASS, EXE, SRC = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3])
 CORNELL = SRC / "scenes/cornell.json"
 SMALL = ["--width", "16", "--height", "12", "--spp", "2", "--max-depth", "4", "-q"]
 BOUND = 60  # seconds: a hang detector, not a speed goal
-passed = failed = 0
-
-
-def check(name, cond, detail=""):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print(f"FAIL {CLASS}: {name}\n  {detail}")
+check = Checks(f"hostile {CLASS}")
 
 
 def snapshot(folder):
@@ -105,6 +99,14 @@ def gltf(nodes, scene_nodes, extra=None, images=None, materials=None, uri=None):
     if extra is not None:
         g["extras"] = extra
     return g
+
+
+def triangle_scene(n):
+    """A valid scene file of n inline triangles (about 90 bytes each)."""
+    tri = '{"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "material": "m"}'
+    return ('{"version": 1, "camera": {"type": "pinhole", "position": [0, 0, -5], "look_at": [0, 0, 0]},'
+            ' "materials": {"m": {"type": "lambertian", "albedo": [0.5, 0.5, 0.5]}}, "objects": ['
+            + ", ".join([tri] * n) + "]}")
 
 
 def is_root():
@@ -199,11 +201,7 @@ with tempfile.TemporaryDirectory() as tmpdir:
         case("an OBJ texture claiming 16000x16000", ["inspect", "big.obj"], tmp, 0, "could not be read")
 
     elif CLASS == "parse_memory":
-        tri = '{"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "material": "m"}'
-        text = ('{"version": 1, "camera": {"type": "pinhole", "position": [0, 0, -5], "look_at": [0, 0, 0]},'
-                ' "materials": {"m": {"type": "lambertian", "albedo": [0.5, 0.5, 0.5]}}, "objects": ['
-                + ", ".join([tri] * 100000) + "]}")
-        (tmp / "big.json").write_text(text)
+        (tmp / "big.json").write_text(triangle_scene(100000))
         err = case("a 9 MB scene under --max-memory 50M", ["render", "big.json", "-o", "keep.png",
                                                            "--max-memory", "50M"], tmp, 1,
                    "parsing needs an estimated")
@@ -234,11 +232,7 @@ with tempfile.TemporaryDirectory() as tmpdir:
                  "permission denied")
 
     elif CLASS == "signal_while_loading":
-        tri = '{"type": "triangle", "vertices": [[0, 0, 0], [1, 0, 0], [0, 1, 0]], "material": "m"}'
-        text = ('{"version": 1, "camera": {"type": "pinhole", "position": [0, 0, -5], "look_at": [0, 0, 0]},'
-                ' "materials": {"m": {"type": "lambertian", "albedo": [0.5, 0.5, 0.5]}}, "objects": ['
-                + ", ".join([tri] * 600000) + "]}")
-        (tmp / "big.json").write_text(text)
+        (tmp / "big.json").write_text(triangle_scene(600000))
         for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
             before = snapshot(tmp)
             p = subprocess.Popen([EXE, "render", "big.json", "-o", "keep.png"], cwd=tmp,
@@ -360,5 +354,4 @@ with tempfile.TemporaryDirectory() as tmpdir:
         print(f"unknown class {CLASS}")
         sys.exit(2)
 
-print(f"hostile {CLASS}: {passed} passed, {failed} failed")
-sys.exit(1 if failed or not passed else 0)
+check.finish(need_passes=True)

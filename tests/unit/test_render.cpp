@@ -103,11 +103,10 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on the contract s
     check_strategies_agree(load_scene_file(nt_test::src_path("scenes/cornell.json")), 1024);
 }
 
-TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials") {
-    // A closed box lit by a ceiling lamp, holding pbr spheres whose lobes light sampling and
-    // BSDF sampling both reach: rough metal, a coated dielectric, thin and refracting
-    // transmission (the light seen through them), a tinted specular.
-    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+/// A closed 2 x 2 x 2 box of rough pbr walls, open towards the camera, lit by a ceiling lamp,
+/// holding `objects` (JSON object entries, comma-separated).
+static std::string lit_box_scene(const std::string& objects) {
+    return R"({ "version": 1,
       "camera": { "type": "pinhole", "position": [0, 1, 3.2], "look_at": [0, 1, 0], "fov": 50 },
       "materials": {
         "wall": { "type": "pbr", "base_color": [0.7, 0.7, 0.7], "metallic": 0, "roughness": 0.9 },
@@ -119,6 +118,15 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials"
         { "type": "quad", "origin": [-1, 0, -1], "u": [0, 0, 2], "v": [0, 2, 0], "material": "wall" },
         { "type": "quad", "origin": [1, 0, -1], "u": [0, 2, 0], "v": [0, 0, 2], "material": "wall" },
         { "type": "quad", "origin": [-0.6, 1.99, -0.6], "u": [1.2, 0, 0], "v": [0, 0, 1.2], "material": "lamp" },
+)" + objects +
+           " ] }";
+}
+
+TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials") {
+    // A closed box lit by a ceiling lamp, holding pbr spheres whose lobes light sampling and
+    // BSDF sampling both reach: rough metal, a coated dielectric, thin and refracting
+    // transmission (the light seen through them), a tinted specular.
+    SceneDesc d = nt_test::scene_from(lit_box_scene(R"(
         { "type": "sphere", "center": [-0.5, 0.35, -0.3], "radius": 0.3,
           "material": { "type": "pbr", "base_color": [0.9, 0.6, 0.3], "metallic": 1, "roughness": 0.4 } },
         { "type": "sphere", "center": [0.2, 0.35, 0.2], "radius": 0.3,
@@ -130,7 +138,7 @@ TEST_CASE("render: bsdf, nee and mis converge to the same mean on pbr materials"
         { "type": "sphere", "center": [-0.45, 1.2, 0.1], "radius": 0.3,
           "material": { "type": "pbr", "base_color": [0.9, 1, 0.9], "metallic": 0, "roughness": 0.5,
                         "transmission": 0.9, "thin_walled": false, "attenuation_color": [0.5, 0.9, 0.6],
-                        "attenuation_distance": 0.5 } } ] })");
+                        "attenuation_distance": 0.5 } })"));
     check_strategies_agree(d, 2048);
 }
 
@@ -271,21 +279,10 @@ TEST_CASE("render: bsdf, nee and mis agree through an alpha-blended surface") {
     // The box of the pbr test, its lamp behind a blended pane (alpha 0.5): light sampling's
     // shadow rays and BSDF sampling's rays each pass it at random, and both estimate the same
     // light.
-    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
-      "camera": { "type": "pinhole", "position": [0, 1, 3.2], "look_at": [0, 1, 0], "fov": 50 },
-      "materials": {
-        "wall": { "type": "pbr", "base_color": [0.7, 0.7, 0.7], "metallic": 0, "roughness": 0.9 },
-        "lamp": { "type": "emissive", "emission": [4, 4, 4] } },
-      "objects": [
-        { "type": "quad", "origin": [-1, 0, -1], "u": [2, 0, 0], "v": [0, 0, 2], "material": "wall" },
-        { "type": "quad", "origin": [-1, 2, -1], "u": [0, 0, 2], "v": [2, 0, 0], "material": "wall" },
-        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 2, 0], "v": [2, 0, 0], "material": "wall" },
-        { "type": "quad", "origin": [-1, 0, -1], "u": [0, 0, 2], "v": [0, 2, 0], "material": "wall" },
-        { "type": "quad", "origin": [1, 0, -1], "u": [0, 2, 0], "v": [0, 0, 2], "material": "wall" },
-        { "type": "quad", "origin": [-0.6, 1.99, -0.6], "u": [1.2, 0, 0], "v": [0, 0, 1.2], "material": "lamp" },
+    SceneDesc d = nt_test::scene_from(lit_box_scene(R"(
         { "type": "quad", "origin": [-0.8, 1.7, -0.8], "u": [1.6, 0, 0], "v": [0, 0, 1.6],
           "material": { "type": "pbr", "base_color": [0.2, 0.8, 0.3], "roughness": 0.6,
-                        "alpha": 0.5, "alpha_mode": "blend", "two_sided": true } } ] })");
+                        "alpha": 0.5, "alpha_mode": "blend", "two_sided": true } })"));
     check_strategies_agree(d, 2048);
 }
 
