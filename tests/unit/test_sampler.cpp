@@ -6,6 +6,7 @@
 #include <iterator>
 
 #include "ntraycer/core/sampler.h"
+#include "ntraycer/core/sampling.h"
 #include "ntraycer/render/metrics.h"
 #include "ntraycer/render/renderer.h"
 #include "test_util.h"
@@ -68,4 +69,19 @@ TEST_CASE("sampler: Sobol gives a lower relMSE than independent samples on a dif
     }
     INFO("relMSE at 64 spp: independent " << err[0] << ", sobol " << err[1]);
     CHECK(err[1] < 0.85 * err[0]);
+}
+
+TEST_CASE(
+    "sampling: power-heuristic weights of two strategies sum to one and favour the larger pdf") {
+    // The MIS estimator is unbiased only if w(f, g) + w(g, f) = 1 wherever either pdf is
+    // positive; pdfs span the range a renderer meets (tiny lights far away to delta-like lobes).
+    for (float a : {1e-6f, 1e-3f, 0.1f, 0.5f, 1.f, 3.f, 40.f, 1e4f})
+        for (float b : {0.f, 1e-5f, 0.2f, 1.f, 7.f, 1e3f}) {
+            INFO("pdfs " << a << " and " << b);
+            CHECK(ntraycer::power_heuristic(a, b) + ntraycer::power_heuristic(b, a) ==
+                  doctest::Approx(1.0).epsilon(1e-5));
+            if (a > b) CHECK(ntraycer::power_heuristic(a, b) > 0.5f);
+        }
+    CHECK(ntraycer::power_heuristic(1.f, 2.f) == doctest::Approx(0.2));  // 1 / (1 + 4)
+    CHECK(ntraycer::power_heuristic(0.f, 0.f) == 0.f);
 }
