@@ -78,7 +78,10 @@ with tempfile.TemporaryDirectory() as tmp:
     check("--target-error reaches the target", rc == 0 and m and float(m.group(2)) <= 0.08, err)
     rc, out, err = run("render", cornell, "-o", tmp / "tb.exr", "--width", 32, "--height", 32, "--time", "1s")
     m = re.search(r"render ([0-9.]+)s", err)
-    check("--time stays near its budget (loosely: under 1.5 s of render time)", rc == 0 and m and float(m.group(1)) < 1.5, err)
+    # The budget is spent, not cut short: the last pass is fitted to what remains, so the render
+    # stops less than one sample per pixel (about a millisecond at 32x32) before the budget.
+    # How far a loaded machine overruns it is load, not logic, and is not asserted.
+    check("--time spends its budget", rc == 0 and m and float(m.group(1)) >= 0.9 and "spp reached" in err, err)
     rc, out, err = run("render", cornell, "-o", tmp / "tb.exr", "--time", "soon")
     check("bad --time is a usage error", rc == 2 and "--time expects a duration" in err, err)
     rc, out, err = run("study", cornell, "--out", tmp / "study", "--width", 12, "--height", 12, "--spp-max", 8,

@@ -11,8 +11,7 @@ import sys
 import tempfile
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from checks import Checks  # noqa: E402
-import time
+from checks import Checks, Watched  # noqa: E402
 
 exe, src = sys.argv[1], pathlib.Path(sys.argv[2]).resolve()
 check = Checks('reliability_test')
@@ -43,30 +42,22 @@ def exr_int(attrs, name):
 
 
 def start(*args):
-    return subprocess.Popen([exe, *map(str, args)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            text=True)
+    return Watched([exe, *args])
 
 
-def wait_for_passes(proc, path, seconds):
-    """Wait until the render has run `seconds` (passes of a small image take well under that)."""
-    time.sleep(seconds)
-    return proc.poll() is None
+FIRST_PASS = "render: first pass completed"
+FINISHING = "finishing with the completed samples"
 
 
 def interrupted_render(sig, out, *args):
-    """Starts a render to `out`, sends `sig` once it has run a while, and returns (alive when
-    signalled, process, stderr). On a loaded machine (the suite runs tests in parallel) the
-    first pass may not be done after a second: the renderer then rightly writes nothing
-    ("interrupted before the first pass completed"), so the render is tried again with a longer
-    wait, up to 8 s."""
-    for wait in (1.0, 3.0, 8.0):
-        p = start("render", cornell, "-o", out, *args)
-        alive = wait_for_passes(p, out, wait)
-        p.send_signal(sig)
-        _, err = p.communicate(timeout=60)
-        if "before the first pass completed" not in err and "interrupted before rendering" not in err:
-            break
-    return alive, p, err
+    """Starts a render to `out`, sends `sig` once the renderer reports its first completed pass
+    (from then on an interrupt writes the completed samples), and returns (the pass was
+    reported, exit code, stderr)."""
+    p = start("render", cornell, "-o", out, *args)
+    reported = p.wait_for(FIRST_PASS)
+    p.send(sig)
+    rc, err = p.finish()
+    return reported, rc, err
 
 
 cornell = src / "scenes/cornell.json"
@@ -76,9 +67,9 @@ with tempfile.TemporaryDirectory() as tmp:
 
     # SIGINT: the completed samples are written, exit code 130, spp and interrupted in metadata.
     out = tmp / "int.exr"
-    alive, p, err = interrupted_render(signal.SIGINT, out, *small, "--spp", 1000000)
-    check("SIGINT: still rendering when interrupted", alive)
-    check("SIGINT: exit code 130", p.returncode == 130, f"rc={p.returncode} {err}")
+    reported, rc, err = interrupted_render(signal.SIGINT, out, *small, "--spp", 1000000)
+    check("SIGINT: the first pass is reported", reported, err)
+    check("SIGINT: exit code 130", rc == 130, f"rc={rc} {err}")
     check("SIGINT: image of the completed samples", out.exists() and "completed samples per pixel" in err, err)
     if out.exists():
         a = exr_attributes(out)
@@ -88,25 +79,26 @@ with tempfile.TemporaryDirectory() as tmp:
     check("SIGINT: no temporary files", not list(tmp.glob(".ntraycer-tmp-*")))
 
     # SIGTERM: 143. Two SIGINTs: quit at once, no output, no temporary files.
-    _, p, err = interrupted_render(signal.SIGTERM, tmp / "term.png", *small, "--spp", 1000000)
-    check("SIGTERM: exit code 143 and an image", p.returncode == 143 and (tmp / "term.png").exists(), f"{p.returncode} {err}")
-    # The first SIGINT's abandoned pass and image write take about 55 ms here, so the second
-    # one, 50 ms later, finds the render still finishing. On a loaded machine the test's own
-    # sleep can overrun until the image is written, complete (a flake seen once): then the
-    # image must be whole, and the pair is sent again with a shorter gap.
-    for gap in (0.05, 0.02, 0.005):
+    _, rc, err = interrupted_render(signal.SIGTERM, tmp / "term.png", *small, "--spp", 1000000)
+    check("SIGTERM: exit code 143 and an image", rc == 143 and (tmp / "term.png").exists(), f"{rc} {err}")
+    # The second SIGINT is sent once the renderer says it is finishing after the first. Writing
+    # the 2000x1500 PNG of the completed samples takes about half a second, so the second one
+    # comes while it is written; should the test process be held up that long, the image must
+    # be whole, and the pair is sent again.
+    for attempt in range(3):
         (tmp / "twice.png").unlink(missing_ok=True)
-        p = start("render", cornell, "-o", tmp / "twice.png", "--spp", 1000000)
-        wait_for_passes(p, None, 1.0)
-        p.send_signal(signal.SIGINT)
-        time.sleep(gap)
-        p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
+        p = start("render", cornell, "-o", tmp / "twice.png", "--width", 2000, "--height", 1500,
+                  "--max-depth", 2, "--spp", 1000000)
+        check("second SIGINT: first pass reported", p.wait_for(FIRST_PASS))
+        p.send(signal.SIGINT)
+        check("second SIGINT: the first is acknowledged", p.wait_for(FINISHING))
+        p.send(signal.SIGINT)
+        rc, err = p.finish()
         if not (tmp / "twice.png").exists():
             break
-        check(f"second SIGINT too late ({gap} s): the image written is whole",
+        check(f"second SIGINT too late (attempt {attempt}): the image written is whole",
               "completed samples per pixel" in err and (tmp / "twice.png").read_bytes()[-8:-4] == b"IEND", err)
-    check("second SIGINT: exit 130 at once", p.returncode == 130, f"{p.returncode} {err}")
+    check("second SIGINT: exit 130 at once", rc == 130, f"{rc} {err}")
     check("second SIGINT: no broken output", not (tmp / "twice.png").exists() and not list(tmp.glob(".ntraycer-tmp-*")),
           str(list(tmp.iterdir())))
 
@@ -118,10 +110,10 @@ with tempfile.TemporaryDirectory() as tmp:
     for attempt in range(2):
         p = start("render", cornell, "-o", tmp / "r.pfm", *args, "--checkpoint", "1s",
                   *(["--resume"] if attempt else []))
-        wait_for_passes(p, None, 1.5)
-        p.send_signal(signal.SIGINT)
-        _, err = p.communicate(timeout=60)
-        check(f"checkpointed run {attempt} interrupted", p.returncode in (0, 130) and ck.exists(), f"{p.returncode} {err}")
+        p.wait_for(FIRST_PASS)
+        p.send(signal.SIGINT)
+        rc, err = p.finish()
+        check(f"checkpointed run {attempt} interrupted", rc in (0, 130) and ck.exists(), f"{rc} {err}")
     rc, _, err = run("render", cornell, "-o", tmp / "r.pfm", *args, "--resume", "-q")
     check("resumed render completes", rc == 0, err)
     check("resumed render equals the uninterrupted one bit for bit",

@@ -3,10 +3,12 @@
 // the scene, resolve the options, check memory, flatten, set up the film (fresh or resumed),
 // render the passes, write the result, print the summary.
 #include <sys/resource.h>
+#include <unistd.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <optional>
 #include <sstream>
@@ -247,6 +249,12 @@ int run_render(RenderArgs a) {
     if (a.indirect) a.over.indirect = *a.indirect == "on";
 
     PhaseTimes times;
+    // A large scene takes seconds to parse: say what is being read, and that an interrupt stops it.
+    std::error_code size_error;
+    const auto scene_size = std::filesystem::file_size(a.scene, size_error);
+    if (!a.quiet && !size_error && scene_size >= (16u << 20))
+        std::fprintf(stderr, "ntraycer: reading %s (%.1f MB)\n", a.scene.c_str(),
+                     double(scene_size) / 1e6);
     SceneDesc desc = load_scene_file(a.scene, {.max_file_bytes = q.max_memory}, &times.load);
     for (const auto& w : desc.warnings) std::cerr << w << "\n";
     if (!a.quiet)
@@ -312,13 +320,20 @@ int run_render(RenderArgs a) {
             checkpoint_failure = e.what();
         }
     };
-    if (q.checkpointing && q.checkpoint_every > 0)
-        control.after_pass = [&](const Film& f) {
-            if (seconds_since(last_ckpt) >= q.checkpoint_every && f.sample_end() < sh.s_end) {
-                save_checkpoint(f);
-                last_ckpt = std::chrono::steady_clock::now();
-            }
-        };
+    // Where stderr is a log (not a terminal), the first completed pass is reported: from then on
+    // an interrupt writes an image of the completed samples instead of nothing.
+    bool first_pass_reported = a.quiet || isatty(STDERR_FILENO);
+    control.after_pass = [&](const Film& f) {
+        if (!first_pass_reported) {
+            std::fprintf(stderr, "render: first pass completed (%d spp)\n", f.samples());
+            first_pass_reported = true;
+        }
+        if (q.checkpointing && q.checkpoint_every > 0 &&
+            seconds_since(last_ckpt) >= q.checkpoint_every && f.sample_end() < sh.s_end) {
+            save_checkpoint(f);
+            last_ckpt = std::chrono::steady_clock::now();
+        }
+    };
     JobOutcome outcome;
     times.first_sample = seconds_since(process_start());
     {

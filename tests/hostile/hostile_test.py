@@ -23,7 +23,7 @@ import time
 import zlib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent.parent))
-from checks import Checks  # noqa: E402
+from checks import Checks, Watched  # noqa: E402
 
 CLASS, EXE, SRC = sys.argv[1], sys.argv[2], pathlib.Path(sys.argv[3])
 CORNELL = SRC / "scenes/cornell.json"
@@ -235,22 +235,20 @@ with tempfile.TemporaryDirectory() as tmpdir:
         (tmp / "big.json").write_text(triangle_scene(600000))
         for sig, code in ((signal.SIGINT, 130), (signal.SIGTERM, 143)):
             before = snapshot(tmp)
-            p = subprocess.Popen([EXE, "render", "big.json", "-o", "keep.png"], cwd=tmp,
-                                 stderr=subprocess.PIPE, text=True)
-            time.sleep(0.3)
+            p = Watched([EXE, "render", "big.json", "-o", "keep.png"], cwd=tmp)
+            # The renderer says when it starts reading a large scene; parsing it takes seconds,
+            # so the signal comes while it parses.
+            reading = p.wait_for("ntraycer: reading big.json", BOUND)
             t = time.monotonic()
-            p.send_signal(sig)
-            try:
-                _, err = p.communicate(timeout=BOUND)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                err = "(no end within the bound)"
+            p.send(sig)
+            rc, err = p.finish(BOUND)
             secs = time.monotonic() - t
             check(f"{signal.Signals(sig).name} while parsing a 50 MB scene ends the process",
-                  p.returncode == code and snapshot(tmp) == before and "interrupted" in err,
-                  f"exit {p.returncode} after {secs:.1f}s: {err.strip()[:300]}")
-            # Parsing the file takes seconds; the signal must not wait for it (a bound of half
-            # the parse, measured on the slowest machine this runs on, would be a timing test).
+                  reading and rc == code and snapshot(tmp) == before and "interrupted" in err
+                  and "wrote" not in err,
+                  f"exit {rc} after {secs:.1f}s: {err.strip()[:300]}")
+            # The signal must not wait for the parse to end (a bound of half the parse,
+            # measured on the slowest machine this runs on, would be a timing test).
             print(f"{signal.Signals(sig).name}: ended {secs:.2f}s after the signal")
 
     elif CLASS == "full_disk":
@@ -333,23 +331,18 @@ with tempfile.TemporaryDirectory() as tmpdir:
 
     elif CLASS == "interrupted_metadata":
         for ext in ("png", "tif", "exr"):
-            # The signal must come once the render renders (before, it quits at once, with
-            # nothing written): waits of 1.5, 4 and 10 s are tried, so that a loaded machine
-            # slows the case without failing it.
-            for wait in (1.5, 4, 10):
-                out = tmp / f"int.{ext}"
-                p = subprocess.Popen([EXE, "render", CORNELL, "-o", out.name, "--width", "32",
-                                      "--height", "32", "--spp", "1000000", "-q"], cwd=tmp,
-                                     stderr=subprocess.PIPE, text=True)
-                time.sleep(wait)
-                p.send_signal(signal.SIGINT)
-                _, err = p.communicate(timeout=BOUND)
-                if out.exists():
-                    break
+            # The signal comes once the renderer reports its first completed pass (before, it
+            # quits at once, with nothing written).
+            out = tmp / f"int.{ext}"
+            p = Watched([EXE, "render", CORNELL, "-o", out.name, "--width", "32", "--height", "32",
+                         "--spp", "1000000"], cwd=tmp)
+            reported = p.wait_for("render: first pass completed", BOUND)
+            p.send(signal.SIGINT)
+            rc, err = p.finish(BOUND)
             data = out.read_bytes() if out.exists() else b""
             check(f"an interrupted .{ext} says so on stderr and in the file",
-                  p.returncode == 130 and "interrupted" in err and b"interrupted" in data,
-                  f"exit {p.returncode}: {err.strip()[:300]}")
+                  reported and rc == 130 and "interrupted" in err and b"interrupted" in data,
+                  f"exit {rc}: {err.strip()[:300]}")
     else:
         print(f"unknown class {CLASS}")
         sys.exit(2)
