@@ -139,6 +139,8 @@ if(NT_FUZZ)
     add_executable(fuzz_${target} fuzz/fuzz_${target}.cpp)
     target_link_libraries(fuzz_${target} PRIVATE ntraycer_lib)
     target_link_options(fuzz_${target} PRIVATE -fsanitize=fuzzer)
+    target_compile_definitions(fuzz_${target} PRIVATE NT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+    target_link_libraries(fuzz_${target} PRIVATE nlohmann_json::nlohmann_json)
   endforeach()
 endif()
 

@@ -3,9 +3,9 @@
 // the scene, resolve the options, check memory, flatten, set up the film (fresh or resumed),
 // render the passes, write the result, print the summary.
 #include <sys/resource.h>
-#include <unistd.h>
 #include <tbb/info.h>
 #include <tbb/task_arena.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
