@@ -89,6 +89,23 @@ with tempfile.TemporaryDirectory() as tmp:
     csv_rows = (tmp / "study" / "study.csv").read_text().splitlines() if (tmp / "study" / "study.csv").exists() else []
     check("study writes its table", rc == 0 and len(csv_rows) == 1 + 6 * 4 + 2 and (tmp / "study" / "README.md").exists()
           and (tmp / "study" / "equal_time_reference.png").exists(), err)
+    # The README links only files the study wrote; both plots are well-formed SVG with one
+    # solid curve (error_vs_time) or one bar (equal_time) per configuration.
+    readme = (tmp / "study" / "README.md").read_text() if (tmp / "study" / "README.md").exists() else ""
+    links = re.findall(r"\]\(([^)]+)\)", readme)
+    check("study README links only files it wrote", links and all((tmp / "study" / f).is_file() for f in links),
+          str(links))
+    import xml.etree.ElementTree as ET
+    svg = "{http://www.w3.org/2000/svg}"
+    try:
+        curves = ET.parse(tmp / "study" / "error_vs_time.svg").getroot().iter(svg + "polyline")
+        solid = [c for c in curves if "stroke-dasharray" not in c.attrib]
+        bars = [r for r in ET.parse(tmp / "study" / "equal_time.svg").getroot().iter(svg + "rect")
+                if r.get("height") != "100%"]
+        check("study plots: a curve and a bar per configuration", len(solid) == 6 and len(bars) == 6,
+              f"{len(solid)} curves, {len(bars)} bars")
+    except (OSError, ET.ParseError) as e:
+        check("study plots are SVG files", False, str(e))
     rc, out, err = run("study", cornell, "--out", tmp / "study3", "--width", 8, "--height", 8, "--spp-max", 4,
                        "--reference-spp", 16, "--integrators", "mis", "--samplers", "independent",
                        "--effects", "default,no-caustics", "--depths", "", "-q")

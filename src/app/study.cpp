@@ -1,6 +1,7 @@
 #include "study.h"
 
 #include <tbb/info.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
@@ -12,10 +13,12 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/scene_json.h"
 #include "ntraycer/render/metrics.h"
 #include "ntraycer/version.h"
+#include "svg_plot.h"
 
 namespace ntraycer {
 
@@ -137,9 +140,19 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
                                        so.effects.size() +
                                    double(std::max(1, so.spp_max / 4)) * so.depths.size());
     double done_samples = 0;
+    // On a terminal a bar redrawn in place; in a log a line per tenth of the study.
+    const bool tty = isatty(STDERR_FILENO) != 0;
+    int logged_tenths = 0;
     auto progress = [&](double add) {
         done_samples += add;
         if (so.quiet) return;
+        if (!tty) {
+            const int tenths = int(10 * done_samples / total);
+            if (tenths > logged_tenths)
+                std::fprintf(stderr, "study: %d%% of the samples rendered\n", 10 * tenths);
+            logged_tenths = std::max(logged_tenths, tenths);
+            return;
+        }
         int fill = int(40 * done_samples / total);
         std::fprintf(stderr, "\rstudy: [%s%s] %5.1f%%", std::string(size_t(fill), '#').c_str(),
                      std::string(size_t(40 - fill), '.').c_str(), 100 * done_samples / total);
@@ -188,24 +201,26 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     // Depth axis: truncation bias against time.
     int depth_spp = std::max(1, so.spp_max / 4);
     for (int depth : so.depths) {
-        RenderOptions o = base(depth_spp, Integrator::Mis, SamplerKind::Independent, depth);
+        RenderOptions o = base(depth_spp, Integrator::Mis, SamplerKind::Sobol, depth);
         RenderStats st;
         std::vector<float> img = render(scene, cam, o, st).pixels();
         progress(pixels * depth_spp);
-        rows.push_back({"depth", "mis/independent/depth=" + std::to_string(depth), depth_spp, depth,
+        rows.push_back({"depth", "mis/sobol/depth=" + std::to_string(depth), depth_spp, depth,
                         st.seconds, rmse(img, ref), rel_mse(img, ref), mae(img, ref),
                         mean_bias(img, ref), -1});
     }
 
     // study.csv
     {
-        std::ofstream csv(fs::path(so.out_dir) / "study.csv");
+        std::ostringstream csv;
         csv << "axis,config,spp,max_depth,seconds,rmse,rel_mse,mae,bias,est_rel_mse\n";
         for (const auto& r : rows)
             csv << r.axis << "," << r.config << "," << r.spp << "," << r.max_depth << ","
                 << r.seconds << "," << r.rmse << "," << r.rel_mse << "," << r.mae << "," << r.bias
                 << "," << r.est_rel_mse << "\n";
-        if (!csv) throw IoError(so.out_dir + "/study.csv: cannot write");
+        const std::string text = csv.str();
+        write_file_atomically((fs::path(so.out_dir) / "study.csv").string(), text.data(),
+                              text.size());
     }
     // Equal time: the budget every configuration reached; each one's last rung within it.
     double t_equal = 1e300;
@@ -283,14 +298,54 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
             md << line;
         }
     md << "\nThe half-buffer estimate needs no reference: it is E[(A-B)^2]/4 over the even and odd "
-          "samples. With the "
-          "sobol sampler the halves are not independent, so there it is only indicative.\n\n"
-          "![error vs time](error_vs_time.png)\n\n![equal time](equal_time.png)\n\n"
-          "Plots: `python3 tools/plot_study.py "
-       << so.out_dir << "` (matplotlib).\n";
+          "samples, two independent estimates with either sampler (the sobol sampler scrambles "
+          "the even and the odd samples independently).\n\n"
+          "![error vs time](error_vs_time.svg)\n\n![equal time](equal_time.svg)\n\n"
+          "Images at the equal-time budget:\n\n|";
+    for (auto& [name, v] : by_config) md << " " << name << " |";
+    md << " reference |\n|";
+    for (size_t i = 0; i <= by_config.size(); ++i) md << "---|";
+    md << "\n|";
+    for (auto& [name, v] : by_config) {
+        std::string file = "equal_time_" + name + ".png";
+        std::replace(file.begin(), file.end(), '/', '_');
+        md << " ![" << name << "](" << file << ") |";
+    }
+    md << " ![reference](equal_time_reference.png) |\n";
     js << "\n  ]\n}\n";
-    std::ofstream(fs::path(so.out_dir) / "README.md") << md.str();
-    std::ofstream(fs::path(so.out_dir) / "study.json") << js.str();
+
+    // Plots: relMSE against time per configuration (dashed: the half-buffer estimate), and
+    // relMSE at the equal-time budget.
+    std::vector<SvgSeries> curves;
+    std::vector<std::pair<std::string, double>> bars;
+    int colour = 0;
+    for (auto& [name, v] : by_config) {
+        SvgSeries measured{name, {}, colour, false}, estimated{name, {}, colour, true};
+        for (const auto& r : v) {
+            measured.points.push_back({r.seconds, r.rel_mse});
+            if (r.est_rel_mse > 0) estimated.points.push_back({r.seconds, r.est_rel_mse});
+        }
+        curves.push_back(std::move(measured));
+        curves.push_back(std::move(estimated));
+        double eq = v.front().rel_mse;
+        for (const auto& r : v)
+            if (r.seconds <= t_equal * 1.0001) eq = r.rel_mse;
+        bars.push_back({name, eq});
+        ++colour;
+    }
+    char eq_title[160];
+    std::snprintf(eq_title, sizeof eq_title, "relative MSE at equal time (%.3g s of render time)",
+                  t_equal);
+    const fs::path dir(so.out_dir);
+    auto put = [&](const char* name, const std::string& text) {
+        write_file_atomically((dir / name).string(), text.data(), text.size());
+    };
+    put("error_vs_time.svg", svg_loglog(fs::path(desc.file).filename().string() +
+                                            ": error against time (dashed: half-buffer estimate)",
+                                        "render time [s]", "relative MSE", curves));
+    put("equal_time.svg", svg_log_bars(eq_title, "relative MSE (lower is better)", bars));
+    put("README.md", md.str());
+    put("study.json", js.str());
     return rows;
 }
 

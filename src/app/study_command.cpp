@@ -37,7 +37,8 @@ int run_study_command(StudyArgs& a) {
     preload_image_module("equal_time.png");  // the equal-time images
     run_study(desc, so);
     if (!so.quiet)
-        std::cerr << "study: wrote " << so.out_dir << "/README.md, study.csv, study.json\n";
+        std::cerr << "study: wrote " << so.out_dir
+                  << "/README.md, study.csv, study.json, error_vs_time.svg, equal_time.svg\n";
     return 0;
 }
 

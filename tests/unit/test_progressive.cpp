@@ -37,34 +37,43 @@ TEST_CASE(
 }
 
 TEST_CASE(
-    "progressive: the half-buffer estimate tracks the true error, and relMSE falls as 1/spp") {
+    "progressive: the half-buffer estimate tracks the true error, and relMSE falls at least as "
+    "1/spp") {
     // The diffuse Cornell box (caustic fireflies are heavy-tailed, which no variance estimate
     // tracks at low spp). Reference: the same small view at 4096 spp.
-    // True relMSE of N-spp images against it, and the half-buffer estimate, at N = 64 and 256.
+    // True relMSE of N-spp images against it, and the half-buffer estimate, at N = 64 and 256,
+    // for both samplers: the Sobol sampler's halves are independent scrambles, so its estimate
+    // must be as honest as the independent sampler's.
     SceneDesc d = nt_test::diffuse_cornell();
     RenderScene s = RenderScene::build(d);
     RenderOptions opt = nt_test::options(16, 16, 4096, 8, 99, Integrator::Mis, 0);
     Camera cam(d.camera, opt.width, opt.height);
     RenderStats st;
     std::vector<float> ref = render(s, cam, opt, st).pixels();
-    double true_err[2], est[2];
-    int spps[2] = {64, 256};
-    for (int k = 0; k < 2; ++k) {
-        opt.spp = spps[k];
-        opt.seed = 5;  // independent of the reference's seed
-        Film f = render(s, cam, opt, st);
-        true_err[k] = rel_mse(f.pixels(), ref);
-        est[k] = half_buffer_rel_mse(f);
-        INFO(spps[k] << " spp: true relMSE " << true_err[k] << ", half-buffer estimate " << est[k]);
-        // The reference adds 1/64 and 1/16 of the test images' variance to the true error, and
-        // the estimate has its own noise: they must agree within a factor 1.5 either way.
-        CHECK(est[k] > true_err[k] / 1.5);
-        CHECK(est[k] < true_err[k] * 1.5);
+    for (SamplerKind sampler : {SamplerKind::Independent, SamplerKind::Sobol}) {
+        opt.sampler = sampler;
+        double true_err[2], est[2];
+        int spps[2] = {64, 256};
+        for (int k = 0; k < 2; ++k) {
+            opt.spp = spps[k];
+            opt.seed = 5;  // independent of the reference's seed
+            Film f = render(s, cam, opt, st);
+            true_err[k] = rel_mse(f.pixels(), ref);
+            est[k] = half_buffer_rel_mse(f);
+            INFO(std::string(name_of(sampler))
+                 << ", " << spps[k] << " spp: true relMSE " << true_err[k]
+                 << ", half-buffer estimate " << est[k]);
+            // The reference adds 1/64 and 1/16 of the test images' variance to the true error
+            // (less with Sobol), and the estimate has its own noise: they must agree within a
+            // factor 1.5 either way.
+            CHECK(est[k] > true_err[k] / 1.5);
+            CHECK(est[k] < true_err[k] * 1.5);
+        }
+        // Four times the samples: relMSE about a quarter with independent samples (0.25 plus
+        // the reference's share, within [0.18, 0.36]); Sobol falls faster.
+        double ratio = true_err[1] / true_err[0];
+        INFO(std::string(name_of(sampler)) << ": relMSE ratio at 4x samples: " << ratio);
+        CHECK(ratio < 0.36);
+        if (sampler == SamplerKind::Independent) CHECK(ratio > 0.18);
     }
-    // Four times the samples: relMSE about a quarter (0.25 plus the reference's share, within
-    // [0.18, 0.36]).
-    double ratio = true_err[1] / true_err[0];
-    INFO("relMSE ratio at 4x samples: " << ratio);
-    CHECK(ratio > 0.18);
-    CHECK(ratio < 0.36);
 }

@@ -23,25 +23,39 @@ TEST_CASE("sampler: Sobol direction numbers match the known first values") {
 }
 
 TEST_CASE(
-    "sampler: the first two dimensions of every padded group form a (0,8,2)-net: one point per "
-    "cell") {
+    "sampler: in each half (even, odd samples) the first two dimensions of every padded group "
+    "form a (0,8,2)-net: one point per cell") {
     for (uint64_t pixel : {0ull, 12345ull})
-        for (int pair : {0, 2, 4}) {
-            // Dimensions (4g, 4g+1) are Sobol's first two dimensions, scrambled: fully stratified.
-            int cells[16][16] = {};
-            for (uint32_t i = 0; i < 256; ++i) {
-                SobolSampler smp(7, pixel, i);
-                float v[12];
-                for (float& x : v) x = smp.next_float();
-                float a = v[2 * pair], b = v[2 * pair + 1];
-                cells[int(a * 16)][int(b * 16)]++;
+        for (uint32_t half : {0u, 1u})
+            for (int pair : {0, 2, 4}) {
+                // Dimensions (4g, 4g+1) are Sobol's first two dimensions, scrambled: fully
+                // stratified.
+                int cells[16][16] = {};
+                for (uint32_t i = 0; i < 256; ++i) {
+                    SobolSampler smp(7, pixel, 2 * i + half);
+                    float v[12];
+                    for (float& x : v) x = smp.next_float();
+                    float a = v[2 * pair], b = v[2 * pair + 1];
+                    cells[int(a * 16)][int(b * 16)]++;
+                }
+                int bad = 0;
+                for (auto& row : cells)
+                    for (int c : row) bad += c != 1;
+                INFO("pixel " << pixel << " half " << half << " dimensions " << 2 * pair << ","
+                              << 2 * pair + 1);
+                CHECK(bad == 0);
             }
-            int bad = 0;
-            for (auto& row : cells)
-                for (int c : row) bad += c != 1;
-            INFO("pixel " << pixel << " dimensions " << 2 * pair << "," << 2 * pair + 1);
-            CHECK(bad == 0);
-        }
+    // The halves are scrambled independently: the first 256 samples together are not a net
+    // (two interleaved 128-point nets of independent scrambles leave cells empty).
+    int cells[16][16] = {}, empty = 0;
+    for (uint32_t i = 0; i < 256; ++i) {
+        SobolSampler smp(7, 99, i);
+        float a = smp.next_float(), b = smp.next_float();
+        cells[int(a * 16)][int(b * 16)]++;
+    }
+    for (auto& row : cells)
+        for (int c : row) empty += c == 0;
+    CHECK(empty > 0);
     // Deterministic and different per pixel.
     SobolSampler a(1, 5, 3), b(1, 5, 3), c(1, 6, 3);
     float x = a.next_float(), y = b.next_float(), z = c.next_float();

@@ -2,9 +2,10 @@
 /// Sample generators for the path tracer. Both give a stream of floats in [0, 1) determined by
 /// (seed, pixel, sample index) alone, so images do not depend on the thread count.
 ///  - IndependentSampler: PCG32, every number independent.
-///  - SobolSampler: the 4D Sobol sequence with hash-based nested uniform (Owen) scrambling of both
-///    the index and the values, padded: dimensions 0-3, 4-7, ... use independently scrambled copies
-///    (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT 9(4)).
+///  - SobolSampler (the default): the 4D Sobol sequence with hash-based nested uniform (Owen)
+///    scrambling of both the index and the values, padded: dimensions 0-3, 4-7, ... use
+///    independently scrambled copies (Burley 2020, "Practical Hash-based Owen Scrambling", JCGT
+///    9(4)); even and odd sample indices come from two independent scrambles.
 #include <array>
 #include <cstdint>
 
@@ -110,12 +111,18 @@ inline uint32_t sobol_reversed(uint32_t index, int d) {
 
 }  // namespace sobol_detail
 
-/// Owen-scrambled, padded 4D Sobol samples.
+/// Owen-scrambled, padded 4D Sobol samples, in two independently scrambled halves: the even
+/// sample indices 0, 2, 4, ... of a pixel are points 0, 1, 2, ... of one scrambled sequence, the
+/// odd ones of another. A film's half-buffers (even and odd samples) are then two independent
+/// randomised quasi-Monte Carlo estimates, so their difference estimates the error honestly
+/// (one sequence split by parity would give correlated halves).
 class SobolSampler {
 public:
     /// Stream of sample `index` of `pixel`.
     SobolSampler(uint64_t seed, uint64_t pixel, uint32_t index)
-        : pixel_seed_(mix64(seed ^ mix64(pixel + 0x632be59bd9b4e019ull))), index_(index) {}
+        : pixel_seed_(mix64(seed ^ mix64(pixel + 0x632be59bd9b4e019ull) ^
+                            (index & 1u ? 0xd1b54a32d192ed03ull : 0ull))),
+          index_(index >> 1) {}
     /// Next dimension's value in [0, 1).
     float next_float() {
         using namespace sobol_detail;

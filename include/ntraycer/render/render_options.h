@@ -11,15 +11,15 @@ namespace ntraycer {
 
 /// What to render.
 struct RenderOptions {
-    int width = 512;                                 ///< pixels
-    int height = 512;                                ///< pixels
-    int spp = 64;                                    ///< samples per pixel
-    int max_depth = 16;                              ///< path segments
-    uint64_t seed = 0;                               ///< random seed
-    Integrator integrator = Integrator::Mis;         ///< strategy
-    int threads = 0;                                 ///< 0 = all cores
-    Effects effects;                                 ///< effect switches
-    SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
+    int width = 512;                           ///< pixels
+    int height = 512;                          ///< pixels
+    int spp = 64;                              ///< samples per pixel
+    int max_depth = 16;                        ///< path segments
+    uint64_t seed = 0;                         ///< random seed
+    Integrator integrator = Integrator::Mis;   ///< strategy
+    int threads = 0;                           ///< 0 = all cores
+    Effects effects;                           ///< effect switches
+    SamplerKind sampler = SamplerKind::Sobol;  ///< sample generator
     /// Run the bsdf kernel in a scene without emitters, where every strategy gives its image
     /// (false: the requested strategy's kernel runs anyway, for checking; `--generic`).
     bool specialise = true;

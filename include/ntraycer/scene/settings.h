@@ -28,8 +28,8 @@ struct RenderSettings {
     int spp = 64;        ///< samples per pixel
     int max_depth = 16;  ///< maximum path segments (1 = emitters seen directly only)
     uint64_t seed = 0;   ///< random seed
-    Integrator integrator = Integrator::Mis;         ///< strategy
-    SamplerKind sampler = SamplerKind::Independent;  ///< sample generator
+    Integrator integrator = Integrator::Mis;   ///< strategy
+    SamplerKind sampler = SamplerKind::Sobol;  ///< sample generator
 };
 
 /// Effect switches (scene "effects" block and command line). Each may bias the image.
