@@ -19,7 +19,7 @@ for zi, metallic in enumerate(steps):
                         "material": {"type": "pbr", "base_color": base, "metallic": metallic, "roughness": roughness}})
 extras = [
     {"type": "pbr", "base_color": [0.6, 0.05, 0.05], "metallic": 0.0, "roughness": 0.6, "clearcoat": 1.0, "clearcoat_roughness": 0.05},
-    {"type": "pbr", "base_color": [0.9, 0.9, 0.9], "metallic": 0.0, "roughness": 0.1, "transmission": 1.0},
+    {"type": "pbr", "base_color": [0.9, 0.9, 0.9], "metallic": 0.0, "roughness": 0.1, "transmission": 1.0, "thin_walled": True},
     {"type": "pbr", "base_color": [0.9, 1.0, 0.9], "metallic": 0.0, "roughness": 0.05, "transmission": 1.0, "thin_walled": False,
      "attenuation_color": [0.4, 0.8, 0.5], "attenuation_distance": 0.5},
     {"type": "pbr", "base_color": [0.1, 0.2, 0.6], "metallic": 0.0, "roughness": 0.3, "specular_color": [1.0, 0.3, 2.0]},

@@ -31,11 +31,10 @@ namespace {
 /// Extensions we read; everything else in extensionsRequired is an error.
 const std::map<std::string, std::string> kHonoured = {
     {"KHR_materials_emissive_strength", "honoured"},
-    {"KHR_materials_transmission",
-     "honoured (thin-walled, or refracting with KHR_materials_volume)"},
+    {"KHR_materials_transmission", "honoured (refracting, as Blender renders it)"},
     {"KHR_materials_ior", "honoured"},
     {"KHR_materials_volume",
-     "honoured (refraction and Beer-Lambert attenuation; thicknessTexture ignored)"},
+     "honoured (Beer-Lambert attenuation where thicknessFactor > 0; thicknessTexture ignored)"},
     {"KHR_materials_specular", "honoured"},
     {"KHR_materials_clearcoat",
      "honoured (clearcoatNormalTexture approximated by the base normal)"},
@@ -882,6 +881,11 @@ private:
                      mp + ".extensions.KHR_materials_specular.specularColorTexture", used);
             used.insert("KHR_materials_specular");
         }
+        // Transmission refracts, with or without KHR_materials_volume: glTF calls a material
+        // without a volume thin-walled, but Blender's importer gives it to the Principled BSDF's
+        // Transmission, which Cycles renders as a refracting surface, and Blender is the
+        // reference. The volume's thickness only brings its attenuation, as in the importer.
+        p.thin_walled = false;
         if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_transmission")) {
             p.transmission = unit(value_number(e, "transmissionFactor", 0.0));
             tx.transmission =
@@ -891,11 +895,11 @@ private:
         }
         if (const tinygltf::Value* e = ext_object(m.extensions, "KHR_materials_volume")) {
             const double thickness = value_number(e, "thicknessFactor", 0.0);
-            p.thin_walled = !(thickness > 0.0);
             p.attenuation_color =
                 glm::clamp(value_color(e, "attenuationColor", Color(1.f)), Color(0.f), Color(1.f));
             const double dist = value_number(e, "attenuationDistance", 0.0);
-            if (dist > 0.0 && std::isfinite(dist)) p.attenuation_distance = float(dist);
+            if (thickness > 0.0 && dist > 0.0 && std::isfinite(dist))
+                p.attenuation_distance = float(dist);
             if (ref(e, "thicknessTexture").index >= 0)
                 notes.push_back(
                     "thicknessTexture ignored (the ray tracer measures the volume's thickness)");

@@ -82,10 +82,9 @@ TEST_CASE("import: metal, glass, emission and a point lamp map as documented") {
     CHECK(gold.metallic == 1.f);
     CHECK(gold.roughness == doctest::Approx(0.3f));
     CHECK(gold.base_color.y == doctest::Approx(0.77f).epsilon(1e-3));
-    // Blender's glass: transmission 1 without KHR_materials_volume, so thin-walled (glTF).
-    const auto& glass = std::get<Pbr>(material_named(m, "glass"));
-    CHECK(glass.transmission == 1.f);
-    CHECK(glass.thin_walled);
+    // Blender's glass: transmission 1 without KHR_materials_volume, which glTF calls
+    // thin-walled; refracting, as Blender's importer and Cycles render it: smooth clear glass.
+    const auto& glass = std::get<Dielectric>(material_named(m, "glass"));
     CHECK(glass.ior == doctest::Approx(1.5f));
     CHECK(std::get<Pbr>(material_named(m, "lamp")).emissive.y ==
           doctest::Approx(2.4f).epsilon(1e-3));

@@ -320,6 +320,7 @@ TEST_CASE("pbr: a white dielectric and a clear thin glass keep their energy with
     glass.metallic = 0.f;
     glass.roughness = 0.f;
     glass.transmission = 1.f;
+    glass.thin_walled = true;
     CHECK(glass.is_delta());
     const auto est = albedo(glass, wo_at(30.f), true, 20000, 3);
     const double mean = est.first, se = est.second;

@@ -20,8 +20,8 @@ disturbance of this shared machine hits both; the ratio printed is the median of
 ratios, with their range. Times are wall clock of the whole render: Cycles' bpy.ops.render.render (scene sync, BVH, render)
 and ntraycer's process (start-up, load, BVH, render, write). Errors are relMSE (eps 0.01) against
 each renderer's own render at --ref-spp with another seed; the two references are also compared
-with each other. Cycles' sampling pattern is its default (stratified); pass
---ntraycer-args --sampler sobol to give ntraycer its stratified sampler too.
+with each other. Cycles' sampling pattern is its default (stratified), ntraycer's is its default
+(Sobol); pass --ntraycer-args --sampler independent to compare with independent samples.
 """
 import argparse
 import math
@@ -188,12 +188,18 @@ for o, mat in objects:
 glb = os.path.join(out, "scene.glb")
 bpy.ops.export_scene.gltf(filepath=glb, export_format="GLB", export_cameras=True, export_apply=True,
                           export_yup=True)
+# A model file rendered directly keeps ntraycer's default sky; the Cycles world here is black, so
+# ntraycer renders a scene file that holds the model, its camera and a black background.
+scene_json = os.path.join(out, "scene.json")
+with open(scene_json, "w") as f:
+    f.write('{ "version": 1, "background": { "type": "constant", "color": [0, 0, 0] },\n'
+            '  "objects": [ { "type": "gltf", "file": "scene.glb", "use_camera": true } ] }\n')
 
 
 def ntraycer(spp, name, seed):
     path = os.path.join(out, name)
     t = time.perf_counter()
-    subprocess.run([exe, "render", glb, "-o", path, "--width", str(a.size), "--height", str(a.size),
+    subprocess.run([exe, "render", scene_json, "-o", path, "--width", str(a.size), "--height", str(a.size),
                     "--spp", str(spp), "--max-depth", str(a.depth), "--threads", str(a.threads),
                     "--seed", str(seed), "-q", *a.ntraycer_args], check=True)
     return time.perf_counter() - t, path

@@ -49,7 +49,7 @@ struct Pbr {
     float specular = 1.f;          ///< KHR_materials_specular specularFactor in [0, 1]
     Color specular_color{1.f};     ///< KHR_materials_specular specularColorFactor, >= 0
     float transmission = 0.f;      ///< KHR_materials_transmission transmissionFactor in [0, 1]
-    bool thin_walled = true;       ///< no KHR_materials_volume: transmission does not refract
+    bool thin_walled = false;      ///< transmission passes straight through (no refraction)
     Color attenuation_color{1.f};  ///< KHR_materials_volume: colour after attenuation_distance
     float attenuation_distance = kInfinity;  ///< KHR_materials_volume, > 0 (inf: no absorption)
     float clearcoat = 0.f;                   ///< KHR_materials_clearcoat clearcoatFactor in [0, 1]
@@ -74,6 +74,10 @@ struct Pbr {
     /// Whether some lobe passes light through the surface (light sampling then looks below it).
     bool transmits() const { return transmission > 0.f && metallic < 1.f && !unlit; }
     bool bends_shading_normal() const { return true; }
+    /// Base colour, towards white as far as the surface is clear transmission.
+    Color denoise_albedo() const {
+        return glm::mix(base_color, Color(1.f), transmission * (1.f - metallic));
+    }
     /// KHR_materials_volume's Beer-Lambert coefficient -ln(attenuation_color) / distance.
     Color absorption() const {
         if (thin_walled || !(attenuation_distance < kInfinity)) return Color(0.f);
