@@ -82,6 +82,28 @@ with tempfile.TemporaryDirectory() as tmp:
     # stops less than one sample per pixel (about a millisecond at 32x32) before the budget.
     # How far a loaded machine overruns it is load, not logic, and is not asserted.
     check("--time spends its budget", rc == 0 and m and float(m.group(1)) >= 0.9 and "spp reached" in err, err)
+    # --aov: layers in the EXR with their names; only EXR outputs; known names only.
+    rc, out, err = run("render", cornell, "-o", tmp / "aov.exr", "--width", 16, "--height", 12, "--spp", 4,
+                       "--aov", "albedo,normal,depth,variance", "-q")
+    data = (tmp / "aov.exr").read_bytes() if (tmp / "aov.exr").exists() else b""
+    check("--aov writes albedo, normal, Z and variance layers",
+          rc == 0 and all(n + b"\0" in data[:2000] for n in (b"albedo.R", b"normal.X", b"Z", b"variance.B")), err)
+    rc, out, err = run("render", cornell, "-o", tmp / "aov.png", "--aov", "albedo", "-q")
+    check("--aov into a PNG is a usage error", rc == 2 and "OpenEXR" in err and not (tmp / "aov.png").exists(), err)
+    rc, out, err = run("render", cornell, "-o", tmp / "aov2.exr", "--aov", "albedo,shadows", "-q")
+    check("--aov with an unknown layer is a usage error", rc == 2 and "unknown layer \"shadows\"" in err, err)
+    for k in range(2):
+        run("render", cornell, "-o", tmp / f"ap{k}.exr", "--width", 16, "--height", 12, "--spp", 4,
+            "--tile", f"{k}/2", "--aov", "albedo,depth", "-q")
+    rc, out, err = run("merge", tmp / "ap0.exr", tmp / "ap1.exr", "-o", tmp / "am.exr", "-q")
+    data = (tmp / "am.exr").read_bytes() if (tmp / "am.exr").exists() else b""
+    check("merged --aov parts keep their layers", rc == 0 and b"albedo.G\0" in data[:2000] and b"Z\0" in data[:2000]
+          and b"normal.X\0" not in data[:2000], err)
+    run("render", cornell, "-o", tmp / "ac.exr", "--width", 16, "--height", 12, "--spp", 4, "--aov", "normal",
+        "--checkpoint", "1h", "-q")
+    rc, out, err = run("render", cornell, "-o", tmp / "ac.exr", "--width", 16, "--height", 12, "--spp", 8,
+                       "--resume", "-q")
+    check("resuming a checkpoint with --aov layers without them is refused", rc == 1 and "--aov" in err, err)
     rc, out, err = run("render", cornell, "-o", tmp / "tb.exr", "--time", "soon")
     check("bad --time is a usage error", rc == 2 and "--time expects a duration" in err, err)
     rc, out, err = run("study", cornell, "--out", tmp / "study", "--width", 12, "--height", 12, "--spp-max", 8,

@@ -4,6 +4,8 @@
 # scene, each build's mean render seconds, its individual runs and its ratio to the first build.
 #   tools/compare_builds.sh [-r ROUNDS] [-s WxHxSPP] BUILD_DIR... -- SCENE...
 #   e.g. tools/compare_builds.sh /tmp/before/build build -- scenes/cornell.json scenes/spheres.json
+# NT_RENDER_ARGS adds render flags to every run (e.g. "--sampler independent" when the builds'
+# defaults differ).
 set -euo pipefail
 rounds=5 size=256x256x32
 while getopts "r:s:" o; do
@@ -25,7 +27,7 @@ for scene in "$@"; do
     for _ in $(seq "$rounds"); do
         for b in "${builds[@]}"; do
             s=$(taskset -c 0 "$b/ntraycer" render "$scene" -o "$out/x.pfm" --width "$w" --height "$h" \
-                --spp "$spp" --threads 1 2>&1 | grep -o "render [0-9.]*s" | tr -dc '0-9.')
+                --spp "$spp" --threads 1 ${NT_RENDER_ARGS:-} 2>&1 | grep -o "render [0-9.]*s" | tr -dc '0-9.')
             echo "$b $s"
         done
     done | awk -v scene="$scene" '

@@ -1,4 +1,5 @@
 // `ntraycer merge`: part files (render --samples / --region / --tile) into one image.
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 
@@ -6,6 +7,7 @@
 #include "commands.h"
 #include "ntraycer/io/image_module.h"
 #include "ntraycer/io/image_output.h"
+#include "ntraycer/job/aov.h"
 #include "ntraycer/job/merge.h"
 
 namespace ntraycer::app {
@@ -51,7 +53,24 @@ int run_merge(const MergeArgs& a) {
                        parts[0].info.scene_file,
                        false,
                        parts[0].info.settings};
-    write_image(a.output, m.rgb, m.width, m.height, meta);
+    ExtraChannels layers;
+    if (!m.aovs.empty()) {
+        const size_t npx = size_t(m.width) * m.height;
+        AovPlanes planes;
+        planes.variance = m.variance;
+        if (!m.first_hit.empty()) {
+            planes.albedo.resize(npx * 3);
+            planes.normal.resize(npx * 3);
+            planes.depth.resize(npx);
+            for (size_t i = 0; i < npx; ++i) {
+                std::copy_n(&m.first_hit[i * 7], 3, &planes.albedo[i * 3]);
+                std::copy_n(&m.first_hit[i * 7 + 3], 3, &planes.normal[i * 3]);
+                planes.depth[i] = m.first_hit[i * 7 + 6];
+            }
+        }
+        layers = aov_channels(parse_aovs(m.aovs), planes, npx);
+    }
+    write_image(a.output, m.rgb, m.width, m.height, meta, 0.f, layers);
     if (!a.quiet)
         std::fprintf(
             stderr,

@@ -20,6 +20,7 @@
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/input_file.h"
 #include "ntraycer/io/scene_load.h"
+#include "ntraycer/job/aov.h"
 #include "ntraycer/job/checkpoint.h"
 #include "ntraycer/job/part_file.h"
 #include "ntraycer/job/render_job.h"
@@ -44,7 +45,7 @@ struct RenderArgs {
     std::optional<std::string> debug_pixel, time_budget, checkpoint, checkpoint_file;
     std::optional<double> target_error;
     bool resume = false;
-    std::optional<std::string> samples, region, tile, max_memory;
+    std::optional<std::string> samples, region, tile, max_memory, aov;
 };
 
 /// What the arguments ask for, checked before anything is loaded.
@@ -56,6 +57,7 @@ struct RenderRequest {
     double max_memory = 0;            ///< bytes the render may use
     double time_budget = -1;          ///< --time in seconds, or -1
     bool needs_image_module = false;  ///< the output goes through an image module
+    unsigned aovs = 0;                ///< --aov layers (aov.h bits)
 };
 
 /// Checks the flags and the output path; throws UsageError or IoError.
@@ -76,6 +78,11 @@ RenderRequest check_request(const RenderArgs& a) {
     if (a.samples && (a.time_budget || a.target_error))
         throw UsageError("--samples cannot be combined with --time or --target-error");
     if (a.region && a.tile) throw UsageError("give either --region or --tile, not both");
+    if (a.aov) {
+        q.aovs = parse_aovs(*a.aov);
+        if (lower_extension(a.output) != ".exr")
+            throw UsageError("--aov writes its layers into an OpenEXR image: name the output .exr");
+    }
     if (a.resume && a.time_budget) throw UsageError("--resume cannot be combined with --time");
     if (a.checkpoint) {
         q.checkpoint_every = parse_duration(*a.checkpoint);
@@ -153,7 +160,8 @@ void check_memory(const RenderArgs& a, const SceneDesc& desc, const Share& sh,
     const double scene_bytes = RenderScene::estimate_build_bytes(desc, &prims);
     // the film, the pass buffer, the output image and (when checkpointing) its serialised copy
     const double film_bytes =
-        Film::bytes_for(region_px) * (q.checkpointing ? 3.0 : 2.0) + region_px * 7 * sizeof(float);
+        Film::bytes_for(region_px, aovs_need_first_hit(q.aovs)) * (q.checkpointing ? 3.0 : 2.0) +
+        region_px * (7 + 10) * sizeof(float);
     if (scene_bytes + film_bytes > q.max_memory)
         throw IoError(a.scene + ": the render needs an estimated " + gib(scene_bytes + film_bytes) +
                       " (" + std::to_string(prims) +
@@ -180,7 +188,8 @@ void run_debug_pixel(const std::string& where, const RenderScene& scene, const C
 Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh,
                 const CheckpointInfo& expect) {
     const Rect& r = sh.rect;
-    if (!a.resume) return Film(r.x1 - r.x0, r.y1 - r.y0, r.x0, r.y0, sh.s_begin);
+    const bool first_hit = aovs_need_first_hit(q.aovs);
+    if (!a.resume) return Film(r.x1 - r.x0, r.y1 - r.y0, r.x0, r.y0, sh.s_begin, first_hit);
     CheckpointInfo ci;
     Film f = read_checkpoint(q.checkpoint_path, ci);
     auto refuse = [&](const std::string& what) {
@@ -191,6 +200,9 @@ Film start_film(const RenderArgs& a, const RenderRequest& q, const Share& sh,
         refuse("a different scene (its files or assets changed since)");
     if (ci.settings != expect.settings) refuse("other settings (" + ci.settings + ")");
     if (ci.version != expect.version) refuse("ntraycer " + ci.version);
+    if (ci.first_hit != first_hit)
+        refuse(ci.first_hit ? "a render with albedo, normal or depth layers (--aov)"
+                            : "a render without albedo, normal or depth layers (--aov)");
     if (f.x0() != r.x0 || f.y0() != r.y0 || f.width() != r.x1 - r.x0 || f.height() != r.y1 - r.y0 ||
         f.sample_begin() != sh.s_begin)
         refuse("another region or sample range");
@@ -358,12 +370,16 @@ int run_render(RenderArgs a) {
         pi.image_width = opt.width;
         pi.image_height = opt.height;
         pi.render_seconds = stats.seconds;
+        pi.aovs = aov_list(q.aovs);
         write_part(a.output, film, pi);
     } else {
         ImageMetadata meta{opt.spp,       opt.seed,   name_of(opt.integrator),
                            stats.seconds, scene_hash, a.scene,
                            interrupted,   settings};
-        write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure);
+        const ExtraChannels layers =
+            q.aovs ? aov_channels(q.aovs, aov_planes(film), size_t(film.width()) * film.height())
+                   : ExtraChannels{};
+        write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure, layers);
     }
     times.write = seconds_since(t_write);
 
@@ -477,6 +493,8 @@ Subcommand add_render_command(CLI::App& app) {
                   "Render only pixels X0,Y0,X1,Y1 (exclusive ends; a part for merge)");
     c->add_option("--tile", a->tile,
                   "Render only row band I of N (I/N, 0-based; a part for merge)");
+    c->add_option("--aov", a->aov,
+                  "Extra EXR layers for denoisers and compositors: albedo,normal,depth,variance");
     c->add_option("--max-memory", a->max_memory,
                   "Refuse renders estimated to need more (e.g. 8G; default 90% of RAM)");
     return {c, [a] { return run_render(*a); }};

@@ -64,9 +64,13 @@ float srgb_encode(float x) {
 }
 
 void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
-                 const ImageMetadata& meta, float exposure_stops) {
+                 const ImageMetadata& meta, float exposure_stops, const ExtraChannels& extra) {
     check_output_path(path);
     const bool display = is_display_format(path);
+    const size_t nx = extra.names.size(), npx = size_t(width) * size_t(height);
+    if (nx && lower_extension(path) != ".exr")
+        throw UsageError(path + ": extra layers (--aov) need an OpenEXR (.exr) output");
+    NT_CHECK(extra.values.size() == npx * nx && rgb.size() == npx * 3);
     if (!write_needs_image_module(path)) {
         const std::string bytes = encode_pfm(rgb, width, height);
         return write_file_atomically(path, bytes.data(), bytes.size());
@@ -105,8 +109,18 @@ void write_image(const std::string& path, const std::vector<float>& rgb, int wid
         img.u8.resize(rgb.size());
         for (size_t i = 0; i < rgb.size(); ++i)
             img.u8[i] = (unsigned char)std::lround(255.f * srgb_encode(rgb[i] * scale));
-    } else {
+    } else if (nx == 0) {
         img.f32 = rgb;
+    } else {
+        img.channels = int(3 + nx);
+        img.channel_names = {"R", "G", "B"};
+        img.channel_names.insert(img.channel_names.end(), extra.names.begin(), extra.names.end());
+        img.f32.resize(npx * (3 + nx));
+        for (size_t i = 0; i < npx; ++i) {
+            float* p = &img.f32[i * (3 + nx)];
+            std::copy_n(&rgb[i * 3], 3, p);
+            std::copy_n(&extra.values[i * nx], nx, p + 3);
+        }
     }
     std::vector<unsigned char> bytes;
     std::string err = image_module(path).write(path, img, bytes);

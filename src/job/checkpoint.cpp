@@ -13,7 +13,8 @@
 namespace ntraycer {
 
 // Layout: "NTCKPT1\n", one line of JSON (the header), then the sums, sums of squares and even
-// sums as little-endian doubles (3 per pixel each), then the FNV-1a hash of all bytes before it.
+// sums as little-endian doubles (3 per pixel each), with "first_hit" the first-hit values
+// (Film::kAux per pixel) after them, then the FNV-1a hash of all bytes before it.
 namespace {
 constexpr char kMagic[] = "NTCKPT1\n";
 constexpr size_t kMagicLen = 8;
@@ -36,9 +37,11 @@ void write_checkpoint(const std::string& path, const Film& film, const Checkpoin
                         {"width", film.width()},
                         {"height", film.height()},
                         {"sample_begin", film.sample_begin()},
-                        {"samples", film.samples()}};
+                        {"samples", film.samples()},
+                        {"first_hit", film.has_aux()}};
     std::string bytes = std::string(kMagic, kMagicLen) + h.dump() + "\n";
-    for (const std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even()})
+    for (const std::vector<double>* v :
+         {&film.sums(), &film.sums_sq(), &film.sums_even(), &film.aux()})
         bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
     uint64_t hash = payload_hash(bytes, bytes.size());
     bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
@@ -85,8 +88,14 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
     int hgt = get_int("height", 1, info.image_height - y0);
     int begin = get_int("sample_begin", 0, 1 << 24);
     int samples = get_int("samples", 0, (1 << 24) - begin);
+    auto first_hit_field = h.find("first_hit");
+    if (first_hit_field == h.end() || !first_hit_field->is_boolean())
+        throw bad("header field \"first_hit\" missing or not true/false");
+    const bool first_hit = first_hit_field->get<bool>();
+    info.first_hit = first_hit;
     size_t values = size_t(w) * size_t(hgt) * 3;
-    size_t expect = eol + 1 + 3 * values * sizeof(double) + 8;
+    size_t aux_values = first_hit ? size_t(w) * size_t(hgt) * Film::kAux : 0;
+    size_t expect = eol + 1 + (3 * values + aux_values) * sizeof(double) + 8;
     if (bytes.size() != expect)
         throw bad("it has " + std::to_string(bytes.size()) + " bytes where its header implies " +
                   std::to_string(expect) + " (truncated or corrupted)");
@@ -94,11 +103,11 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
     std::memcpy(&stored, bytes.data() + expect - 8, 8);
     if (payload_hash(bytes, expect - 8) != stored)
         throw bad("its checksum does not match (corrupted)");
-    Film film(w, hgt, x0, y0, begin);
+    Film film(w, hgt, x0, y0, begin, first_hit);
     const char* p = bytes.data() + eol + 1;
-    for (std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even()}) {
-        std::memcpy(v->data(), p, values * sizeof(double));
-        p += values * sizeof(double);
+    for (std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even(), &film.aux()}) {
+        std::memcpy(v->data(), p, v->size() * sizeof(double));
+        p += v->size() * sizeof(double);
     }
     film.set_samples(samples);
     return film;

@@ -23,6 +23,7 @@ void check_provenance(const Part& a, const Part& b) {
         refuse("scene (hash of the scene and its assets)", x.scene_hash, y.scene_hash);
     if (x.settings != y.settings) refuse("render settings", x.settings, y.settings);
     if (x.version != y.version) refuse("ntraycer version", x.version, y.version);
+    if (x.aovs != y.aovs) refuse("--aov layers", x.aovs, y.aovs);
     if (x.image_width != y.image_width || x.image_height != y.image_height)
         refuse("image size", std::to_string(x.image_width) + "x" + std::to_string(x.image_height),
                std::to_string(y.image_width) + "x" + std::to_string(y.image_height));
@@ -54,6 +55,10 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
     const size_t npx = size_t(r.width) * r.height;
     // Per pixel: N = sum n, S = sum n m (per channel), W = sum n^2 var(m) (per channel).
     std::vector<double> N(npx, 0.0), S(npx * 3, 0.0), W(npx * 3, 0.0);
+    // First-hit layers: sample-weighted sums of albedo and normal, the nearest distance.
+    const bool first_hit = !parts[0].first_hit.empty();
+    std::vector<double> F(first_hit ? npx * 6 : 0, 0.0);
+    std::vector<float> Z(first_hit ? npx : 0, INFINITY);
     // Parts with fewer than 2 samples of a pixel have no variance estimate there.
     std::vector<int> unknown(npx, 0);
     for (const Part& p : parts) {
@@ -69,6 +74,11 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                 for (int c = 0; c < 3; ++c) {
                     S[gi * 3 + c] += n * double(p.rgb[li * 3 + c]);
                     W[gi * 3 + c] += n * n * double(p.var[li * 3 + c]);
+                }
+                if (first_hit) {
+                    for (int c = 0; c < 6; ++c)
+                        F[gi * 6 + c] += n * double(p.first_hit[li * 7 + c]);
+                    Z[gi] = std::min(Z[gi], p.first_hit[li * 7 + 6]);
                 }
             }
     }
@@ -111,8 +121,20 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
     // Sample-count weighted mean. A pixel held by one part gets float(n m / n) == m exactly
     // (n m is exact in double), so region splits merge bit-identically.
     r.rgb.resize(npx * 3);
+    r.variance.resize(npx * 3);
     for (size_t i = 0; i < npx; ++i)
-        for (int c = 0; c < 3; ++c) r.rgb[i * 3 + c] = float(S[i * 3 + c] / N[i]);
+        for (int c = 0; c < 3; ++c) {
+            r.rgb[i * 3 + c] = float(S[i * 3 + c] / N[i]);
+            r.variance[i * 3 + c] = float(W[i * 3 + c] / (N[i] * N[i]));
+        }
+    r.aovs = parts[0].info.aovs;
+    if (first_hit) {
+        r.first_hit.resize(npx * 7);
+        for (size_t i = 0; i < npx; ++i) {
+            for (int c = 0; c < 6; ++c) r.first_hit[i * 7 + c] = float(F[i * 6 + c] / N[i]);
+            r.first_hit[i * 7 + 6] = Z[i];
+        }
+    }
     // Consistency: each part against the other parts on the pixels both have, comparing mean
     // luminance with the standard error of the difference (per-pixel variances of the means,
     // channels combined by the bound sd(Y) <= sum w_c sd(c), pixels independent).

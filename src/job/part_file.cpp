@@ -1,5 +1,6 @@
 #include "ntraycer/job/part_file.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 
@@ -8,23 +9,31 @@
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/image_module.h"
 #include "ntraycer/io/input_file.h"
+#include "ntraycer/job/aov.h"
 
 namespace ntraycer {
 
 namespace {
 const std::vector<std::string> kChannels = {"R",          "G",          "B",         "samples",
                                             "variance.R", "variance.G", "variance.B"};
-}
+const std::vector<std::string> kFirstHitChannels = {"albedo.R", "albedo.G", "albedo.B", "normal.X",
+                                                    "normal.Y", "normal.Z", "Z"};
+}  // namespace
 
 void write_part(const std::string& path, const Film& film, const PartInfo& info) {
     if (lower_extension(path) != ".exr")
         throw IoError(path + ": a part file must be OpenEXR (.exr)");
-    const int w = film.width(), h = film.height(), nc = int(kChannels.size());
+    const int w = film.width(), h = film.height();
+    const bool first_hit = film.has_aux();
     ImageData img;
     img.width = w;
     img.height = h;
-    img.channels = nc;
     img.channel_names = kChannels;
+    if (first_hit)
+        img.channel_names.insert(img.channel_names.end(), kFirstHitChannels.begin(),
+                                 kFirstHitChannels.end());
+    const int nc = int(img.channel_names.size());
+    img.channels = nc;
     img.x = film.x0();
     img.y = film.y0();
     img.full_width = info.image_width;
@@ -40,6 +49,7 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
     img.set("ntraycer:sample_end", film.sample_end());
     img.set("ntraycer:spp", film.samples());
     img.set("ntraycer:render_seconds", float(info.render_seconds));
+    if (!info.aovs.empty()) img.set("ntraycer:aov", info.aovs);
     std::vector<float>& px = img.f32;
     px.resize(size_t(w) * h * nc);
     for (int y = 0; y < h; ++y)
@@ -51,6 +61,12 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
             p[2] = m.z;
             p[3] = float(film.samples());
             for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
+            if (first_hit) {
+                const Color a = film.albedo(x, y);
+                const Vec3 n = film.normal(x, y);
+                const float v[7] = {a.x, a.y, a.z, n.x, n.y, n.z, film.depth(x, y)};
+                std::copy_n(v, 7, p + 7);
+            }
         }
     std::vector<unsigned char> bytes;
     std::string err = image_module(path).write(path, img, bytes);
@@ -78,6 +94,16 @@ Part read_part(const std::string& path) {
     pi.sample_begin = spec.get_int("ntraycer:sample_begin", -1);
     pi.sample_end = spec.get_int("ntraycer:sample_end", -1);
     pi.render_seconds = spec.get_float("ntraycer:render_seconds", 0.f);
+    pi.aovs = spec.get_string("ntraycer:aov");
+    unsigned aovs = 0;
+    if (!pi.aovs.empty()) {
+        try {
+            aovs = parse_aovs(pi.aovs);
+        } catch (const UsageError&) {
+            throw bad("its ntraycer:aov \"" + pi.aovs + "\" names no known layers");
+        }
+    }
+    const bool first_hit = aovs_need_first_hit(aovs);
     pi.image_width = spec.full_width;
     pi.image_height = spec.full_height;
     pi.x0 = spec.x;
@@ -100,8 +126,17 @@ Part read_part(const std::string& path) {
         idx[k] = spec.channel_index(kChannels[k]);
         if (idx[k] < 0) throw bad("channel \"" + kChannels[k] + "\" is missing");
     }
+    int fidx[7];
+    if (first_hit)
+        for (size_t k = 0; k < kFirstHitChannels.size(); ++k) {
+            fidx[k] = spec.channel_index(kFirstHitChannels[k]);
+            if (fidx[k] < 0)
+                throw bad("channel \"" + kFirstHitChannels[k] +
+                          "\" is missing (its ntraycer:aov is " + pi.aovs + ")");
+        }
     const int nc = spec.channels;
     size_t n = size_t(pi.width) * pi.height;
+    if (first_hit) part.first_hit.resize(n * 7);
     const std::vector<float>& all = spec.f32;
     part.rgb.resize(n * 3);
     part.var.resize(n * 3);
@@ -123,6 +158,18 @@ Part read_part(const std::string& path) {
                       std::to_string(pi.y0 + int(i / size_t(pi.width))) +
                       ") has a negative or non-finite value or a sample count other than " +
                       std::to_string(int(spp)));
+        if (first_hit) {
+            float* f = &part.first_hit[i * 7];
+            for (int k = 0; k < 7; ++k) f[k] = p[fidx[k]];
+            bool fine = !(f[6] < 0.f) && !std::isnan(f[6]);  // +inf: nothing hit
+            for (int k = 0; k < 6; ++k)
+                fine = fine && std::isfinite(f[k]) && f[k] >= (k < 3 ? 0.f : -1.f) && f[k] <= 1.f;
+            if (!fine)
+                throw bad("pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
+                          std::to_string(pi.y0 + int(i / size_t(pi.width))) +
+                          ") has an albedo outside [0, 1], a normal outside [-1, 1] or a "
+                          "negative distance");
+        }
     }
     return part;
 }

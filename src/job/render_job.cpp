@@ -35,7 +35,8 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
     const double start_seconds = stats.seconds;
     int rendered = 0;  // samples per pixel rendered in this run
     std::optional<Film> scratch;
-    if (control.cancel) scratch.emplace(film.width(), film.height(), film.x0(), film.y0());
+    if (control.cancel)
+        scratch.emplace(film.width(), film.height(), film.x0(), film.y0(), 0, film.has_aux());
     while (film.sample_end() < policy.s_end) {
         const int done = film.sample_end();
         int next;

@@ -11,6 +11,11 @@ void Film::accumulate(const Film& pass) {
         sum_sq_[i] += pass.sum_sq_[i];
         sum_even_[i] += pass.sum_even_[i];
     }
+    NT_CHECK(pass.aux_.size() == aux_.size());
+    for (size_t i = 0; i < aux_.size(); i += kAux) {
+        for (int c = 0; c < kAuxDepth; ++c) aux_[i + c] += pass.aux_[i + c];
+        aux_[i + kAuxDepth] = std::min(aux_[i + kAuxDepth], pass.aux_[i + kAuxDepth]);
+    }
 }
 
 std::vector<float> Film::pixels() const {

@@ -27,17 +27,29 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
                                              std::atomic<uint64_t>& first_bad) {
     const int fx0 = film.x0(), fy0 = film.y0();
     const float spread = camera.pixel_spread();
+    const bool aux = film.has_aux();
     uint64_t local_bad = 0;
     for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
             double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
+            double first_hit[Film::kAux] = {0, 0, 0, 0, 0, 0, kInfinity};
             uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
             for (int s = s_begin; s < s_end; ++s) {
                 Sampler rng(opt.seed, pixel, uint32_t(s));
                 float fx = float(x) + rng.next_float(), fy = float(y) + rng.next_float();
                 Vec2 ul(rng.next_float(), rng.next_float());
+                FirstHit fh;
                 Color L = trace_path<Mode, Sampler, Sh>(scene, camera.generate(fx, fy, ul), rng,
-                                                        opt.max_depth, st, opt.effects, spread);
+                                                        opt.max_depth, st, opt.effects, spread,
+                                                        aux ? &fh : nullptr);
+                if (aux) [[unlikely]] {
+                    for (int c = 0; c < 3; ++c) {
+                        first_hit[c] += fh.albedo[c];
+                        first_hit[3 + c] += fh.normal[c];
+                    }
+                    first_hit[Film::kAuxDepth] =
+                        std::min(first_hit[Film::kAuxDepth], double(fh.depth));
+                }
                 // NaN/Inf firewall: a bad sample never reaches the film.
                 if (!is_finite(L) || L.x < 0.f || L.y < 0.f || L.z < 0.f) {
                     ++local_bad;
@@ -57,6 +69,12 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
                 film.set(x - fx0, y - fy0, sum, sq, even);
             else
                 film.add(x - fx0, y - fy0, sum, sq, even);
+            if (aux) {
+                if (replace)
+                    film.set_aux(x - fx0, y - fy0, first_hit);
+                else
+                    film.add_aux(x - fx0, y - fy0, first_hit);
+            }
         }
     return local_bad;
 }
@@ -256,8 +274,10 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
         // clearing) and is added only when complete: the same sums as adding in place. Reusing
         // the caller's scratch film avoids faulting in fresh pages every pass.
         std::optional<Film> own;
-        if (!scratch || scratch->width() != film.width() || scratch->height() != film.height())
-            scratch = &own.emplace(film.width(), film.height(), film.x0(), film.y0(), s_begin);
+        if (!scratch || scratch->width() != film.width() || scratch->height() != film.height() ||
+            scratch->has_aux() != film.has_aux())
+            scratch = &own.emplace(film.width(), film.height(), film.x0(), film.y0(), s_begin,
+                                   film.has_aux());
         Film& pass = *scratch;
         arena.execute([&] {
             dispatch(mode, scene, camera, opt, s_begin, s_end, pass, true, pass_stats, progress,

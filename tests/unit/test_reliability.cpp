@@ -390,3 +390,139 @@ TEST_CASE(
     }
     std::filesystem::remove(path);
 }
+
+namespace {
+
+/// Renders `spp` samples into a film with first-hit layers (and one without, to compare).
+std::pair<Film, Film> render_with_layers(const SceneDesc& d, int w, int h, int spp) {
+    RenderScene scene = RenderScene::build(d);
+    RenderOptions opt = nt_test::options(w, h, spp, 8, 5, Integrator::Mis, 2);
+    Camera cam(d.camera, w, h);
+    Film plain(w, h), layered(w, h, 0, 0, 0, true);
+    RenderStats st;
+    render_pass(scene, cam, opt, plain, spp, st);
+    render_pass(scene, cam, opt, layered, spp, st);
+    return {std::move(plain), std::move(layered)};
+}
+
+}  // namespace
+
+TEST_CASE("aov: a plane's albedo, normal and distance are exact, and the image is unchanged") {
+    // The camera 3 units in front of a plane that fills the view: every sample hits it.
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 30 },
+      "background": { "type": "constant", "color": [1, 1, 1] },
+      "materials": { "m": { "type": "lambertian", "albedo": [0.2, 0.5, 0.7] } },
+      "objects": [ { "type": "quad", "origin": [-10, -10, 0], "u": [20, 0, 0], "v": [0, 20, 0],
+                     "material": "m" } ] })");
+    auto [plain, layered] = render_with_layers(d, 12, 10, 16);
+    CHECK(plain.sums() == layered.sums());  // the layers change no sample
+    CHECK(plain.sums_sq() == layered.sums_sq());
+    // Farthest first hit: the image corner's ray, 15 degrees off axis vertically at most.
+    const double far = 3.0 / std::cos(std::atan(std::hypot(1.2, 1.0) * std::tan(15.0 * kPi / 180)));
+    for (int y = 0; y < 10; ++y)
+        for (int x = 0; x < 12; ++x) {
+            INFO("pixel " << x << ", " << y);
+            const Color a = layered.albedo(x, y);
+            CHECK(a.x == 0.2f);
+            CHECK(a.y == 0.5f);
+            CHECK(a.z == 0.7f);
+            const Vec3 n = layered.normal(x, y);
+            CHECK((n.x == 0.f && n.y == 0.f && n.z == 1.f));
+            CHECK(layered.depth(x, y) >= 3.f);
+            CHECK(layered.depth(x, y) <= far * (1 + 1e-6));
+        }
+}
+
+TEST_CASE("aov: glass shows what lies behind it, the background has no normal and no distance") {
+    // A glass ball before a grey wall that covers the middle of the view; around it the
+    // constant background (0.3).
+    SceneDesc d = nt_test::scene_from(R"({ "version": 1,
+      "camera": { "type": "pinhole", "position": [0, 0, 3], "look_at": [0, 0, 0], "fov": 40 },
+      "background": { "type": "constant", "color": [0.3, 0.3, 0.3] },
+      "materials": { "grey": { "type": "lambertian", "albedo": [0.5, 0.5, 0.5] },
+                     "glass": { "type": "dielectric", "ior": 1.5 } },
+      "objects": [ { "type": "quad", "origin": [-1, -1, -2], "u": [2, 0, 0], "v": [0, 2, 0],
+                     "material": "grey" },
+                   { "type": "sphere", "center": [0, 0, 0], "radius": 0.5, "material": "glass" } ] })");
+    auto [plain, layered] = render_with_layers(d, 33, 33, 64);
+    (void)plain;
+    // The centre pixel: the ball's front (distance 2.5, normal towards the camera); its albedo
+    // is the wall's seen through it, except for the few samples the glass reflects (Fresnel
+    // about 4 % head-on) towards the camera's side, where the background shows.
+    const Color a = layered.albedo(16, 16);
+    CHECK(a.x > 0.4f);
+    CHECK(a.x < 0.55f);
+    CHECK(layered.depth(16, 16) == doctest::Approx(2.5).epsilon(1e-3));
+    CHECK(layered.normal(16, 16).z > 0.95f);
+    // A corner pixel sees the background only.
+    CHECK(layered.albedo(0, 0).x == 0.3f);
+    CHECK(layered.normal(0, 0) == Vec3(0.f));
+    CHECK(std::isinf(layered.depth(0, 0)));
+}
+
+TEST_CASE("aov: first-hit layers merge from parts exactly and survive a checkpoint") {
+    Fixture f(nt_test::diffuse_cornell(), 20, 16, 16);
+    TmpDir tmp;
+    PassPolicy policy;
+    policy.s_end = 16;
+    RenderStats st;
+    Film whole(20, 16, 0, 0, 0, true);
+    run_passes(f.scene, f.cam, f.opt, whole, policy, st, {});
+    PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 20, 16};
+    pi.aovs = "albedo,normal,depth";
+    auto part = [&](int x0, int y0, int x1, int y1, int s0, int s1, const std::string& name) {
+        Film film(x1 - x0, y1 - y0, x0, y0, s0, true);
+        PassPolicy p;
+        p.s_end = s1;
+        RenderStats s;
+        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
+        write_part(tmp / name, film, pi);
+        return read_part(tmp / name);
+    };
+    auto layer = [&](const Film& film, int x, int y, int k) {
+        const Color a = film.albedo(x, y);
+        const Vec3 n = film.normal(x, y);
+        const float v[7] = {a.x, a.y, a.z, n.x, n.y, n.z, film.depth(x, y)};
+        return v[k];
+    };
+    // Regions: every pixel comes from one part, so the merged layers are the whole render's.
+    MergeResult m =
+        merge_parts({part(0, 0, 7, 16, 0, 16, "a.exr"), part(7, 0, 20, 16, 0, 16, "b.exr")});
+    REQUIRE(m.first_hit.size() == 20 * 16 * 7);
+    CHECK(m.aovs == "albedo,normal,depth");
+    int differ = 0;
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 20; ++x)
+            for (int k = 0; k < 7; ++k)
+                differ += m.first_hit[(y * 20 + x) * 7 + k] != layer(whole, x, y, k);
+    CHECK(differ == 0);
+    // Samples [0, 5) and [5, 16): the nearest distance exactly, the means within rounding.
+    MergeResult ms =
+        merge_parts({part(0, 0, 20, 16, 0, 5, "s0.exr"), part(0, 0, 20, 16, 5, 16, "s1.exr")});
+    for (int y = 0; y < 16; ++y)
+        for (int x = 0; x < 20; ++x) {
+            CHECK(ms.first_hit[(y * 20 + x) * 7 + 6] == layer(whole, x, y, 6));
+            for (int k = 0; k < 6; ++k)
+                CHECK(std::abs(ms.first_hit[(y * 20 + x) * 7 + k] - layer(whole, x, y, k)) <=
+                      1e-6f);
+        }
+    // Parts with and without layers do not merge.
+    Film bare(20, 16, 0, 0, 16);
+    PassPolicy p2;
+    p2.s_end = 20;
+    run_passes(f.scene, f.cam, f.opt, bare, p2, st, {});
+    PartInfo bare_info = pi;
+    bare_info.aovs = "";
+    write_part(tmp / "bare.exr", bare, bare_info);
+    CHECK_THROWS_WITH_AS(merge_parts({read_part(tmp / "s0.exr"), read_part(tmp / "bare.exr")}),
+                         doctest::Contains("different --aov layers"), IoError);
+    // A checkpoint keeps the layers' exact state.
+    CheckpointInfo ci{"test", "hash", render_settings_key(f.opt), 20, 16};
+    write_checkpoint(tmp / "c.ntckpt", whole, ci);
+    CheckpointInfo back;
+    Film resumed = read_checkpoint(tmp / "c.ntckpt", back);
+    CHECK(back.first_hit);
+    CHECK(resumed.aux() == whole.aux());
+    CHECK(same_state(resumed, whole));
+}

@@ -31,9 +31,18 @@ bool is_display_format(const std::string& path);
 /// True if write_image needs an image module for path (all but .pfm, which ntraycer writes
 /// itself: Debian 12's OpenImageIO 2.4 reads PFM but has no PFM writer).
 bool write_needs_image_module(const std::string& path);
-/// Writes interleaved linear RGB floats (row-major from the top). Throws IoError.
+/// Channels written after R, G, B (OpenEXR only): names, and per pixel names.size() floats,
+/// interleaved, row-major from the top.
+struct ExtraChannels {
+    std::vector<std::string> names;
+    std::vector<float> values;
+};
+
+/// Writes interleaved linear RGB floats (row-major from the top), with `extra` channels after
+/// them (only into .exr; UsageError for another format). Throws IoError.
 void write_image(const std::string& path, const std::vector<float>& rgb, int width, int height,
-                 const ImageMetadata& meta, float exposure_stops = 0.f);
+                 const ImageMetadata& meta, float exposure_stops = 0.f,
+                 const ExtraChannels& extra = {});
 /// Reads an image as interleaved linear RGB floats (sRGB 8-bit files are decoded). Throws IoError.
 std::vector<float> read_image(const std::string& path, int& width, int& height);
 /// sRGB transfer function of a linear value in [0,1].

@@ -16,6 +16,7 @@ struct CheckpointInfo {
     std::string settings;    ///< render_settings_key() of the render
     int image_width = 0;     ///< full image size
     int image_height = 0;    ///< full image size
+    bool first_hit = false;  ///< the film holds first-hit layers (--aov); set by read_checkpoint
 };
 
 /// Writes film + info to `path` atomically. Throws IoError.

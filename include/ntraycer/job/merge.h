@@ -21,6 +21,9 @@ struct PartOutlier {
 struct MergeResult {
     int width = 0, height = 0;          ///< full image
     std::vector<float> rgb;             ///< merged mean, 3 per pixel
+    std::vector<float> variance;        ///< variance of each merged mean, 3 per pixel
+    std::string aovs;                   ///< the parts' --aov layers (aov_list)
+    std::vector<float> first_hit;       ///< merged first-hit layers, 7 per pixel (see Part)
     int min_spp = 0, max_spp = 0;       ///< samples per pixel after merging
     double render_seconds = 0;          ///< sum over parts
     std::vector<std::string> warnings;  ///< gaps in sample ranges, uneven sample counts

@@ -2,7 +2,9 @@
 /// Part files: one process's share of a frame (a region of the image and a range of sample
 /// indices) as an OpenEXR file: per-pixel mean R, G, B, the variance of each mean
 /// (variance.R/G/B) and the sample count (samples), its data window placed in the full image's
-/// display window, and the provenance that `ntraycer merge` checks in its metadata.
+/// display window, and the provenance that `ntraycer merge` checks in its metadata. A part of a
+/// render with first-hit layers (--aov albedo, normal or depth) also holds albedo.R/G/B,
+/// normal.X/Y/Z (means) and Z (the nearest distance), and names the layers in ntraycer:aov.
 #include <string>
 #include <vector>
 
@@ -20,6 +22,7 @@ struct PartInfo {
     int x0 = 0, y0 = 0, width = 0, height = 0;  ///< the region (data window)
     int sample_begin = 0, sample_end = 0;       ///< sample indices [begin, end)
     double render_seconds = 0;                  ///< render time of this part
+    std::string aovs = "";  ///< the --aov layers the merged image gets (aov_list), "" for none
 };
 
 /// A part read back.
@@ -29,6 +32,9 @@ struct Part {
     std::vector<float> rgb;    ///< mean, 3 per pixel of the region
     std::vector<float> var;    ///< variance of each mean, 3 per pixel
     std::vector<float> count;  ///< samples per pixel
+    /// First-hit layers (when aovs holds albedo, normal or depth): per pixel the mean albedo
+    /// (3) and normal (3) and the nearest first-hit distance (1); empty otherwise.
+    std::vector<float> first_hit;
 };
 
 /// Writes a film as a part file (must end in .exr), atomically. Throws IoError.

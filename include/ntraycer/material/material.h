@@ -1,7 +1,7 @@
 #pragma once
 /// The materials as a closed set: each is a small struct with the same members (its name in
 /// scene files, sample, eval, pdf, is_delta, emission, transmits, absorption,
-/// bends_shading_normal), the Material variant
+/// bends_shading_normal, denoise_albedo), the Material variant
 /// lists them all, and the free functions below dispatch with std::visit, so a material that lacks
 /// a member, or a variant alternative that is not a material, fails to compile.
 ///
@@ -47,6 +47,7 @@ struct Lambertian {
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
     bool bends_shading_normal() const { return false; }
+    Color denoise_albedo() const { return albedo; }
 };
 
 /// Conductor. fuzz = 0 (below kDeltaFuzz) is a perfect mirror; otherwise a GGX microfacet lobe
@@ -67,6 +68,7 @@ struct Metal {
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
     bool bends_shading_normal() const { return false; }
+    Color denoise_albedo() const { return albedo; }
 };
 
 /// Smooth dielectric interface: exact Fresnel, Snell refraction, total internal reflection.
@@ -82,6 +84,7 @@ struct Dielectric {
     bool transmits() const { return true; }
     Color absorption() const { return Color(0.f); }
     bool bends_shading_normal() const { return false; }
+    Color denoise_albedo() const { return Color(1.f); }
 };
 
 /// Diffuse area light: emits `emission` from its front side (both with two_sided), and
@@ -101,6 +104,10 @@ struct Emissive {
     bool transmits() const { return false; }
     Color absorption() const { return Color(0.f); }
     bool bends_shading_normal() const { return false; }
+    /// A lamp shows its colour (its emission, clamped) unless it has a reflectance of its own.
+    Color denoise_albedo() const {
+        return is_black(albedo) ? glm::clamp(radiance, Color(0.f), Color(1.f)) : albedo;
+    }
 };
 
 }  // namespace ntraycer
@@ -150,6 +157,10 @@ inline Color absorption(const Material& m);
 /// the surface (valid_reflection_normal): the glTF material, as Cycles shades it; the four
 /// simple materials keep their shading normal.
 inline bool bends_shading_normal(const Material& m);
+/// The colour a denoiser's albedo layer shows for m (linear, in [0, 1]): the reflectance of a
+/// diffuse or metal surface, white for clear glass, a lamp's clamped colour.
+template <MaterialSet S = MaterialSet::All>
+inline Color denoise_albedo(const Material& m);
 /// What m emits.
 inline Emission emission(const Material& m);
 /// Radiance emitted toward the viewer; `front` says the viewer is on the front side.

@@ -226,6 +226,12 @@ inline bool bends_shading_normal(const Material& m) {
     return std::visit([](const auto& x) { return x.bends_shading_normal(); }, m);
 }
 
+template <MaterialSet S>
+inline Color denoise_albedo(const Material& m) {
+    const Color a = visit_material<S>([](const auto& x) { return x.denoise_albedo(); }, m);
+    return glm::clamp(a, Color(0.f), Color(1.f));
+}
+
 inline Emission emission(const Material& m) {
     return std::visit([](const auto& x) { return x.emission(); }, m);
 }

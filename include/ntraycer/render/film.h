@@ -2,6 +2,7 @@
 /// Film: per-pixel sums of samples (double precision) and of their squares, for the mean image
 /// and its per-pixel variance, over a rectangle of the image (the whole image or a region) and a
 /// contiguous range of sample indices.
+#include <algorithm>
 #include <vector>
 
 #include "ntraycer/core/math.h"
@@ -16,7 +17,8 @@ class Film {
 public:
     /// Black film of the given size, with its corner at (x0, y0) in the full image, whose
     /// first sample index will be sample_begin.
-    Film(int width, int height, int x0 = 0, int y0 = 0, int sample_begin = 0)
+    /// With `aux`, it also keeps the first-hit layers for denoisers (see aux()).
+    Film(int width, int height, int x0 = 0, int y0 = 0, int sample_begin = 0, bool aux = false)
         : width_(width),
           height_(height),
           x0_(x0),
@@ -24,7 +26,36 @@ public:
           sample_begin_(sample_begin),
           sum_(size_t(width) * height * 3, 0.0),
           sum_sq_(size_t(width) * height * 3, 0.0),
-          sum_even_(size_t(width) * height * 3, 0.0) {}
+          sum_even_(size_t(width) * height * 3, 0.0) {
+        if (aux) {
+            aux_.assign(size_t(width) * height * kAux, 0.0);
+            for (size_t i = kAuxDepth; i < aux_.size(); i += kAux) aux_[i] = kInfinity;
+        }
+    }
+
+    /// Values per pixel of the first-hit layers: sums over samples of the albedo (3) and of
+    /// the normal (3), and the nearest first-hit distance (a minimum, so parts merge exactly).
+    static constexpr int kAux = 7;
+    static constexpr int kAuxDepth = 6;  ///< index of the distance among a pixel's kAux values
+    bool has_aux() const { return !aux_.empty(); }
+    /// Adds a pixel's first-hit values for one pass (sums add, the distance takes the minimum).
+    void add_aux(int x, int y, const double a[kAux]) {
+        double* p = &aux_[(size_t(y) * width_ + x) * kAux];
+        for (int c = 0; c < kAuxDepth; ++c) p[c] += a[c];
+        p[kAuxDepth] = std::min(p[kAuxDepth], a[kAuxDepth]);
+    }
+    /// Replaces a pixel's first-hit values (a pass buffer).
+    void set_aux(int x, int y, const double a[kAux]) {
+        std::copy(a, a + kAux, &aux_[(size_t(y) * width_ + x) * kAux]);
+    }
+    /// Mean first-hit albedo of a pixel.
+    Color albedo(int x, int y) const { return aux_mean(x, y, 0); }
+    /// Mean first-hit shading normal of a pixel (not renormalised; zero where nothing is hit).
+    Vec3 normal(int x, int y) const { return aux_mean(x, y, 3); }
+    /// Nearest first-hit distance of a pixel's samples (infinite where none hit anything).
+    float depth(int x, int y) const {
+        return float(aux_[(size_t(y) * width_ + x) * kAux + kAuxDepth]);
+    }
     int width() const { return width_; }    ///< width in pixels
     int height() const { return height_; }  ///< height in pixels
     int x0() const { return x0_; }          ///< left column in the full image
@@ -97,12 +128,25 @@ public:
     const std::vector<double>& sums_sq() const { return sum_sq_; }  ///< of squares
     const std::vector<double>& sums_even() const { return sum_even_; }  ///< of even samples
 
+    /// Raw first-hit values (kAux per pixel, row-major; empty without aux), for checkpoints.
+    std::vector<double>& aux() { return aux_; }
+    const std::vector<double>& aux() const { return aux_; }  ///< raw first-hit values
+
     /// Bytes a film of this many pixels holds (for memory estimates).
-    static double bytes_for(double pixels) { return pixels * 9.0 * sizeof(double); }
+    static double bytes_for(double pixels, bool aux = false) {
+        return pixels * (9.0 + (aux ? kAux : 0)) * sizeof(double);
+    }
 
 private:
+    Vec3 aux_mean(int x, int y, int at) const {
+        const double* p = &aux_[(size_t(y) * width_ + x) * kAux + at];
+        double inv = samples_ > 0 ? 1.0 / samples_ : 0.0;
+        return Vec3(float(p[0] * inv), float(p[1] * inv), float(p[2] * inv));
+    }
+
     int width_, height_, x0_, y0_, sample_begin_;
     std::vector<double> sum_, sum_sq_, sum_even_;
+    std::vector<double> aux_;
     int samples_ = 0;
 };
 

@@ -23,6 +23,22 @@ struct PathStats {
     uint64_t rays = 0;  ///< closest-hit and shadow rays traced
 };
 
+/// What a camera path records for denoisers and compositors (--aov): the distance to its first
+/// hit, the shading normal there (world space, turned to the viewer), and the albedo of the
+/// first surface that is not a perfect mirror or glass, seen through the specular surfaces
+/// before it (their tint multiplied in), the background's clamped colour where the path leaves
+/// the scene first. Every value is finite; albedo lies in [0, 1].
+struct FirstHit {
+    Color albedo{0.f};
+    Vec3 normal{0.f};          ///< zero where the camera ray hits nothing
+    float depth = kInfinity;   ///< distance along the camera ray; infinite where it hits nothing
+    Color tint{1.f};           ///< product of the specular bounces' weights, clamped to [0, 1]
+    bool albedo_done = false;  ///< the albedo is recorded
+};
+
+/// Specular bounces a FirstHit's albedo follows before it takes the surface it is on.
+inline constexpr int kAlbedoSpecularDepth = 4;
+
 /// Depth from which Russian roulette may end a path.
 inline constexpr int kRouletteDepth = 3;
 /// The least spread (radians) of a ray's cone after a non-specular bounce: the textures it
@@ -35,12 +51,31 @@ inline constexpr float kRoughConeSpread = 0.05f;
 /// kernel carries none of the code textures, the glTF material and its extensions need.
 enum class Shading : uint8_t { Plain, Full };
 
+/// Records what a FirstHit takes from a hit: depth and normal at the first, the albedo at the
+/// first surface that is not specular (or after kAlbedoSpecularDepth specular ones).
+template <MaterialSet S>
+inline void record_first_hit(FirstHit& first, const Material& mat, const SurfacePoint& sp,
+                             const Ray& ray, const Hit& hit, bool front, int depth) {
+    if (depth == 1) {
+        const float d = hit.t * glm::length(ray.d);
+        first.depth = std::isfinite(d) ? d : 0.f;
+        const Vec3 n = front ? sp.ns : -sp.ns;
+        first.normal = std::isfinite(n.x) && std::isfinite(n.y) && std::isfinite(n.z)
+                           ? glm::clamp(n, Vec3(-1.f), Vec3(1.f))
+                           : Vec3(0.f);
+    }
+    if (!is_delta<S>(mat) || depth > kAlbedoSpecularDepth) {
+        first.albedo = first.tint * denoise_albedo<S>(mat);
+        first.albedo_done = true;
+    }
+}
+
 /// Radiance arriving along `ray`, estimated with strategy Mode. Sh = Plain only for a scene
 /// whose plain_shading is true.
 template <Integrator Mode, typename Sampler, Shading Sh = Shading::Full>
 NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Sampler& rng,
                                          int max_depth, PathStats& st, const Effects& fx = {},
-                                         float pixel_spread = 0.f) {
+                                         float pixel_spread = 0.f, FirstHit* first = nullptr) {
     constexpr bool kMayLight = Mode != Integrator::Bsdf;
     constexpr bool kFull = Sh == Shading::Full;
     constexpr MaterialSet kSet = kFull ? MaterialSet::All : MaterialSet::Seed;
@@ -65,7 +100,12 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
                   ? scene.intersect_visible(ray, hit, depth == 1)
                   : scene.intersect(ray, hit))) {
             // Background: never light-sampled, so every strategy adds it in full.
-            L += beta * scene.background_radiance(ray.d);
+            const Color bg = scene.background_radiance(ray.d);
+            L += beta * bg;
+            if (first && !first->albedo_done) {
+                first->albedo = first->tint * glm::clamp(bg, Color(0.f), Color(1.f));
+                first->albedo_done = true;
+            }
             break;
         }
         SurfacePoint sp = scene.surface(hit, ray);
@@ -122,6 +162,8 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
             // An emitter that is not a light (never sampled): only this strategy finds it.
             L += beta * emitted<kSet>(mat, front);
         }
+        if (first && !first->albedo_done) [[unlikely]]
+            record_first_hit<kSet>(*first, mat, sp, ray, hit, front, depth);
         if (depth >= max_depth) break;
         // effects.indirect = false: after one non-specular bounce only that bounce's light counts.
         if (!fx.indirect && diffuse_bounces >= 1) break;
@@ -192,6 +234,8 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
         // cross it; a direction that disagrees (possible with shading normals) is absorbed.
         if ((bs.wi.z > 0.f) != (glm::dot(wi_world, ng_side) > 0.f)) break;
         beta *= bs.weight;
+        if (first && !first->albedo_done) [[unlikely]]
+            first->tint = glm::clamp(first->tint * bs.weight, Color(0.f), Color(1.f));
         if (is_black(beta)) break;
         specular = bs.delta;
         if (kFull && !bs.delta) cone_spread = std::max(cone_spread, kRoughConeSpread);
@@ -210,6 +254,8 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
             beta /= q;
         }
     }
+    // The path ended on a specular chain (absorbed, or at the depth limit): its tint stands in.
+    if (first && !first->albedo_done) first->albedo = first->tint;
     return L;
 }
 
