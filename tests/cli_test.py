@@ -104,6 +104,13 @@ with tempfile.TemporaryDirectory() as tmp:
     rc, out, err = run("render", cornell, "-o", tmp / "ac.exr", "--width", 16, "--height", 12, "--spp", 8,
                        "--resume", "-q")
     check("resuming a checkpoint with --aov layers without them is refused", rc == 1 and "--aov" in err, err)
+    rc, out, err = run("render", cornell, "-o", tmp / "ad.exr", "--width", 16, "--height", 12, "--spp", 64,
+                       "--adaptive-threshold", "0.1", "--explain")
+    check("adaptive sampling is planned and summarised",
+          rc == 0 and "adaptive: every pixel gets 16 samples" in err and re.search(r"adaptive: [0-9.]+% of pixels converged", err),
+          err)
+    rc, out, err = run("render", cornell, "-o", tmp / "ads.exr", "--samples", "0:8", "--adaptive-threshold", "0.1")
+    check("adaptive sampling with --samples is a usage error", rc == 2 and "--region or --tile" in err, err)
     rc, out, err = run("render", cornell, "-o", tmp / "tb.exr", "--time", "soon")
     check("bad --time is a usage error", rc == 2 and "--time expects a duration" in err, err)
     rc, out, err = run("study", cornell, "--out", tmp / "study", "--width", 12, "--height", 12, "--spp-max", 8,

@@ -77,6 +77,11 @@ RenderRequest check_request(const RenderArgs& a) {
             "combined with --spp (I/N shares can)");
     if (a.samples && (a.time_budget || a.target_error))
         throw UsageError("--samples cannot be combined with --time or --target-error");
+    if (a.samples && a.over.adaptive_threshold && *a.over.adaptive_threshold > 0)
+        throw UsageError(
+            "--samples cannot be combined with --adaptive-threshold: a pixel stops by the "
+            "error of all its samples so far, which a part of later samples does not have "
+            "(split by --region or --tile instead)");
     if (a.region && a.tile) throw UsageError("give either --region or --tile, not both");
     if (a.aov) {
         q.aovs = parse_aovs(*a.aov);
@@ -295,6 +300,15 @@ int run_render(RenderArgs a) {
         SceneFeatures f = analyse_scene(scene, desc.camera.position,
                                         desc.camera.thin_lens ? desc.camera.aperture : 0.f);
         std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.specialise);
+        if (opt.adaptive_threshold > 0)
+            std::fprintf(stderr,
+                         "sampling:    %s sampler, adaptive: every pixel gets %d samples, then "
+                         "stops once its estimated relative error is at most %g (at most %d spp)\n",
+                         name_of(opt.sampler), opt.adaptive_min_spp, opt.adaptive_threshold,
+                         sh.s_end - sh.s_begin);
+        else
+            std::fprintf(stderr, "sampling:    %s sampler, %d spp in every pixel\n",
+                         name_of(opt.sampler), sh.s_end - sh.s_begin);
     }
     for (const auto& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     if (a.debug_pixel) {
@@ -389,6 +403,23 @@ int run_render(RenderArgs a) {
         if (q.part)
             std::fprintf(stderr, "part: pixels (%d, %d)-(%d, %d), samples [%d, %d)\n", r.x0, r.y0,
                          r.x1, r.y1, film.sample_begin(), film.sample_end());
+        if (film.adaptive()) {
+            const double pixels = double(film.width()) * film.height();
+            double total = 0;
+            int lo = film.samples(), hi = 0;
+            for (int y = 0; y < film.height(); ++y)
+                for (int x = 0; x < film.width(); ++x) {
+                    total += film.count(x, y);
+                    lo = std::min(lo, film.count(x, y));
+                    hi = std::max(hi, film.count(x, y));
+                }
+            std::fprintf(stderr,
+                         "adaptive: %.1f%% of pixels converged (relative error <= %g); %.1f spp on "
+                         "average (%d..%d), %.0f%% of the samples of a uniform render%s\n",
+                         100.0 * double(film.done_count()) / pixels, opt.adaptive_threshold,
+                         total / pixels, lo, hi, 100.0 * total / (pixels * sh.s_end),
+                         outcome.converged ? "; every pixel converged before the spp cap" : "");
+        }
         if (outcome.estimate >= 0)
             std::fprintf(
                 stderr,
@@ -493,6 +524,13 @@ Subcommand add_render_command(CLI::App& app) {
                   "Render only pixels X0,Y0,X1,Y1 (exclusive ends; a part for merge)");
     c->add_option("--tile", a->tile,
                   "Render only row band I of N (I/N, 0-based; a part for merge)");
+    c->add_option("--adaptive-threshold", a->over.adaptive_threshold,
+                  "Adaptive sampling: a pixel stops once its estimated relative error is at most "
+                  "this (e.g. 0.01; 0 = off)")
+        ->check(CLI::Range(0.0, 1.0));
+    c->add_option("--adaptive-min-spp", a->over.adaptive_min_spp,
+                  "Adaptive sampling: samples every pixel gets first (default 16)")
+        ->check(CLI::Range(2, 1 << 24));
     c->add_option("--aov", a->aov,
                   "Extra EXR layers for denoisers and compositors: albedo,normal,depth,variance");
     c->add_option("--max-memory", a->max_memory,

@@ -16,6 +16,7 @@
 #include "ntraycer/io/atomic_file.h"
 #include "ntraycer/io/image_output.h"
 #include "ntraycer/io/scene_json.h"
+#include "ntraycer/job/render_job.h"
 #include "ntraycer/render/metrics.h"
 #include "ntraycer/version.h"
 #include "svg_plot.h"
@@ -137,7 +138,7 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     // Progress over the whole study, in samples (ladders plus the depth axis).
     const double pixels = double(so.width) * so.height;
     const double total = pixels * (double(so.spp_max) * so.integrators.size() * so.samplers.size() *
-                                       so.effects.size() +
+                                       so.effects.size() * so.adaptive.size() +
                                    double(std::max(1, so.spp_max / 4)) * so.depths.size());
     double done_samples = 0;
     // On a terminal a bar redrawn in place; in a log a line per tenth of the study.
@@ -161,43 +162,52 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     };
     for (Integrator integ : so.integrators)
         for (SamplerKind smp : so.samplers)
-            for (const StudyEffects fx : so.effects) {
-                std::string name =
-                    config_name(integ, smp) +
-                    (fx == StudyEffects::Default ? "" : std::string("/") + name_of(fx));
-                RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
-                switch (fx) {
-                    case StudyEffects::Default:
-                        break;
-                    case StudyEffects::NoCaustics:
-                        o.effects.caustics = false;
-                        break;
-                    case StudyEffects::DirectOnly:
-                        o.effects.indirect = false;
-                        break;
+            for (const StudyEffects fx : so.effects)
+                for (const double adaptive : so.adaptive) {
+                    char adaptive_name[48] = "";
+                    if (adaptive > 0)
+                        std::snprintf(adaptive_name, sizeof adaptive_name, "/adaptive=%g",
+                                      adaptive);
+                    std::string name =
+                        config_name(integ, smp) +
+                        (fx == StudyEffects::Default ? "" : std::string("/") + name_of(fx)) +
+                        adaptive_name;
+                    RenderOptions o = base(so.spp_max, integ, smp, desc.render.max_depth);
+                    o.adaptive_threshold = adaptive;
+                    o.adaptive_min_spp = so.adaptive_min_spp;
+                    switch (fx) {
+                        case StudyEffects::Default:
+                            break;
+                        case StudyEffects::NoCaustics:
+                            o.effects.caustics = false;
+                            break;
+                        case StudyEffects::DirectOnly:
+                            o.effects.indirect = false;
+                            break;
+                    }
+                    Film film(so.width, so.height);
+                    RenderStats st;
+                    for (int done = 0, next = 1; done < so.spp_max;
+                         done = next, next = std::min(so.spp_max, 2 * next)) {
+                        render_pass(scene, cam, o, film, next, st);
+                        mark_converged(film, o.adaptive_threshold, o.adaptive_min_spp);
+                        progress(pixels * (next - done));
+                        std::vector<float> img = film.pixels();
+                        StudyRow r{"spp",
+                                   name,
+                                   next,
+                                   o.max_depth,
+                                   st.seconds,
+                                   rmse(img, ref),
+                                   rel_mse(img, ref),
+                                   mae(img, ref),
+                                   mean_bias(img, ref),
+                                   next >= 2 ? half_buffer_rel_mse(film) : -1};
+                        rows.push_back(r);
+                        by_config[name].push_back(r);
+                        images[name].push_back({st.seconds, std::move(img)});
+                    }
                 }
-                Film film(so.width, so.height);
-                RenderStats st;
-                for (int done = 0, next = 1; done < so.spp_max;
-                     done = next, next = std::min(so.spp_max, 2 * next)) {
-                    render_pass(scene, cam, o, film, next, st);
-                    progress(pixels * (next - done));
-                    std::vector<float> img = film.pixels();
-                    StudyRow r{"spp",
-                               name,
-                               next,
-                               o.max_depth,
-                               st.seconds,
-                               rmse(img, ref),
-                               rel_mse(img, ref),
-                               mae(img, ref),
-                               mean_bias(img, ref),
-                               next >= 2 ? half_buffer_rel_mse(film) : -1};
-                    rows.push_back(r);
-                    by_config[name].push_back(r);
-                    images[name].push_back({st.seconds, std::move(img)});
-                }
-            }
     // Depth axis: truncation bias against time.
     int depth_spp = std::max(1, so.spp_max / 4);
     for (int depth : so.depths) {

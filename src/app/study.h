@@ -28,6 +28,8 @@ struct StudyOptions {
                                            Integrator::Mis};                             ///< axis
     std::vector<SamplerKind> samplers = {SamplerKind::Independent, SamplerKind::Sobol};  ///< axis
     std::vector<StudyEffects> effects = {StudyEffects::Default};  ///< effect-switch axis
+    std::vector<double> adaptive = {0.0};  ///< adaptive-sampling thresholds axis (0 = off)
+    int adaptive_min_spp = 16;             ///< samples before a pixel may stop
     std::vector<int> depths = {1, 2, 3, 4,
                                6, 8, 16};  ///< max_depth axis (mis, independent, spp_max/4 spp)
     std::string reference;                 ///< user reference EXR ("" = render one)

@@ -1,4 +1,5 @@
 // `ntraycer study`: error against render time per configuration (study.h).
+#include <cstdlib>
 #include <iostream>
 
 #include "cli_util.h"
@@ -15,7 +16,7 @@ struct StudyArgs {
     std::string scene;
     StudyOptions study;
     std::string integrators = "bsdf,nee,mis", samplers = "independent,sobol",
-                depths = "1,2,3,4,6,8,16", effects = "default";
+                depths = "1,2,3,4,6,8,16", effects = "default", adaptive = "0";
 };
 
 int run_study_command(StudyArgs& a) {
@@ -30,6 +31,15 @@ int run_study_command(StudyArgs& a) {
         if (v < 1) throw UsageError("--depths: \"" + d + "\" is not a depth >= 1");
         so.depths.push_back(v);
     }
+    so.adaptive.clear();
+    for (const auto& t : split_list(a.adaptive)) {
+        char* end = nullptr;
+        const double v = std::strtod(t.c_str(), &end);
+        if (end == t.c_str() || *end != '\0' || !(v >= 0.0 && v <= 1.0))
+            throw UsageError("--adaptive: \"" + t + "\" is not a threshold in [0, 1]");
+        so.adaptive.push_back(v);
+    }
+    if (so.adaptive.empty()) so.adaptive = {0.0};
     if (so.integrators.empty() || so.samplers.empty())
         throw UsageError("the study needs at least one integrator and one sampler");
     SceneDesc desc = load_scene_file(a.scene);
@@ -60,6 +70,11 @@ Subcommand add_study_command(CLI::App& app) {
     c->add_option("--samplers", a->samplers, "Comma-separated: " + names_of<SamplerKind>().list());
     c->add_option("--effects", a->effects,
                   "Comma-separated effect-switch axis: " + names_of<StudyEffects>().list());
+    c->add_option("--adaptive", a->adaptive,
+                  "Comma-separated adaptive-sampling thresholds for an axis (0 = off; default 0)");
+    c->add_option("--adaptive-min-spp", so.adaptive_min_spp,
+                  "Samples before adaptive sampling may stop a pixel (default 16)")
+        ->check(CLI::Range(2, 1 << 24));
     c->add_option("--depths", a->depths,
                   "Comma-separated max_depth values for the depth axis (empty: none)");
     c->add_option("--reference", so.reference,

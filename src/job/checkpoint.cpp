@@ -14,7 +14,8 @@ namespace ntraycer {
 
 // Layout: "NTCKPT1\n", one line of JSON (the header), then the sums, sums of squares and even
 // sums as little-endian doubles (3 per pixel each), with "first_hit" the first-hit values
-// (Film::kAux per pixel) after them, then the FNV-1a hash of all bytes before it.
+// (Film::kAux per pixel) after them, with "adaptive" each pixel's sample count (int32) after
+// those, then the FNV-1a hash of all bytes before it.
 namespace {
 constexpr char kMagic[] = "NTCKPT1\n";
 constexpr size_t kMagicLen = 8;
@@ -38,11 +39,14 @@ void write_checkpoint(const std::string& path, const Film& film, const Checkpoin
                         {"height", film.height()},
                         {"sample_begin", film.sample_begin()},
                         {"samples", film.samples()},
-                        {"first_hit", film.has_aux()}};
+                        {"first_hit", film.has_aux()},
+                        {"adaptive", film.adaptive()}};
     std::string bytes = std::string(kMagic, kMagicLen) + h.dump() + "\n";
     for (const std::vector<double>* v :
          {&film.sums(), &film.sums_sq(), &film.sums_even(), &film.aux()})
         bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+    bytes.append(reinterpret_cast<const char*>(film.counts().data()),
+                 film.counts().size() * sizeof(int32_t));
     uint64_t hash = payload_hash(bytes, bytes.size());
     bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
     write_file_atomically(path, bytes.data(), bytes.size());
@@ -92,10 +96,16 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
     if (first_hit_field == h.end() || !first_hit_field->is_boolean())
         throw bad("header field \"first_hit\" missing or not true/false");
     const bool first_hit = first_hit_field->get<bool>();
+    auto adaptive_field = h.find("adaptive");
+    if (adaptive_field == h.end() || !adaptive_field->is_boolean())
+        throw bad("header field \"adaptive\" missing or not true/false");
+    const bool adaptive = adaptive_field->get<bool>();
     info.first_hit = first_hit;
     size_t values = size_t(w) * size_t(hgt) * 3;
     size_t aux_values = first_hit ? size_t(w) * size_t(hgt) * Film::kAux : 0;
-    size_t expect = eol + 1 + (3 * values + aux_values) * sizeof(double) + 8;
+    size_t count_values = adaptive ? size_t(w) * size_t(hgt) : 0;
+    size_t expect =
+        eol + 1 + (3 * values + aux_values) * sizeof(double) + count_values * sizeof(int32_t) + 8;
     if (bytes.size() != expect)
         throw bad("it has " + std::to_string(bytes.size()) + " bytes where its header implies " +
                   std::to_string(expect) + " (truncated or corrupted)");
@@ -110,6 +120,21 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
         p += v->size() * sizeof(double);
     }
     film.set_samples(samples);
+    if (adaptive) {
+        film.enable_adaptive();
+        std::memcpy(film.counts().data(), p, count_values * sizeof(int32_t));
+        // Every pixel holds samples [begin, begin + count), count in [1, samples]; those below
+        // the film's count stopped earlier.
+        for (int y = 0; y < hgt; ++y)
+            for (int x = 0; x < w; ++x) {
+                const int c = film.count(x, y);
+                if (c < 1 || c > samples)
+                    throw bad("pixel (" + std::to_string(x0 + x) + ", " + std::to_string(y0 + y) +
+                              ") holds " + std::to_string(c) + " samples, outside [1, " +
+                              std::to_string(samples) + "]");
+                if (c < samples) film.set_done(x, y);
+            }
+    }
     return film;
 }
 

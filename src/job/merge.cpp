@@ -24,6 +24,8 @@ void check_provenance(const Part& a, const Part& b) {
     if (x.settings != y.settings) refuse("render settings", x.settings, y.settings);
     if (x.version != y.version) refuse("ntraycer version", x.version, y.version);
     if (x.aovs != y.aovs) refuse("--aov layers", x.aovs, y.aovs);
+    if (x.adaptive != y.adaptive)
+        refuse("adaptive sampling", x.adaptive ? "on" : "off", y.adaptive ? "on" : "off");
     if (x.image_width != y.image_width || x.image_height != y.image_height)
         refuse("image size", std::to_string(x.image_width) + "x" + std::to_string(x.image_height),
                std::to_string(y.image_width) + "x" + std::to_string(y.image_height));
@@ -96,7 +98,7 @@ MergeResult merge_parts(const std::vector<Part>& parts, double sigma) {
                       std::to_string(first_empty % size_t(r.width)) + ", " +
                       std::to_string(first_empty / size_t(r.width)) +
                       "): a region part is missing");
-    if (r.min_spp != r.max_spp)
+    if (r.min_spp != r.max_spp && !parts[0].info.adaptive)
         r.warnings.push_back("pixels have between " + std::to_string(r.min_spp) + " and " +
                              std::to_string(r.max_spp) +
                              " samples: the parts cover the image unevenly (noise will differ)");

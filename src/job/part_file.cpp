@@ -50,6 +50,7 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
     img.set("ntraycer:spp", film.samples());
     img.set("ntraycer:render_seconds", float(info.render_seconds));
     if (!info.aovs.empty()) img.set("ntraycer:aov", info.aovs);
+    if (film.adaptive()) img.set("ntraycer:adaptive", 1);
     std::vector<float>& px = img.f32;
     px.resize(size_t(w) * h * nc);
     for (int y = 0; y < h; ++y)
@@ -59,7 +60,7 @@ void write_part(const std::string& path, const Film& film, const PartInfo& info)
             p[0] = m.x;
             p[1] = m.y;
             p[2] = m.z;
-            p[3] = float(film.samples());
+            p[3] = float(film.count(x, y));
             for (int c = 0; c < 3; ++c) p[4 + c] = float(film.variance_of_mean(x, y, c));
             if (first_hit) {
                 const Color a = film.albedo(x, y);
@@ -95,6 +96,7 @@ Part read_part(const std::string& path) {
     pi.sample_end = spec.get_int("ntraycer:sample_end", -1);
     pi.render_seconds = spec.get_float("ntraycer:render_seconds", 0.f);
     pi.aovs = spec.get_string("ntraycer:aov");
+    pi.adaptive = spec.get_int("ntraycer:adaptive", 0) == 1;
     unsigned aovs = 0;
     if (!pi.aovs.empty()) {
         try {
@@ -149,7 +151,10 @@ Part read_part(const std::string& path) {
             part.var[i * 3 + c] = p[idx[4 + c]];
         }
         part.count[i] = p[idx[3]];
-        bool ok = part.count[i] == spp;
+        // Adaptive sampling stops pixels early: each holds the first 1..spp samples of the range.
+        bool ok = pi.adaptive ? part.count[i] >= 1.f && part.count[i] <= spp &&
+                                    part.count[i] == std::floor(part.count[i])
+                              : part.count[i] == spp;
         for (int c = 0; c < 3; ++c)
             ok = ok && std::isfinite(part.rgb[i * 3 + c]) && part.rgb[i * 3 + c] >= 0.f &&
                  std::isfinite(part.var[i * 3 + c]) && part.var[i * 3 + c] >= 0.f;
@@ -157,7 +162,7 @@ Part read_part(const std::string& path) {
             throw bad("pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
                       std::to_string(pi.y0 + int(i / size_t(pi.width))) +
                       ") has a negative or non-finite value or a sample count other than " +
-                      std::to_string(int(spp)));
+                      (pi.adaptive ? "1 to " : "") + std::to_string(int(spp)));
         if (first_hit) {
             float* f = &part.first_hit[i * 7];
             for (int k = 0; k < 7; ++k) f[k] = p[fidx[k]];

@@ -21,6 +21,28 @@ int next_pass_end(int range_begin, int done, int s_end, int chunk) {
     return int(std::min<long>(s_end, range_begin + next));
 }
 
+size_t mark_converged(Film& film, double threshold, int min_spp) {
+    const size_t pixels = size_t(film.width()) * film.height();
+    if (!(threshold > 0) || film.samples() < std::max(2, min_spp))
+        return pixels - film.done_count();
+    film.enable_adaptive();
+    const double t2 = threshold * threshold;
+    size_t active = 0;
+    for (int y = 0; y < film.height(); ++y)
+        for (int x = 0; x < film.width(); ++x) {
+            if (film.done(x, y)) continue;
+            const Color m = film.mean(x, y);
+            double r = 0;
+            for (int c = 0; c < 3; ++c)
+                r += film.variance_of_mean(x, y, c) / (double(m[c]) * m[c] + kRelMseEpsilon);
+            if (r / 3.0 <= t2)
+                film.set_done(x, y);
+            else
+                ++active;
+        }
+    return active;
+}
+
 JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const RenderOptions& opt,
                       Film& film, const PassPolicy& policy, RenderStats& stats,
                       const JobControl& control) {
@@ -32,6 +54,11 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
         control.progress->total = uint64_t(pixels * std::max(0, policy.s_end - film.sample_end()));
         control.progress->done = 0;
     }
+    // A film resumed from a checkpoint gets the adaptive decision of the pass that ended it (the
+    // same film state gives the same decision; pixels already done stay done).
+    if (opt.adaptive_threshold > 0 &&
+        mark_converged(film, opt.adaptive_threshold, opt.adaptive_min_spp) == 0)
+        return out;
     const double start_seconds = stats.seconds;
     int rendered = 0;  // samples per pixel rendered in this run
     std::optional<Film> scratch;
@@ -66,7 +93,14 @@ JobOutcome run_passes(const RenderScene& scene, const Camera& camera, const Rend
             break;
         }
         rendered += next - done;
+        const bool all_done =
+            opt.adaptive_threshold > 0 &&
+            mark_converged(film, opt.adaptive_threshold, opt.adaptive_min_spp) == 0;
         if (control.after_pass) control.after_pass(film);
+        if (all_done) {
+            out.converged = film.sample_end() < policy.s_end;
+            break;
+        }
         if (policy.progressive && film.samples() >= 2) {
             out.estimate = std::sqrt(half_buffer_rel_mse(film));
             if (policy.target_error > 0 && out.estimate <= policy.target_error) break;

@@ -6,15 +6,20 @@ namespace ntraycer {
 
 void Film::accumulate(const Film& pass) {
     NT_CHECK(pass.width_ == width_ && pass.height_ == height_);
-    for (size_t i = 0; i < sum_.size(); ++i) {
-        sum_[i] += pass.sum_[i];
-        sum_sq_[i] += pass.sum_sq_[i];
-        sum_even_[i] += pass.sum_even_[i];
-    }
-    NT_CHECK(pass.aux_.size() == aux_.size());
-    for (size_t i = 0; i < aux_.size(); i += kAux) {
-        for (int c = 0; c < kAuxDepth; ++c) aux_[i + c] += pass.aux_[i + c];
-        aux_[i + kAuxDepth] = std::min(aux_[i + kAuxDepth], pass.aux_[i + kAuxDepth]);
+    NT_CHECK(pass.aux_.size() == aux_.size() && pass.done_ == done_);
+    const size_t pixels = size_t(width_) * height_;
+    for (size_t px = 0; px < pixels; ++px) {
+        if (!done_.empty() && done_[px]) continue;  // a pass leaves such pixels unwritten
+        for (size_t i = px * 3; i < px * 3 + 3; ++i) {
+            sum_[i] += pass.sum_[i];
+            sum_sq_[i] += pass.sum_sq_[i];
+            sum_even_[i] += pass.sum_even_[i];
+        }
+        if (!aux_.empty()) {
+            const size_t i = px * kAux;
+            for (int c = 0; c < kAuxDepth; ++c) aux_[i + c] += pass.aux_[i + c];
+            aux_[i + kAuxDepth] = std::min(aux_[i + kAuxDepth], pass.aux_[i + kAuxDepth]);
+        }
     }
 }
 

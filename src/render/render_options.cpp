@@ -19,6 +19,8 @@ RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverride
     opt.effects.max_specular_depth =
         over.max_specular_depth.value_or(opt.effects.max_specular_depth);
     opt.specialise = !over.generic;
+    opt.adaptive_threshold = over.adaptive_threshold.value_or(0.0);
+    opt.adaptive_min_spp = over.adaptive_min_spp.value_or(16);
     return opt;
 }
 
@@ -28,7 +30,11 @@ std::string render_settings_key(const RenderOptions& opt) {
            " integrator=" + name_of(opt.integrator) + " sampler=" + name_of(opt.sampler) +
            " caustics=" + (opt.effects.caustics ? "on" : "off") +
            " indirect=" + (opt.effects.indirect ? "on" : "off") +
-           " max_specular_depth=" + std::to_string(opt.effects.max_specular_depth);
+           " max_specular_depth=" + std::to_string(opt.effects.max_specular_depth) +
+           (opt.adaptive_threshold > 0
+                ? " adaptive_threshold=" + std::to_string(opt.adaptive_threshold) +
+                      " adaptive_min_spp=" + std::to_string(opt.adaptive_min_spp)
+                : std::string());
 }
 
 }  // namespace ntraycer

@@ -31,6 +31,7 @@ NT_ALWAYS_INLINE inline uint64_t tile_pixels(const RenderScene& scene, const Cam
     uint64_t local_bad = 0;
     for (int y = y0; y < y1; ++y)
         for (int x = x0; x < x1; ++x) {
+            if (film.done(x - fx0, y - fy0)) continue;  // adaptive sampling: converged
             double sum[3] = {0, 0, 0}, sq[3] = {0, 0, 0}, even[3] = {0, 0, 0};
             double first_hit[Film::kAux] = {0, 0, 0, 0, 0, 0, kInfinity};
             uint64_t pixel = uint64_t(y) * uint64_t(opt.width) + uint64_t(x);
@@ -279,6 +280,7 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
             scratch = &own.emplace(film.width(), film.height(), film.x0(), film.y0(), s_begin,
                                    film.has_aux());
         Film& pass = *scratch;
+        if (film.adaptive()) pass.copy_done(film);
         arena.execute([&] {
             dispatch(mode, scene, camera, opt, s_begin, s_end, pass, true, pass_stats, progress,
                      cancel);
@@ -300,7 +302,8 @@ bool render_pass(const RenderScene& scene, const Camera& camera, const RenderOpt
     stats.bad_samples += pass_stats.bad_samples;
     stats.rays += pass_stats.rays;
     stats.seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    stats.samples += uint64_t(film.width()) * film.height() * uint64_t(s_end - s_begin);
+    const size_t sampled = size_t(film.width()) * film.height() - film.done_count();
+    stats.samples += uint64_t(sampled) * uint64_t(s_end - s_begin);
     stats.threads = threads;
     return true;
 }

@@ -14,6 +14,7 @@
 #include "ntraycer/job/merge.h"
 #include "ntraycer/job/part_file.h"
 #include "ntraycer/job/render_job.h"
+#include "ntraycer/render/metrics.h"
 #include "test_util.h"
 
 using namespace ntraycer;
@@ -278,8 +279,11 @@ TEST_CASE("parts: a part 50% too bright is flagged beyond 5 sigma, honest parts 
         p.s_end = 16 * k + 16;
         RenderStats s;
         run_passes(f.scene, f.cam, f.opt, film, p, s, {});
-        write_part(tmp / ("p" + std::to_string(k) + ".exr"), film, pi);
-        parts.push_back(read_part(tmp / ("p" + std::to_string(k) + ".exr")));
+        std::string name = "p";
+        name += std::to_string(k);
+        name += ".exr";
+        write_part(tmp / name, film, pi);
+        parts.push_back(read_part(tmp / name));
     }
     MergeResult honest = merge_parts(parts);
     for (const auto& c : honest.checked) MESSAGE(c);
@@ -525,4 +529,86 @@ TEST_CASE("aov: first-hit layers merge from parts exactly and survive a checkpoi
     CHECK(back.first_hit);
     CHECK(resumed.aux() == whole.aux());
     CHECK(same_state(resumed, whole));
+}
+
+TEST_CASE("adaptive: stopped pixels meet the threshold, and regions and resumes stay exact") {
+    // The diffuse Cornell box, 24x20, up to 256 spp, pixels stopping at 5 % estimated relative
+    // error after 16 samples.
+    Fixture f(nt_test::diffuse_cornell(), 24, 20, 256);
+    f.opt.adaptive_threshold = 0.05;
+    f.opt.adaptive_min_spp = 16;
+    PassPolicy policy;
+    policy.s_end = 256;
+    RenderStats st;
+    Film whole(24, 20);
+    run_passes(f.scene, f.cam, f.opt, whole, policy, st, {});
+    REQUIRE(whole.adaptive());
+    size_t stopped = 0;
+    for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < 24; ++x) {
+            const int n = whole.count(x, y);
+            CHECK(n >= 16);
+            // Still sampled at the end: every sample of the cap; stopped: fewer or as many.
+            if (!whole.done(x, y)) CHECK(n == 256);
+            stopped += whole.done(x, y);
+        }
+    INFO(stopped << " of 480 pixels stopped");
+    CHECK(stopped > 100);
+    CHECK(stopped < 480);
+    CHECK(st.samples < 480ull * 256);
+    // The stopped pixels' true error, against a 4096-spp reference: their mean relMSE is at
+    // most about the threshold squared. The sample-variance estimate treats samples as
+    // independent, so with the Sobol sampler, whose error falls faster, it is conservative
+    // (0.00097 here); a quarter of the threshold squared would mean pixels stop far too late.
+    RenderOptions ro = f.opt;
+    ro.adaptive_threshold = 0;
+    ro.spp = 4096;
+    ro.seed = 777;
+    RenderStats rs;
+    const Film ref = render(f.scene, f.cam, ro, rs);
+    double err = 0;
+    for (int y = 0; y < 20; ++y)
+        for (int x = 0; x < 24; ++x) {
+            if (!whole.done(x, y)) continue;
+            const Color m = whole.mean(x, y), r = ref.mean(x, y);
+            for (int c = 0; c < 3; ++c)
+                err += (double(m[c]) - r[c]) * (double(m[c]) - r[c]) /
+                       (double(r[c]) * r[c] + kRelMseEpsilon) / 3.0;
+        }
+    err /= double(stopped);
+    MESSAGE("stopped pixels: mean true relMSE " << err << " (threshold^2 = 0.0025)");
+    CHECK(err < 0.0025 * 1.6);
+    CHECK(err > 0.0025 / 4);
+
+    // Two region parts decide pixel by pixel as the whole render does: merged, bit for bit.
+    TmpDir tmp;
+    PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 24, 20};
+    auto region = [&](int y0, int y1, const std::string& name) {
+        Film film(24, y1 - y0, 0, y0, 0);
+        PassPolicy p;
+        p.s_end = 256;
+        RenderStats s;
+        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
+        write_part(tmp / name, film, pi);
+        return read_part(tmp / name);
+    };
+    MergeResult m = merge_parts({region(0, 9, "top.exr"), region(9, 20, "bottom.exr")});
+    CHECK(m.rgb == whole.pixels());
+    CHECK(m.warnings.empty());
+
+    // Interrupted after 32 samples, checkpointed, resumed: the same film as the whole run.
+    Film first(24, 20);
+    PassPolicy p32 = policy;
+    p32.s_end = 32;
+    RenderStats s1;
+    run_passes(f.scene, f.cam, f.opt, first, p32, s1, {});
+    CheckpointInfo ci{"test", "hash", render_settings_key(f.opt), 24, 20};
+    write_checkpoint(tmp / "a.ntckpt", first, ci);
+    CheckpointInfo back;
+    Film resumed = read_checkpoint(tmp / "a.ntckpt", back);
+    CHECK(resumed.counts() == first.counts());
+    RenderStats s2;
+    run_passes(f.scene, f.cam, f.opt, resumed, policy, s2, {});
+    CHECK(same_state(resumed, whole));
+    CHECK(resumed.counts() == whole.counts());
 }

@@ -23,6 +23,7 @@ struct PartInfo {
     int sample_begin = 0, sample_end = 0;       ///< sample indices [begin, end)
     double render_seconds = 0;                  ///< render time of this part
     std::string aovs = "";  ///< the --aov layers the merged image gets (aov_list), "" for none
+    bool adaptive = false;  ///< adaptive sampling: pixels hold from 1 to all of the range's samples
 };
 
 /// A part read back.

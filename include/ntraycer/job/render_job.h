@@ -29,6 +29,14 @@ struct PassPolicy {
     double target_error = -1;  ///< stop when the half-buffer estimate is below it, <= 0 none
 };
 
+/// Adaptive sampling's decision after a pass: every pixel still sampled whose estimated
+/// relative error, sqrt of the mean over channels of var(mean) / (mean^2 + 0.01) (the film's
+/// variance of the mean, from its sums of squares; the relMSE of --target-error per pixel), is
+/// at most `threshold` is marked done, once the film holds at least `min_spp` samples. It reads
+/// only the pixel's own samples, so region parts decide as the whole render does. Returns the
+/// pixels still sampled.
+size_t mark_converged(Film& film, double threshold, int min_spp);
+
 /// Hooks of a running job.
 struct JobControl {
     const std::atomic<bool>* cancel = nullptr;    ///< set from a signal handler: abandon the pass
@@ -40,6 +48,7 @@ struct JobControl {
 struct JobOutcome {
     bool cancelled = false;  ///< stopped by `cancel`; the film holds the completed passes
     double estimate = -1;    ///< last half-buffer relative error estimate (progressive), or -1
+    bool converged = false;  ///< adaptive sampling stopped every pixel before the spp cap
 };
 
 /// Renders passes into `film` (which may already hold samples, e.g. from a checkpoint) until

@@ -3,6 +3,7 @@
 /// and its per-pixel variance, over a rectangle of the image (the whole image or a region) and a
 /// contiguous range of sample indices.
 #include <algorithm>
+#include <cstdint>
 #include <vector>
 
 #include "ntraycer/core/math.h"
@@ -78,26 +79,66 @@ public:
             sum_even_[i + c] = sum_even[c];
         }
     }
-    /// Adds every pixel of a pass buffer of the same rectangle (the same arithmetic as add()).
+    /// Adds every pixel of a pass buffer of the same rectangle (the same arithmetic as add());
+    /// with adaptive sampling only the pixels still sampled.
     void accumulate(const Film& pass);
-    /// Records that every pixel now holds n samples (indices sample_begin .. sample_begin+n-1).
-    void set_samples(int n) { samples_ = n; }
+    /// Records that every pixel still sampled now holds n samples (indices sample_begin ..
+    /// sample_begin+n-1).
+    void set_samples(int n) {
+        samples_ = n;
+        for (size_t i = 0; i < count_.size(); ++i)
+            if (!done_[i]) count_[i] = n;
+    }
+
+    /// Adaptive sampling: from now on each pixel has its own sample count, and a pixel marked
+    /// done (set_done) keeps its samples [sample_begin, sample_begin + count) while the others
+    /// go on. Without it every pixel holds samples() samples.
+    void enable_adaptive() {
+        if (adaptive()) return;
+        count_.assign(size_t(width_) * height_, samples_);
+        done_.assign(size_t(width_) * height_, 0);
+    }
+    bool adaptive() const { return !count_.empty(); }
+    /// Samples a pixel holds.
+    int count(int x, int y) const {
+        return count_.empty() ? samples_ : count_[size_t(y) * width_ + x];
+    }
+    /// Whether a pixel is no longer sampled (adaptive sampling found it converged).
+    bool done(int x, int y) const { return !done_.empty() && done_[size_t(y) * width_ + x]; }
+    void set_done(int x, int y) { done_[size_t(y) * width_ + x] = 1; }
+    /// Pixels no longer sampled.
+    size_t done_count() const {
+        size_t n = 0;
+        for (uint8_t d : done_) n += d;
+        return n;
+    }
+    /// The same pixels marked done as `other` (a pass buffer follows its film).
+    void copy_done(const Film& other) {
+        count_ = other.count_;
+        done_ = other.done_;
+    }
+    /// Per-pixel sample counts (empty without adaptive sampling), for checkpoints.
+    std::vector<int32_t>& counts() { return count_; }
+    const std::vector<int32_t>& counts() const { return count_; }  ///< per-pixel counts
+
     /// Mean radiance of a pixel.
     Color mean(int x, int y) const {
         size_t i = (size_t(y) * width_ + x) * 3;
-        double inv = samples_ > 0 ? 1.0 / samples_ : 0.0;
+        const int n = count(x, y);
+        double inv = n > 0 ? 1.0 / n : 0.0;
         return Color(float(sum_[i] * inv), float(sum_[i + 1] * inv), float(sum_[i + 2] * inv));
     }
-    /// Samples of the even (half 0) or odd (half 1) sample indices.
-    int half_samples(int half) const {
-        int b = sample_begin_, e = sample_begin_ + samples_;
+    /// Samples of the even (half 0) or odd (half 1) sample indices a pixel holds.
+    int half_samples(int x, int y, int half) const {
+        const int n = count(x, y);
+        int b = sample_begin_, e = sample_begin_ + n;
         int even = (e + 1) / 2 - (b + 1) / 2;
-        return half == 0 ? even : samples_ - even;
+        return half == 0 ? even : n - even;
     }
     /// Mean of one half-buffer: half 0 holds the even sample indices, half 1 the odd ones.
     Color half_mean(int x, int y, int half) const {
         size_t i = (size_t(y) * width_ + x) * 3;
-        int n = half_samples(half);
+        int n = half_samples(x, y, half);
         if (n == 0) return Color(0.f);
         Color c;
         for (int k = 0; k < 3; ++k)
@@ -107,11 +148,13 @@ public:
     /// Variance of the mean of channel c of a pixel (sample variance / n).
     double variance_of_mean(int x, int y, int c) const {
         size_t i = (size_t(y) * width_ + x) * 3 + c;
-        if (samples_ < 2) return 0.0;
-        double n = samples_, m = sum_[i] / n;
+        const int count_here = count(x, y);
+        if (count_here < 2) return 0.0;
+        double n = count_here, m = sum_[i] / n;
         return std::max(0.0, (sum_sq_[i] / n - m * m) * n / (n - 1)) / n;
     }
-    /// Samples per pixel accumulated.
+    /// Samples per pixel accumulated (with adaptive sampling: by the pixels still sampled, the
+    /// most any pixel holds).
     int samples() const { return samples_; }
     /// First sample index held.
     int sample_begin() const { return sample_begin_; }
@@ -140,13 +183,16 @@ public:
 private:
     Vec3 aux_mean(int x, int y, int at) const {
         const double* p = &aux_[(size_t(y) * width_ + x) * kAux + at];
-        double inv = samples_ > 0 ? 1.0 / samples_ : 0.0;
+        const int n = count(x, y);
+        double inv = n > 0 ? 1.0 / n : 0.0;
         return Vec3(float(p[0] * inv), float(p[1] * inv), float(p[2] * inv));
     }
 
     int width_, height_, x0_, y0_, sample_begin_;
     std::vector<double> sum_, sum_sq_, sum_even_;
     std::vector<double> aux_;
+    std::vector<int32_t> count_;  // adaptive sampling: samples per pixel
+    std::vector<uint8_t> done_;   // adaptive sampling: 1 where a pixel is no longer sampled
     int samples_ = 0;
 };
 

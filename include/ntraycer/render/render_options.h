@@ -25,6 +25,10 @@ struct RenderOptions {
     bool specialise = true;
     bool baseline_isa =
         false;  ///< run the x86-64-v2 tile kernel even on AVX2 CPUs (tests compare the two)
+    /// Adaptive sampling: after each pass from adaptive_min_spp samples on, a pixel whose
+    /// estimated relative error is at most this stops being sampled (0: off).
+    double adaptive_threshold = 0;
+    int adaptive_min_spp = 16;  ///< samples every pixel gets before it may stop
 };
 
 /// Values the command line sets over the scene's; an empty one keeps the scene's.
@@ -35,6 +39,8 @@ struct RenderOverrides {
     std::optional<SamplerKind> sampler;                         ///< sample generator
     std::optional<bool> caustics, indirect;                     ///< effect switches
     std::optional<int> max_specular_depth;                      ///< effect switch
+    std::optional<double> adaptive_threshold;                   ///< adaptive sampling
+    std::optional<int> adaptive_min_spp;                        ///< adaptive sampling
     bool generic = false;                                       ///< RenderOptions::specialise off
 };
 
