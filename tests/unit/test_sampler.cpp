@@ -63,6 +63,24 @@ TEST_CASE(
     CHECK(x != z);
 }
 
+TEST_CASE("sampler: the four-lane group gives the bits of the one-at-a-time Sobol formula") {
+    using namespace ntraycer::sobol_detail;
+    uint32_t checked = 0;
+    for (uint32_t index : {0u, 1u, 2u, 255u, 256u, 65535u, 65536u, 0x12345678u, 0xFFFFFFFFu})
+        for (uint32_t seed : {0u, 1u, 0xdeadbeefu, 0x80000000u}) {
+            float lanes[4];
+            sobol_group(reverse_bits(index), seed, lanes);
+            for (int d = 0; d < 4; ++d) {
+                const uint32_t v = reverse_bits(
+                    laine_karras(sobol_reversed(index, d), seed ^ (0x9e3779b9u * uint32_t(d + 1))));
+                INFO("index " << index << " seed " << seed << " dimension " << d);
+                CHECK(lanes[d] == float(v >> 8) * 0x1p-24f);
+                ++checked;
+            }
+        }
+    CHECK(checked == 9 * 4 * 4);
+}
+
 TEST_CASE("sampler: Sobol gives a lower relMSE than independent samples on a diffuse scene") {
     SceneDesc d = nt_test::diffuse_cornell();
     RenderScene s = RenderScene::build(d);

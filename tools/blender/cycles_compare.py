@@ -21,11 +21,12 @@ ratios, with their range. Times are wall clock of the whole render: Cycles' bpy.
 and ntraycer's process (start-up, load, BVH, render, write). Errors are relMSE (eps 0.01) against
 each renderer's own render at --ref-spp with another seed; the two references are also compared
 with each other. Cycles' sampling pattern is its default (stratified), ntraycer's is its default
-(Sobol); pass --ntraycer-args --sampler independent to compare with independent samples.
+(Sobol); pass --ntraycer-args="--sampler independent" to compare with independent samples.
 """
 import argparse
 import math
 import os
+import shlex
 import subprocess
 import sys
 import time
@@ -44,7 +45,7 @@ ap.add_argument("--ref-spp", type=int, default=1024)
 ap.add_argument("--depth", type=int, default=8)
 ap.add_argument("--threads", type=int, default=2)
 ap.add_argument("--repeats", type=int, default=5, help="timed Cycles/ntraycer pairs at --spp, alternating")
-ap.add_argument("--ntraycer-args", nargs="*", default=[], help="extra ntraycer render flags")
+ap.add_argument("--ntraycer-args", default="", help="extra ntraycer render flags, as one string")
 a = ap.parse_args(argv)
 out = os.path.abspath(a.out)
 os.makedirs(out, exist_ok=True)
@@ -201,7 +202,7 @@ def ntraycer(spp, name, seed):
     t = time.perf_counter()
     subprocess.run([exe, "render", scene_json, "-o", path, "--width", str(a.size), "--height", str(a.size),
                     "--spp", str(spp), "--max-depth", str(a.depth), "--threads", str(a.threads),
-                    "--seed", str(seed), "-q", *a.ntraycer_args], check=True)
+                    "--seed", str(seed), "-q", *shlex.split(a.ntraycer_args)], check=True)
     return time.perf_counter() - t, path
 
 
@@ -222,7 +223,7 @@ ratio = float(np.median(ratios))
 t_cy, t_nt = float(np.median(t_cys)), float(np.median(t_nts))
 print("cycles_compare: Cornell box (diffuse walls, glass and mirror spheres), "
       f"{a.size}x{a.size}, {a.spp} spp, depth {a.depth} ({bounces} bounces), {a.threads} threads")
-print(f"cycles_compare: Cycles sampling pattern {c.sampling_pattern}; ntraycer flags {' '.join(a.ntraycer_args) or '(none)'}")
+print(f"cycles_compare: Cycles sampling pattern {c.sampling_pattern}; ntraycer flags {a.ntraycer_args or '(none)'}")
 print(f"cycles_compare: {len(ratios)} alternating pairs at {a.spp} spp; medians below")
 print(f"cycles_compare: Cycles   {t_cy:7.2f} s  {a.size * a.size * a.spp / t_cy:10.4g} samples/s  relMSE {e_cy:.4g}"
       f"  (times {', '.join(f'{t:.2f}' for t in t_cys)})")
