@@ -82,8 +82,9 @@ std::string svg_loglog(const std::string& title, const std::string& x_label,
                 ymin = std::min(ymin, y), ymax = std::max(ymax, y);
             }
     if (xmax <= 0) xmin = 1, xmax = 10, ymin = 1, ymax = 10;  // nothing to draw: empty axes
-    const auto [xl, xh] = decades(xmin, xmax);
-    const auto [yl, yh] = decades(ymin, ymax);
+    // Plain variables, not structured bindings: lambdas below capture them (clang 14).
+    const std::pair<int, int> xd = decades(xmin, xmax), yd = decades(ymin, ymax);
+    const int xl = xd.first, xh = xd.second, yl = yd.first, yh = yd.second;
     const int w = 760, h = 500, left = 70, right = 200, top = 36, bottom = 52;
     const double pw = w - left - right, ph = h - top - bottom;
     auto px = [&](double x) { return left + (std::log10(x) - xl) / (xh - xl) * pw; };
@@ -151,8 +152,8 @@ std::string svg_log_bars(const std::string& title, const std::string& x_label,
     for (const auto& [label, v] : bars)
         if (v > 0 && std::isfinite(v)) vmin = std::min(vmin, v), vmax = std::max(vmax, v);
     if (vmax <= 0) vmin = 1, vmax = 10;
-    auto [lo, hi] = decades(vmin, vmax);
-    --lo;  // the shortest bar keeps some length
+    const std::pair<int, int> d = decades(vmin, vmax);
+    const int lo = d.first - 1, hi = d.second;  // one decade below: the shortest bar keeps length
     const int row = 26, left = 190, right = 90, top = 36, bottom = 48;
     const int w = 760, h = top + bottom + row * int(std::max<size_t>(bars.size(), 1));
     const double pw = w - left - right;
