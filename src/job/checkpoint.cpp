@@ -44,9 +44,11 @@ void write_checkpoint(const std::string& path, const Film& film, const Checkpoin
     std::string bytes = std::string(kMagic, kMagicLen) + h.dump() + "\n";
     for (const std::vector<double>* v :
          {&film.sums(), &film.sums_sq(), &film.sums_even(), &film.aux()})
-        bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
-    bytes.append(reinterpret_cast<const char*>(film.counts().data()),
-                 film.counts().size() * sizeof(int32_t));
+        if (!v->empty())
+            bytes.append(reinterpret_cast<const char*>(v->data()), v->size() * sizeof(double));
+    if (film.adaptive())
+        bytes.append(reinterpret_cast<const char*>(film.counts().data()),
+                     film.counts().size() * sizeof(int32_t));
     uint64_t hash = payload_hash(bytes, bytes.size());
     bytes.append(reinterpret_cast<const char*>(&hash), sizeof hash);
     write_file_atomically(path, bytes.data(), bytes.size());
@@ -116,6 +118,7 @@ Film read_checkpoint(const std::string& path, CheckpointInfo& info) {
     Film film(w, hgt, x0, y0, begin, first_hit);
     const char* p = bytes.data() + eol + 1;
     for (std::vector<double>* v : {&film.sums(), &film.sums_sq(), &film.sums_even(), &film.aux()}) {
+        if (v->empty()) continue;  // no first-hit layers (memcpy must not see a null pointer)
         std::memcpy(v->data(), p, v->size() * sizeof(double));
         p += v->size() * sizeof(double);
     }
