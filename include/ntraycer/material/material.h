@@ -141,6 +141,11 @@ inline bool is_delta(const Material& m);
 template <MaterialSet S = MaterialSet::All>
 inline bool sample(const Material& m, const Vec3& wo, bool front, Vec2 u, float uc,
                    BsdfSample& out);
+/// eval() and pdf() of the same directions at once (a material whose lobes take a set-up, the
+/// pbr material, does it once).
+template <MaterialSet S = MaterialSet::All>
+inline Color eval_pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front,
+                      float& pdf_out);
 /// f(wo, wi) * |cos wi| for non-delta lobes; wi below the surface (wi.z < 0) is a transmission,
 /// which only a transmitting material returns. `front` says wo is on the front side.
 template <MaterialSet S = MaterialSet::All>

@@ -214,6 +214,21 @@ inline float pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front) 
     return visit_material<S>([&](const auto& x) { return x.pdf(wo, wi, front); }, m);
 }
 
+template <MaterialSet S>
+inline Color eval_pdf(const Material& m, const Vec3& wo, const Vec3& wi, bool front,
+                      float& pdf_out) {
+    return visit_material<S>(
+        [&](const auto& x) -> Color {
+            if constexpr (requires { x.eval_pdf(wo, wi, front, pdf_out); }) {
+                return x.eval_pdf(wo, wi, front, pdf_out);  // one set-up for both
+            } else {
+                pdf_out = x.pdf(wo, wi, front);
+                return x.eval(wo, wi, front);
+            }
+        },
+        m);
+}
+
 inline bool transmits(const Material& m) {
     return std::visit([](const auto& x) { return x.transmits(); }, m);
 }

@@ -69,6 +69,8 @@ struct Pbr {
     inline bool is_delta() const;
     inline bool sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const;
     inline Color eval(const Vec3& wo, const Vec3& wi, bool front) const;
+    /// eval() and pdf() with the lobes at wo set up once.
+    inline Color eval_pdf(const Vec3& wo, const Vec3& wi, bool front, float& pdf_out) const;
     inline float pdf(const Vec3& wo, const Vec3& wi, bool front) const;
     inline Emission emission() const;
     /// Whether some lobe passes light through the surface (light sampling then looks below it).

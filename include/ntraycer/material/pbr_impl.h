@@ -174,11 +174,12 @@ inline bool Pbr::is_delta() const {
     return spec_delta && !diffuse && !coat && !unlit;
 }
 
-inline Color Pbr::eval(const Vec3& wo, const Vec3& wi, bool front) const {
-    using namespace pbr_detail;
-    if (wo.z <= 0.f || wi.z == 0.f) return Color(0.f);
-    const Lobes L = lobes(*this, wo, front);
-    if (!L.any) return Color(0.f);
+namespace pbr_detail {
+
+/// Pbr::eval with the lobes at wo already set up (sample() evaluates what it sampled with the
+/// lobes it chose from, instead of setting them up again).
+inline Color eval_lobes(const Lobes& L, const Vec3& wo, const Vec3& wi) {
+    if (wo.z <= 0.f || wi.z == 0.f || !L.any) return Color(0.f);
     Color f(0.f);
     if (wi.z > 0.f) {  // reflection
         const Vec3 h = glm::normalize(wo + wi);
@@ -210,11 +211,9 @@ inline Color Pbr::eval(const Vec3& wo, const Vec3& wi, bool front) const {
            (ggx::d(h, L.a) * g * co * std::abs(ci) / (denom * wo.z));
 }
 
-inline float Pbr::pdf(const Vec3& wo, const Vec3& wi, bool front) const {
-    using namespace pbr_detail;
-    if (wo.z <= 0.f || wi.z == 0.f) return 0.f;
-    const Lobes L = lobes(*this, wo, front);
-    if (!L.any) return 0.f;
+/// Pbr::pdf with the lobes at wo already set up.
+inline float pdf_lobes(const Lobes& L, const Vec3& wo, const Vec3& wi) {
+    if (wo.z <= 0.f || wi.z == 0.f || !L.any) return 0.f;
     if (wi.z > 0.f) {
         const Vec3 h = glm::normalize(wo + wi);
         float p = (L.p_diff + L.p_ms) * wi.z * kInvPi;
@@ -230,6 +229,29 @@ inline float Pbr::pdf(const Vec3& wo, const Vec3& wi, bool front) const {
     Vec3 h;
     if (!refraction_half(wo, wi, L.eta, h)) return 0.f;
     return L.p_trans * refraction_pdf(wo, wi, h, L.eta, L.a);
+}
+
+}  // namespace pbr_detail
+
+inline Color Pbr::eval(const Vec3& wo, const Vec3& wi, bool front) const {
+    using namespace pbr_detail;
+    if (wo.z <= 0.f || wi.z == 0.f) return Color(0.f);
+    return eval_lobes(lobes(*this, wo, front), wo, wi);
+}
+
+inline Color Pbr::eval_pdf(const Vec3& wo, const Vec3& wi, bool front, float& pdf_out) const {
+    using namespace pbr_detail;
+    pdf_out = 0.f;
+    if (wo.z <= 0.f || wi.z == 0.f) return Color(0.f);
+    const Lobes L = lobes(*this, wo, front);
+    pdf_out = pdf_lobes(L, wo, wi);
+    return eval_lobes(L, wo, wi);
+}
+
+inline float Pbr::pdf(const Vec3& wo, const Vec3& wi, bool front) const {
+    using namespace pbr_detail;
+    if (wo.z <= 0.f || wi.z == 0.f) return 0.f;
+    return pdf_lobes(lobes(*this, wo, front), wo, wi);
 }
 
 inline bool Pbr::sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample& out) const {
@@ -298,10 +320,10 @@ inline bool Pbr::sample(const Vec3& wo, bool front, Vec2 u, float uc, BsdfSample
         if (wi.z <= 0.f) return false;
         (void)c4;
     }
-    out.pdf = pdf(wo, wi, front);
+    out.pdf = pdf_lobes(L, wo, wi);
     if (!(out.pdf > 0.f) || !std::isfinite(out.pdf)) return false;
     out.wi = wi;
-    out.weight = eval(wo, wi, front) / out.pdf;
+    out.weight = eval_lobes(L, wo, wi) / out.pdf;
     out.delta = false;
     return is_finite(out.weight);
 }

@@ -208,7 +208,13 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
                     if (ok) wi = frame.to_local(ls.wi);
                 }
                 if (ok) {
-                    Color f = eval<kSet>(mat, wo, wi, front);
+                    // mis weighs by the BSDF's pdf too: with the glTF material, whose lobes
+                    // take a set-up, both come from one evaluation (the four simple
+                    // materials compute the pdf only for an unoccluded light).
+                    constexpr bool kFused = Mode == Integrator::Mis && kFull;
+                    [[maybe_unused]] float bsdf_pdf = 0.f;
+                    const Color f = kFused ? eval_pdf<kSet>(mat, wo, wi, front, bsdf_pdf)
+                                           : eval<kSet>(mat, wo, wi, front);
                     if (!is_black(f)) {
                         ++st.rays;
                         const Ray shadow = spawn_segment(sp.p, sp.err, sp.ng, ls.p, ls.err, ls.n);
@@ -216,7 +222,8 @@ NT_ALWAYS_INLINE inline Color trace_path(const RenderScene& scene, Ray ray, Samp
                                                    : scene.occluded(shadow))) {
                             float w = 1.f;
                             if constexpr (Mode == Integrator::Mis)
-                                w = power_heuristic(ls.pdf, pdf<kSet>(mat, wo, wi, front));
+                                w = power_heuristic(
+                                    ls.pdf, kFused ? bsdf_pdf : pdf<kSet>(mat, wo, wi, front));
                             L += beta * f * le * (w / ls.pdf);
                         }
                     }
