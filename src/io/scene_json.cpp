@@ -82,6 +82,10 @@ private:
             r.number("seed", 0, Range{.min = 0, .max = 9007199254740992.0, .integer = true}));
         s.integrator = r.choice_of("integrator", s.integrator);
         s.sampler = r.choice_of("sampler", s.sampler);
+        s.adaptive_threshold =
+            r.number("adaptive_threshold", s.adaptive_threshold, Range{.min = 0, .max = 1});
+        s.adaptive_min_spp = int(r.number("adaptive_min_spp", s.adaptive_min_spp,
+                                          Range{.min = 2, .max = 1 << 24, .integer = true}));
         r.finish();
     }
 

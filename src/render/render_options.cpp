@@ -19,8 +19,8 @@ RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverride
     opt.effects.max_specular_depth =
         over.max_specular_depth.value_or(opt.effects.max_specular_depth);
     opt.specialise = !over.generic;
-    opt.adaptive_threshold = over.adaptive_threshold.value_or(0.0);
-    opt.adaptive_min_spp = over.adaptive_min_spp.value_or(16);
+    opt.adaptive_threshold = over.adaptive_threshold.value_or(rs.adaptive_threshold);
+    opt.adaptive_min_spp = over.adaptive_min_spp.value_or(rs.adaptive_min_spp);
     return opt;
 }
 

@@ -30,6 +30,8 @@ struct RenderSettings {
     uint64_t seed = 0;   ///< random seed
     Integrator integrator = Integrator::Mis;   ///< strategy
     SamplerKind sampler = SamplerKind::Sobol;  ///< sample generator
+    double adaptive_threshold = 0;             ///< adaptive sampling's error threshold, 0 = off
+    int adaptive_min_spp = 16;                 ///< samples before a pixel may stop
 };
 
 /// Effect switches (scene "effects" block and command line). Each may bias the image.
