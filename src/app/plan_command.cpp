@@ -19,7 +19,8 @@ Subcommand add_plan_command(CLI::App& app) {
                 const RenderOptions opt = resolve_render_options(desc);
                 SceneFeatures f = analyse_scene(scene, desc.camera.position,
                                                 desc.camera.thin_lens ? desc.camera.aperture : 0.f);
-                std::cout << explain_plan(f, opt.effects, opt.integrator, opt.specialise);
+                std::cout << explain_plan(f, opt.effects, opt.integrator, opt.specialise)
+                          << sampling_plan(opt, opt.spp);
                 return 0;
             }};
 }

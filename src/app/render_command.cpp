@@ -300,15 +300,7 @@ int run_render(RenderArgs a) {
         SceneFeatures f = analyse_scene(scene, desc.camera.position,
                                         desc.camera.thin_lens ? desc.camera.aperture : 0.f);
         std::cerr << explain_plan(f, opt.effects, opt.integrator, opt.specialise);
-        if (opt.adaptive_threshold > 0)
-            std::fprintf(stderr,
-                         "sampling:    %s sampler, adaptive: every pixel gets %d samples, then "
-                         "stops once its estimated relative error is at most %g (at most %d spp)\n",
-                         name_of(opt.sampler), opt.adaptive_min_spp, opt.adaptive_threshold,
-                         sh.s_end - sh.s_begin);
-        else
-            std::fprintf(stderr, "sampling:    %s sampler, %d spp in every pixel\n",
-                         name_of(opt.sampler), sh.s_end - sh.s_begin);
+        std::cerr << sampling_plan(opt, sh.s_end - sh.s_begin);
     }
     for (const auto& w : scene.warnings) std::cerr << "warning: " << w << "\n";
     if (a.debug_pixel) {

@@ -1,5 +1,7 @@
 #include "ntraycer/render/render_options.h"
 
+#include <cstdio>
+
 namespace ntraycer {
 
 RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverrides& over) {
@@ -22,6 +24,19 @@ RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverride
     opt.adaptive_threshold = over.adaptive_threshold.value_or(rs.adaptive_threshold);
     opt.adaptive_min_spp = over.adaptive_min_spp.value_or(rs.adaptive_min_spp);
     return opt;
+}
+
+std::string sampling_plan(const RenderOptions& opt, int spp) {
+    char line[256];
+    if (opt.adaptive_threshold > 0)
+        std::snprintf(line, sizeof line,
+                      "sampling:    %s sampler, adaptive: every pixel gets %d samples, then stops "
+                      "once its estimated relative error is at most %g (at most %d spp)\n",
+                      name_of(opt.sampler), opt.adaptive_min_spp, opt.adaptive_threshold, spp);
+    else
+        std::snprintf(line, sizeof line, "sampling:    %s sampler, %d spp in every pixel\n",
+                      name_of(opt.sampler), spp);
+    return line;
 }
 
 std::string render_settings_key(const RenderOptions& opt) {

@@ -47,6 +47,10 @@ struct RenderOverrides {
 /// The scene's render settings and effects with the overrides applied.
 RenderOptions resolve_render_options(const SceneDesc& desc, const RenderOverrides& over = {});
 
+/// The plan's sampling line: the sampler, and the samples per pixel (`spp`) or how adaptive
+/// sampling spends up to them, e.g. "sampling:    sobol sampler, 64 spp in every pixel\n".
+std::string sampling_plan(const RenderOptions& opt, int spp);
+
 /// Every setting that changes a pixel's samples, as one canonical string (image size, depth,
 /// seed, strategy, sampler, effects): parts and checkpoints must agree on it to be combined.
 std::string render_settings_key(const RenderOptions& opt);
