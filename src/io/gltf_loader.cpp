@@ -10,6 +10,7 @@
 #include <glm/gtc/quaternion.hpp>
 #include <glm/gtc/type_ptr.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <sstream>
@@ -189,10 +190,39 @@ private:
                              "\"), not a file: expected a file name (with any %-escapes valid, "
                              "such as %20 for a space)");
         if (!ok) {
+            // A file that requires an extension ntraycer does not read (Draco or meshopt
+            // compression) can fail in tinygltf before check_extensions() sees it (an accessor
+            // without a bufferView): say what the file requires, not what tinygltf tripped on.
+            const size_t json_at = binary ? 20 : 0;
+            size_t json_size = bytes.size() - std::min(bytes.size(), json_at);
+            if (binary && bytes.size() >= 20) {
+                uint32_t len = 0;
+                std::memcpy(&len, bytes.data() + 12, 4);
+                json_size = std::min<size_t>(json_size, len);
+            }
+            const nlohmann::json doc = nlohmann::json::parse(
+                bytes.data() + json_at, bytes.data() + json_at + json_size, nullptr, false);
+            if (doc.is_object() && doc.contains("extensionsRequired") &&
+                doc["extensionsRequired"].is_array())
+                for (const auto& e : doc["extensionsRequired"])
+                    if (e.is_string() && !kHonoured.count(e.get<std::string>()))
+                        fail("extensionsRequired", unhonoured(e.get<std::string>()));
             while (!err.empty() && (err.back() == '\n' || err.back() == ' ')) err.pop_back();
             throw SceneError(path_ +
                              ": cannot load glTF: " + (err.empty() ? "unknown error" : err));
         }
+    }
+
+    /// Why a required extension stops the import, with what to do about compression.
+    static std::string unhonoured(const std::string& e) {
+        std::string what =
+            "the file requires extension \"" + e + "\", which ntraycer cannot honour";
+        if (e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression" ||
+            e == "KHR_mesh_quantization")
+            what +=
+                " (compressed or quantized geometry is not decoded yet: export the model "
+                "without compression, e.g. Blender's glTF exporter with Compression off)";
+        return what;
     }
 
     /// The bytes this import may allocate: the caller's limit, and never more than the input
@@ -220,9 +250,7 @@ private:
 
     void check_extensions() {
         for (const auto& e : model_.extensionsRequired)
-            if (!kHonoured.count(e))
-                fail("extensionsRequired",
-                     "the file requires extension \"" + e + "\", which ntraycer cannot honour");
+            if (!kHonoured.count(e)) fail("extensionsRequired", unhonoured(e));
         for (const auto& e : model_.extensionsUsed) {
             auto it = kHonoured.find(e);
             out_.report.extensions.push_back(e + ": " +
