@@ -124,7 +124,51 @@ missing_tex = json.loads((good / "texture_normalized_uv.gltf").read_text())
 missing_tex["images"] = [{"uri": "nothere.png"}]
 write(good / "missing_texture.gltf", missing_tex)
 
+# KHR_mesh_quantization: SHORT positions (not normalized) 0 / 1000 under a node scale of 0.001,
+# BYTE normalized normals (0, 0, 127) and UNSIGNED_SHORT normalized texture coordinates.
+I8, I16 = 5120, 5122
+q_buf = (struct.pack("<9h", 0, 0, 0, 1000, 0, 0, 0, 1000, 0) + b"\0\0" +
+         struct.pack("<12b", 0, 0, 127, 0, 0, 0, 127, 0, 0, 0, 127, 0) +
+         struct.pack("<6H", 0, 0, 65535, 0, 0, 65535))
+quantized = gltf(q_buf,
+                 [{"bufferView": 0, "componentType": I16, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1000, 1000, 0]},
+                  {"bufferView": 1, "componentType": I8, "normalized": True, "count": 3, "type": "VEC3"},
+                  {"bufferView": 2, "componentType": U16, "normalized": True, "count": 3, "type": "VEC2"}],
+                 [{"buffer": 0, "byteOffset": 0, "byteLength": 18}, {"buffer": 0, "byteOffset": 20, "byteLength": 12, "byteStride": 4},
+                  {"buffer": 0, "byteOffset": 32, "byteLength": 12}],
+                 [{"attributes": {"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}],
+                 extra={"extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"]},
+                 nodes=[{"mesh": 0, "scale": [0.001, 0.001, 0.001]}])
+write(good / "quantized.gltf", quantized)
+
 # ---- invalid files -------------------------------------------------------------------------
+unquantized = json.loads(json.dumps(quantized))
+del unquantized["extensionsUsed"], unquantized["extensionsRequired"]
+write(bad / "quantized_without_extension.gltf", unquantized,
+      ["meshes[0].primitives[0].attributes.POSITION", "needs KHR_mesh_quantization"])
+# Draco and meshopt files (accessors without a bufferView, as compressed files write them):
+# tinygltf refuses the indices accessor; the message names the required extension.
+compressed = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+              "extensionsRequired": ["KHR_draco_mesh_compression"],
+              "buffers": [{"byteLength": 4, "uri": data_uri(bytes(4))}],
+              "bufferViews": [{"buffer": 0, "byteLength": 4}],
+              "accessors": [{"componentType": U16, "count": 3, "type": "SCALAR"},
+                            {"componentType": F, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]}],
+              "meshes": [{"primitives": [{"attributes": {"POSITION": 1}, "indices": 0, "extensions": {
+                  "KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}}]}],
+              "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}
+write(bad / "draco_required.gltf", compressed,
+      ["extensionsRequired", 'requires extension "KHR_draco_mesh_compression"', "not decoded yet"])
+compressed["extensionsUsed"] = compressed["extensionsRequired"] = ["EXT_meshopt_compression"]
+compressed["meshes"][0]["primitives"][0]["extensions"] = {}
+del compressed["buffers"][0]["uri"]
+chunk = json.dumps(compressed).encode()
+chunk += b" " * (-len(chunk) % 4)
+(bad / "meshopt_required.glb").write_bytes(
+    b"glTF" + struct.pack("<II", 2, 12 + 8 + len(chunk) + 8 + 4) + struct.pack("<I", len(chunk)) + b"JSON" +
+    chunk + struct.pack("<I", 4) + b"BIN\0" + bytes(4))
+(bad / "meshopt_required.expect").write_text(
+    'extensionsRequired\nrequires extension "EXT_meshopt_compression"\nnot decoded yet\n')
 tri = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
 write(bad / "index_out_of_range.gltf", gltf(tri + bytes([0, 1, 7, 0]),
       [pos_accessor(3), {"bufferView": 1, "componentType": U8, "count": 3, "type": "SCALAR"}],

@@ -34,6 +34,8 @@ const std::map<std::string, std::string> kHonoured = {
     {"KHR_materials_emissive_strength", "honoured"},
     {"KHR_materials_transmission", "honoured (refracting, as Blender renders it)"},
     {"KHR_materials_ior", "honoured"},
+    {"KHR_mesh_quantization",
+     "honoured (integer positions, normals, tangents, texture coordinates)"},
     {"KHR_materials_volume",
      "honoured (Beer-Lambert attenuation where thicknessFactor > 0; thicknessTexture ignored)"},
     {"KHR_materials_specular", "honoured"},
@@ -217,11 +219,10 @@ private:
     static std::string unhonoured(const std::string& e) {
         std::string what =
             "the file requires extension \"" + e + "\", which ntraycer cannot honour";
-        if (e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression" ||
-            e == "KHR_mesh_quantization")
+        if (e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression")
             what +=
-                " (compressed or quantized geometry is not decoded yet: export the model "
-                "without compression, e.g. Blender's glTF exporter with Compression off)";
+                " (compressed geometry is not decoded yet: export the model without "
+                "compression, e.g. Blender's glTF exporter with Compression off)";
         return what;
     }
 
@@ -252,6 +253,7 @@ private:
         for (const auto& e : model_.extensionsRequired)
             if (!kHonoured.count(e)) fail("extensionsRequired", unhonoured(e));
         for (const auto& e : model_.extensionsUsed) {
+            if (e == "KHR_mesh_quantization") quantized_ = true;
             auto it = kHonoured.find(e);
             out_.report.extensions.push_back(e + ": " +
                                              (it != kHonoured.end() ? it->second : "ignored"));
@@ -394,7 +396,40 @@ private:
         return dense_.emplace(index, std::move(dense)).first->second.data();
     }
 
-    /// Reads a float vector attribute (FLOAT, or normalized UNSIGNED_BYTE/SHORT) of N components.
+    /// One component of an accessor element as a float: FLOAT as it is, a normalized integer
+    /// mapped to [0, 1] (unsigned) or [-1, 1] (signed, as glTF's max(c / (2^(n-1) - 1), -1)), an
+    /// integer that is not normalized as its value.
+    static float component(const unsigned char* e, int k, int type, bool normalized) {
+        switch (type) {
+            case TINYGLTF_COMPONENT_TYPE_FLOAT: {
+                float v;
+                std::memcpy(&v, e + 4 * k, 4);
+                return v;
+            }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
+                return normalized ? float(e[k]) / 255.f : float(e[k]);
+            case TINYGLTF_COMPONENT_TYPE_BYTE: {
+                const auto c = float(int8_t(e[k]));
+                return normalized ? std::max(c / 127.f, -1.f) : c;
+            }
+            case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+                uint16_t c;
+                std::memcpy(&c, e + 2 * k, 2);
+                return normalized ? float(c) / 65535.f : float(c);
+            }
+            default: {  // SHORT (the caller admits no other type)
+                int16_t c;
+                std::memcpy(&c, e + 2 * k, 2);
+                return normalized ? std::max(float(c) / 32767.f, -1.f) : float(c);
+            }
+        }
+    }
+
+    /// Reads a float vector attribute of N components: FLOAT, or normalized UNSIGNED_BYTE/SHORT
+    /// where the core specification allows them (allow_normalized: texture coordinates,
+    /// colours, weights); with KHR_mesh_quantization also BYTE and SHORT, normalized or not,
+    /// and UNSIGNED_BYTE/SHORT that are not normalized (positions, texture coordinates; normals
+    /// and tangents normalized), as the extension allows.
     template <int N>
     std::vector<glm::vec<N, float>> read_floats(int index, const std::string& where,
                                                 bool allow_normalized) {
@@ -403,32 +438,25 @@ private:
         const tinygltf::Accessor& a = model_.accessors[size_t(index)];
         if (tinygltf::GetNumComponentsInType(uint32_t(a.type)) != N)
             fail(where, "expected a VEC" + std::to_string(N) + " accessor");
+        const int ct = a.componentType;
+        const bool is_int =
+            ct == TINYGLTF_COMPONENT_TYPE_BYTE || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+            ct == TINYGLTF_COMPONENT_TYPE_SHORT || ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+        if (ct != TINYGLTF_COMPONENT_TYPE_FLOAT && !is_int)
+            fail(where, "unsupported component type " + std::to_string(ct));
+        const bool core_normalized = allow_normalized && a.normalized &&
+                                     (ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE ||
+                                      ct == TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT);
+        if (is_int && !core_normalized && !quantized_)
+            fail(where, "component type " + std::to_string(ct) +
+                            (a.normalized ? " (normalized)" : "") +
+                            " for this attribute needs KHR_mesh_quantization, which the file "
+                            "does not use");
         std::vector<glm::vec<N, float>> out(a.count);
         for (size_t i = 0; i < a.count; ++i) {
             const unsigned char* e = p + i * stride;
             for (int k = 0; k < N; ++k) {
-                float v;
-                switch (a.componentType) {
-                    case TINYGLTF_COMPONENT_TYPE_FLOAT:
-                        std::memcpy(&v, e + 4 * k, 4);
-                        break;
-                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE:
-                        if (!allow_normalized || !a.normalized)
-                            fail(where, "unsupported component type for this attribute");
-                        v = float(e[k]) / 255.f;
-                        break;
-                    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
-                        if (!allow_normalized || !a.normalized)
-                            fail(where, "unsupported component type for this attribute");
-                        uint16_t s;
-                        std::memcpy(&s, e + 2 * k, 2);
-                        v = float(s) / 65535.f;
-                        break;
-                    }
-                    default:
-                        fail(where,
-                             "unsupported component type " + std::to_string(a.componentType));
-                }
+                const float v = component(e, k, a.componentType, a.normalized);
                 if (!std::isfinite(v))
                     fail(where,
                          "element " + std::to_string(i) + " is not a finite number (NaN or Inf)");
@@ -1306,6 +1334,7 @@ private:
     std::string path_;
     ImportOptions opt_;
     tinygltf::Model model_;
+    bool quantized_ = false;  ///< KHR_mesh_quantization: integer vertex attributes allowed
     ImportedModel out_;
     std::map<int, std::vector<Prim>> meshes_;
     std::map<int, uint32_t> materials_;

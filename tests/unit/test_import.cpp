@@ -214,6 +214,27 @@ TEST_CASE("import: a sparse accessor replaces the listed elements of its base") 
     CHECK(md.positions[2] == Vec3(0.f, 1.f, 0.f));
 }
 
+TEST_CASE("import: KHR_mesh_quantization reads integer positions, normals and coordinates") {
+    // SHORT positions 0 / 1000 (not normalized), BYTE normalized normals, UNSIGNED_SHORT
+    // normalized texture coordinates; the node's scale of 0.001 makes the unit triangle.
+    ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/quantized.gltf"));
+    REQUIRE(m.objects.size() == 1);
+    const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
+    REQUIRE(md.positions.size() == 3);
+    CHECK(md.positions[1] == Vec3(1000.f, 0.f, 0.f));
+    CHECK(md.positions[2] == Vec3(0.f, 1000.f, 0.f));
+    const Vec3 far = Vec3(m.objects[0].transform * Vec4(md.positions[1], 1.f));
+    CHECK(far.x == doctest::Approx(1.0));
+    REQUIRE(md.normals.size() == 3);
+    CHECK(md.normals[0] == Vec3(0.f, 0.f, 1.f));  // 127 / 127
+    REQUIRE(md.uvs.size() == 3);
+    CHECK(md.uvs[1] == Vec2(1.f, 0.f));  // 65535 / 65535
+    bool reported = false;
+    for (const auto& e : m.report.extensions)
+        reported = reported || e.rfind("KHR_mesh_quantization: honoured", 0) == 0;
+    CHECK(reported);
+}
+
 TEST_CASE("import: morph targets are applied at the default weights and reported") {
     ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/morph.gltf"));
     REQUIRE(m.objects.size() == 1);
