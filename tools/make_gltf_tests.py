@@ -146,8 +146,8 @@ unquantized = json.loads(json.dumps(quantized))
 del unquantized["extensionsUsed"], unquantized["extensionsRequired"]
 write(bad / "quantized_without_extension.gltf", unquantized,
       ["meshes[0].primitives[0].attributes.POSITION", "needs KHR_mesh_quantization"])
-# Draco and meshopt files (accessors without a bufferView, as compressed files write them):
-# tinygltf refuses the indices accessor; the message names the required extension.
+# A meshopt file (accessors without a bufferView, as compressed files write them): tinygltf
+# refuses the indices accessor; the message names the required extension.
 compressed = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
               "extensionsRequired": ["KHR_draco_mesh_compression"],
               "buffers": [{"byteLength": 4, "uri": data_uri(bytes(4))}],
@@ -157,8 +157,6 @@ compressed = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_co
               "meshes": [{"primitives": [{"attributes": {"POSITION": 1}, "indices": 0, "extensions": {
                   "KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}}]}],
               "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}
-write(bad / "draco_required.gltf", compressed,
-      ["extensionsRequired", 'requires extension "KHR_draco_mesh_compression"', "not decoded yet"])
 compressed["extensionsUsed"] = compressed["extensionsRequired"] = ["EXT_meshopt_compression"]
 compressed["meshes"][0]["primitives"][0]["extensions"] = {}
 del compressed["buffers"][0]["uri"]
@@ -169,6 +167,13 @@ chunk += b" " * (-len(chunk) % 4)
     chunk + struct.pack("<I", 4) + b"BIN\0" + bytes(4))
 (bad / "meshopt_required.expect").write_text(
     'extensionsRequired\nrequires extension "EXT_meshopt_compression"\nnot decoded yet\n')
+# The Draco quad of tools/make_draco_test.py with its Draco data cut to 40 bytes.
+draco = json.loads((good / "draco_quad.gltf").read_text())
+cut = base64.b64decode(draco["buffers"][0]["uri"].split(",", 1)[1])[:40]
+draco["buffers"][0]["uri"] = data_uri(cut)
+draco["buffers"][0]["byteLength"] = draco["bufferViews"][0]["byteLength"] = len(cut)
+write(bad / "draco_truncated.gltf", draco,
+      ["meshes[0].primitives[0].extensions.KHR_draco_mesh_compression", "the Draco data does not decode"])
 tri = struct.pack("<9f", 0, 0, 0, 1, 0, 0, 0, 1, 0)
 write(bad / "index_out_of_range.gltf", gltf(tri + bytes([0, 1, 7, 0]),
       [pos_accessor(3), {"bufferView": 1, "componentType": U8, "count": 3, "type": "SCALAR"}],
@@ -183,8 +188,8 @@ write(bad / "nan_position.gltf", gltf(struct.pack("<9f", 0, 0, 0, float("nan"), 
 write(bad / "node_cycle.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
       nodes=[{"mesh": 0, "children": [1]}, {"children": [0]}]), ["cycle"])
 write(bad / "required_extension.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
-      extra={"extensionsUsed": ["KHR_draco_mesh_compression"], "extensionsRequired": ["KHR_draco_mesh_compression"]}),
-      ["extensionsRequired", "KHR_draco_mesh_compression"])
+      extra={"extensionsUsed": ["KHR_texture_basisu"], "extensionsRequired": ["KHR_texture_basisu"]}),
+      ["extensionsRequired", "KHR_texture_basisu"])
 write(bad / "missing_buffer.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],
       uri="nothere.bin"), ["missing_buffer.gltf", "nothere.bin"])
 write(bad / "folder_uri.gltf", gltf(tri, [pos_accessor(3)], [{"buffer": 0, "byteLength": 36}], [{"attributes": {"POSITION": 0}}],

@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "ntraycer/core/error.h"
+#include "ntraycer/io/draco_mesh.h"
 #include "ntraycer/io/file_ext.h"
 #include "ntraycer/io/import.h"
 #include "ntraycer/io/input_file.h"
@@ -34,6 +35,7 @@ const std::map<std::string, std::string> kHonoured = {
     {"KHR_materials_emissive_strength", "honoured"},
     {"KHR_materials_transmission", "honoured (refracting, as Blender renders it)"},
     {"KHR_materials_ior", "honoured"},
+    {"KHR_draco_mesh_compression", "honoured (decoded by libdraco)"},
     {"KHR_mesh_quantization",
      "honoured (integer positions, normals, tangents, texture coordinates)"},
     {"KHR_materials_volume",
@@ -158,11 +160,25 @@ private:
             check_json_memory(scan_json(bytes.data(), bytes.size(), path_), path_);
         }
         std::string err, warn_s;
-        const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
-        const auto size = static_cast<unsigned int>(bytes.size());
-        bool ok = binary ? loader.LoadBinaryFromMemory(&model_, &err, &warn_s, data, size, base_dir)
-                         : loader.LoadASCIIFromString(&model_, &err, &warn_s, bytes.data(), size,
-                                                      base_dir);
+        auto load = [&](const std::string& text) {
+            err.clear();
+            warn_s.clear();
+            model_ = tinygltf::Model();
+            const auto* data = reinterpret_cast<const unsigned char*>(text.data());
+            const auto size = static_cast<unsigned int>(text.size());
+            return binary
+                       ? loader.LoadBinaryFromMemory(&model_, &err, &warn_s, data, size, base_dir)
+                       : loader.LoadASCIIFromString(&model_, &err, &warn_s, text.data(), size,
+                                                    base_dir);
+        };
+        bool ok = load(bytes);
+        // Draco primitives' accessors have no bufferView (the data is in the extension's), which
+        // tinygltf refuses for indices: give those accessors the Draco bufferView (never read
+        // through them: the primitive is decoded from the extension) and load again.
+        if (!ok) {
+            const std::string patched = with_draco_index_views(bytes, binary);
+            if (!patched.empty()) ok = load(patched);
+        }
         if (!warn_s.empty()) {
             // Images that did not load are reported where a material uses them (decode_image),
             // with the material and the outcome; tinygltf's own lines for them are dropped.
@@ -195,15 +211,9 @@ private:
             // A file that requires an extension ntraycer does not read (Draco or meshopt
             // compression) can fail in tinygltf before check_extensions() sees it (an accessor
             // without a bufferView): say what the file requires, not what tinygltf tripped on.
-            const size_t json_at = binary ? 20 : 0;
-            size_t json_size = bytes.size() - std::min(bytes.size(), json_at);
-            if (binary && bytes.size() >= 20) {
-                uint32_t len = 0;
-                std::memcpy(&len, bytes.data() + 12, 4);
-                json_size = std::min<size_t>(json_size, len);
-            }
-            const nlohmann::json doc = nlohmann::json::parse(
-                bytes.data() + json_at, bytes.data() + json_at + json_size, nullptr, false);
+            size_t json_at = 0;
+            const nlohmann::json doc =
+                nlohmann::json::parse(json_text(bytes, binary, json_at), nullptr, false);
             if (doc.is_object() && doc.contains("extensionsRequired") &&
                 doc["extensionsRequired"].is_array())
                 for (const auto& e : doc["extensionsRequired"])
@@ -215,11 +225,98 @@ private:
         }
     }
 
+    /// The JSON of a .gltf, or of a .glb's first chunk, with its offset in the file ("" if the
+    /// container is not readable).
+    static std::string_view json_text(const std::string& bytes, bool binary, size_t& at) {
+        at = 0;
+        if (!binary) return bytes;
+        if (bytes.size() < 20) return {};
+        uint32_t len = 0;
+        std::memcpy(&len, bytes.data() + 12, 4);
+        if (len > bytes.size() - 20) return {};
+        at = 20;
+        return std::string_view(bytes).substr(20, len);
+    }
+
+    /// The file with every Draco primitive's indices accessor given the primitive's Draco
+    /// bufferView where it has none, or "" when there is nothing to change.
+    static std::string with_draco_index_views(const std::string& bytes, bool binary) {
+        size_t at = 0;
+        const std::string_view text = json_text(bytes, binary, at);
+        nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
+        if (!doc.is_object() || !doc.contains("meshes") || !doc["meshes"].is_array() ||
+            !doc.contains("accessors") || !doc["accessors"].is_array())
+            return {};
+        auto& accessors = doc["accessors"];
+        bool changed = false;
+        for (auto& mesh : doc["meshes"]) {
+            if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
+                continue;
+            for (auto& pr : mesh["primitives"]) {
+                if (!pr.is_object() || !pr.contains("extensions") || !pr["extensions"].is_object())
+                    continue;
+                const auto& ext = pr["extensions"];
+                if (!ext.contains("KHR_draco_mesh_compression")) continue;
+                const auto& draco = ext["KHR_draco_mesh_compression"];
+                if (!draco.is_object() || !draco.contains("bufferView") ||
+                    !draco["bufferView"].is_number_integer() || !pr.contains("indices") ||
+                    !pr["indices"].is_number_unsigned())
+                    continue;
+                const size_t i = pr["indices"].get<size_t>();
+                if (i < accessors.size() && accessors[i].is_object() &&
+                    !accessors[i].contains("bufferView")) {
+                    accessors[i]["bufferView"] = draco["bufferView"];
+                    changed = true;
+                }
+            }
+        }
+        if (!changed) return {};
+        std::string json = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+        if (!binary) return json;
+        while (json.size() % 4) json += ' ';
+        const std::string_view rest = std::string_view(bytes).substr(at + text.size());
+        std::string out = bytes.substr(0, 12);
+        const uint32_t total = uint32_t(12 + 8 + json.size() + rest.size());
+        const uint32_t json_len = uint32_t(json.size());
+        std::memcpy(out.data() + 8, &total, 4);
+        out.append(reinterpret_cast<const char*>(&json_len), 4);
+        out += "JSON";
+        out += json;
+        out.append(rest);
+        return out;
+    }
+
+    /// A primitive's KHR_draco_mesh_compression object decoded into md.
+    void decode_draco(const tinygltf::Value& ext, const std::string& where, MeshData& md) {
+        if (!ext.IsObject() || !ext.Has("bufferView") || !ext.Get("bufferView").IsInt())
+            fail(where, "expected an object with a bufferView");
+        const int view = ext.Get("bufferView").GetNumberAsInt();
+        if (view < 0 || size_t(view) >= model_.bufferViews.size())
+            fail(where + ".bufferView", "bufferView " + std::to_string(view) +
+                                            " does not exist (the file has " +
+                                            std::to_string(model_.bufferViews.size()) + ")");
+        const tinygltf::BufferView& bv = model_.bufferViews[size_t(view)];
+        if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size() ||
+            bv.byteOffset > model_.buffers[size_t(bv.buffer)].data.size() ||
+            bv.byteLength > model_.buffers[size_t(bv.buffer)].data.size() - bv.byteOffset)
+            fail("bufferViews[" + std::to_string(view) + "]", "its bytes lie outside its buffer");
+        std::map<std::string, int> ids;
+        if (ext.Has("attributes") && ext.Get("attributes").IsObject()) {
+            const tinygltf::Value& at = ext.Get("attributes");
+            for (const auto& key : at.Keys())
+                if (at.Get(key).IsInt()) ids[key] = at.Get(key).GetNumberAsInt();
+        }
+        const unsigned char* data = model_.buffers[size_t(bv.buffer)].data.data() + bv.byteOffset;
+        const std::string why = decode_draco_mesh(data, bv.byteLength, ids, memory_limit(), md);
+        if (!why.empty()) fail(where, why);
+        draco_prims_++;
+    }
+
     /// Why a required extension stops the import, with what to do about compression.
     static std::string unhonoured(const std::string& e) {
         std::string what =
             "the file requires extension \"" + e + "\", which ntraycer cannot honour";
-        if (e == "KHR_draco_mesh_compression" || e == "EXT_meshopt_compression")
+        if (e == "EXT_meshopt_compression")
             what +=
                 " (compressed geometry is not decoded yet: export the model without "
                 "compression, e.g. Blender's glTF exporter with Compression off)";
@@ -568,71 +665,84 @@ private:
             auto pos_it = pr.attributes.find("POSITION");
             if (pos_it == pr.attributes.end()) fail(where + ".attributes", "missing POSITION");
             auto md = std::make_shared<MeshData>();
-            auto pos = read_floats<3>(pos_it->second, where + ".attributes.POSITION", false);
-            md->positions.assign(pos.begin(), pos.end());
-            if (auto n = pr.attributes.find("NORMAL"); n != pr.attributes.end()) {
-                auto nv = read_floats<3>(n->second, where + ".attributes.NORMAL", false);
-                if (nv.size() != pos.size())
-                    fail(where + ".attributes.NORMAL", "count differs from POSITION");
-                md->normals.assign(nv.begin(), nv.end());
-            }
-            if (auto t = pr.attributes.find("TEXCOORD_0"); t != pr.attributes.end()) {
-                auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_0", true);
-                if (tv.size() != pos.size())
-                    fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
-                md->uvs.assign(tv.begin(), tv.end());
-            }
-            if (auto t = pr.attributes.find("TEXCOORD_1"); t != pr.attributes.end()) {
-                auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_1", true);
-                if (tv.size() != pos.size())
-                    fail(where + ".attributes.TEXCOORD_1", "count differs from POSITION");
-                md->uvs1.assign(tv.begin(), tv.end());
-            }
-            if (auto t = pr.attributes.find("TANGENT"); t != pr.attributes.end()) {
-                auto tv = read_floats<4>(t->second, where + ".attributes.TANGENT", false);
-                if (tv.size() != pos.size())
-                    fail(where + ".attributes.TANGENT", "count differs from POSITION");
-                md->tangents.assign(tv.begin(), tv.end());
-                file_tangents_ = true;
-            }
-            if (auto c = pr.attributes.find("COLOR_0"); c != pr.attributes.end()) {
-                md->colors = read_colors(c->second, where + ".attributes.COLOR_0");
-                if (md->colors.size() != pos.size())
-                    fail(where + ".attributes.COLOR_0", "count differs from POSITION");
-                ++colored_prims_;
-            }
-            uv1_prims_ += !md->uvs1.empty();
-            apply_morph_weights(mesh, pr, where, *md);
-            std::vector<uint32_t> idx;
-            if (pr.indices >= 0) {
-                idx = read_indices(pr.indices, where + ".indices");
-                for (size_t i = 0; i < idx.size(); ++i)
-                    if (idx[i] >= pos.size())
-                        fail(where + ".indices", "index " + std::to_string(idx[i]) +
-                                                     " at position " + std::to_string(i) +
-                                                     " is out of range (" +
-                                                     std::to_string(pos.size()) + " vertices)");
+            // A Draco primitive is decoded from its extension's bufferView; its accessors hold
+            // only counts and bounds.
+            const auto draco = pr.extensions.find("KHR_draco_mesh_compression");
+            if (draco != pr.extensions.end()) {
+                decode_draco(draco->second, where + ".extensions.KHR_draco_mesh_compression", *md);
+                if (pr.mode != TINYGLTF_MODE_TRIANGLES)
+                    fail(where, "a Draco primitive must be a triangle list (mode 4)");
+                if (!md->tangents.empty()) file_tangents_ = true;
+                if (!md->colors.empty()) ++colored_prims_;
+                uv1_prims_ += !md->uvs1.empty();
             } else {
-                idx.resize(pos.size());
-                for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
-            }
-            // Triangle lists from strips and fans (strips alternate winding to keep it consistent).
-            if (pr.mode == TINYGLTF_MODE_TRIANGLES) {
-                if (idx.size() % 3 != 0)
-                    warn(where + ": " + std::to_string(idx.size() % 3) +
-                         " trailing indices ignored");
-                idx.resize(idx.size() - idx.size() % 3);
-                md->indices = std::move(idx);
-            } else if (pr.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-                for (size_t i = 2; i < idx.size(); ++i) {
-                    if (i % 2 == 0)
-                        md->indices.insert(md->indices.end(), {idx[i - 2], idx[i - 1], idx[i]});
-                    else
-                        md->indices.insert(md->indices.end(), {idx[i - 1], idx[i - 2], idx[i]});
+                auto pos = read_floats<3>(pos_it->second, where + ".attributes.POSITION", false);
+                md->positions.assign(pos.begin(), pos.end());
+                if (auto n = pr.attributes.find("NORMAL"); n != pr.attributes.end()) {
+                    auto nv = read_floats<3>(n->second, where + ".attributes.NORMAL", false);
+                    if (nv.size() != pos.size())
+                        fail(where + ".attributes.NORMAL", "count differs from POSITION");
+                    md->normals.assign(nv.begin(), nv.end());
                 }
-            } else {
-                for (size_t i = 2; i < idx.size(); ++i)
-                    md->indices.insert(md->indices.end(), {idx[0], idx[i - 1], idx[i]});
+                if (auto t = pr.attributes.find("TEXCOORD_0"); t != pr.attributes.end()) {
+                    auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_0", true);
+                    if (tv.size() != pos.size())
+                        fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
+                    md->uvs.assign(tv.begin(), tv.end());
+                }
+                if (auto t = pr.attributes.find("TEXCOORD_1"); t != pr.attributes.end()) {
+                    auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_1", true);
+                    if (tv.size() != pos.size())
+                        fail(where + ".attributes.TEXCOORD_1", "count differs from POSITION");
+                    md->uvs1.assign(tv.begin(), tv.end());
+                }
+                if (auto t = pr.attributes.find("TANGENT"); t != pr.attributes.end()) {
+                    auto tv = read_floats<4>(t->second, where + ".attributes.TANGENT", false);
+                    if (tv.size() != pos.size())
+                        fail(where + ".attributes.TANGENT", "count differs from POSITION");
+                    md->tangents.assign(tv.begin(), tv.end());
+                    file_tangents_ = true;
+                }
+                if (auto c = pr.attributes.find("COLOR_0"); c != pr.attributes.end()) {
+                    md->colors = read_colors(c->second, where + ".attributes.COLOR_0");
+                    if (md->colors.size() != pos.size())
+                        fail(where + ".attributes.COLOR_0", "count differs from POSITION");
+                    ++colored_prims_;
+                }
+                uv1_prims_ += !md->uvs1.empty();
+                apply_morph_weights(mesh, pr, where, *md);
+                std::vector<uint32_t> idx;
+                if (pr.indices >= 0) {
+                    idx = read_indices(pr.indices, where + ".indices");
+                    for (size_t i = 0; i < idx.size(); ++i)
+                        if (idx[i] >= pos.size())
+                            fail(where + ".indices", "index " + std::to_string(idx[i]) +
+                                                         " at position " + std::to_string(i) +
+                                                         " is out of range (" +
+                                                         std::to_string(pos.size()) + " vertices)");
+                } else {
+                    idx.resize(pos.size());
+                    for (size_t i = 0; i < idx.size(); ++i) idx[i] = uint32_t(i);
+                }
+                // Triangle lists from strips and fans (strips alternate winding to keep it
+                // consistent).
+                if (pr.mode == TINYGLTF_MODE_TRIANGLES) {
+                    if (idx.size() % 3 != 0)
+                        warn(where + ": " + std::to_string(idx.size() % 3) +
+                             " trailing indices ignored");
+                    idx.resize(idx.size() - idx.size() % 3);
+                    md->indices = std::move(idx);
+                } else if (pr.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+                    for (size_t i = 2; i < idx.size(); ++i) {
+                        if (i % 2 == 0)
+                            md->indices.insert(md->indices.end(), {idx[i - 2], idx[i - 1], idx[i]});
+                        else
+                            md->indices.insert(md->indices.end(), {idx[i - 1], idx[i - 2], idx[i]});
+                    }
+                } else {
+                    for (size_t i = 2; i < idx.size(); ++i)
+                        md->indices.insert(md->indices.end(), {idx[0], idx[i - 1], idx[i]});
+                }
             }
             out_.report.primitives++;
             out_.report.triangles += md->indices.size() / 3;
@@ -1335,6 +1445,7 @@ private:
     ImportOptions opt_;
     tinygltf::Model model_;
     bool quantized_ = false;  ///< KHR_mesh_quantization: integer vertex attributes allowed
+    size_t draco_prims_ = 0;  ///< primitives decoded from KHR_draco_mesh_compression
     ImportedModel out_;
     std::map<int, std::vector<Prim>> meshes_;
     std::map<int, uint32_t> materials_;

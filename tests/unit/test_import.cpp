@@ -214,6 +214,41 @@ TEST_CASE("import: a sparse accessor replaces the listed elements of its base") 
     CHECK(md.positions[2] == Vec3(0.f, 1.f, 0.f));
 }
 
+TEST_CASE("import: KHR_draco_mesh_compression decodes positions, normals, coordinates and faces") {
+    // A unit quad encoded by draco_encoder (tools/make_draco_test.py) with 14-bit positions
+    // and texture coordinates: each decoded value within 1e-4 of the source's.
+    ImportedModel m = load_gltf(nt_test::src_path("tests/data/gltf/draco_quad.gltf"));
+    REQUIRE(m.objects.size() == 1);
+    const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
+    REQUIRE(md.indices.size() == 6);
+    REQUIRE(md.positions.size() >= 4);
+    REQUIRE(md.normals.size() == md.positions.size());
+    REQUIRE(md.uvs.size() == md.positions.size());
+    // Every decoded vertex is a corner of the quad whose texture coordinate is its (x, y), with
+    // the normal +z; the two triangles cover the quad: area 1.
+    double area = 0;
+    for (size_t t = 0; t < 2; ++t) {
+        const Vec3 a = md.positions[md.indices[3 * t]], b = md.positions[md.indices[3 * t + 1]],
+                   c = md.positions[md.indices[3 * t + 2]];
+        area += 0.5 * double(glm::length(glm::cross(b - a, c - a)));
+    }
+    CHECK(area == doctest::Approx(1.0).epsilon(1e-3));
+    for (size_t i = 0; i < md.positions.size(); ++i) {
+        const Vec3 p = md.positions[i];
+        INFO("vertex " << i << ": " << p.x << " " << p.y << " " << p.z);
+        CHECK(std::min(std::abs(p.x), std::abs(p.x - 1.f)) < 1e-4f);
+        CHECK(std::min(std::abs(p.y), std::abs(p.y - 1.f)) < 1e-4f);
+        CHECK(std::abs(p.z) < 1e-4f);
+        CHECK(std::abs(md.uvs[i].x - p.x) < 1e-4f);
+        CHECK(std::abs(md.uvs[i].y - p.y) < 1e-4f);
+        CHECK(md.normals[i].z > 0.999f);
+    }
+    bool reported = false;
+    for (const auto& e : m.report.extensions)
+        reported = reported || e.rfind("KHR_draco_mesh_compression: honoured", 0) == 0;
+    CHECK(reported);
+}
+
 TEST_CASE("import: KHR_mesh_quantization reads integer positions, normals and coordinates") {
     // SHORT positions 0 / 1000 (not normalized), BYTE normalized normals, UNSIGNED_SHORT
     // normalized texture coordinates; the node's scale of 0.001 makes the unit triangle.
