@@ -40,6 +40,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(doctest CONFIG REQUIRED)
 find_package(TinyGLTF CONFIG REQUIRED)
 find_package(draco CONFIG REQUIRED)  # KHR_draco_mesh_compression (libdraco-dev)
+find_package(meshoptimizer CONFIG REQUIRED)  # EXT_meshopt_compression (libmeshoptimizer-dev)
 find_package(tinyobjloader CONFIG REQUIRED)
 
 add_library(nt_options INTERFACE)
@@ -95,7 +96,8 @@ target_compile_definitions(ntraycer_lib PUBLIC GLM_FORCE_XYZW_ONLY GLM_ENABLE_EX
 find_package(Threads REQUIRED)
 target_link_libraries(ntraycer_lib PUBLIC glm::glm nlohmann_json::nlohmann_json TBB::tbb
                       Threads::Threads ${CMAKE_DL_LIBS} nt_options
-                      PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader draco::draco)
+                      PRIVATE TinyGLTF::TinyGLTF tinyobjloader::tinyobjloader draco::draco
+                              meshoptimizer::meshoptimizer)
 
 # Image modules, loaded on demand (include/ntraycer/io/image_module.h) and built next to the
 # executables: lib<name>.so from <source>, linked to <library>.

@@ -4,7 +4,7 @@ set -euo pipefail
 packages=(
   cmake g++ make pkg-config clang libclang-rt-14-dev clang-format
   nlohmann-json3-dev libglm-dev libopenimageio-dev libopenexr-dev libtbb-dev libcli11-dev doctest-dev
-  libtinygltf-dev libtinyobjloader-dev libdraco-dev
+  libtinygltf-dev libtinyobjloader-dev libdraco-dev libmeshoptimizer-dev
   openimageio-tools  # OpenImageIO's CMake config refuses to load without /usr/bin/iconvert (Debian 12)
   python3 python3-jsonschema python3-imath python3-numpy  # numpy: tools/embree_far_origin.py (CTest)
   slurm-wlm munge

@@ -146,8 +146,9 @@ unquantized = json.loads(json.dumps(quantized))
 del unquantized["extensionsUsed"], unquantized["extensionsRequired"]
 write(bad / "quantized_without_extension.gltf", unquantized,
       ["meshes[0].primitives[0].attributes.POSITION", "needs KHR_mesh_quantization"])
-# A meshopt file (accessors without a bufferView, as compressed files write them): tinygltf
-# refuses the indices accessor; the message names the required extension.
+# A file that requires an extension ntraycer does not read, and whose accessors have no
+# bufferView (as compressed files write them): tinygltf refuses the indices accessor; the
+# message names the required extension instead.
 compressed = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_compression"],
               "extensionsRequired": ["KHR_draco_mesh_compression"],
               "buffers": [{"byteLength": 4, "uri": data_uri(bytes(4))}],
@@ -157,16 +158,16 @@ compressed = {"asset": {"version": "2.0"}, "extensionsUsed": ["KHR_draco_mesh_co
               "meshes": [{"primitives": [{"attributes": {"POSITION": 1}, "indices": 0, "extensions": {
                   "KHR_draco_mesh_compression": {"bufferView": 0, "attributes": {"POSITION": 0}}}}]}],
               "nodes": [{"mesh": 0}], "scenes": [{"nodes": [0]}], "scene": 0}
-compressed["extensionsUsed"] = compressed["extensionsRequired"] = ["EXT_meshopt_compression"]
+compressed["extensionsUsed"] = compressed["extensionsRequired"] = ["KHR_texture_basisu"]
 compressed["meshes"][0]["primitives"][0]["extensions"] = {}
 del compressed["buffers"][0]["uri"]
 chunk = json.dumps(compressed).encode()
 chunk += b" " * (-len(chunk) % 4)
-(bad / "meshopt_required.glb").write_bytes(
+(bad / "unhonoured_required.glb").write_bytes(
     b"glTF" + struct.pack("<II", 2, 12 + 8 + len(chunk) + 8 + 4) + struct.pack("<I", len(chunk)) + b"JSON" +
     chunk + struct.pack("<I", 4) + b"BIN\0" + bytes(4))
-(bad / "meshopt_required.expect").write_text(
-    'extensionsRequired\nrequires extension "EXT_meshopt_compression"\nnot decoded yet\n')
+(bad / "unhonoured_required.expect").write_text(
+    'extensionsRequired\nrequires extension "KHR_texture_basisu"\ncannot honour\n')
 # The Draco quad of tools/make_draco_test.py with its Draco data cut to 40 bytes.
 draco = json.loads((good / "draco_quad.gltf").read_text())
 cut = base64.b64decode(draco["buffers"][0]["uri"].split(",", 1)[1])[:40]

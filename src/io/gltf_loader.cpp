@@ -1,6 +1,7 @@
 // glTF 2.0 import on tinygltf: node hierarchy, meshes (instanced by sharing MeshData),
 // cameras, materials mapped onto the four ntraycer materials, textures, punctual lights.
 // Every count, offset and index read from the file is checked before use.
+#include <meshoptimizer.h>
 #include <tiny_gltf.h>
 
 #include <cstring>
@@ -36,6 +37,7 @@ const std::map<std::string, std::string> kHonoured = {
     {"KHR_materials_transmission", "honoured (refracting, as Blender renders it)"},
     {"KHR_materials_ior", "honoured"},
     {"KHR_draco_mesh_compression", "honoured (decoded by libdraco)"},
+    {"EXT_meshopt_compression", "honoured (decoded by libmeshoptimizer)"},
     {"KHR_mesh_quantization",
      "honoured (integer positions, normals, tangents, texture coordinates)"},
     {"KHR_materials_volume",
@@ -122,6 +124,7 @@ public:
     ImportedModel run() {
         load_file();
         check_extensions();
+        decode_meshopt_views();
         traverse_scene();
         report_features();
         return std::move(out_);
@@ -177,7 +180,12 @@ private:
         // through them: the primitive is decoded from the extension) and load again.
         if (!ok) {
             const std::string patched = with_draco_index_views(bytes, binary);
-            if (!patched.empty()) ok = load(patched);
+            if (!patched.empty()) {
+                access.folder.clear();
+                access.refusals.clear();
+                access.files.clear();
+                ok = load(patched);
+            }
         }
         if (!warn_s.empty()) {
             // Images that did not load are reported where a material uses them (decode_image),
@@ -240,15 +248,33 @@ private:
 
     /// The file with every Draco primitive's indices accessor given the primitive's Draco
     /// bufferView where it has none, or "" when there is nothing to change.
-    static std::string with_draco_index_views(const std::string& bytes, bool binary) {
+    /// Also, EXT_meshopt_compression's fallback buffers (no uri, no data: the bufferViews on
+    /// them are decoded later) become data URIs of 4 zero bytes, which tinygltf takes as they
+    /// are (it reads a GLB buffer without uri as the binary chunk, and a .gltf's as a file);
+    /// their byteLength is kept in fallback_lengths_.
+    std::string with_draco_index_views(const std::string& bytes, bool binary) {
         size_t at = 0;
         const std::string_view text = json_text(bytes, binary, at);
         nlohmann::json doc = nlohmann::json::parse(text, nullptr, false);
-        if (!doc.is_object() || !doc.contains("meshes") || !doc["meshes"].is_array() ||
-            !doc.contains("accessors") || !doc["accessors"].is_array())
-            return {};
-        auto& accessors = doc["accessors"];
+        if (!doc.is_object()) return {};
         bool changed = false;
+        if (doc.contains("buffers") && doc["buffers"].is_array())
+            for (size_t b = 0; b < doc["buffers"].size(); ++b) {
+                auto& buf = doc["buffers"][b];
+                if (!buf.is_object() || buf.contains("uri") || !buf.contains("extensions") ||
+                    !buf["extensions"].is_object() ||
+                    !buf["extensions"].contains("EXT_meshopt_compression"))
+                    continue;
+                if (buf.contains("byteLength") && buf["byteLength"].is_number_unsigned())
+                    fallback_lengths_[b] = buf["byteLength"].get<size_t>();
+                buf["uri"] = "data:application/octet-stream;base64,AAAAAA==";  // 4 zero bytes
+                buf["byteLength"] = 4;
+                changed = true;
+            }
+        if (!doc.contains("meshes") || !doc["meshes"].is_array() || !doc.contains("accessors") ||
+            !doc["accessors"].is_array())
+            return changed ? repack(doc, bytes, binary, at, text.size()) : std::string();
+        auto& accessors = doc["accessors"];
         for (auto& mesh : doc["meshes"]) {
             if (!mesh.is_object() || !mesh.contains("primitives") || !mesh["primitives"].is_array())
                 continue;
@@ -271,10 +297,16 @@ private:
             }
         }
         if (!changed) return {};
+        return repack(doc, bytes, binary, at, text.size());
+    }
+
+    /// The file with its JSON (at `at`, `size` bytes) replaced by doc.
+    static std::string repack(const nlohmann::json& doc, const std::string& bytes, bool binary,
+                              size_t at, size_t size) {
         std::string json = doc.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
         if (!binary) return json;
         while (json.size() % 4) json += ' ';
-        const std::string_view rest = std::string_view(bytes).substr(at + text.size());
+        const std::string_view rest = std::string_view(bytes).substr(at + size);
         std::string out = bytes.substr(0, 12);
         const uint32_t total = uint32_t(12 + 8 + json.size() + rest.size());
         const uint32_t json_len = uint32_t(json.size());
@@ -284,6 +316,94 @@ private:
         out += json;
         out.append(rest);
         return out;
+    }
+
+    /// EXT_meshopt_compression: every bufferView with the extension is decoded (through
+    /// libmeshoptimizer) from the extension's compressed bytes into the bytes of its own
+    /// buffer (the file's fallback buffer, which holds no data), before any accessor is read.
+    void decode_meshopt_views() {
+        for (size_t vi = 0; vi < model_.bufferViews.size(); ++vi) {
+            tinygltf::BufferView& bv = model_.bufferViews[vi];
+            const auto it = bv.extensions.find("EXT_meshopt_compression");
+            if (it == bv.extensions.end()) continue;
+            const std::string where =
+                "bufferViews[" + std::to_string(vi) + "].extensions.EXT_meshopt_compression";
+            const tinygltf::Value& e = it->second;
+            auto integer = [&](const char* key, double lo, double hi) -> size_t {
+                if (!e.Has(key) || !e.Get(key).IsNumber())
+                    fail(where, std::string("expected a number \"") + key + "\"");
+                const double v = e.Get(key).GetNumberAsDouble();
+                if (!(v >= lo && v <= hi) || v != std::floor(v))
+                    fail(where + "." + key, "expected an integer in [" + format_number(lo) + ", " +
+                                                format_number(hi) + "], found " + format_number(v));
+                return size_t(v);
+            };
+            const size_t src_buffer = integer("buffer", 0, double(model_.buffers.size()) - 1);
+            const size_t src_offset = e.Has("byteOffset") ? integer("byteOffset", 0, 1e15) : 0;
+            const size_t src_length = integer("byteLength", 0, 1e15);
+            const size_t stride = integer("byteStride", 1, 256);
+            const size_t count = integer("count", 0, 1e15);
+            const std::string mode =
+                e.Has("mode") && e.Get("mode").IsString() ? e.Get("mode").Get<std::string>() : "";
+            const std::string filter = e.Has("filter") && e.Get("filter").IsString()
+                                           ? e.Get("filter").Get<std::string>()
+                                           : "NONE";
+            const auto& src = model_.buffers[src_buffer].data;
+            if (src_offset > src.size() || src_length > src.size() - src_offset)
+                fail(where,
+                     "its compressed bytes lie outside buffer " + std::to_string(src_buffer));
+            const double out_bytes = double(count) * double(stride);
+            if (out_bytes > memory_limit())
+                fail(where, "decoding " + std::to_string(count) + " x " + std::to_string(stride) +
+                                " bytes is more than the memory limit allows (--max-memory)");
+            if (bv.buffer < 0 || size_t(bv.buffer) >= model_.buffers.size() ||
+                out_bytes > double(bv.byteLength))
+                fail("bufferViews[" + std::to_string(vi) + "]",
+                     "its buffer or byteLength cannot hold the " + format_number(out_bytes) +
+                         " decoded bytes");
+            std::vector<unsigned char> out(static_cast<size_t>(out_bytes));
+            const unsigned char* in = src.data() + src_offset;
+            int rc = -1;
+            if (mode == "ATTRIBUTES") {
+                if (stride % 4 != 0) fail(where + ".byteStride", "expected a multiple of 4");
+                rc = meshopt_decodeVertexBuffer(out.data(), count, stride, in, src_length);
+            } else if (mode == "TRIANGLES" || mode == "INDICES") {
+                if (stride != 2 && stride != 4) fail(where + ".byteStride", "expected 2 or 4");
+                if (mode == "TRIANGLES" && count % 3 != 0)
+                    fail(where + ".count", "expected a multiple of 3 for TRIANGLES");
+                rc = mode == "TRIANGLES"
+                         ? meshopt_decodeIndexBuffer(out.data(), count, stride, in, src_length)
+                         : meshopt_decodeIndexSequence(out.data(), count, stride, in, src_length);
+            } else {
+                fail(where + ".mode",
+                     "expected ATTRIBUTES, TRIANGLES or INDICES, found \"" + mode + "\"");
+            }
+            if (rc != 0)
+                fail(where, "the compressed bytes do not decode (meshopt error " +
+                                std::to_string(rc) + ")");
+            if (filter == "OCTAHEDRAL") {
+                if (stride != 4 && stride != 8) fail(where, "OCTAHEDRAL needs byteStride 4 or 8");
+                meshopt_decodeFilterOct(out.data(), count, stride);
+            } else if (filter == "QUATERNION") {
+                if (stride != 8) fail(where, "QUATERNION needs byteStride 8");
+                meshopt_decodeFilterQuat(out.data(), count, stride);
+            } else if (filter == "EXPONENTIAL") {
+                if (stride % 4 != 0) fail(where, "EXPONENTIAL needs a byteStride multiple of 4");
+                meshopt_decodeFilterExp(out.data(), count, stride);
+            } else if (filter != "NONE") {
+                fail(where + ".filter", "unknown filter \"" + filter + "\"");
+            }
+            auto& dst = model_.buffers[size_t(bv.buffer)].data;
+            const size_t need = bv.byteOffset + out.size();
+            if (auto f = fallback_lengths_.find(size_t(bv.buffer));
+                f != fallback_lengths_.end() && need > f->second)
+                fail("bufferViews[" + std::to_string(vi) + "]",
+                     "it reaches past its fallback buffer's byteLength " +
+                         std::to_string(f->second));
+            if (dst.size() < need) dst.resize(need, 0);
+            if (!out.empty()) std::memcpy(dst.data() + bv.byteOffset, out.data(), out.size());
+            ++meshopt_views_;
+        }
     }
 
     /// A primitive's KHR_draco_mesh_compression object decoded into md.
@@ -312,15 +432,9 @@ private:
         draco_prims_++;
     }
 
-    /// Why a required extension stops the import, with what to do about compression.
+    /// Why a required extension stops the import.
     static std::string unhonoured(const std::string& e) {
-        std::string what =
-            "the file requires extension \"" + e + "\", which ntraycer cannot honour";
-        if (e == "EXT_meshopt_compression")
-            what +=
-                " (compressed geometry is not decoded yet: export the model without "
-                "compression, e.g. Blender's glTF exporter with Compression off)";
-        return what;
+        return "the file requires extension \"" + e + "\", which ntraycer cannot honour";
     }
 
     /// The bytes this import may allocate: the caller's limit, and never more than the input
@@ -1444,8 +1558,10 @@ private:
     std::string path_;
     ImportOptions opt_;
     tinygltf::Model model_;
-    bool quantized_ = false;  ///< KHR_mesh_quantization: integer vertex attributes allowed
-    size_t draco_prims_ = 0;  ///< primitives decoded from KHR_draco_mesh_compression
+    bool quantized_ = false;    ///< KHR_mesh_quantization: integer vertex attributes allowed
+    size_t draco_prims_ = 0;    ///< primitives decoded from KHR_draco_mesh_compression
+    size_t meshopt_views_ = 0;  ///< bufferViews decoded from EXT_meshopt_compression
+    std::map<size_t, size_t> fallback_lengths_;  ///< meshopt fallback buffers' byteLength
     ImportedModel out_;
     std::map<int, std::vector<Prim>> meshes_;
     std::map<int, uint32_t> materials_;

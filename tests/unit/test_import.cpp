@@ -249,6 +249,46 @@ TEST_CASE("import: KHR_draco_mesh_compression decodes positions, normals, coordi
     CHECK(reported);
 }
 
+TEST_CASE("import: EXT_meshopt_compression decodes to the original's vertices") {
+    // assets/blender/cornell.glb packed by gltfpack (tools/make_meshopt_test.py), which bakes
+    // the node transforms into the vertices: without quantization every world-space triangle
+    // corner lies within float rounding of one of the original's, quantized with the
+    // octahedral filter within the quantization's error (the box is 5.55 m).
+    auto corners = [](const ImportedModel& m) {
+        std::vector<Vec3> out;
+        for (const auto& o : m.objects)
+            if (const auto* s = std::get_if<MeshShape>(&o.shape))
+                for (uint32_t i : s->data->indices)
+                    out.push_back(Vec3(o.transform * Vec4(s->data->positions[i], 1.f)));
+        return out;
+    };
+    auto farthest = [](const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+        float worst = 0.f;
+        for (const Vec3& p : a) {
+            float best = 1e30f;
+            for (const Vec3& q : b) best = std::min(best, glm::length(p - q));
+            worst = std::max(worst, best);
+        }
+        return worst;
+    };
+    const auto ref = corners(load_gltf(nt_test::src_path("assets/blender/cornell.glb")));
+    const ImportedModel exact = load_gltf(nt_test::src_path("tests/data/gltf/meshopt_cornell.glb"));
+    const auto exact_corners = corners(exact);
+    const auto packed =
+        corners(load_gltf(nt_test::src_path("tests/data/gltf/meshopt_cornell_filtered.glb")));
+    REQUIRE(exact_corners.size() == ref.size());
+    REQUIRE(packed.size() == ref.size());
+    CHECK(farthest(exact_corners, ref) < 1e-5f);
+    CHECK(farthest(ref, exact_corners) < 1e-5f);
+    const float worst = std::max(farthest(packed, ref), farthest(ref, packed));
+    INFO("largest vertex error after quantization " << worst);
+    CHECK(worst < 2e-3f);
+    bool reported = false;
+    for (const auto& e : exact.report.extensions)
+        reported = reported || e.rfind("EXT_meshopt_compression: honoured", 0) == 0;
+    CHECK(reported);
+}
+
 TEST_CASE("import: KHR_mesh_quantization reads integer positions, normals and coordinates") {
     // SHORT positions 0 / 1000 (not normalized), BYTE normalized normals, UNSIGNED_SHORT
     // normalized texture coordinates; the node's scale of 0.001 makes the unit triangle.
