@@ -217,7 +217,7 @@ if(NT_FUZZ)
   # Replay the fuzzers' regression files (every crash found) and seed folders once each.
   set(NT_FUZZ_DIRS_scene_json tests/data/fuzz/scene_json scenes scenes/hard tests/data/bad)
   set(NT_FUZZ_DIRS_gltf tests/data/fuzz/gltf assets/blender tests/data/gltf tests/data/bad_models)
-  set(NT_FUZZ_DIRS_glb tests/data/fuzz/glb assets/blender tests/data/bad_models)
+  set(NT_FUZZ_DIRS_glb tests/data/fuzz/glb assets/blender tests/data/gltf tests/data/bad_models)
   set(NT_FUZZ_DIRS_obj tests/data/fuzz/obj assets/blender tests/data/gltf tests/data/bad_models)
   foreach(target scene_json gltf glb obj)
     add_test(NAME fuzz.${target}.regressions

@@ -12,7 +12,7 @@ cmake --build "$build" -j"$jobs" --target fuzz_scene_json fuzz_gltf fuzz_glb fuz
 declare -A seeds=(
   [scene_json]="scenes/*.json scenes/hard/*.json tests/data/bad/*.json"
   [gltf]="assets/blender/*.gltf tests/data/gltf/*.gltf tests/data/bad_models/*.gltf"
-  [glb]="assets/blender/*.glb tests/data/bad_models/*.glb"
+  [glb]="assets/blender/*.glb tests/data/gltf/*.glb tests/data/bad_models/*.glb"
   [obj]="assets/blender/*.obj tests/data/gltf/*.obj tests/data/bad_models/*.obj"
 )
 status=0

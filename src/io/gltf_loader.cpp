@@ -169,10 +169,20 @@ private:
             model_ = tinygltf::Model();
             const auto* data = reinterpret_cast<const unsigned char*>(text.data());
             const auto size = static_cast<unsigned int>(text.size());
-            return binary
-                       ? loader.LoadBinaryFromMemory(&model_, &err, &warn_s, data, size, base_dir)
-                       : loader.LoadASCIIFromString(&model_, &err, &warn_s, text.data(), size,
-                                                    base_dir);
+            // tinygltf throws on some malformed files (std::out_of_range from a GLB whose
+            // buffers do not match its chunks): a failed load like any other, not an internal
+            // error.
+            try {
+                return binary ? loader.LoadBinaryFromMemory(&model_, &err, &warn_s, data, size,
+                                                            base_dir)
+                              : loader.LoadASCIIFromString(&model_, &err, &warn_s, text.data(),
+                                                           size, base_dir);
+            } catch (const std::bad_alloc&) {
+                throw;
+            } catch (const std::exception& e) {
+                err = std::string("the file is malformed (") + e.what() + ")";
+                return false;
+            }
         };
         bool ok = load(bytes);
         // Draco primitives' accessors have no bufferView (the data is in the extension's), which
