@@ -123,6 +123,15 @@ write(good / "percent_named_texture.gltf", percent)
 missing_tex = json.loads((good / "texture_normalized_uv.gltf").read_text())
 missing_tex["images"] = [{"uri": "nothere.png"}]
 write(good / "missing_texture.gltf", missing_tex)
+# KHR_texture_basisu: a KTX2 image beside the PNG fallback (the PNG is used), and a texture with
+# the KTX2 image only (warned, rendered without it).
+basisu = json.loads((good / "texture_normalized_uv.gltf").read_text())
+basisu["extensionsUsed"] = ["KHR_texture_basisu"]
+basisu["images"].append({"uri": "tex.ktx2", "mimeType": "image/ktx2"})
+basisu["textures"][0]["extensions"] = {"KHR_texture_basisu": {"source": 1}}
+write(good / "basisu_fallback.gltf", basisu)
+del basisu["textures"][0]["source"]
+write(good / "basisu_only.gltf", basisu)
 
 # KHR_mesh_quantization: SHORT positions (not normalized) 0 / 1000 under a node scale of 0.001,
 # BYTE normalized normals (0, 0, 127) and UNSIGNED_SHORT normalized texture coordinates.

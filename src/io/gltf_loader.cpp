@@ -444,7 +444,13 @@ private:
 
     /// Why a required extension stops the import.
     static std::string unhonoured(const std::string& e) {
-        return "the file requires extension \"" + e + "\", which ntraycer cannot honour";
+        std::string what =
+            "the file requires extension \"" + e + "\", which ntraycer cannot honour";
+        if (e == "KHR_texture_basisu")
+            what +=
+                " (its KTX2 textures: no Debian library decodes them; a file whose textures "
+                "have PNG or JPEG fallbacks lists the extension as used, not required)";
+        return what;
     }
 
     /// The bytes this import may allocate: the caller's limit, and never more than the input
@@ -477,7 +483,12 @@ private:
             if (e == "KHR_mesh_quantization") quantized_ = true;
             auto it = kHonoured.find(e);
             out_.report.extensions.push_back(e + ": " +
-                                             (it != kHonoured.end() ? it->second : "ignored"));
+                                             (it != kHonoured.end() ? it->second
+                                              : e == "KHR_texture_basisu"
+                                                  ? "KTX2 images not decoded (no Debian library "
+                                                    "decodes them); each texture uses its PNG or "
+                                                    "JPEG fallback where the file gives one"
+                                                  : std::string("ignored")));
         }
     }
 
@@ -1017,7 +1028,10 @@ private:
         int32_t result = -1;
         if (t.source < 0 || size_t(t.source) >= model_.images.size()) {
             warn(where + ": texture " + std::to_string(tex_index) +
-                 " has no usable image; ignored");
+                 (t.extensions.count("KHR_texture_basisu")
+                      ? " has only a KTX2 image (KHR_texture_basisu), which ntraycer cannot "
+                        "decode, and no PNG or JPEG fallback; ignored"
+                      : " has no usable image; ignored"));
         } else {
             const tinygltf::Image& img = model_.images[size_t(t.source)];
             std::string ip = "images[" + std::to_string(t.source) + "]";

@@ -289,6 +289,22 @@ TEST_CASE("import: EXT_meshopt_compression decodes to the original's vertices") 
     CHECK(reported);
 }
 
+TEST_CASE("import: KTX2 textures (KHR_texture_basisu) fall back to PNG or are left out, said") {
+    ImportedModel fb = load_gltf(nt_test::src_path("tests/data/gltf/basisu_fallback.gltf"));
+    CHECK(fb.textures.size() == 1);  // the PNG fallback
+    bool said = false;
+    for (const auto& e : fb.report.extensions)
+        said = said || e.find("KHR_texture_basisu: KTX2 images not decoded") == 0;
+    CHECK(said);
+    ImportedModel only = load_gltf(nt_test::src_path("tests/data/gltf/basisu_only.gltf"));
+    CHECK(only.textures.empty());
+    bool warned = false;
+    for (const auto& w : only.report.warnings)
+        warned =
+            warned || w.find("has only a KTX2 image (KHR_texture_basisu)") != std::string::npos;
+    CHECK(warned);
+}
+
 TEST_CASE("import: KHR_mesh_quantization reads integer positions, normals and coordinates") {
     // SHORT positions 0 / 1000 (not normalized), BYTE normalized normals, UNSIGNED_SHORT
     // normalized texture coordinates; the node's scale of 0.001 makes the unit triangle.
