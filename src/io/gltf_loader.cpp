@@ -505,6 +505,32 @@ private:
             f.push_back("morph targets (" + count(morphed_meshes_, "mesh", "meshes") +
                         "): rendered at the meshes' default weights (mesh.weights; node weights "
                         "and animated weights not applied)");
+        // Per mesh: which are skinned or morphed, and so shown in their bind pose or at their
+        // default weights (at most 20 named; the rest counted).
+        std::set<int> skinned;
+        for (const auto& n : model_.nodes)
+            if (n.skin >= 0 && n.mesh >= 0) skinned.insert(n.mesh);
+        size_t listed = 0, unlisted = 0;
+        for (size_t mi = 0; mi < model_.meshes.size(); ++mi) {
+            const tinygltf::Mesh& m = model_.meshes[mi];
+            bool morphed = false;
+            for (const auto& pr : m.primitives) morphed = morphed || !pr.targets.empty();
+            const bool skin = skinned.count(int(mi)) != 0;
+            if (!skin && !morphed) continue;
+            if (listed == 20) {
+                ++unlisted;
+                continue;
+            }
+            ++listed;
+            f.push_back("meshes[" + std::to_string(mi) + "]" +
+                        (m.name.empty() ? "" : " \"" + m.name + "\"") + ": " +
+                        (skin ? "skinned, rendered in its bind pose" : "") +
+                        (skin && morphed ? "; " : "") +
+                        (morphed ? "morph targets at its default weights" : ""));
+        }
+        if (unlisted)
+            f.push_back("and " + count(unlisted, "more skinned or morphed mesh",
+                                       "more skinned or morphed meshes"));
         if (!model_.animations.empty())
             f.push_back("animations (" +
                         count(model_.animations.size(), "animation", "animations") +

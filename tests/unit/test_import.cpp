@@ -332,9 +332,10 @@ TEST_CASE("import: morph targets are applied at the default weights and reported
     const MeshData& md = *std::get<MeshShape>(m.objects[0].shape).data;
     CHECK(md.positions[2] == Vec3(0.f, 1.5f, 0.f));  // base (0, 1, 0) + 0.5 x (0, 1, 0)
     CHECK(md.positions[1] == Vec3(1.f, 0.f, 0.f));
-    REQUIRE(m.report.features.size() == 1);
+    REQUIRE(m.report.features.size() == 2);
     CHECK(m.report.features[0].find("morph targets (1 mesh): rendered at the meshes' default "
                                     "weights") == 0);
+    CHECK(m.report.features[1] == "meshes[0]: morph targets at its default weights");
 }
 
 TEST_CASE(
@@ -444,6 +445,20 @@ TEST_CASE("import: polygon triangulation keeps area and winding, and says where 
     CHECK(triangulate_polygon(circle, t));
     CHECK(t.size() == 3 * 998);
     CHECK(t[3] == 0);
+}
+
+TEST_CASE("import: the report names each skinned mesh, shown in its bind pose") {
+    const std::string file =
+        nt_test::shared_asset("blender-io/03_skinned_cylinder/03_skinned_cylinder.gltf");
+    if (file.empty()) {
+        MESSAGE("../shared/assets is absent: skipped");
+        return;
+    }
+    const ImportedModel m = load_gltf(file);
+    bool named = false;
+    for (const auto& f : m.report.features)
+        named = named || f == "meshes[0] \"Cylinder\": skinned, rendered in its bind pose";
+    CHECK(named);
 }
 
 TEST_CASE("import: generated tangents agree with the TANGENT a file carries") {
