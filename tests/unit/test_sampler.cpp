@@ -18,8 +18,17 @@ TEST_CASE("sampler: Sobol direction numbers match the known first values") {
     // Dimension 1 (polynomial x + 1) gives 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8 for indices 0..7.
     const double expect[8] = {0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875};
     for (uint32_t i = 0; i < 8; ++i) CHECK(sobol(i, 1) * 0x1p-32 == doctest::Approx(expect[i]));
-    for (uint32_t i = 0; i < 1000; ++i)
-        for (int d = 0; d < 4; ++d) CHECK(sobol_reversed(i, d) == reverse_bits(sobol(i, d)));
+    // The four-lane tables against the definition, value by value (the scramble seed 0 still
+    // hashes, so the definition goes through laine_karras too).
+    for (uint32_t i = 0; i < 1000; ++i) {
+        float lanes[4];
+        sobol_group(reverse_bits(i), 0u, lanes);
+        for (int d = 0; d < 4; ++d) {
+            const uint32_t v = reverse_bits(
+                laine_karras(reverse_bits(sobol(i, d)), 0x9e3779b9u * uint32_t(d + 1)));
+            CHECK(lanes[d] == float(v >> 8) * 0x1p-24f);
+        }
+    }
 }
 
 TEST_CASE(
@@ -71,8 +80,8 @@ TEST_CASE("sampler: the four-lane group gives the bits of the one-at-a-time Sobo
             float lanes[4];
             sobol_group(reverse_bits(index), seed, lanes);
             for (int d = 0; d < 4; ++d) {
-                const uint32_t v = reverse_bits(
-                    laine_karras(sobol_reversed(index, d), seed ^ (0x9e3779b9u * uint32_t(d + 1))));
+                const uint32_t v = reverse_bits(laine_karras(
+                    reverse_bits(sobol(index, d)), seed ^ (0x9e3779b9u * uint32_t(d + 1))));
                 INFO("index " << index << " seed " << seed << " dimension " << d);
                 CHECK(lanes[d] == float(v >> 8) * 0x1p-24f);
                 ++checked;

@@ -86,28 +86,10 @@ inline uint32_t sobol(uint32_t index, int d) {
     return x;
 }
 
-/// For each dimension and byte position, the XOR of the reversed direction numbers selected by
-/// every byte value, so a 32-bit index costs four lookups (16 KiB in all).
-struct ByteTables {
-    uint32_t t[4][4][256];
-    constexpr ByteTables() : t{} {
-        Directions dirs;
-        for (int d = 0; d < 4; ++d)
-            for (int b = 0; b < 4; ++b)
-                for (int v = 0; v < 256; ++v) {
-                    uint32_t x = 0;
-                    for (int bit = 0; bit < 8; ++bit)
-                        if (v & (1 << bit)) x ^= dirs.rv[d][8 * b + bit];
-                    t[d][b][v] = x;
-                }
-    }
-};
-inline constexpr ByteTables kByteTables{};
-
 /// Tables for an index given bit-reversed, with the four dimensions side by side:
 /// lanes[b][v][d] is the XOR of the reversed direction numbers rv[d][31 - j] of every bit j =
 /// 8 b + k set in v, so four 16-byte loads, one per byte of reverse_bits(index), give the four
-/// dimensions' sobol_reversed(index, d) at once (16 KiB). Taking the index reversed saves the
+/// dimensions' reverse_bits(sobol(index, d)) at once (16 KiB). Taking the index reversed saves the
 /// bit reversal that ends the index's nested uniform scramble.
 struct LaneTables {
     alignas(16) uint32_t lanes[4][256][4];
@@ -126,7 +108,7 @@ struct LaneTables {
 inline constexpr LaneTables kLaneTables{};
 
 /// The four values of a padded group: for dimension d, reverse_bits(laine_karras(
-/// sobol_reversed(index, d), seed ^ 0x9e3779b9 (d + 1))) >> 8, scaled to [0, 1), from
+/// reverse_bits(sobol(index, d)), seed ^ 0x9e3779b9 (d + 1))) >> 8, scaled to [0, 1), from
 /// reversed_index = reverse_bits(index), computed in four SIMD lanes (the same integer
 /// operations, so the same bits as one at a time).
 inline void sobol_group(uint32_t reversed_index, uint32_t seed, float out[4]) {
@@ -156,13 +138,6 @@ inline void sobol_group(uint32_t reversed_index, uint32_t seed, float out[4]) {
     x = _mm_shuffle_epi8(x, _mm_setr_epi8(3, 2, 1, 0, 7, 6, 5, 4, 11, 10, 9, 8, 15, 14, 13, 12));
     // 24 bits to a float in [0, 1): exact
     _mm_storeu_ps(out, _mm_mul_ps(_mm_cvtepi32_ps(_mm_srli_epi32(x, 8)), _mm_set1_ps(0x1p-24f)));
-}
-
-/// reverse_bits(sobol(index, d)), computed directly.
-inline uint32_t sobol_reversed(uint32_t index, int d) {
-    const auto& t = kByteTables.t[d];
-    return t[0][index & 0xFFu] ^ t[1][(index >> 8) & 0xFFu] ^ t[2][(index >> 16) & 0xFFu] ^
-           t[3][index >> 24];
 }
 
 }  // namespace sobol_detail
