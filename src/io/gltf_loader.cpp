@@ -654,6 +654,20 @@ private:
         return dense_.emplace(index, std::move(dense)).first->second.data();
     }
 
+    /// Reads the optional vertex attribute `name` of a primitive into dst, which must then hold
+    /// `count` elements (POSITION's); false where the primitive has no such attribute.
+    template <int N>
+    bool read_attribute(const tinygltf::Primitive& pr, const char* name, const std::string& where,
+                        bool allow_normalized, size_t count, std::vector<glm::vec<N, float>>& dst) {
+        const auto it = pr.attributes.find(name);
+        if (it == pr.attributes.end()) return false;
+        const std::string at = where + ".attributes." + name;
+        auto v = read_floats<N>(it->second, at, allow_normalized);
+        if (v.size() != count) fail(at, "count differs from POSITION");
+        dst.assign(v.begin(), v.end());
+        return true;
+    }
+
     /// One component of an accessor element as a float: FLOAT as it is, a normalized integer
     /// mapped to [0, 1] (unsigned) or [-1, 1] (signed, as glTF's max(c / (2^(n-1) - 1), -1)), an
     /// integer that is not normalized as its value.
@@ -839,31 +853,11 @@ private:
             } else {
                 auto pos = read_floats<3>(pos_it->second, where + ".attributes.POSITION", false);
                 md->positions.assign(pos.begin(), pos.end());
-                if (auto n = pr.attributes.find("NORMAL"); n != pr.attributes.end()) {
-                    auto nv = read_floats<3>(n->second, where + ".attributes.NORMAL", false);
-                    if (nv.size() != pos.size())
-                        fail(where + ".attributes.NORMAL", "count differs from POSITION");
-                    md->normals.assign(nv.begin(), nv.end());
-                }
-                if (auto t = pr.attributes.find("TEXCOORD_0"); t != pr.attributes.end()) {
-                    auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_0", true);
-                    if (tv.size() != pos.size())
-                        fail(where + ".attributes.TEXCOORD_0", "count differs from POSITION");
-                    md->uvs.assign(tv.begin(), tv.end());
-                }
-                if (auto t = pr.attributes.find("TEXCOORD_1"); t != pr.attributes.end()) {
-                    auto tv = read_floats<2>(t->second, where + ".attributes.TEXCOORD_1", true);
-                    if (tv.size() != pos.size())
-                        fail(where + ".attributes.TEXCOORD_1", "count differs from POSITION");
-                    md->uvs1.assign(tv.begin(), tv.end());
-                }
-                if (auto t = pr.attributes.find("TANGENT"); t != pr.attributes.end()) {
-                    auto tv = read_floats<4>(t->second, where + ".attributes.TANGENT", false);
-                    if (tv.size() != pos.size())
-                        fail(where + ".attributes.TANGENT", "count differs from POSITION");
-                    md->tangents.assign(tv.begin(), tv.end());
+                read_attribute(pr, "NORMAL", where, false, pos.size(), md->normals);
+                read_attribute(pr, "TEXCOORD_0", where, true, pos.size(), md->uvs);
+                read_attribute(pr, "TEXCOORD_1", where, true, pos.size(), md->uvs1);
+                if (read_attribute(pr, "TANGENT", where, false, pos.size(), md->tangents))
                     file_tangents_ = true;
-                }
                 if (auto c = pr.attributes.find("COLOR_0"); c != pr.attributes.end()) {
                     md->colors = read_colors(c->second, where + ".attributes.COLOR_0");
                     if (md->colors.size() != pos.size())
