@@ -45,6 +45,13 @@ std::pair<uint64_t, double> tiny_render(const SceneDesc& d) {
     return {st.bad_samples, sum / (opt.width * opt.height)};
 }
 
+/// Whether the import report lists an extension line starting with `line` ("NAME: ...").
+bool reports_extension(const ImportedModel& m, const std::string& line) {
+    for (const auto& e : m.report.extensions)
+        if (e.rfind(line, 0) == 0) return true;
+    return false;
+}
+
 }  // namespace
 
 TEST_CASE("import: Blender's Cornell box as .glb and .gltf+.bin says what the file says") {
@@ -243,10 +250,7 @@ TEST_CASE("import: KHR_draco_mesh_compression decodes positions, normals, coordi
         CHECK(std::abs(md.uvs[i].y - p.y) < 1e-4f);
         CHECK(md.normals[i].z > 0.999f);
     }
-    bool reported = false;
-    for (const auto& e : m.report.extensions)
-        reported = reported || e.rfind("KHR_draco_mesh_compression: honoured", 0) == 0;
-    CHECK(reported);
+    CHECK(reports_extension(m, "KHR_draco_mesh_compression: honoured"));
 }
 
 TEST_CASE("import: EXT_meshopt_compression decodes to the original's vertices") {
@@ -283,19 +287,13 @@ TEST_CASE("import: EXT_meshopt_compression decodes to the original's vertices") 
     const float worst = std::max(farthest(packed, ref), farthest(ref, packed));
     INFO("largest vertex error after quantization " << worst);
     CHECK(worst < 2e-3f);
-    bool reported = false;
-    for (const auto& e : exact.report.extensions)
-        reported = reported || e.rfind("EXT_meshopt_compression: honoured", 0) == 0;
-    CHECK(reported);
+    CHECK(reports_extension(exact, "EXT_meshopt_compression: honoured"));
 }
 
 TEST_CASE("import: KTX2 textures (KHR_texture_basisu) fall back to PNG or are left out, said") {
     ImportedModel fb = load_gltf(nt_test::src_path("tests/data/gltf/basisu_fallback.gltf"));
     CHECK(fb.textures.size() == 1);  // the PNG fallback
-    bool said = false;
-    for (const auto& e : fb.report.extensions)
-        said = said || e.find("KHR_texture_basisu: KTX2 images not decoded") == 0;
-    CHECK(said);
+    CHECK(reports_extension(fb, "KHR_texture_basisu: KTX2 images not decoded"));
     ImportedModel only = load_gltf(nt_test::src_path("tests/data/gltf/basisu_only.gltf"));
     CHECK(only.textures.empty());
     bool warned = false;
@@ -320,10 +318,7 @@ TEST_CASE("import: KHR_mesh_quantization reads integer positions, normals and co
     CHECK(md.normals[0] == Vec3(0.f, 0.f, 1.f));  // 127 / 127
     REQUIRE(md.uvs.size() == 3);
     CHECK(md.uvs[1] == Vec2(1.f, 0.f));  // 65535 / 65535
-    bool reported = false;
-    for (const auto& e : m.report.extensions)
-        reported = reported || e.rfind("KHR_mesh_quantization: honoured", 0) == 0;
-    CHECK(reported);
+    CHECK(reports_extension(m, "KHR_mesh_quantization: honoured"));
 }
 
 TEST_CASE("import: morph targets are applied at the default weights and reported") {

@@ -50,6 +50,18 @@ struct Fixture {
           scene(RenderScene::build(desc)),
           opt(nt_test::options(w, h, spp, 6, 11, Integrator::Mis, 2)),
           cam(desc.camera, w, h) {}
+    /// Pixels [x0, x1) x [y0, y1), samples [s0, s1), rendered (with first-hit layers if asked)
+    /// and written as the part file dir/name, read back.
+    Part part(const TmpDir& dir, const PartInfo& info, int x0, int y0, int x1, int y1, int s0,
+              int s1, const std::string& name, bool first_hit = false) const {
+        Film film(x1 - x0, y1 - y0, x0, y0, s0, first_hit);
+        PassPolicy p;
+        p.s_end = s1;
+        RenderStats s;
+        run_passes(scene, cam, opt, film, p, s, {});
+        write_part(dir / name, film, info);
+        return read_part(dir / name);
+    }
 };
 
 bool same_state(const Film& a, const Film& b) {
@@ -205,13 +217,7 @@ TEST_CASE(
     const std::vector<float> ref = whole.pixels();
     PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 20, 16};
     auto part = [&](int x0, int y0, int x1, int y1, int s0, int s1, const std::string& name) {
-        Film film(x1 - x0, y1 - y0, x0, y0, s0);
-        PassPolicy p;
-        p.s_end = s1;
-        RenderStats s;
-        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
-        write_part(tmp / name, film, pi);
-        return read_part(tmp / name);
+        return f.part(tmp, pi, x0, y0, x1, y1, s0, s1, name);
     };
     // Regions: an L-shaped split of uneven rectangles.
     std::vector<Part> regions = {part(0, 0, 7, 16, 0, 16, "a.exr"),
@@ -274,16 +280,10 @@ TEST_CASE("parts: a part 50% too bright is flagged beyond 5 sigma, honest parts 
     PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 64, 48};
     std::vector<Part> parts;
     for (int k = 0; k < 2; ++k) {
-        Film film(64, 48, 0, 0, 16 * k);
-        PassPolicy p;
-        p.s_end = 16 * k + 16;
-        RenderStats s;
-        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
         std::string name = "p";
         name += std::to_string(k);
         name += ".exr";
-        write_part(tmp / name, film, pi);
-        parts.push_back(read_part(tmp / name));
+        parts.push_back(f.part(tmp, pi, 0, 0, 64, 48, 16 * k, 16 * k + 16, name));
     }
     MergeResult honest = merge_parts(parts);
     for (const auto& c : honest.checked) MESSAGE(c);
@@ -476,13 +476,7 @@ TEST_CASE("aov: first-hit layers merge from parts exactly and survive a checkpoi
     PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 20, 16};
     pi.aovs = "albedo,normal,depth";
     auto part = [&](int x0, int y0, int x1, int y1, int s0, int s1, const std::string& name) {
-        Film film(x1 - x0, y1 - y0, x0, y0, s0, true);
-        PassPolicy p;
-        p.s_end = s1;
-        RenderStats s;
-        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
-        write_part(tmp / name, film, pi);
-        return read_part(tmp / name);
+        return f.part(tmp, pi, x0, y0, x1, y1, s0, s1, name, true);
     };
     auto layer = [&](const Film& film, int x, int y, int k) {
         const Color a = film.albedo(x, y);
@@ -584,13 +578,7 @@ TEST_CASE("adaptive: stopped pixels meet the threshold, and regions and resumes 
     TmpDir tmp;
     PartInfo pi{"test", "hash", "scene", render_settings_key(f.opt), 24, 20};
     auto region = [&](int y0, int y1, const std::string& name) {
-        Film film(24, y1 - y0, 0, y0, 0);
-        PassPolicy p;
-        p.s_end = 256;
-        RenderStats s;
-        run_passes(f.scene, f.cam, f.opt, film, p, s, {});
-        write_part(tmp / name, film, pi);
-        return read_part(tmp / name);
+        return f.part(tmp, pi, 0, y0, 24, y1, 0, 256, name);
     };
     MergeResult m = merge_parts({region(0, 9, "top.exr"), region(9, 20, "bottom.exr")});
     CHECK(m.rgb == whole.pixels());
