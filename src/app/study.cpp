@@ -266,6 +266,9 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
        << ",\n  \"reference\": " << nlohmann::json(ref_note).dump()
        << ",\n  \"equal_time_seconds\": " << t_equal << ",\n  \"configs\": [";
     bool first = true;
+    // Per configuration, in by_config's order: its equal-time image file and relMSE.
+    std::vector<std::string> eq_files;
+    std::vector<std::pair<std::string, double>> bars;
     for (auto& [name, v] : by_config) {
         Fit fit = fit_loglog(v);
         const StudyRow& last = v.back();
@@ -296,6 +299,8 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         write_image(
             (fs::path(so.out_dir) / file).string(), images[name][eq_i].second, so.width, so.height,
             ImageMetadata{eq->spp, desc.render.seed, name, eq->seconds, "", desc.file, false, ""});
+        eq_files.push_back(file);
+        bars.push_back({name, eq->rel_mse});
     }
     write_image((fs::path(so.out_dir) / "equal_time_reference.png").string(), ref, so.width,
                 so.height, ImageMetadata{});
@@ -316,18 +321,14 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
     md << " reference |\n|";
     for (size_t i = 0; i <= by_config.size(); ++i) md << "---|";
     md << "\n|";
-    for (auto& [name, v] : by_config) {
-        std::string file = "equal_time_" + name + ".png";
-        std::replace(file.begin(), file.end(), '/', '_');
-        md << " ![" << name << "](" << file << ") |";
-    }
+    for (size_t i = 0; i < bars.size(); ++i)
+        md << " ![" << bars[i].first << "](" << eq_files[i] << ") |";
     md << " ![reference](equal_time_reference.png) |\n";
     js << "\n  ]\n}\n";
 
     // Plots: relMSE against time per configuration (dashed: the half-buffer estimate), and
     // relMSE at the equal-time budget.
     std::vector<SvgSeries> curves;
-    std::vector<std::pair<std::string, double>> bars;
     int colour = 0;
     for (auto& [name, v] : by_config) {
         SvgSeries measured{name, {}, colour, false}, estimated{name, {}, colour, true};
@@ -337,10 +338,6 @@ std::vector<StudyRow> run_study(const SceneDesc& desc, const StudyOptions& so) {
         }
         curves.push_back(std::move(measured));
         curves.push_back(std::move(estimated));
-        double eq = v.front().rel_mse;
-        for (const auto& r : v)
-            if (r.seconds <= t_equal * 1.0001) eq = r.rel_mse;
-        bars.push_back({name, eq});
         ++colour;
     }
     char eq_title[160];
