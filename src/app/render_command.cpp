@@ -382,9 +382,9 @@ int run_render(RenderArgs a) {
         ImageMetadata meta{opt.spp,       opt.seed,   name_of(opt.integrator),
                            stats.seconds, scene_hash, a.scene,
                            interrupted,   settings};
-        const ExtraChannels layers =
-            q.aovs ? aov_channels(q.aovs, aov_planes(film), size_t(film.width()) * film.height())
-                   : ExtraChannels{};
+        const ExtraChannels layers = q.aovs ? aov_channels(q.aovs, aov_planes(film, q.aovs),
+                                                           size_t(film.width()) * film.height())
+                                            : ExtraChannels{};
         write_image(a.output, film.pixels(), opt.width, opt.height, meta, a.exposure, layers);
     }
     times.write = seconds_since(t_write);

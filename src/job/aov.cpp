@@ -42,26 +42,23 @@ std::string aov_list(unsigned aovs) {
     return out;
 }
 
-AovPlanes aov_planes(const Film& film) {
+AovPlanes aov_planes(const Film& film, unsigned aovs) {
+    NT_CHECK(film.has_aux() || !aovs_need_first_hit(aovs));
     AovPlanes p;
-    const int w = film.width(), h = film.height();
-    const size_t n = size_t(w) * h;
-    if (film.has_aux()) {
-        p.albedo.reserve(n * 3);
-        p.normal.reserve(n * 3);
-        p.depth.reserve(n);
-    }
-    p.variance.reserve(n * 3);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) {
-            if (film.has_aux()) {
+    for (int y = 0; y < film.height(); ++y)
+        for (int x = 0; x < film.width(); ++x) {
+            if (aovs & kAovAlbedo) {
                 const Color a = film.albedo(x, y);
-                const Vec3 nm = film.normal(x, y);
                 p.albedo.insert(p.albedo.end(), {a.x, a.y, a.z});
-                p.normal.insert(p.normal.end(), {nm.x, nm.y, nm.z});
-                p.depth.push_back(film.depth(x, y));
             }
-            for (int c = 0; c < 3; ++c) p.variance.push_back(float(film.variance_of_mean(x, y, c)));
+            if (aovs & kAovNormal) {
+                const Vec3 nm = film.normal(x, y);
+                p.normal.insert(p.normal.end(), {nm.x, nm.y, nm.z});
+            }
+            if (aovs & kAovDepth) p.depth.push_back(film.depth(x, y));
+            if (aovs & kAovVariance)
+                for (int c = 0; c < 3; ++c)
+                    p.variance.push_back(float(film.variance_of_mean(x, y, c)));
         }
     return p;
 }

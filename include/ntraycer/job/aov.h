@@ -34,8 +34,8 @@ inline bool aovs_need_first_hit(unsigned aovs) {
 struct AovPlanes {
     std::vector<float> albedo, normal, depth, variance;
 };
-/// The planes of a film: first-hit ones if it has them, the variance of the means always.
-AovPlanes aov_planes(const Film& film);
+/// The planes of `aovs` from a film (which must have first-hit buffers if they are needed).
+AovPlanes aov_planes(const Film& film, unsigned aovs);
 /// The layers of `aovs`, from planes of `pixels` pixels that hold them.
 ExtraChannels aov_channels(unsigned aovs, const AovPlanes& planes, size_t pixels);
 
