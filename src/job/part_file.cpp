@@ -144,6 +144,10 @@ Part read_part(const std::string& path) {
     part.var.resize(n * 3);
     part.count.resize(n);
     const float spp = float(pi.sample_end - pi.sample_begin);
+    auto pixel = [&](size_t i) {  // "pixel (x, y)" in the full image
+        return "pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
+               std::to_string(pi.y0 + int(i / size_t(pi.width))) + ")";
+    };
     for (size_t i = 0; i < n; ++i) {
         const float* p = &all[i * nc];
         for (int c = 0; c < 3; ++c) {
@@ -159,9 +163,8 @@ Part read_part(const std::string& path) {
             ok = ok && std::isfinite(part.rgb[i * 3 + c]) && part.rgb[i * 3 + c] >= 0.f &&
                  std::isfinite(part.var[i * 3 + c]) && part.var[i * 3 + c] >= 0.f;
         if (!ok)
-            throw bad("pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
-                      std::to_string(pi.y0 + int(i / size_t(pi.width))) +
-                      ") has a negative or non-finite value or a sample count other than " +
+            throw bad(pixel(i) +
+                      " has a negative or non-finite value or a sample count other than " +
                       (pi.adaptive ? "1 to " : "") + std::to_string(int(spp)));
         if (first_hit) {
             float* f = &part.first_hit[i * 7];
@@ -170,9 +173,8 @@ Part read_part(const std::string& path) {
             for (int k = 0; k < 6; ++k)
                 fine = fine && std::isfinite(f[k]) && f[k] >= (k < 3 ? 0.f : -1.f) && f[k] <= 1.f;
             if (!fine)
-                throw bad("pixel (" + std::to_string(pi.x0 + int(i % size_t(pi.width))) + ", " +
-                          std::to_string(pi.y0 + int(i / size_t(pi.width))) +
-                          ") has an albedo outside [0, 1], a normal outside [-1, 1] or a "
+                throw bad(pixel(i) +
+                          " has an albedo outside [0, 1], a normal outside [-1, 1] or a "
                           "negative distance");
         }
     }

@@ -112,11 +112,9 @@ public:
         for (uint8_t d : done_) n += d;
         return n;
     }
-    /// The same pixels marked done as `other` (a pass buffer follows its film).
-    void copy_done(const Film& other) {
-        count_ = other.count_;
-        done_ = other.done_;
-    }
+    /// The same pixels marked done as `other` (a pass buffer follows its film; its own counts
+    /// are never read).
+    void copy_done(const Film& other) { done_ = other.done_; }
     /// Per-pixel sample counts (empty without adaptive sampling), for checkpoints.
     std::vector<int32_t>& counts() { return count_; }
     const std::vector<int32_t>& counts() const { return count_; }  ///< per-pixel counts
